@@ -1,0 +1,96 @@
+//! One control step of the assist, 4 and 8 sensors, root law (Table 1, n = 3).
+//! Run: `cargo bench -p veer-assist`.
+use divan::black_box;
+use veer_assist::{Assist, OperatorCommand, Reading, SensorConfig, preset};
+
+fn main() {
+    divan::main();
+}
+
+fn sensors8() -> [SensorConfig; 8] {
+    let t = preset::paper_table1().sensors;
+    let mut more = t;
+    for s in &mut more {
+        s.mount.offset_m -= 0.06;
+    }
+    [t[0], t[1], t[2], t[3], more[0], more[1], more[2], more[3]]
+}
+
+#[divan::bench]
+fn step_4_sensors_root(b: divan::Bencher) {
+    let assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let readings = [
+        Reading::Distance(0.31),
+        Reading::Distance(0.27),
+        Reading::Distance(0.12),
+        Reading::NoReturn,
+    ];
+    let op = OperatorCommand {
+        steer_rad: 0.05,
+        force_n: 0.5,
+        stamp_s: 0.0,
+    };
+    b.bench(|| {
+        assist.step(
+            black_box(0.01),
+            black_box(&op),
+            black_box(&readings),
+            black_box(0.4),
+        )
+    });
+}
+
+#[divan::bench]
+fn step_8_sensors_root(b: divan::Bencher) {
+    let assist: Assist<8> = Assist::new(&sensors8(), preset::paper_table1().settings).unwrap();
+    let readings = [
+        Reading::Distance(0.31),
+        Reading::Distance(0.27),
+        Reading::Distance(0.12),
+        Reading::NoReturn,
+        Reading::Distance(0.41),
+        Reading::Distance(0.22),
+        Reading::Distance(0.52),
+        Reading::Distance(0.7),
+    ];
+    let op = OperatorCommand {
+        steer_rad: 0.05,
+        force_n: 0.5,
+        stamp_s: 0.0,
+    };
+    b.bench(|| {
+        assist.step(
+            black_box(0.01),
+            black_box(&op),
+            black_box(&readings),
+            black_box(0.4),
+        )
+    });
+}
+
+#[divan::bench]
+fn cbrt_x4(b: divan::Bencher) {
+    let d = [0.31f64, 0.27, 0.12, 0.5];
+    b.bench(|| {
+        let d = black_box(d);
+        libm::cbrt(d[0]) + libm::cbrt(d[1]) + libm::cbrt(d[2]) + libm::cbrt(d[3])
+    });
+}
+#[divan::bench]
+fn step_4_free(b: divan::Bencher) {
+    let assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let readings = [Reading::NoReturn; 4];
+    let op = OperatorCommand {
+        steer_rad: 0.05,
+        force_n: 0.5,
+        stamp_s: 0.0,
+    };
+    b.bench(|| {
+        assist.step(
+            black_box(0.01),
+            black_box(&op),
+            black_box(&readings),
+            black_box(0.4),
+        )
+    });
+}

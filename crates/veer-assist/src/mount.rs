@@ -1,0 +1,154 @@
+//! Where a range sensor sits on the robot and where it looks.
+//!
+//! Body frame (paper eq. 15-16 and the reading notes): `x` forward from the centre of
+//! gravity, `y` to the left. This module only describes mounts; it does not measure anything.
+
+use crate::error::{ConfigError, Problem};
+
+/// The side of the robot a sensor is on.
+///
+/// In eq. 11 a sensor on the right steers the robot left (positive) and a sensor on the
+/// left steers it right (negative).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Side {
+    /// Left side: looks toward `+y` of the body frame.
+    Left,
+    /// Right side: looks toward `-y` of the body frame.
+    Right,
+}
+
+impl Side {
+    /// The other side.
+    pub const fn mirrored(self) -> Side {
+        match self {
+            Side::Left => Side::Right,
+            Side::Right => Side::Left,
+        }
+    }
+
+    /// Sign of eq. 11 for this side: `+1` for right (steers left), `-1` for left.
+    pub const fn steer_sign(self) -> f64 {
+        match self {
+            Side::Left => -1.0,
+            Side::Right => 1.0,
+        }
+    }
+
+    /// Lower-case name, `"left"` or `"right"`.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Side::Left => "left",
+            Side::Right => "right",
+        }
+    }
+}
+
+/// The measurable window of the paper's infrared sensors: 0.10 m (10 cm) to 0.80 m (80 cm),
+/// from the paper's "Experiments" section.
+pub const PAPER_RANGE_M: (f64, f64) = (0.10, 0.80);
+
+/// One range sensor's pose on the body and its valid range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorMount {
+    /// Which side the sensor serves in eq. 11-12.
+    pub side: Side,
+    /// `l_i` of eq. 15-16: offset along the body `x` axis from the centre of gravity, in
+    /// metres, forward positive.
+    pub offset_m: f64,
+    /// Offset along the body `y` axis from the centre line, in metres, left positive.
+    /// A left sensor on the body's side has `+B`, a right one `-B` (eq. 15-16).
+    pub lateral_m: f64,
+    /// Beam direction in the body frame, radians counter-clockwise from the forward axis.
+    /// Perpendicular to the side by default: `+pi/2` on the left, `-pi/2` on the right.
+    pub beam_angle_rad: f64,
+    /// Nearest distance the sensor resolves, metres. Nearer readings count as this.
+    pub range_min_m: f64,
+    /// Farthest distance the sensor resolves, metres. Beyond it there is no return.
+    pub range_max_m: f64,
+}
+
+impl SensorMount {
+    /// A sensor on the left side at `offset_m` ahead of the centre of gravity and
+    /// `half_width_m` to the left of the centre line, looking straight left, with the
+    /// paper's 0.10-0.80 m range.
+    pub const fn left(offset_m: f64, half_width_m: f64) -> SensorMount {
+        SensorMount {
+            side: Side::Left,
+            offset_m,
+            lateral_m: half_width_m,
+            beam_angle_rad: core::f64::consts::FRAC_PI_2,
+            range_min_m: PAPER_RANGE_M.0,
+            range_max_m: PAPER_RANGE_M.1,
+        }
+    }
+
+    /// A sensor on the right side at `offset_m` ahead of the centre of gravity and
+    /// `half_width_m` to the right of the centre line (so `lateral_m = -half_width_m`),
+    /// looking straight right, with the paper's 0.10-0.80 m range.
+    pub const fn right(offset_m: f64, half_width_m: f64) -> SensorMount {
+        SensorMount {
+            side: Side::Right,
+            offset_m,
+            lateral_m: -half_width_m,
+            beam_angle_rad: -core::f64::consts::FRAC_PI_2,
+            range_min_m: PAPER_RANGE_M.0,
+            range_max_m: PAPER_RANGE_M.1,
+        }
+    }
+
+    /// The same mount with another beam angle (radians, counter-clockwise from forward).
+    pub const fn with_beam_angle_rad(mut self, beam_angle_rad: f64) -> SensorMount {
+        self.beam_angle_rad = beam_angle_rad;
+        self
+    }
+
+    /// The same mount with another valid range, metres.
+    pub const fn with_range_m(mut self, range_min_m: f64, range_max_m: f64) -> SensorMount {
+        self.range_min_m = range_min_m;
+        self.range_max_m = range_max_m;
+        self
+    }
+
+    /// The mount reflected through the body's centre line: the other side, `lateral_m` and
+    /// `beam_angle_rad` negated.
+    pub fn mirrored(&self) -> SensorMount {
+        SensorMount {
+            side: self.side.mirrored(),
+            lateral_m: -self.lateral_m,
+            beam_angle_rad: -self.beam_angle_rad,
+            ..*self
+        }
+    }
+
+    /// Checks that every field is finite and the range is ordered.
+    ///
+    /// # Errors
+    /// [`ConfigError::Sensor`] naming sensor `index` and the field at fault.
+    pub fn validate(&self, index: usize) -> Result<(), ConfigError> {
+        let err = |field, problem| {
+            Err(ConfigError::Sensor {
+                index,
+                field,
+                problem,
+            })
+        };
+        for (field, v) in [
+            ("offset_m", self.offset_m),
+            ("lateral_m", self.lateral_m),
+            ("beam_angle_rad", self.beam_angle_rad),
+            ("range_min_m", self.range_min_m),
+            ("range_max_m", self.range_max_m),
+        ] {
+            if !v.is_finite() {
+                return err(field, Problem::NonFinite);
+            }
+        }
+        if self.range_min_m <= 0.0 {
+            return err("range_min_m", Problem::NotPositive);
+        }
+        if self.range_min_m >= self.range_max_m {
+            return err("range_min_m", Problem::NotBelowRangeMax);
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,252 @@
+//! How one sensor's distance becomes a steering angle (`g`) or a braking force (`h`).
+//!
+//! The paper gives two families: linear in the distance (eq. 13-14) and an inverse root
+//! (eq. 28-29, `gain / d^(1/n)`). veer adds a continuous variant of the root law that falls
+//! to zero at the sensor's maximum range.
+//!
+//! Why the continuous variant: with eq. 28 a wall that moves out of range makes the output
+//! jump from `gain / d_max^(1/n)` to zero in one control period. On the robot that is a
+//! step in the steering command each time a wall enters or leaves the beam (a servo kick, and
+//! at speed a yaw jerk), and for braking a step in the force that the operator feels as a
+//! lurch. The continuous law subtracts that offset, so the output is zero at `d_max` and
+//! grows smoothly as the wall comes nearer.
+//!
+//! Units: `g` laws return radians, `h` laws newtons; the gain carries the unit
+//! (`rad m^(1/n)` or `N m^(1/n)`, as in Table 1). Distances are metres.
+
+use crate::error::{ConfigError, Problem};
+
+/// A shaping law: distance in metres to a non-negative output (radians or newtons).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shaping {
+    /// No contribution at any distance.
+    Off,
+    /// Eq. 13-14: `max(0, q - p d)`. `p` in output units per metre, `q` in output units.
+    /// The paper assumes the result is positive; veer clamps it at zero so a far wall never
+    /// pulls the robot toward it.
+    Linear {
+        /// Slope `p_i` (eq. 13) or `p-hat_i` (eq. 14), output unit per metre, `>= 0`.
+        p: f64,
+        /// Offset `q_i` or `q-hat_i`, output unit, `>= 0`.
+        q: f64,
+    },
+    /// Eq. 28-29: `gain / d^(1/n)`.
+    Root {
+        /// `alpha_i` (rad m^(1/n)) or `beta_i` (N m^(1/n)), `>= 0`.
+        gain: f64,
+        /// Root degree `n >= 1`. `n = 1, 2, 3` use exact division, `sqrt` and `cbrt`.
+        n: u32,
+    },
+    /// `gain * (d^(-1/n) - d_max^(-1/n))`: eq. 28-29 less its value at the sensor's maximum
+    /// range, so it is continuous and zero where the wall leaves the beam.
+    RootContinuous {
+        /// As in [`Shaping::Root`].
+        gain: f64,
+        /// As in [`Shaping::Root`].
+        n: u32,
+    },
+}
+
+/// `d^(-1/n)` for `d > 0`: exact for the common degrees, `pow` otherwise.
+#[inline]
+pub(crate) fn inv_root(d: f64, n: u32) -> f64 {
+    match n {
+        1 => 1.0 / d,
+        2 => 1.0 / libm::sqrt(d),
+        3 => 1.0 / libm::cbrt(d),
+        _ => libm::pow(d, -1.0 / n as f64),
+    }
+}
+
+impl Shaping {
+    /// The root degree of a root law, `None` for the others.
+    pub const fn root_degree(&self) -> Option<u32> {
+        match *self {
+            Shaping::Root { n, .. } | Shaping::RootContinuous { n, .. } => Some(n),
+            _ => None,
+        }
+    }
+
+    /// Output at distance `d_m` (metres, at least the sensor's minimum range) for a sensor
+    /// whose maximum range is `range_max_m`. Never negative for a valid law.
+    ///
+    /// # Example
+    /// ```
+    /// use veer_assist::Shaping;
+    /// // Fig. 5: alpha = 0.5, n = 2, at d = 0.25 m: 0.5 / 0.5 = 1.0 rad.
+    /// let g = Shaping::Root { gain: 0.5, n: 2 };
+    /// assert!((g.value(0.25, 0.8) - 1.0).abs() < 1e-12);
+    /// ```
+    pub fn value(&self, d_m: f64, range_max_m: f64) -> f64 {
+        match *self {
+            Shaping::Off => 0.0,
+            Shaping::Linear { p, q } => libm::fmax(q - p * d_m, 0.0),
+            Shaping::Root { gain, n } => gain * inv_root(d_m, n),
+            Shaping::RootContinuous { gain, n } => {
+                libm::fmax(gain * (inv_root(d_m, n) - inv_root(range_max_m, n)), 0.0)
+            }
+        }
+    }
+
+    /// `value` given a precomputed `d^(-1/n)` (and `d_max^(-1/n)`), so steering and braking
+    /// laws of the same degree share one root per sensor and step.
+    #[inline]
+    pub(crate) fn value_with_root(&self, d_m: f64, inv_root_d: f64, inv_root_max: f64) -> f64 {
+        match *self {
+            Shaping::Off => 0.0,
+            Shaping::Linear { p, q } => libm::fmax(q - p * d_m, 0.0),
+            Shaping::Root { gain, .. } => gain * inv_root_d,
+            Shaping::RootContinuous { gain, .. } => {
+                libm::fmax(gain * (inv_root_d - inv_root_max), 0.0)
+            }
+        }
+    }
+
+    /// Derivative of the output with respect to distance at `d_m` (output unit per metre).
+    /// The linearisation of eq. 28-29 into eq. 13-14 uses `p = -slope`.
+    pub fn slope(&self, d_m: f64, range_max_m: f64) -> f64 {
+        match *self {
+            Shaping::Off => 0.0,
+            Shaping::Linear { p, q } => {
+                if q - p * d_m > 0.0 {
+                    -p
+                } else {
+                    0.0
+                }
+            }
+            Shaping::Root { gain, n } | Shaping::RootContinuous { gain, n } => {
+                if matches!(self, Shaping::RootContinuous { .. }) && d_m >= range_max_m {
+                    return 0.0;
+                }
+                // d/dd [gain d^(-1/n)] = -(gain / n) d^(-1/n) / d
+                -(gain / n as f64) * inv_root(d_m, n) / d_m
+            }
+        }
+    }
+
+    /// Checks the law's parameters.
+    ///
+    /// # Errors
+    /// [`ConfigError::Sensor`] for sensor `index`, with `field` naming the law (for example
+    /// `"steer"`).
+    pub fn validate(&self, index: usize, field: &'static str) -> Result<(), ConfigError> {
+        let err = |problem| {
+            Err(ConfigError::Sensor {
+                index,
+                field,
+                problem,
+            })
+        };
+        let (a, b) = match *self {
+            Shaping::Off => return Ok(()),
+            Shaping::Linear { p, q } => (p, q),
+            Shaping::Root { gain, n } | Shaping::RootContinuous { gain, n } => {
+                if n == 0 {
+                    return err(Problem::ZeroRootDegree);
+                }
+                (gain, 0.0)
+            }
+        };
+        if !a.is_finite() || !b.is_finite() {
+            return err(Problem::NonFinite);
+        }
+        if a < 0.0 || b < 0.0 {
+            return err(Problem::Negative);
+        }
+        Ok(())
+    }
+
+    /// The same law with its gain (or `p` and `q`) multiplied by `scale`.
+    pub fn scaled(&self, scale: f64) -> Shaping {
+        match *self {
+            Shaping::Off => Shaping::Off,
+            Shaping::Linear { p, q } => Shaping::Linear {
+                p: p * scale,
+                q: q * scale,
+            },
+            Shaping::Root { gain, n } => Shaping::Root {
+                gain: gain * scale,
+                n,
+            },
+            Shaping::RootContinuous { gain, n } => Shaping::RootContinuous {
+                gain: gain * scale,
+                n,
+            },
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn root_law_by_hand() {
+        // Table 1, alpha_1 = 2.0e-3 rad m^(1/3), n = 3, d = 0.125 m:
+        // cbrt(0.125) = 0.5, so g = 2.0e-3 / 0.5 = 4.0e-3 rad.
+        let g = Shaping::Root { gain: 2.0e-3, n: 3 };
+        assert!((g.value(0.125, 0.8) - 4.0e-3).abs() < 1e-15);
+        // n = 1: 0.5 / 0.2 = 2.5; n = 5: 0.5 / 0.03125^(1/5) = 0.5 / 0.5 = 1.0.
+        assert!((Shaping::Root { gain: 0.5, n: 1 }.value(0.2, 0.8) - 2.5).abs() < 1e-15);
+        assert!((Shaping::Root { gain: 0.5, n: 5 }.value(0.03125, 0.8) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn continuous_root_is_zero_at_max_range() {
+        let g = Shaping::RootContinuous { gain: 0.5, n: 2 };
+        assert!(g.value(0.8, 0.8).abs() < 1e-15);
+        // 0.5 * (1/sqrt(0.25) - 1/sqrt(1.0)) = 0.5 * (2 - 1) = 0.5
+        assert!((g.value(0.25, 1.0) - 0.5).abs() < 1e-15);
+        assert_eq!(g.value(0.9, 0.8), 0.0);
+    }
+
+    #[test]
+    fn linear_law_by_hand_and_never_negative() {
+        // eq. 13 with p = 2 rad/m, q = 0.6 rad: at 0.1 m, 0.6 - 0.2 = 0.4 rad; at 0.5 m, 0.
+        let g = Shaping::Linear { p: 2.0, q: 0.6 };
+        assert!((g.value(0.1, 0.8) - 0.4).abs() < 1e-15);
+        assert_eq!(g.value(0.5, 0.8), 0.0);
+        assert_eq!(g.slope(0.1, 0.8), -2.0);
+        assert_eq!(g.slope(0.5, 0.8), 0.0);
+    }
+
+    #[test]
+    fn slope_matches_finite_difference() {
+        for law in [
+            Shaping::Root { gain: 0.3, n: 1 },
+            Shaping::Root { gain: 0.3, n: 3 },
+            Shaping::RootContinuous { gain: 0.3, n: 4 },
+        ] {
+            let (d, h) = (0.3, 1e-6);
+            let fd = (law.value(d + h, 0.8) - law.value(d - h, 0.8)) / (2.0 * h);
+            assert!((law.slope(d, 0.8) - fd).abs() < 1e-6, "{law:?}");
+        }
+    }
+
+    #[test]
+    fn validation_rejects_bad_laws() {
+        assert!(
+            Shaping::Root { gain: 1.0, n: 0 }
+                .validate(0, "steer")
+                .is_err()
+        );
+        assert!(
+            Shaping::Root { gain: -1.0, n: 1 }
+                .validate(0, "steer")
+                .is_err()
+        );
+        assert!(
+            Shaping::Linear {
+                p: f64::NAN,
+                q: 0.0
+            }
+            .validate(0, "brake")
+            .is_err()
+        );
+        assert!(
+            Shaping::RootContinuous { gain: 0.1, n: 7 }
+                .validate(0, "brake")
+                .is_ok()
+        );
+    }
+}

@@ -1,0 +1,1276 @@
+//! 2D world geometry: static obstacles, ray casts for the infrared range sensors, and
+//! exact footprint-contact / clearance queries for the robot body.
+//!
+//! All lengths are in metres, all angles in radians, counter-clockwise from the world `+x`
+//! axis. Every point and direction is given in the world frame unless stated otherwise.
+//!
+//! What it does:
+//! * [`World::new`] flattens a list of [`Shape`]s once into flat arrays of precomputed
+//!   primitives (segments with endpoints, direction and AABB; discs; solid-region index
+//!   ranges), so that the per-step queries ([`World::cast_ray`], [`World::rect_contact`])
+//!   are allocation-free tight loops without trigonometry.
+//! * Ray casts report the distance to the first surface. Solid shapes (polygon, rectangle,
+//!   disc) are hit *from inside* as well: a ray starting inside reports the distance to where
+//!   it exits. An origin lying on a surface reports `0`.
+//! * Contact is closed-set overlap: touching (distance exactly `0`) counts as contact, and so
+//!   does a footprint lying entirely inside a solid shape or entirely containing one.
+//!
+//! What it does not do:
+//! * No broad-phase acceleration structure (BVH / grid): worlds are expected to be small
+//!   (tens of edges), where a linear scan is fastest.
+//! * No sensor model (beam width, noise, reflectance) and no collision response; those live
+//!   elsewhere in the simulator.
+//! * No validation: non-finite coordinates, negative radii or self-intersecting polygons
+//!   are not rejected here (the scenario loader validates input). Results for such input are
+//!   unspecified but never panic.
+//! * Exactness is that of IEEE `f64` orientation predicates: hits through shared vertices are
+//!   consistent (each endpoint's side of the ray is computed once, from the same numbers),
+//!   but no arbitrary-precision arithmetic is used.
+
+use std::ops::{Add, Mul, Neg, Sub};
+
+/// A 2D vector / point in metres (world frame unless stated otherwise).
+#[derive(Copy, Clone, Debug, PartialEq, Default)]
+pub struct Vec2 {
+    /// `x` component, metres.
+    pub x: f64,
+    /// `y` component, metres.
+    pub y: f64,
+}
+
+impl Vec2 {
+    /// The zero vector / world origin.
+    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
+
+    /// Creates a vector from its components (metres).
+    #[inline]
+    pub const fn new(x: f64, y: f64) -> Vec2 {
+        Vec2 { x, y }
+    }
+
+    /// Unit vector at `angle_rad` radians counter-clockwise from `+x`.
+    #[inline]
+    pub fn from_angle(angle_rad: f64) -> Vec2 {
+        let (s, c) = angle_rad.sin_cos();
+        Vec2 { x: c, y: s }
+    }
+
+    /// Component-wise sum `self + o`.
+    #[inline]
+    #[allow(clippy::should_implement_trait)] // also implemented; inherent so no `use std::ops` is needed
+    pub fn add(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x + o.x, self.y + o.y)
+    }
+
+    /// Component-wise difference `self - o`.
+    #[inline]
+    #[allow(clippy::should_implement_trait)] // also implemented; inherent so no `use std::ops` is needed
+    pub fn sub(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x - o.x, self.y - o.y)
+    }
+
+    /// Scales both components by `k`.
+    #[inline]
+    pub fn scale(self, k: f64) -> Vec2 {
+        Vec2::new(self.x * k, self.y * k)
+    }
+
+    /// Dot product.
+    #[inline]
+    pub fn dot(self, o: Vec2) -> f64 {
+        self.x * o.x + self.y * o.y
+    }
+
+    /// 2D cross product (z component of the 3D cross product): `self.x*o.y - self.y*o.x`.
+    /// Positive when `o` is counter-clockwise from `self`.
+    #[inline]
+    pub fn cross(self, o: Vec2) -> f64 {
+        self.x * o.y - self.y * o.x
+    }
+
+    /// Squared Euclidean length (m²).
+    #[inline]
+    pub fn length_squared(self) -> f64 {
+        self.dot(self)
+    }
+
+    /// Euclidean length (m).
+    #[inline]
+    pub fn length(self) -> f64 {
+        self.x.hypot(self.y)
+    }
+
+    /// Euclidean distance to `o` (m).
+    #[inline]
+    pub fn distance(self, o: Vec2) -> f64 {
+        self.sub(o).length()
+    }
+
+    /// Unit vector in the same direction; returns [`Vec2::ZERO`] when the length is zero or
+    /// not finite.
+    #[inline]
+    pub fn normalized(self) -> Vec2 {
+        let l = self.length();
+        if l > 0.0 && l.is_finite() {
+            Vec2::new(self.x / l, self.y / l)
+        } else {
+            Vec2::ZERO
+        }
+    }
+
+    /// The vector rotated by +90° (counter-clockwise): `(-y, x)`.
+    #[inline]
+    pub fn perp(self) -> Vec2 {
+        Vec2::new(-self.y, self.x)
+    }
+
+    /// The vector rotated counter-clockwise by `angle_rad` radians.
+    #[inline]
+    pub fn rotated(self, angle_rad: f64) -> Vec2 {
+        let (s, c) = angle_rad.sin_cos();
+        Vec2::new(c * self.x - s * self.y, s * self.x + c * self.y)
+    }
+
+    /// Mirror image about the world `x` axis: `(x, -y)`.
+    #[inline]
+    pub fn mirrored_y(self) -> Vec2 {
+        Vec2::new(self.x, -self.y)
+    }
+
+    /// `true` when both components are finite.
+    #[inline]
+    pub fn is_finite(self) -> bool {
+        self.x.is_finite() && self.y.is_finite()
+    }
+
+    #[inline]
+    fn min(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x.min(o.x), self.y.min(o.y))
+    }
+
+    #[inline]
+    fn max(self, o: Vec2) -> Vec2 {
+        Vec2::new(self.x.max(o.x), self.y.max(o.y))
+    }
+}
+
+impl Add for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn add(self, o: Vec2) -> Vec2 {
+        Vec2::add(self, o)
+    }
+}
+
+impl Sub for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn sub(self, o: Vec2) -> Vec2 {
+        Vec2::sub(self, o)
+    }
+}
+
+impl Mul<f64> for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn mul(self, k: f64) -> Vec2 {
+        self.scale(k)
+    }
+}
+
+impl Neg for Vec2 {
+    type Output = Vec2;
+    #[inline]
+    fn neg(self) -> Vec2 {
+        Vec2::new(-self.x, -self.y)
+    }
+}
+
+/// A static obstacle, in world-frame metres / radians.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Shape {
+    /// A single wall segment from `a` to `b` (zero thickness).
+    Segment {
+        /// First endpoint (m).
+        a: Vec2,
+        /// Second endpoint (m).
+        b: Vec2,
+    },
+    /// An open chain of segments through `points` (zero thickness). Repeat the first point
+    /// at the end to get a closed, *hollow* outline (e.g. arena walls the robot drives inside).
+    Polyline {
+        /// Vertices (m), in order.
+        points: Vec<Vec2>,
+    },
+    /// A closed, *solid* simple polygon (either winding). A ray starting inside hits its
+    /// boundary on the way out; a footprint lying inside counts as contact. Do not use it for
+    /// enclosing arena walls (use a closed [`Shape::Polyline`]).
+    Polygon {
+        /// Vertices (m), in order; the closing edge is implicit.
+        points: Vec<Vec2>,
+    },
+    /// A solid oriented rectangle (box).
+    Rect {
+        /// Centre (m).
+        centre: Vec2,
+        /// Half length along the box's own `x` axis and half width along its `y` axis (m).
+        half_extents: Vec2,
+        /// Rotation of the box's `x` axis, radians counter-clockwise from world `+x`.
+        angle_rad: f64,
+    },
+    /// A solid disc.
+    Circle {
+        /// Centre (m).
+        centre: Vec2,
+        /// Radius (m), expected `>= 0`.
+        radius_m: f64,
+    },
+}
+
+impl Shape {
+    /// Mirror image of the shape about the world `x` axis (`y -> -y`, angles negated).
+    pub fn mirrored_y(&self) -> Shape {
+        let mirror_all = |p: &[Vec2]| p.iter().map(|v| v.mirrored_y()).collect::<Vec<_>>();
+        match self {
+            Shape::Segment { a, b } => Shape::Segment {
+                a: a.mirrored_y(),
+                b: b.mirrored_y(),
+            },
+            Shape::Polyline { points } => Shape::Polyline {
+                points: mirror_all(points),
+            },
+            Shape::Polygon { points } => Shape::Polygon {
+                points: mirror_all(points),
+            },
+            Shape::Rect {
+                centre,
+                half_extents,
+                angle_rad,
+            } => Shape::Rect {
+                centre: centre.mirrored_y(),
+                half_extents: *half_extents,
+                angle_rad: -angle_rad,
+            },
+            Shape::Circle { centre, radius_m } => Shape::Circle {
+                centre: centre.mirrored_y(),
+                radius_m: *radius_m,
+            },
+        }
+    }
+}
+
+/// An oriented rectangle, typically the robot footprint, in the world frame.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct OrientedRect {
+    /// Centre of the rectangle (m, world frame).
+    pub centre: Vec2,
+    /// Direction of the rectangle's length axis, radians counter-clockwise from world `+x`.
+    pub heading_rad: f64,
+    /// Half of the extent along the heading (m).
+    pub half_length_m: f64,
+    /// Half of the extent perpendicular to the heading (m).
+    pub half_width_m: f64,
+}
+
+impl OrientedRect {
+    /// Footprint of a robot whose reference point (e.g. centre of gravity) is at
+    /// `(x_m, y_m)` with heading `heading_rad` (radians CCW from world `+x`); the rectangle
+    /// centre sits `centre_offset_m` metres ahead of the reference point along the heading
+    /// (negative: behind).
+    pub fn from_pose(
+        x_m: f64,
+        y_m: f64,
+        heading_rad: f64,
+        centre_offset_m: f64,
+        half_length_m: f64,
+        half_width_m: f64,
+    ) -> OrientedRect {
+        let (s, c) = heading_rad.sin_cos();
+        OrientedRect {
+            centre: Vec2::new(x_m + centre_offset_m * c, y_m + centre_offset_m * s),
+            heading_rad,
+            half_length_m,
+            half_width_m,
+        }
+    }
+
+    /// The four corners (m, world frame), counter-clockwise starting front-left:
+    /// front-left, rear-left, rear-right, front-right.
+    pub fn corners(&self) -> [Vec2; 4] {
+        self.prepare().corners()
+    }
+
+    /// Precomputes the axes (one `sin_cos`) for repeated or trig-free queries.
+    #[inline]
+    pub fn prepare(&self) -> PreparedRect {
+        let (s, c) = self.heading_rad.sin_cos();
+        PreparedRect::from_axes(
+            self.centre,
+            Vec2::new(c, s),
+            self.half_length_m,
+            self.half_width_m,
+        )
+    }
+}
+
+/// An oriented rectangle with precomputed axes, for trig-free queries in the hot loop
+/// (e.g. when the caller already has `cos`/`sin` of the heading). World frame, metres.
+#[derive(Copy, Clone, Debug, PartialEq)]
+pub struct PreparedRect {
+    /// Centre (m, world frame).
+    pub centre: Vec2,
+    /// Unit vector along the length axis (heading direction), world frame.
+    pub fwd: Vec2,
+    /// Half length along `fwd` (m).
+    pub half_length_m: f64,
+    /// Half width along `fwd.perp()` (m).
+    pub half_width_m: f64,
+    /// Half extents of the world-frame AABB (m), slightly inflated (conservative).
+    aabb_half: Vec2,
+}
+
+impl PreparedRect {
+    /// Builds the rectangle from its centre, the unit heading vector
+    /// `fwd_unit = (cos h, sin h)` and half extents (m). `fwd_unit` must be unit length.
+    #[inline]
+    pub fn from_axes(
+        centre: Vec2,
+        fwd_unit: Vec2,
+        half_length_m: f64,
+        half_width_m: f64,
+    ) -> PreparedRect {
+        let (c, s) = (fwd_unit.x.abs(), fwd_unit.y.abs());
+        let ex = half_length_m * c + half_width_m * s;
+        let ey = half_length_m * s + half_width_m * c;
+        // Conservative inflation: the AABB is only a broad-phase reject, so rounding in the
+        // corner computation can never turn an exact touch into a miss.
+        let pad = (ex + ey) * 1e-12;
+        PreparedRect {
+            centre,
+            fwd: fwd_unit,
+            half_length_m,
+            half_width_m,
+            aabb_half: Vec2::new(ex + pad, ey + pad),
+        }
+    }
+
+    /// World point -> rectangle-local coordinates (`x` along `fwd`, `y` to its left).
+    #[inline]
+    fn localize(&self, p: Vec2) -> Vec2 {
+        let r = p.sub(self.centre);
+        Vec2::new(
+            r.x * self.fwd.x + r.y * self.fwd.y,
+            r.y * self.fwd.x - r.x * self.fwd.y,
+        )
+    }
+
+    /// Rectangle-local coordinates -> world point.
+    #[inline]
+    fn globalize(&self, l: Vec2) -> Vec2 {
+        Vec2::new(
+            self.centre.x + l.x * self.fwd.x - l.y * self.fwd.y,
+            self.centre.y + l.x * self.fwd.y + l.y * self.fwd.x,
+        )
+    }
+
+    /// The four corners (m, world frame): front-left, rear-left, rear-right, front-right.
+    pub fn corners(&self) -> [Vec2; 4] {
+        let (l, w) = (self.half_length_m, self.half_width_m);
+        [
+            self.globalize(Vec2::new(l, w)),
+            self.globalize(Vec2::new(-l, w)),
+            self.globalize(Vec2::new(-l, -w)),
+            self.globalize(Vec2::new(l, -w)),
+        ]
+    }
+
+    #[inline]
+    fn aabb_overlaps(&self, min: Vec2, max: Vec2) -> bool {
+        let c = self.centre;
+        let h = self.aabb_half;
+        min.x <= c.x + h.x && max.x >= c.x - h.x && min.y <= c.y + h.y && max.y >= c.y - h.y
+    }
+
+    /// Distance from a local point to the (solid) rectangle, m.
+    #[inline]
+    fn local_point_distance(&self, p: Vec2) -> f64 {
+        let dx = (p.x.abs() - self.half_length_m).max(0.0);
+        let dy = (p.y.abs() - self.half_width_m).max(0.0);
+        dx.hypot(dy)
+    }
+
+    /// Closed-set SAT overlap test of a local-frame segment `a`..`b` with the rectangle.
+    #[inline]
+    fn local_segment_overlaps(&self, a: Vec2, b: Vec2) -> bool {
+        let (hl, hw) = (self.half_length_m, self.half_width_m);
+        if a.x.min(b.x) > hl || a.x.max(b.x) < -hl || a.y.min(b.y) > hw || a.y.max(b.y) < -hw {
+            return false;
+        }
+        let d = b.sub(a);
+        d.cross(a).abs() <= hl * d.y.abs() + hw * d.x.abs()
+    }
+}
+
+/// Precomputed segment primitive.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Seg {
+    a: Vec2,
+    b: Vec2,
+    /// `b - a`.
+    d: Vec2,
+    min: Vec2,
+    max: Vec2,
+}
+
+impl Seg {
+    fn new(a: Vec2, b: Vec2) -> Seg {
+        Seg {
+            a,
+            b,
+            d: b.sub(a),
+            min: a.min(b),
+            max: a.max(b),
+        }
+    }
+
+    fn mirrored_y(&self) -> Seg {
+        Seg {
+            a: self.a.mirrored_y(),
+            b: self.b.mirrored_y(),
+            d: self.d.mirrored_y(),
+            min: Vec2::new(self.min.x, -self.max.y),
+            max: Vec2::new(self.max.x, -self.min.y),
+        }
+    }
+}
+
+/// Precomputed solid disc.
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Disc {
+    c: Vec2,
+    r: f64,
+    r2: f64,
+}
+
+/// A solid region bounded by a contiguous range of segments (polygon or rectangle).
+#[derive(Copy, Clone, Debug, PartialEq)]
+struct Region {
+    start: usize,
+    end: usize,
+    min: Vec2,
+    max: Vec2,
+}
+
+/// The static world: all obstacles flattened into precomputed primitives (world frame,
+/// metres). Build once with [`World::new`]; queries never allocate.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct World {
+    segs: Vec<Seg>,
+    discs: Vec<Disc>,
+    regions: Vec<Region>,
+}
+
+impl World {
+    /// Flattens `shapes` into primitives. Segments, polylines and polygon / rectangle
+    /// outlines become straight edges (a polyline or polygon with a single point becomes one
+    /// zero-length edge; an empty one is ignored); polygons with at least three points and
+    /// all rectangles also become solid regions; circles become solid discs (negative radii
+    /// are clamped to 0).
+    pub fn new(shapes: &[Shape]) -> World {
+        let mut w = World::default();
+        for shape in shapes {
+            match shape {
+                Shape::Segment { a, b } => w.segs.push(Seg::new(*a, *b)),
+                Shape::Polyline { points } => match points.len() {
+                    0 => {}
+                    1 => w.segs.push(Seg::new(points[0], points[0])),
+                    _ => w
+                        .segs
+                        .extend(points.windows(2).map(|p| Seg::new(p[0], p[1]))),
+                },
+                Shape::Polygon { points } => w.push_polygon(points),
+                Shape::Rect {
+                    centre,
+                    half_extents,
+                    angle_rad,
+                } => {
+                    let r = OrientedRect {
+                        centre: *centre,
+                        heading_rad: *angle_rad,
+                        half_length_m: half_extents.x.abs(),
+                        half_width_m: half_extents.y.abs(),
+                    };
+                    w.push_polygon(&r.corners());
+                }
+                Shape::Circle { centre, radius_m } => {
+                    let r = radius_m.max(0.0);
+                    w.discs.push(Disc {
+                        c: *centre,
+                        r,
+                        r2: r * r,
+                    });
+                }
+            }
+        }
+        w
+    }
+
+    fn push_polygon(&mut self, points: &[Vec2]) {
+        let n = points.len();
+        match n {
+            0 => return,
+            1 => {
+                self.segs.push(Seg::new(points[0], points[0]));
+                return;
+            }
+            _ => {}
+        }
+        let start = self.segs.len();
+        let (mut min, mut max) = (points[0], points[0]);
+        for i in 0..n {
+            let (a, b) = (points[i], points[(i + 1) % n]);
+            min = min.min(a);
+            max = max.max(a);
+            self.segs.push(Seg::new(a, b));
+        }
+        if n >= 3 {
+            self.regions.push(Region {
+                start,
+                end: self.segs.len(),
+                min,
+                max,
+            });
+        }
+    }
+
+    /// Number of straight edges after flattening (segments, polyline pieces, polygon and
+    /// rectangle edges).
+    pub fn segment_count(&self) -> usize {
+        self.segs.len()
+    }
+
+    /// Number of solid discs.
+    pub fn circle_count(&self) -> usize {
+        self.discs.len()
+    }
+
+    /// Axis-aligned bounding box `(min, max)` of all geometry (m, world frame); `None` for
+    /// an empty world.
+    pub fn bounds(&self) -> Option<(Vec2, Vec2)> {
+        let segs = self.segs.iter().map(|s| (s.min, s.max));
+        let discs = self.discs.iter().map(|d| {
+            let r = Vec2::new(d.r, d.r);
+            (d.c.sub(r), d.c.add(r))
+        });
+        segs.chain(discs)
+            .reduce(|(amin, amax), (bmin, bmax)| (amin.min(bmin), amax.max(bmax)))
+    }
+
+    /// The world mirrored about the world `x` axis (`y -> -y`). Mirroring is exact (sign
+    /// flips only), so queries on the mirrored world with mirrored inputs give bit-identical
+    /// distances.
+    pub fn mirrored_y(&self) -> World {
+        World {
+            segs: self.segs.iter().map(Seg::mirrored_y).collect(),
+            discs: self
+                .discs
+                .iter()
+                .map(|d| Disc {
+                    c: d.c.mirrored_y(),
+                    ..*d
+                })
+                .collect(),
+            regions: self
+                .regions
+                .iter()
+                .map(|r| Region {
+                    min: Vec2::new(r.min.x, -r.max.y),
+                    max: Vec2::new(r.max.x, -r.min.y),
+                    ..*r
+                })
+                .collect(),
+        }
+    }
+
+    /// Casts a ray from `origin` (m, world frame) along `dir_unit` and returns the distance
+    /// to the first surface hit, within `[0, max_m]`, or `None`.
+    ///
+    /// * The result is the ray parameter `t` with hit point `origin + t * dir_unit`; it is in
+    ///   metres when `dir_unit` has unit length (it is not renormalised, to keep the hot path
+    ///   cheap). A zero or non-finite direction, a non-finite origin, or a `max_m` that is
+    ///   negative or NaN returns `None`.
+    /// * Solid shapes are hit from inside: an origin inside a polygon, rectangle or disc
+    ///   reports the distance to the boundary where the ray exits.
+    /// * An origin on a surface reports `0`. A ray collinear with an edge reports the first
+    ///   point of the overlap (or `0` if the origin lies on the edge).
+    /// * A ray passing exactly through a vertex (e.g. a shared polyline endpoint or a
+    ///   rectangle corner) hits it; a ray grazing a disc tangentially hits it.
+    #[inline]
+    pub fn cast_ray(&self, origin: Vec2, dir_unit: Vec2, max_m: f64) -> Option<f64> {
+        let u = dir_unit;
+        let uu = u.length_squared();
+        if !(uu > 0.0 && uu.is_finite() && origin.is_finite() && max_m >= 0.0) {
+            return None;
+        }
+        let mut best = max_m;
+        let mut found = false;
+        let o = origin;
+        // Broad phase: AABB of the ray's reach (unbounded when max_m is infinite).
+        let end = o.add(u.scale(max_m));
+        let (lo, hi) = if end.is_finite() {
+            // Conservative pad so rounding in `end` can never reject a hit at exactly max_m.
+            let pad = 1e-12 * (1.0 + max_m + o.x.abs() + o.y.abs());
+            let p = Vec2::new(pad, pad);
+            (o.min(end).sub(p), o.max(end).add(p))
+        } else {
+            (Vec2::new(f64::MIN, f64::MIN), Vec2::new(f64::MAX, f64::MAX))
+        };
+        for s in &self.segs {
+            if s.min.x > hi.x || s.max.x < lo.x || s.min.y > hi.y || s.max.y < lo.y {
+                continue;
+            }
+            // Side of each endpoint w.r.t. the ray's line (scaled by |u|).
+            let (ax, ay) = (s.a.x - o.x, s.a.y - o.y);
+            let (bx, by) = (s.b.x - o.x, s.b.y - o.y);
+            let sa = u.x * ay - u.y * ax;
+            let sb = u.x * by - u.y * bx;
+            if (sa > 0.0 && sb > 0.0) || (sa < 0.0 && sb < 0.0) {
+                continue;
+            }
+            // Projections of the endpoints on the ray (scaled by |u|²).
+            let ta = u.x * ax + u.y * ay;
+            let tb = u.x * bx + u.y * by;
+            let t = if sa == 0.0 {
+                if sb == 0.0 {
+                    // Collinear: first point of the overlap with t >= 0.
+                    if ta < 0.0 && tb < 0.0 {
+                        continue;
+                    }
+                    ta.min(tb).max(0.0) / uu
+                } else {
+                    ta / uu
+                }
+            } else if sb == 0.0 {
+                tb / uu
+            } else {
+                (sa * tb - sb * ta) / ((sa - sb) * uu)
+            };
+            if t >= 0.0 && t <= best {
+                best = t;
+                found = true;
+            }
+        }
+        for d in &self.discs {
+            let w = o.sub(d.c);
+            let b = w.dot(u);
+            let c = w.length_squared() - d.r2;
+            let t = if c > 0.0 {
+                // Outside: must be heading towards the centre and not miss.
+                if b >= 0.0 {
+                    continue;
+                }
+                let disc = b * b - uu * c;
+                if disc < 0.0 {
+                    continue;
+                }
+                // Stable near root: c / (-b + sqrt(disc)).
+                c / (-b + disc.sqrt())
+            } else if c == 0.0 {
+                0.0
+            } else {
+                // Inside: exit distance (far root), computed without cancellation.
+                let q = (b * b - uu * c).sqrt();
+                if b <= 0.0 { (q - b) / uu } else { c / (-b - q) }
+            };
+            if t >= 0.0 && t <= best {
+                best = t;
+                found = true;
+            }
+        }
+        found.then_some(best)
+    }
+
+    /// Exact closed-set overlap test of the oriented rectangle `rect` (robot footprint, world
+    /// frame) with all geometry. Touching (distance exactly `0`) counts as contact, as do a
+    /// rectangle lying entirely inside a solid polygon / rectangle / disc and one entirely
+    /// containing a shape. Returns a world-frame contact point: a point of the first
+    /// touching edge inside the rectangle (midpoint of the clipped part), the point of the
+    /// rectangle nearest a touching disc's centre, or the rectangle centre when it lies
+    /// entirely inside a solid region. Costs one `sin_cos`; see
+    /// [`World::prepared_rect_contact`] for a trig-free variant.
+    #[inline]
+    pub fn rect_contact(&self, rect: &OrientedRect) -> Option<Vec2> {
+        self.prepared_rect_contact(&rect.prepare())
+    }
+
+    /// As [`World::rect_contact`], with precomputed axes.
+    pub fn prepared_rect_contact(&self, r: &PreparedRect) -> Option<Vec2> {
+        for s in &self.segs {
+            if !r.aabb_overlaps(s.min, s.max) {
+                continue;
+            }
+            let (a, b) = (r.localize(s.a), r.localize(s.b));
+            if r.local_segment_overlaps(a, b) {
+                return Some(self.clip_point(r, s, a, b));
+            }
+        }
+        for d in &self.discs {
+            let rr = Vec2::new(d.r, d.r);
+            if !r.aabb_overlaps(d.c.sub(rr), d.c.add(rr)) {
+                continue;
+            }
+            let p = r.localize(d.c);
+            let q = Vec2::new(
+                p.x.clamp(-r.half_length_m, r.half_length_m),
+                p.y.clamp(-r.half_width_m, r.half_width_m),
+            );
+            if p.sub(q).length_squared() <= d.r2 {
+                return Some(r.globalize(q));
+            }
+        }
+        // No edge touches the rectangle: it is either entirely inside or entirely outside each
+        // solid region, so testing its centre suffices.
+        let c = r.centre;
+        for g in &self.regions {
+            if c.x < g.min.x || c.x > g.max.x || c.y < g.min.y || c.y > g.max.y {
+                continue;
+            }
+            if self.region_contains(g, c) {
+                return Some(c);
+            }
+        }
+        None
+    }
+
+    /// Crossing-number point-in-polygon test over a region's edges.
+    fn region_contains(&self, g: &Region, p: Vec2) -> bool {
+        let mut inside = false;
+        for s in &self.segs[g.start..g.end] {
+            if (s.a.y > p.y) != (s.b.y > p.y) {
+                let x = s.a.x + (p.y - s.a.y) * s.d.x / s.d.y;
+                if p.x < x {
+                    inside = !inside;
+                }
+            }
+        }
+        inside
+    }
+
+    /// A point of segment `s` inside the rectangle (Liang–Barsky clip in the local frame,
+    /// midpoint of the clipped parameter range; robust fallback on rounding).
+    fn clip_point(&self, r: &PreparedRect, s: &Seg, a: Vec2, b: Vec2) -> Vec2 {
+        let d = b.sub(a);
+        let (hl, hw) = (r.half_length_m, r.half_width_m);
+        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+        for (p, q) in [
+            (-d.x, a.x + hl),
+            (d.x, hl - a.x),
+            (-d.y, a.y + hw),
+            (d.y, hw - a.y),
+        ] {
+            if p != 0.0 {
+                let t = q / p;
+                if p < 0.0 {
+                    t0 = t0.max(t);
+                } else {
+                    t1 = t1.min(t);
+                }
+            }
+        }
+        let t = (0.5 * (t0 + t1)).clamp(0.0, 1.0);
+        s.a.add(s.d.scale(t))
+    }
+
+    /// Minimum Euclidean distance (m) between the oriented rectangle and any geometry:
+    /// `0.0` when in contact (see [`World::rect_contact`]), `f64::INFINITY` for an empty
+    /// world.
+    pub fn rect_clearance(&self, rect: &OrientedRect) -> f64 {
+        let r = rect.prepare();
+        if self.prepared_rect_contact(&r).is_some() {
+            return 0.0;
+        }
+        let (hl, hw) = (r.half_length_m, r.half_width_m);
+        let corners = [
+            Vec2::new(hl, hw),
+            Vec2::new(-hl, hw),
+            Vec2::new(-hl, -hw),
+            Vec2::new(hl, -hw),
+        ];
+        let mut best = f64::INFINITY;
+        for s in &self.segs {
+            let (a, b) = (r.localize(s.a), r.localize(s.b));
+            // Disjoint convex sets: the minimum is attained at a vertex of one of them.
+            best = best
+                .min(r.local_point_distance(a))
+                .min(r.local_point_distance(b));
+            for c in corners {
+                best = best.min(point_segment_distance(c, a, b));
+            }
+        }
+        for d in &self.discs {
+            let p = r.localize(d.c);
+            best = best.min((r.local_point_distance(p) - d.r).max(0.0));
+        }
+        best
+    }
+}
+
+/// Euclidean distance (m) from point `p` to the closed segment `a`..`b`.
+fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
+    let d = b.sub(a);
+    let dd = d.length_squared();
+    let t = if dd > 0.0 {
+        (p.sub(a).dot(d) / dd).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a.add(d.scale(t)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const X: Vec2 = Vec2::new(1.0, 0.0);
+    const Y: Vec2 = Vec2::new(0.0, 1.0);
+
+    fn v(x: f64, y: f64) -> Vec2 {
+        Vec2::new(x, y)
+    }
+
+    fn seg(ax: f64, ay: f64, bx: f64, by: f64) -> Shape {
+        Shape::Segment {
+            a: v(ax, ay),
+            b: v(bx, by),
+        }
+    }
+
+    fn rect(cx: f64, cy: f64, h: f64, hl: f64, hw: f64) -> OrientedRect {
+        OrientedRect {
+            centre: v(cx, cy),
+            heading_rad: h,
+            half_length_m: hl,
+            half_width_m: hw,
+        }
+    }
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
+    }
+
+    #[test]
+    fn vec2_basics() {
+        let a = v(3.0, 4.0);
+        assert_eq!(a.length(), 5.0);
+        assert_eq!(a.normalized(), v(0.6, 0.8));
+        assert_eq!(Vec2::ZERO.normalized(), Vec2::ZERO);
+        assert_eq!(X.cross(Y), 1.0);
+        assert_eq!(a.dot(v(1.0, 1.0)), 7.0);
+        assert_eq!(a + a - a * 2.0, Vec2::ZERO);
+        assert_eq!(-a, v(-3.0, -4.0));
+        assert_eq!(a.perp(), v(-4.0, 3.0));
+        assert!(
+            a.rotated(std::f64::consts::FRAC_PI_2)
+                .distance(v(-4.0, 3.0))
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn counts_and_bounds() {
+        let w = World::new(&[
+            seg(0.0, 0.0, 1.0, 0.0),
+            Shape::Polyline {
+                points: vec![v(0.0, 0.0), v(1.0, 1.0), v(2.0, 0.0)],
+            },
+            Shape::Polygon {
+                points: vec![v(0.0, 0.0), v(1.0, 0.0), v(0.0, 1.0)],
+            },
+            Shape::Rect {
+                centre: v(5.0, 5.0),
+                half_extents: v(1.0, 0.5),
+                angle_rad: 0.0,
+            },
+            Shape::Circle {
+                centre: v(-3.0, 0.0),
+                radius_m: 1.0,
+            },
+        ]);
+        assert_eq!(w.segment_count(), 1 + 2 + 3 + 4);
+        assert_eq!(w.circle_count(), 1);
+        assert_eq!(w.bounds(), Some((v(-4.0, -1.0), v(6.0, 5.5))));
+        assert_eq!(World::new(&[]).bounds(), None);
+    }
+
+    #[test]
+    fn ray_hits_segment_at_computed_distance() {
+        let w = World::new(&[seg(2.0, -1.0, 2.0, 1.0)]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 10.0), Some(2.0));
+        // 45° ray hits x=2 at y=2? no: segment only spans y in [-1,1], hits at (2, 2*tan).
+        let d = v(2.0, 1.0).normalized();
+        let t = w.cast_ray(Vec2::ZERO, d, 10.0).unwrap();
+        assert!(close(t, 5f64.sqrt()));
+        // Oblique segment: line x + y = 2 from (2,0) to (0,2); ray along +x hits at 2.
+        let w2 = World::new(&[seg(2.0, 0.0, 0.0, 2.0)]);
+        let d = v(1.0, 1.0).normalized();
+        assert!(close(
+            w2.cast_ray(Vec2::ZERO, d, 10.0).unwrap(),
+            2f64.sqrt()
+        ));
+        // Pointing away.
+        assert_eq!(w.cast_ray(Vec2::ZERO, -X, 10.0), None);
+    }
+
+    #[test]
+    fn ray_through_vertices() {
+        // Shared polyline vertex exactly on the ray.
+        let w = World::new(&[Shape::Polyline {
+            points: vec![v(3.0, -1.0), v(3.0, 0.0), v(4.0, 1.0)],
+        }]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 10.0), Some(3.0));
+        // A convex "tip" vertex (both segments on the same side) is still hit.
+        let tip = World::new(&[Shape::Polyline {
+            points: vec![v(5.0, 1.0), v(3.0, 0.0), v(5.0, -1.0)],
+        }]);
+        assert_eq!(tip.cast_ray(Vec2::ZERO, X, 10.0), Some(3.0));
+        let tip2 = World::new(&[Shape::Polyline {
+            points: vec![v(3.0, 1.0), v(4.0, 0.0), v(5.0, 1.0)],
+        }]);
+        assert_eq!(tip2.cast_ray(Vec2::ZERO, X, 10.0), Some(4.0));
+        // Rectangle corner along the diagonal.
+        let r = World::new(&[Shape::Rect {
+            centre: v(3.0, 3.0),
+            half_extents: v(1.0, 1.0),
+            angle_rad: 0.0,
+        }]);
+        let t = r
+            .cast_ray(Vec2::ZERO, v(1.0, 1.0).normalized(), 10.0)
+            .unwrap();
+        assert!(close(t, 2.0 * 2f64.sqrt()));
+        // Ray just grazing the top-right corner from the side.
+        assert_eq!(r.cast_ray(v(0.0, 4.0), X, 10.0), Some(2.0));
+        // Missing the corner by a hair.
+        assert_eq!(r.cast_ray(v(0.0, 4.0 + 1e-12), X, 10.0), None);
+        assert_eq!(
+            World::new(&[seg(2.0, 1e-12, 2.0, 1.0)]).cast_ray(Vec2::ZERO, X, 10.0),
+            None
+        );
+    }
+
+    #[test]
+    fn ray_along_edge() {
+        let w = World::new(&[seg(2.0, 0.0, 5.0, 0.0)]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 10.0), Some(2.0));
+        assert_eq!(w.cast_ray(v(3.0, 0.0), X, 10.0), Some(0.0));
+        assert_eq!(w.cast_ray(v(3.0, 0.0), -X, 10.0), Some(0.0));
+        assert_eq!(w.cast_ray(v(6.0, 0.0), -X, 10.0), Some(1.0));
+        assert_eq!(w.cast_ray(v(6.0, 0.0), X, 10.0), None);
+        // Reversed segment orientation, same answers.
+        let w = World::new(&[seg(5.0, 0.0, 2.0, 0.0)]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 10.0), Some(2.0));
+        // Along the edge of a rect.
+        let r = World::new(&[Shape::Rect {
+            centre: v(3.0, 1.0),
+            half_extents: v(1.0, 1.0),
+            angle_rad: 0.0,
+        }]);
+        assert_eq!(r.cast_ray(Vec2::ZERO, X, 10.0), Some(2.0));
+    }
+
+    #[test]
+    fn ray_from_inside_solids() {
+        let r = World::new(&[Shape::Rect {
+            centre: Vec2::ZERO,
+            half_extents: v(2.0, 1.0),
+            angle_rad: 0.0,
+        }]);
+        assert_eq!(r.cast_ray(Vec2::ZERO, X, 10.0), Some(2.0));
+        assert_eq!(r.cast_ray(Vec2::ZERO, Y, 10.0), Some(1.0));
+        let c = World::new(&[Shape::Circle {
+            centre: v(1.0, 0.0),
+            radius_m: 2.0,
+        }]);
+        assert_eq!(c.cast_ray(Vec2::ZERO, X, 10.0), Some(3.0));
+        assert_eq!(c.cast_ray(Vec2::ZERO, -X, 10.0), Some(1.0));
+        assert!(close(c.cast_ray(Vec2::ZERO, Y, 10.0).unwrap(), 3f64.sqrt()));
+        // On the surface.
+        assert_eq!(c.cast_ray(v(3.0, 0.0), X, 10.0), Some(0.0));
+        let p = World::new(&[Shape::Polygon {
+            points: vec![v(-1.0, -1.0), v(4.0, -1.0), v(4.0, 3.0), v(-1.0, 3.0)],
+        }]);
+        assert_eq!(p.cast_ray(Vec2::ZERO, X, 10.0), Some(4.0));
+        assert_eq!(p.cast_ray(Vec2::ZERO, -Y, 10.0), Some(1.0));
+    }
+
+    #[test]
+    fn ray_circle_outside_and_tangent() {
+        let c = World::new(&[Shape::Circle {
+            centre: v(5.0, 0.0),
+            radius_m: 1.0,
+        }]);
+        assert_eq!(c.cast_ray(Vec2::ZERO, X, 10.0), Some(4.0));
+        assert_eq!(c.cast_ray(v(0.0, 1.0), X, 10.0), Some(5.0));
+        assert_eq!(c.cast_ray(v(0.0, 1.0 + 1e-12), X, 10.0), None);
+        assert_eq!(c.cast_ray(Vec2::ZERO, -X, 10.0), None);
+    }
+
+    #[test]
+    fn ray_max_range_and_bad_input() {
+        let w = World::new(&[seg(2.0, -1.0, 2.0, 1.0)]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 2.0), Some(2.0));
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 1.999), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, -1.0), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, f64::NAN), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, Vec2::ZERO, 10.0), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, v(f64::NAN, 0.0), 10.0), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, v(f64::INFINITY, 0.0), 10.0), None);
+        assert_eq!(w.cast_ray(v(f64::NAN, 0.0), X, 10.0), None);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, f64::INFINITY), Some(2.0));
+        // Non-unit direction: the result is the ray parameter.
+        assert_eq!(w.cast_ray(Vec2::ZERO, v(2.0, 0.0), 10.0), Some(1.0));
+        // Nearest of several.
+        let w = World::new(&[seg(5.0, -1.0, 5.0, 1.0), seg(3.0, -1.0, 3.0, 1.0)]);
+        assert_eq!(w.cast_ray(Vec2::ZERO, X, 10.0), Some(3.0));
+        assert_eq!(World::new(&[]).cast_ray(Vec2::ZERO, X, 10.0), None);
+    }
+
+    #[test]
+    fn contact_touching_and_grazing() {
+        let wall = World::new(&[seg(-5.0, 1.0, 5.0, 1.0)]);
+        // Footprint top edge exactly on the wall: contact.
+        let p = wall.rect_contact(&rect(0.0, 0.5, 0.0, 1.0, 0.5)).unwrap();
+        assert_eq!(p.y, 1.0);
+        // Parallel at a tiny positive gap: no contact.
+        let r = rect(0.0, 0.5 - 1e-9, 0.0, 1.0, 0.5);
+        assert_eq!(wall.rect_contact(&r), None);
+        assert!((wall.rect_clearance(&r) - 1e-9).abs() < 1e-15);
+        // Corner-into-edge: a 45° rotated square whose corner reaches the wall exactly.
+        let s = std::f64::consts::FRAC_1_SQRT_2;
+        let r = rect(0.0, 0.0, std::f64::consts::FRAC_PI_4, s, s);
+        assert!(wall.rect_contact(&r).is_some() || wall.rect_clearance(&r) < 1e-15);
+        // Exact corner-into-edge: diagonal wall x + y = 1.5 through the corner (1, 0.5).
+        let diag = World::new(&[seg(0.0, 1.5, 2.0, -0.5)]);
+        let r = rect(0.0, 0.0, 0.0, 1.0, 0.5);
+        assert_eq!(diag.rect_contact(&r), Some(v(1.0, 0.5)));
+        assert_eq!(diag.rect_clearance(&r), 0.0);
+        let r = rect(-1e-9, -1e-9, 0.0, 1.0, 0.5);
+        assert_eq!(diag.rect_contact(&r), None);
+        assert!((diag.rect_clearance(&r) - 2e-9 / 2f64.sqrt()).abs() < 1e-15);
+        let r = rect(0.0, -0.01, std::f64::consts::FRAC_PI_4, s, s);
+        assert_eq!(wall.rect_contact(&r), None);
+        assert!((wall.rect_clearance(&r) - 0.01).abs() < 1e-12);
+        let r = rect(0.0, 0.01, std::f64::consts::FRAC_PI_4, s, s);
+        let p = wall.rect_contact(&r).unwrap();
+        assert!(close(p.y, 1.0) && p.x.abs() < 0.011);
+        // Edge-into-corner: segment endpoint just poking into the rect's side.
+        let stub = World::new(&[seg(1.0, 0.0, 3.0, 0.0)]);
+        assert_eq!(
+            stub.rect_contact(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            Some(v(1.0, 0.0))
+        );
+        assert_eq!(stub.rect_contact(&rect(-1e-9, 0.0, 0.0, 1.0, 0.5)), None);
+        // Touching corner to corner.
+        let corner = World::new(&[seg(1.0, 0.5, 2.0, 1.0)]);
+        assert_eq!(
+            corner.rect_contact(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            Some(v(1.0, 0.5))
+        );
+    }
+
+    #[test]
+    fn contact_containment() {
+        let poly = World::new(&[Shape::Polygon {
+            points: vec![v(-10.0, -10.0), v(10.0, -10.0), v(0.0, 10.0)],
+        }]);
+        let r = rect(0.0, 0.0, 0.3, 1.0, 0.5);
+        assert_eq!(poly.rect_contact(&r), Some(r.centre));
+        assert_eq!(poly.rect_clearance(&r), 0.0);
+        // The same outline as a closed polyline is hollow: no contact inside.
+        let hollow = World::new(&[Shape::Polyline {
+            points: vec![
+                v(-10.0, -10.0),
+                v(10.0, -10.0),
+                v(0.0, 10.0),
+                v(-10.0, -10.0),
+            ],
+        }]);
+        assert_eq!(hollow.rect_contact(&r), None);
+        assert!(hollow.rect_clearance(&r) > 1.0);
+        // Footprint fully containing a small circle and a small polygon.
+        let small = World::new(&[Shape::Circle {
+            centre: v(0.1, 0.1),
+            radius_m: 0.05,
+        }]);
+        assert_eq!(small.rect_contact(&r), Some(v(0.1, 0.1)));
+        let tri = World::new(&[Shape::Polygon {
+            points: vec![v(0.0, 0.0), v(0.1, 0.0), v(0.0, 0.1)],
+        }]);
+        assert!(tri.rect_contact(&r).is_some());
+        // Inside a big disc / rect.
+        let disc = World::new(&[Shape::Circle {
+            centre: Vec2::ZERO,
+            radius_m: 5.0,
+        }]);
+        assert!(disc.rect_contact(&r).is_some());
+        let bx = World::new(&[Shape::Rect {
+            centre: Vec2::ZERO,
+            half_extents: v(5.0, 5.0),
+            angle_rad: 1.0,
+        }]);
+        assert_eq!(bx.rect_contact(&r), Some(r.centre));
+        // Outside a concave polygon but inside its AABB: no contact.
+        let u_shape = World::new(&[Shape::Polygon {
+            points: vec![
+                v(-5.0, -5.0),
+                v(5.0, -5.0),
+                v(5.0, 5.0),
+                v(3.0, 5.0),
+                v(3.0, -3.0),
+                v(-3.0, -3.0),
+                v(-3.0, 5.0),
+                v(-5.0, 5.0),
+            ],
+        }]);
+        assert_eq!(u_shape.rect_contact(&r), None);
+        assert!(close(
+            u_shape.rect_clearance(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            2.0
+        ));
+    }
+
+    #[test]
+    fn contact_circle_touching() {
+        let c = World::new(&[Shape::Circle {
+            centre: v(2.0, 0.0),
+            radius_m: 1.0,
+        }]);
+        assert_eq!(
+            c.rect_contact(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            Some(v(1.0, 0.0))
+        );
+        let r = rect(-1e-9, 0.0, 0.0, 1.0, 0.5);
+        assert_eq!(c.rect_contact(&r), None);
+        assert!((c.rect_clearance(&r) - 1e-9).abs() < 1e-15);
+        // Near a corner: distance from corner (1, 0.5) to centre (2, 1.5) is sqrt(2).
+        let c = World::new(&[Shape::Circle {
+            centre: v(2.0, 1.5),
+            radius_m: 1.0,
+        }]);
+        let r = rect(0.0, 0.0, 0.0, 1.0, 0.5);
+        assert_eq!(c.rect_contact(&r), None);
+        assert!(close(c.rect_clearance(&r), 2f64.sqrt() - 1.0));
+    }
+
+    #[test]
+    fn rotated_rect_vs_rotated_rect() {
+        // Obstacle: unit square rotated 45°, centred at (3, 0): left tip at (3 - sqrt2, 0).
+        let w = World::new(&[Shape::Rect {
+            centre: v(3.0, 0.0),
+            half_extents: v(1.0, 1.0),
+            angle_rad: std::f64::consts::FRAC_PI_4,
+        }]);
+        let tip = 3.0 - 2f64.sqrt();
+        // Footprint rotated 90°: extends 0.5 in x. Front face at x = cx + 0.5.
+        let r = rect(tip - 0.5 - 1e-6, 0.0, std::f64::consts::FRAC_PI_2, 1.0, 0.5);
+        assert_eq!(w.rect_contact(&r), None);
+        assert!((w.rect_clearance(&r) - 1e-6).abs() < 1e-9);
+        let r = rect(tip - 0.5 + 1e-6, 0.0, std::f64::consts::FRAC_PI_2, 1.0, 0.5);
+        let p = w.rect_contact(&r).unwrap();
+        assert!((p.x - tip).abs() < 1e-5 && p.y.abs() < 1e-5);
+        // Both rotated 45°: face-to-face; footprint square half 0.5 at distance.
+        // Two 45° squares tip-to-tip along the x axis, gap 1e-6.
+        let r = rect(
+            3.0 - 1.5 * 2f64.sqrt() - 1e-6,
+            0.0,
+            std::f64::consts::FRAC_PI_4,
+            0.5,
+            0.5,
+        );
+        assert_eq!(w.rect_contact(&r), None);
+        assert!((w.rect_clearance(&r) - 1e-6).abs() < 1e-9);
+        let r = rect(
+            3.0 - 1.5 * 2f64.sqrt() + 0.01,
+            0.0,
+            std::f64::consts::FRAC_PI_4,
+            0.5,
+            0.5,
+        );
+        assert!(w.rect_contact(&r).is_some());
+    }
+
+    #[test]
+    fn from_pose_and_corners() {
+        let r = OrientedRect::from_pose(1.0, 2.0, std::f64::consts::FRAC_PI_2, 0.1, 0.2, 0.1);
+        assert!(r.centre.distance(v(1.0, 2.1)) < 1e-15);
+        let c = r.corners();
+        assert!(c[0].distance(v(0.9, 2.3)) < 1e-12);
+        assert!(c[1].distance(v(0.9, 1.9)) < 1e-12);
+        assert!(c[2].distance(v(1.1, 1.9)) < 1e-12);
+        assert!(c[3].distance(v(1.1, 2.3)) < 1e-12);
+    }
+
+    #[test]
+    fn clearance_by_hand() {
+        let w = World::new(&[seg(3.0, -1.0, 3.0, 1.0)]);
+        assert_eq!(w.rect_clearance(&rect(0.0, 0.0, 0.0, 1.0, 0.5)), 2.0);
+        // Segment end nearest a corner: corner (1,0.5) to endpoint (2,1.5).
+        let w = World::new(&[seg(2.0, 1.5, 5.0, 5.0)]);
+        assert!(close(
+            w.rect_clearance(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            2f64.sqrt()
+        ));
+        assert_eq!(
+            World::new(&[]).rect_clearance(&rect(0.0, 0.0, 0.0, 1.0, 0.5)),
+            f64::INFINITY
+        );
+    }
+
+    #[test]
+    fn mirrored_y_symmetry() {
+        let shapes = vec![
+            seg(1.0, 0.3, 4.0, 2.0),
+            Shape::Polyline {
+                points: vec![v(-2.0, 1.0), v(-1.0, 3.0), v(2.5, 2.2)],
+            },
+            Shape::Polygon {
+                points: vec![v(5.0, 1.0), v(7.0, 1.5), v(6.0, 3.0)],
+            },
+            Shape::Rect {
+                centre: v(-4.0, 2.0),
+                half_extents: v(0.7, 0.3),
+                angle_rad: 0.4,
+            },
+            Shape::Circle {
+                centre: v(0.0, 5.0),
+                radius_m: 0.8,
+            },
+        ];
+        let w = World::new(&shapes);
+        let m = w.mirrored_y();
+        let mirrored_shapes: Vec<Shape> = shapes.iter().map(Shape::mirrored_y).collect();
+        let m2 = World::new(&mirrored_shapes);
+        let (lo, hi) = w.bounds().unwrap();
+        assert_eq!(m.bounds(), Some((v(lo.x, -hi.y), v(hi.x, -lo.y))));
+        for i in 0..360 {
+            let a = (i as f64).to_radians();
+            let o = v(0.5, 0.7);
+            let d = Vec2::new(a.cos(), a.sin());
+            let r1 = w.cast_ray(o, d, 20.0);
+            assert_eq!(r1, m.cast_ray(o.mirrored_y(), d.mirrored_y(), 20.0));
+            let r2 = m2.cast_ray(o.mirrored_y(), d.mirrored_y(), 20.0);
+            assert_eq!(r1.is_some(), r2.is_some());
+            if let (Some(a), Some(b)) = (r1, r2) {
+                assert!(close(a, b));
+            }
+            let fr = rect(0.3 * (i as f64 / 30.0), 1.5 + a.sin(), a, 0.6, 0.3);
+            let mut mfr = fr;
+            mfr.centre = fr.centre.mirrored_y();
+            mfr.heading_rad = -fr.heading_rad;
+            assert_eq!(
+                w.rect_contact(&fr).map(Vec2::mirrored_y),
+                m.rect_contact(&mfr)
+            );
+            assert_eq!(w.rect_clearance(&fr), m.rect_clearance(&mfr));
+        }
+    }
+}

@@ -1,0 +1,8 @@
+//! veer-sim: the paper's robot in simulation.
+//!
+//! World frame: `x`, `y` in metres, heading counter-clockwise from the world `x` axis.
+//! Body frame: `u_x` forward, `u_y` to the left, yaw rate counter-clockwise, wheel angle
+//! positive to the left (paper eq. 3-10, frames as in the paper's notes).
+
+pub mod geometry;
+pub mod vehicle;
