@@ -19,12 +19,21 @@ struct Cli {
 enum Command {
     /// Write the shaping laws over distance (the paper's Fig. 5) as CSV and SVG.
     Profile(cmd::profile::Args),
+    /// Simulate a scenario once: `trajectory.csv` and `summary.json`.
+    Run(cmd::run::Args),
+    /// Check scenario files and report the first problem in each.
+    Check(cmd::check::Args),
+    /// Linear stability of the assisted robot in a corridor (eq. 20-27, derived again).
+    Stability(cmd::stability::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Profile(args) => cmd::profile::run(&args),
+        Command::Run(args) => cmd::run::run(&args),
+        Command::Check(args) => cmd::check::run(&args),
+        Command::Stability(args) => cmd::stability::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

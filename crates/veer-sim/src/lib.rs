@@ -4,5 +4,11 @@
 //! Body frame: `u_x` forward, `u_y` to the left, yaw rate counter-clockwise, wheel angle
 //! positive to the left (paper eq. 3-10, frames as in the paper's notes).
 
+pub mod episode;
 pub mod geometry;
+pub mod operator;
+pub mod robot;
+pub mod scenario;
+pub mod sensor;
+pub mod sim;
 pub mod vehicle;

@@ -1,0 +1,39 @@
+//! Helpers shared by the subcommands: finding scenarios by path or by name.
+
+use crate::error::{CliError, CliResult};
+use std::path::{Path, PathBuf};
+use veer_sim::scenario::Scenario;
+
+/// Where the shipped scenarios live: `scenarios/` in the current folder, else beside the
+/// source tree the binary was built from.
+pub fn scenario_dirs() -> Vec<PathBuf> {
+    let mut dirs = vec![PathBuf::from("scenarios")];
+    dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"));
+    dirs
+}
+
+/// Resolves `arg` as a path to a scenario file, or as the name of a shipped scenario
+/// (`course-fig4` for `scenarios/course-fig4.toml`).
+pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
+    let p = PathBuf::from(arg);
+    if p.is_file() {
+        return Ok(p);
+    }
+    if !arg.contains('/') && !arg.ends_with(".toml") {
+        for d in scenario_dirs() {
+            let candidate = d.join(format!("{arg}.toml"));
+            if candidate.is_file() {
+                return Ok(candidate);
+            }
+        }
+    }
+    Err(CliError::input(format!(
+        "{arg}: no such scenario file (nor a shipped scenario of that name)"
+    )))
+}
+
+/// Loads a scenario by path or name.
+pub fn load_scenario(arg: &str) -> CliResult<Scenario> {
+    let path = find_scenario(arg)?;
+    Scenario::load(&path).map_err(|e| CliError::input(e.to_string()))
+}

@@ -1,0 +1,91 @@
+//! `veer run`: simulate a scenario once and write `trajectory.csv` and `summary.json`.
+
+use super::common::load_scenario;
+use crate::error::{CliError, CliResult};
+use std::path::PathBuf;
+use veer_report::output::Outputs;
+use veer_sim::episode;
+use veer_sim::sim::Simulator;
+
+/// Assist switch on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnOff {
+    /// Assist on.
+    On,
+    /// Assist off.
+    Off,
+}
+
+/// Arguments of `veer run`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file, or the name of a shipped scenario (`course-fig4`).
+    pub scenario: String,
+    /// Override the scenario's assist switch.
+    #[arg(long, value_enum)]
+    pub assist: Option<OnOff>,
+    /// Use this assist preset's laws instead of the scenario's.
+    #[arg(long)]
+    pub assist_preset: Option<String>,
+    /// Seed for sensor noise and the operator (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output folder (default `out/run/NAME`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the summary as JSON on standard output.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `veer run`.
+pub fn run(args: &Args) -> CliResult {
+    let mut scenario = load_scenario(&args.scenario)?;
+    if let Some(p) = &args.assist_preset {
+        scenario
+            .use_preset(p, 1.0, 1.0)
+            .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
+    }
+    if let Some(a) = args.assist {
+        scenario.set_assist(a == OnOff::On);
+    }
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let mut operator = scenario.operator.build();
+    let mut sim = Simulator::new(scenario.setup.clone());
+    let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true);
+    let traj = traj.expect("recording was asked for");
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
+
+    let dir = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("out/run").join(&scenario.name));
+    let mut out = Outputs::new(&dir);
+    out.add("trajectory.csv", traj.to_csv());
+    out.add("summary.json", format!("{json}\n"));
+    let written = out.commit()?;
+    if args.json {
+        println!("{json}");
+    } else {
+        let outcome = match (summary.reached_goal, summary.collided) {
+            (true, _) => format!(
+                "reached the goal at {:.2} s",
+                summary.time_to_goal_s.unwrap_or(f64::NAN)
+            ),
+            (false, true) => format!(
+                "collided at {:.2} s",
+                summary.collision_time_s.unwrap_or(f64::NAN)
+            ),
+            _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
+        };
+        println!(
+            "{} (assist {}, seed {seed}): {outcome}",
+            scenario.name,
+            if summary.assist { "on" } else { "off" }
+        );
+        for p in written {
+            println!("wrote {}", p.display());
+        }
+    }
+    Ok(())
+}

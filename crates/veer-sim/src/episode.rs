@@ -1,0 +1,270 @@
+//! One run from reset to done: the operator drives, the simulator steps, and the run is
+//! summarised (and, if asked, recorded one row per control step).
+
+use crate::operator::Operator;
+use crate::sim::Simulator;
+use serde::Serialize;
+use std::fmt::Write as _;
+use veer_assist::Reading;
+
+/// A sensor as the summary lists it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct SensorInfo {
+    /// Name.
+    pub name: String,
+    /// `"left"` or `"right"`.
+    pub side: &'static str,
+    /// Offset ahead of the centre of gravity, m.
+    pub offset_m: f64,
+    /// Offset to the left of the centre line, m.
+    pub lateral_m: f64,
+    /// Beam angle, rad, counter-clockwise from forward.
+    pub angle_rad: f64,
+    /// Minimum range, m.
+    pub range_min_m: f64,
+    /// Maximum range, m.
+    pub range_max_m: f64,
+}
+
+/// The robot as the summary lists it.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+#[allow(non_snake_case)]
+pub struct RobotInfo {
+    /// Mass, kg.
+    pub m_kg: f64,
+    /// Yaw inertia, kg m^2.
+    pub I_kgm2: f64,
+    /// Centre of gravity to front axle, m.
+    pub a_m: f64,
+    /// Centre of gravity to rear axle, m.
+    pub b_m: f64,
+    /// Front cornering stiffness, N/rad.
+    pub cf_n_per_rad: f64,
+    /// Rear cornering stiffness, N/rad.
+    pub cr_n_per_rad: f64,
+    /// Footprint length, m.
+    pub length_m: f64,
+    /// Footprint width, m.
+    pub width_m: f64,
+}
+
+/// What happened in a run. Field names are stable: scripts read them.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    /// Whether the centre of gravity reached the goal region.
+    pub reached_goal: bool,
+    /// Time of reaching the goal, s.
+    pub time_to_goal_s: Option<f64>,
+    /// Whether the footprint touched the world.
+    pub collided: bool,
+    /// Time of the first contact, s.
+    pub collision_time_s: Option<f64>,
+    /// A point of the first contact, world frame, m.
+    pub collision_point_m: Option<[f64; 2]>,
+    /// Smallest distance between the footprint and the world at the control steps, m
+    /// (0 after a contact; null if not tracked or the world is empty).
+    pub min_clearance_m: Option<f64>,
+    /// Simulated time, s.
+    pub sim_time_s: f64,
+    /// Control steps.
+    pub steps: u64,
+    /// Physics steps.
+    pub physics_steps: u64,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Whether the assist was on.
+    pub assist: bool,
+    /// The sensors.
+    pub sensors: Vec<SensorInfo>,
+    /// The robot.
+    pub robot: RobotInfo,
+}
+
+/// The recorded run: a header and one row of numbers per control step.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Trajectory {
+    /// Column names, with units.
+    pub columns: Vec<String>,
+    /// Rows, flattened; `NaN` stands for an empty cell (no return).
+    pub values: Vec<f64>,
+}
+
+impl Trajectory {
+    /// Number of rows.
+    pub fn len(&self) -> usize {
+        self.values.len() / self.columns.len().max(1)
+    }
+
+    /// Whether there is no row.
+    pub fn is_empty(&self) -> bool {
+        self.values.is_empty()
+    }
+
+    /// Row `i`.
+    pub fn row(&self, i: usize) -> &[f64] {
+        let w = self.columns.len();
+        &self.values[i * w..(i + 1) * w]
+    }
+
+    /// The column called `name`, if any.
+    pub fn column(&self, name: &str) -> Option<Vec<f64>> {
+        let j = self.columns.iter().position(|c| c == name)?;
+        Some((0..self.len()).map(|i| self.row(i)[j]).collect())
+    }
+
+    /// As CSV text: the header, then each row; numbers in Rust's shortest round-trip form,
+    /// empty cells for `NaN`. Byte-identical for identical runs.
+    pub fn to_csv(&self) -> String {
+        let mut out = String::with_capacity(self.values.len() * 10);
+        out.push_str(&self.columns.join(","));
+        out.push('\n');
+        for i in 0..self.len() {
+            for (j, v) in self.row(i).iter().enumerate() {
+                if j > 0 {
+                    out.push(',');
+                }
+                if v.is_finite() {
+                    write!(out, "{v}").expect("write to String");
+                }
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+/// Column names of a trajectory for these sensor names.
+pub fn columns(sensor_names: &[String]) -> Vec<String> {
+    let mut c: Vec<String> = [
+        "t_s",
+        "x_m",
+        "y_m",
+        "heading_rad",
+        "ux_mps",
+        "uy_mps",
+        "yaw_rate_radps",
+        "steer_operator_rad",
+        "force_operator_n",
+        "steer_rad",
+        "force_n",
+        "wheel_angle_rad",
+        "contact",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for n in sensor_names {
+        c.push(format!("range_{n}_m"));
+        c.push(format!("steer_{n}_rad"));
+        c.push(format!("brake_{n}_n"));
+    }
+    c
+}
+
+/// The summary's description of the simulator's robot and sensors.
+pub fn describe(sim: &Simulator) -> (Vec<SensorInfo>, RobotInfo) {
+    let robot = &sim.setup().robot;
+    let sensors = robot
+        .sensors
+        .iter()
+        .map(|s| SensorInfo {
+            name: s.name.clone(),
+            side: s.mount.side.name(),
+            offset_m: s.mount.offset_m,
+            lateral_m: s.mount.lateral_m,
+            angle_rad: s.mount.beam_angle_rad,
+            range_min_m: s.mount.range_min_m,
+            range_max_m: s.mount.range_max_m,
+        })
+        .collect();
+    let v = &robot.vehicle;
+    let info = RobotInfo {
+        m_kg: v.mass_kg,
+        I_kgm2: v.yaw_inertia_kgm2,
+        a_m: v.a_m,
+        b_m: v.b_m,
+        cf_n_per_rad: v.cf_n_per_rad,
+        cr_n_per_rad: v.cr_n_per_rad,
+        length_m: robot.footprint.length_m,
+        width_m: robot.footprint.width_m,
+    };
+    (sensors, info)
+}
+
+/// Runs `operator` on `sim` from `reset(seed)` until the run is done. Records a
+/// trajectory if `record` is set.
+pub fn run(
+    sim: &mut Simulator,
+    operator: &mut dyn Operator,
+    seed: u64,
+    record: bool,
+) -> (Summary, Option<Trajectory>) {
+    operator.reset(seed);
+    sim.reset(seed);
+    let names: Vec<String> = sim
+        .setup()
+        .robot
+        .sensors
+        .iter()
+        .map(|s| s.name.clone())
+        .collect();
+    let mut traj = record.then(|| Trajectory {
+        columns: columns(&names),
+        values: Vec::new(),
+    });
+    while !sim.observation().done {
+        let cmd = operator.command(sim.observation());
+        let o = sim.step(cmd);
+        if let Some(t) = traj.as_mut() {
+            let s = &o.state;
+            t.values.extend_from_slice(&[
+                o.t_s,
+                s.x_m,
+                s.y_m,
+                s.heading_rad,
+                s.ux_mps,
+                s.uy_mps,
+                s.yaw_rate_radps,
+                o.operator.steer_rad,
+                o.operator.force_n,
+                o.steer_rad,
+                o.force_n,
+                o.wheel_angle_rad,
+                if o.touching { 1.0 } else { 0.0 },
+            ]);
+            for i in 0..o.n_sensors {
+                let range = match o.readings[i] {
+                    Reading::Distance(d) => d,
+                    _ => f64::NAN,
+                };
+                let (steer, brake) = o.assist.as_ref().map_or((0.0, 0.0), |a| {
+                    let c = &a.contributions[i];
+                    (c.steer_rad, c.brake_n)
+                });
+                t.values.extend_from_slice(&[range, steer, brake]);
+            }
+        }
+    }
+    let o = sim.observation();
+    let (sensors, robot) = describe(sim);
+    let summary = Summary {
+        reached_goal: o.goal_time_s.is_some(),
+        time_to_goal_s: o.goal_time_s,
+        collided: o.contact.is_some(),
+        collision_time_s: o.contact.map(|c| c.t_s),
+        collision_point_m: o.contact.map(|c| c.point_m),
+        min_clearance_m: if o.contact.is_some() {
+            Some(0.0)
+        } else {
+            o.min_clearance_m.is_finite().then_some(o.min_clearance_m)
+        },
+        sim_time_s: o.t_s,
+        steps: sim.steps(),
+        physics_steps: sim.physics_steps(),
+        seed,
+        assist: sim.setup().assist.is_some(),
+        sensors,
+        robot,
+    };
+    (summary, traj)
+}

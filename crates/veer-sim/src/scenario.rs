@@ -1,0 +1,977 @@
+//! Scenario files: a TOML description of robot, sensors, assist, world, start, goal,
+//! operator, timing and seed, checked strictly. Every key, unit and default is documented in
+//! `docs/scenarios.md`.
+//!
+//! Errors name the file, line, column and field: syntax, unknown keys and wrong types come
+//! from the TOML parser and serde (with the field path); values out of range are checked
+//! after parsing and located in the document by their path.
+
+use crate::geometry::{Shape, Vec2, World};
+use crate::operator::{Constant, OnOff, Operator};
+use crate::robot::{DEFAULT_SENSOR_NAMES, Footprint, Robot};
+use crate::sensor::{IrModel, SensorSpec};
+use crate::sim::{ContactMode, Goal, MAX_SENSORS, Pose, Setup, SimAssist, Timing};
+use crate::vehicle::{SteeringActuator, VehicleParams};
+use serde::Deserialize;
+use std::fmt;
+use std::path::Path;
+use veer_assist::{
+    FaultPolicy, Limits, SensorConfig, SensorMount, Settings, Shaping, Side, preset,
+};
+
+/// A scenario that failed to load: where, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ScenarioError {
+    /// The file (or a label for text that came from elsewhere).
+    pub file: String,
+    /// 1-based line, if known.
+    pub line: Option<usize>,
+    /// 1-based column, if known.
+    pub column: Option<usize>,
+    /// Dotted path of the field, if known (`robot.vehicle.mass_kg`, `world.walls[2].points`).
+    pub field: Option<String>,
+    /// What is wrong.
+    pub message: String,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.file)?;
+        if let Some(l) = self.line {
+            write!(f, ":{l}")?;
+            if let Some(c) = self.column {
+                write!(f, ":{c}")?;
+            }
+        }
+        if let Some(field) = &self.field {
+            write!(f, ": field `{field}`")?;
+        }
+        write!(f, ": {}", self.message)
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+// ------------------------------------------------------------------ file format
+
+/// The file as written. Every table is optional and has documented defaults.
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct File {
+    name: Option<String>,
+    description: Option<String>,
+    seed: Option<u64>,
+    #[serde(default)]
+    timing: Timing,
+    #[serde(default)]
+    robot: RobotFile,
+    #[serde(default)]
+    assist: AssistFile,
+    #[serde(default)]
+    world: WorldFile,
+    #[serde(default)]
+    start: Pose,
+    goal: Option<Goal>,
+    #[serde(default)]
+    contact: ContactMode,
+    #[serde(default)]
+    operator: OperatorSpec,
+    #[serde(default)]
+    course: CourseFile,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct RobotFile {
+    #[serde(default)]
+    vehicle: VehicleParams,
+    #[serde(default)]
+    steering: SteeringFile,
+    #[serde(default)]
+    footprint: Footprint,
+    #[serde(default)]
+    sensor_model: IrModel,
+    sensors: Option<Vec<SensorFile>>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct SteeringFile {
+    max_angle_rad: f64,
+    max_rate_radps: f64,
+    time_constant_s: f64,
+}
+
+impl Default for SteeringFile {
+    fn default() -> Self {
+        let s = SteeringActuator::default();
+        SteeringFile {
+            max_angle_rad: s.max_angle_rad,
+            max_rate_radps: s.max_rate_radps,
+            time_constant_s: s.time_constant_s,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum SideFile {
+    Left,
+    Right,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SensorFile {
+    name: String,
+    side: SideFile,
+    offset_m: f64,
+    lateral_m: Option<f64>,
+    angle_rad: Option<f64>,
+    range_min_m: Option<f64>,
+    range_max_m: Option<f64>,
+    model: Option<IrModel>,
+}
+
+/// A shaping law as written: `{ law = "root", gain = 0.002, n = 3 }`.
+#[derive(Debug, Deserialize, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct LawFile {
+    law: LawKind,
+    gain: Option<f64>,
+    n: Option<u32>,
+    p: Option<f64>,
+    q: Option<f64>,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+enum LawKind {
+    Off,
+    Linear,
+    Root,
+    RootContinuous,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LawPairFile {
+    steer: LawFile,
+    brake: LawFile,
+}
+
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+enum FaultPolicyFile {
+    Ignore,
+    #[default]
+    ObstacleAtMinRange,
+    Stop,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct AssistFile {
+    enabled: bool,
+    preset: String,
+    steer_scale: f64,
+    brake_scale: f64,
+    laws: Option<Vec<LawPairFile>>,
+    limits: LimitsFile,
+    fault_policy: FaultPolicyFile,
+    watchdog_timeout_s: f64,
+    brake_fade_speed_mps: f64,
+}
+
+impl Default for AssistFile {
+    fn default() -> Self {
+        let s = Settings::default();
+        AssistFile {
+            enabled: true,
+            preset: "paper-table1".into(),
+            steer_scale: 1.0,
+            brake_scale: 1.0,
+            laws: None,
+            limits: LimitsFile::default(),
+            fault_policy: FaultPolicyFile::default(),
+            watchdog_timeout_s: s.watchdog_timeout_s,
+            brake_fade_speed_mps: s.brake_fade_speed_mps,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct LimitsFile {
+    steer_max_rad: f64,
+    correction_max_rad: f64,
+    drive_force_max_n: f64,
+    brake_force_max_n: f64,
+}
+
+impl Default for LimitsFile {
+    fn default() -> Self {
+        let l = Limits::default();
+        LimitsFile {
+            steer_max_rad: l.steer_max_rad,
+            correction_max_rad: l.correction_max_rad,
+            drive_force_max_n: l.drive_force_max_n,
+            brake_force_max_n: l.brake_force_max_n,
+        }
+    }
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct WorldFile {
+    #[serde(default)]
+    walls: Vec<PointsFile>,
+    #[serde(default)]
+    polygons: Vec<PointsFile>,
+    #[serde(default)]
+    rects: Vec<RectFile>,
+    #[serde(default)]
+    circles: Vec<CircleFile>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PointsFile {
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RectFile {
+    centre: [f64; 2],
+    size: [f64; 2],
+    #[serde(default)]
+    angle_rad: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CircleFile {
+    centre: [f64; 2],
+    radius_m: f64,
+}
+
+#[derive(Debug, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+struct CourseFile {
+    #[serde(default)]
+    path: Vec<[f64; 2]>,
+}
+
+/// Who drives, as written in the `[operator]` table.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+pub struct OperatorSpec {
+    /// `"on-off"` (the paper's worst case), `"constant"`, or a kind added by other modules.
+    pub kind: OperatorKind,
+    /// Force while on (`on-off`), N. Default: eq. 31 at 5 V, 0.5405 N.
+    pub force_on_n: f64,
+    /// Constant steering (`constant`), rad, positive left. Default 0.
+    pub steer_rad: f64,
+    /// Constant force (`constant`), N. Default 0.3.
+    pub force_n: f64,
+}
+
+/// The kinds of operator a scenario can name.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum OperatorKind {
+    /// Forward force on until the goal, no steering.
+    #[default]
+    OnOff,
+    /// The same command throughout.
+    Constant,
+}
+
+impl Default for OperatorSpec {
+    fn default() -> Self {
+        OperatorSpec {
+            kind: OperatorKind::OnOff,
+            force_on_n: OnOff::default().force_on_n,
+            steer_rad: 0.0,
+            force_n: 0.3,
+        }
+    }
+}
+
+impl OperatorSpec {
+    /// A fresh operator of this kind.
+    pub fn build(&self) -> Box<dyn Operator> {
+        match self.kind {
+            OperatorKind::OnOff => Box::new(OnOff {
+                force_on_n: self.force_on_n,
+            }),
+            OperatorKind::Constant => Box::new(Constant {
+                steer_rad: self.steer_rad,
+                force_n: self.force_n,
+            }),
+        }
+    }
+}
+
+// ------------------------------------------------------------------ the loaded scenario
+
+/// A checked scenario, ready to simulate.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// Name (the file's `name`, or its stem).
+    pub name: String,
+    /// One-line description.
+    pub description: String,
+    /// Seed for noise and operators. Default 1.
+    pub seed: u64,
+    /// The simulator's setup.
+    pub setup: Setup,
+    /// The assist configuration (kept even when the assist is disabled, so `--assist on`
+    /// can switch it on).
+    pub assist: SimAssist,
+    /// Who drives.
+    pub operator: OperatorSpec,
+    /// The course's centre line, m (for human-like operators and maps); may be empty.
+    pub path_m: Vec<[f64; 2]>,
+    /// The world as shapes (for drawing).
+    pub shapes: Vec<Shape>,
+}
+
+impl Scenario {
+    /// Loads and checks a scenario file.
+    ///
+    /// # Errors
+    /// A [`ScenarioError`] naming the file, line, column and field.
+    pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
+            file: label.clone(),
+            line: None,
+            column: None,
+            field: None,
+            message: format!("cannot read: {e}"),
+        })?;
+        let stem = path
+            .file_stem()
+            .and_then(|s| s.to_str())
+            .unwrap_or("scenario");
+        Scenario::parse(&text, &label, stem)
+    }
+
+    /// Parses and checks scenario text; `label` names it in errors, `default_name` is used
+    /// when the text has no `name`.
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn parse(text: &str, label: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
+        let at = |span: Option<std::ops::Range<usize>>, field: Option<String>, message: String| {
+            let (line, column) = span.map_or((None, None), |s| {
+                let (l, c) = line_col(text, s.start);
+                (Some(l), Some(c))
+            });
+            ScenarioError {
+                file: label.to_string(),
+                line,
+                column,
+                field,
+                message,
+            }
+        };
+        let de = toml::Deserializer::parse(text)
+            .map_err(|e| at(e.span(), None, first_line(e.message())))?;
+        let file: File = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let field = (path != "." && !path.is_empty()).then_some(path);
+            let inner = e.into_inner();
+            at(inner.span(), field, first_line(inner.message()))
+        })?;
+        build(file, default_name).map_err(|(path, message)| {
+            let span = span_of(text, &path);
+            at(span, Some(path), message)
+        })
+    }
+}
+
+impl Scenario {
+    /// Replaces the assist's laws with those of preset `name` (scaled), keeping the
+    /// scenario's sensor mounts and settings. The robot must have as many sensors as the
+    /// preset has laws (4).
+    ///
+    /// # Errors
+    /// An unknown preset or a sensor count that does not match, as text.
+    pub fn use_preset(
+        &mut self,
+        name: &str,
+        steer_scale: f64,
+        brake_scale: f64,
+    ) -> Result<(), String> {
+        let p = preset::by_name(name)
+            .ok_or_else(|| {
+                format!(
+                    "unknown preset `{name}`; known: {}",
+                    preset::NAMES.join(", ")
+                )
+            })?
+            .scaled(steer_scale, brake_scale);
+        let sensors = &self.setup.robot.sensors;
+        if sensors.len() != p.sensors.len() {
+            return Err(format!(
+                "preset `{name}` has laws for {} sensors, the robot has {}",
+                p.sensors.len(),
+                sensors.len()
+            ));
+        }
+        let configs: Vec<SensorConfig> = sensors
+            .iter()
+            .zip(&p.sensors)
+            .map(|(s, l)| SensorConfig {
+                mount: s.mount,
+                steer: l.steer,
+                brake: l.brake,
+            })
+            .collect();
+        let assist =
+            SimAssist::new(&configs, *self.assist.settings()).map_err(|e| e.to_string())?;
+        if self.setup.assist.is_some() {
+            self.setup.assist = Some(assist);
+        }
+        self.assist = assist;
+        Ok(())
+    }
+
+    /// Switches the assist on or off.
+    pub fn set_assist(&mut self, on: bool) {
+        self.setup.assist = on.then_some(self.assist);
+    }
+}
+
+fn first_line(s: &str) -> String {
+    s.trim().lines().next().unwrap_or("").trim().to_string()
+}
+
+/// 1-based line and column of byte `offset`.
+fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
+/// The span of the value at a dotted path such as `robot.sensors[1].offset_m`, if the
+/// document has it; else the nearest enclosing value that it has.
+fn span_of(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
+    use toml::de::{DeTable, DeValue};
+    let root = DeTable::parse(text).ok()?;
+    let mut span = None;
+    let mut table: Option<&DeTable<'_>> = Some(root.get_ref());
+    let mut value: Option<&DeValue<'_>> = None;
+    for part in path.split('.') {
+        let (key, index) = match part.split_once('[') {
+            Some((k, rest)) => (k, rest.trim_end_matches(']').parse::<usize>().ok()),
+            None => (part, None),
+        };
+        let t = match (table, value) {
+            (Some(t), _) => t,
+            (None, Some(DeValue::Table(t))) => t,
+            _ => break,
+        };
+        let Some(v) = t.get(key) else { break };
+        span = Some(v.span());
+        let mut v = v.get_ref();
+        if let (Some(i), DeValue::Array(a)) = (index, v) {
+            let Some(item) = a.get(i) else { break };
+            span = Some(item.span());
+            v = item.get_ref();
+        }
+        table = None;
+        value = Some(v);
+    }
+    span
+}
+
+type Invalid = (String, String);
+
+fn check(ok: bool, path: impl Into<String>, message: impl Into<String>) -> Result<(), Invalid> {
+    if ok {
+        Ok(())
+    } else {
+        Err((path.into(), message.into()))
+    }
+}
+
+fn finite_pos(v: f64, path: &str) -> Result<(), Invalid> {
+    check(
+        v.is_finite() && v > 0.0,
+        path,
+        format!("must be a finite number > 0 (got {v})"),
+    )
+}
+
+fn law(l: &LawFile, path: &str) -> Result<Shaping, Invalid> {
+    let need = |v: Option<f64>, k: &str| {
+        v.ok_or_else(|| {
+            (
+                format!("{path}.{k}"),
+                format!("is required for law `{:?}`", l.law).to_lowercase(),
+            )
+        })
+    };
+    let n = || {
+        l.n.ok_or_else(|| (format!("{path}.n"), "is required for root laws".to_string()))
+    };
+    Ok(match l.law {
+        LawKind::Off => Shaping::Off,
+        LawKind::Linear => Shaping::Linear {
+            p: need(l.p, "p")?,
+            q: need(l.q, "q")?,
+        },
+        LawKind::Root => Shaping::Root {
+            gain: need(l.gain, "gain")?,
+            n: n()?,
+        },
+        LawKind::RootContinuous => Shaping::RootContinuous {
+            gain: need(l.gain, "gain")?,
+            n: n()?,
+        },
+    })
+}
+
+fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
+    // Timing
+    let t = f.timing;
+    finite_pos(t.physics_dt_s, "timing.physics_dt_s")?;
+    check(
+        t.physics_dt_s <= 0.01,
+        "timing.physics_dt_s",
+        "must be at most 0.01 s (RK4 on this model is unstable beyond about 6 ms)",
+    )?;
+    finite_pos(t.control_dt_s, "timing.control_dt_s")?;
+    let ratio = t.control_dt_s / t.physics_dt_s;
+    check(
+        ratio >= 1.0 - 1e-9 && (ratio - ratio.round()).abs() < 1e-6,
+        "timing.control_dt_s",
+        "must be a whole multiple of timing.physics_dt_s",
+    )?;
+    finite_pos(t.duration_s, "timing.duration_s")?;
+
+    // Robot
+    let r = &f.robot;
+    r.vehicle.validate().map_err(|e| {
+        (
+            format!("robot.vehicle.{}", e.field),
+            format!("must be {} (got {})", e.requirement, e.value),
+        )
+    })?;
+    let steering = SteeringActuator::new(
+        r.steering.max_angle_rad,
+        r.steering.max_rate_radps,
+        r.steering.time_constant_s,
+    );
+    steering.validate().map_err(|e| {
+        (
+            format!("robot.steering.{}", e.field),
+            format!("must be {} (got {})", e.requirement, e.value),
+        )
+    })?;
+    let fp = r.footprint;
+    finite_pos(fp.length_m, "robot.footprint.length_m")?;
+    finite_pos(fp.width_m, "robot.footprint.width_m")?;
+    check(
+        fp.centre_offset_m.is_finite(),
+        "robot.footprint.centre_offset_m",
+        "must be finite",
+    )?;
+    r.sensor_model
+        .validate()
+        .map_err(|(k, why)| (format!("robot.sensor_model.{k}"), why.to_string()))?;
+
+    let table1 = preset::paper_table1();
+    let sensors: Vec<SensorSpec> = match &r.sensors {
+        None => DEFAULT_SENSOR_NAMES
+            .iter()
+            .zip(table1.sensors.iter())
+            .map(|(n, s)| SensorSpec {
+                name: n.to_string(),
+                mount: s.mount,
+                model: r.sensor_model,
+            })
+            .collect(),
+        Some(list) => {
+            check(
+                !list.is_empty(),
+                "robot.sensors",
+                "must list at least one sensor (or be left out for the default four)",
+            )?;
+            check(
+                list.len() <= MAX_SENSORS,
+                "robot.sensors",
+                format!("at most {MAX_SENSORS} sensors"),
+            )?;
+            let mut out = Vec::new();
+            for (i, s) in list.iter().enumerate() {
+                let p = format!("robot.sensors[{i}]");
+                let half = preset::HALF_WIDTH_M;
+                let side = match s.side {
+                    SideFile::Left => Side::Left,
+                    SideFile::Right => Side::Right,
+                };
+                let base = match side {
+                    Side::Left => SensorMount::left(s.offset_m, s.lateral_m.unwrap_or(half)),
+                    Side::Right => {
+                        SensorMount::right(s.offset_m, s.lateral_m.map_or(half, f64::abs))
+                    }
+                };
+                let mut mount = base;
+                if let Some(l) = s.lateral_m {
+                    mount.lateral_m = l;
+                }
+                if let Some(a) = s.angle_rad {
+                    mount.beam_angle_rad = a;
+                }
+                mount.range_min_m = s.range_min_m.unwrap_or(mount.range_min_m);
+                mount.range_max_m = s.range_max_m.unwrap_or(mount.range_max_m);
+                check(
+                    !s.name.is_empty()
+                        && s.name
+                            .chars()
+                            .all(|c| c.is_ascii_alphanumeric() || c == '_'),
+                    format!("{p}.name"),
+                    "must be letters, digits or _",
+                )?;
+                check(
+                    !out.iter().any(|o: &SensorSpec| o.name == s.name),
+                    format!("{p}.name"),
+                    format!("`{}` is used twice", s.name),
+                )?;
+                if let Err(e) = mount.validate(i) {
+                    let veer_assist::ConfigError::Sensor { field, problem, .. } = e else {
+                        unreachable!("mount errors name a sensor")
+                    };
+                    let key = match field {
+                        "beam_angle_rad" => "angle_rad",
+                        other => other,
+                    };
+                    return Err((format!("{p}.{key}"), problem.to_string()));
+                }
+                let model = s.model.unwrap_or(r.sensor_model);
+                model
+                    .validate()
+                    .map_err(|(k, why)| (format!("{p}.model.{k}"), why.to_string()))?;
+                out.push(SensorSpec {
+                    name: s.name.clone(),
+                    mount,
+                    model,
+                });
+            }
+            out
+        }
+    };
+
+    // Assist
+    let a = &f.assist;
+    let base = preset::by_name(&a.preset).ok_or_else(|| {
+        (
+            "assist.preset".to_string(),
+            format!(
+                "unknown preset `{}`; known: {}",
+                a.preset,
+                preset::NAMES.join(", ")
+            ),
+        )
+    })?;
+    check(
+        a.steer_scale.is_finite() && a.steer_scale >= 0.0,
+        "assist.steer_scale",
+        "must be a finite number >= 0",
+    )?;
+    check(
+        a.brake_scale.is_finite() && a.brake_scale >= 0.0,
+        "assist.brake_scale",
+        "must be a finite number >= 0",
+    )?;
+    let base = base.scaled(a.steer_scale, a.brake_scale);
+    let laws: Vec<(Shaping, Shaping)> = match &a.laws {
+        Some(list) => {
+            check(
+                list.len() == sensors.len(),
+                "assist.laws",
+                format!("must have one entry per sensor ({})", sensors.len()),
+            )?;
+            list.iter()
+                .enumerate()
+                .map(|(i, l)| {
+                    Ok((
+                        law(&l.steer, &format!("assist.laws[{i}].steer"))?,
+                        law(&l.brake, &format!("assist.laws[{i}].brake"))?,
+                    ))
+                })
+                .collect::<Result<_, Invalid>>()?
+        }
+        None => {
+            check(
+                sensors.len() == base.sensors.len(),
+                "assist.laws",
+                format!(
+                    "the preset has laws for {} sensors but the robot has {}; give one `[[assist.laws]]` per sensor",
+                    base.sensors.len(),
+                    sensors.len()
+                ),
+            )?;
+            base.sensors.iter().map(|s| (s.steer, s.brake)).collect()
+        }
+    };
+    let configs: Vec<SensorConfig> = sensors
+        .iter()
+        .zip(&laws)
+        .map(|(s, &(steer, brake))| SensorConfig {
+            mount: s.mount,
+            steer,
+            brake,
+        })
+        .collect();
+    let settings = Settings {
+        limits: Limits {
+            steer_max_rad: a.limits.steer_max_rad,
+            correction_max_rad: a.limits.correction_max_rad,
+            drive_force_max_n: a.limits.drive_force_max_n,
+            brake_force_max_n: a.limits.brake_force_max_n,
+        },
+        fault_policy: match a.fault_policy {
+            FaultPolicyFile::Ignore => FaultPolicy::Ignore,
+            FaultPolicyFile::ObstacleAtMinRange => FaultPolicy::ObstacleAtMinRange,
+            FaultPolicyFile::Stop => FaultPolicy::Stop,
+        },
+        watchdog_timeout_s: a.watchdog_timeout_s,
+        brake_fade_speed_mps: a.brake_fade_speed_mps,
+    };
+    let assist = SimAssist::new(&configs, settings).map_err(|e| match e {
+        veer_assist::ConfigError::Sensor {
+            index,
+            field,
+            problem,
+        } => {
+            let p = if a.laws.is_some() {
+                format!("assist.laws[{index}].{field}")
+            } else {
+                "assist.preset".into()
+            };
+            (p, problem.to_string())
+        }
+        veer_assist::ConfigError::Setting { field, problem } => {
+            let p = if field.ends_with("_rad") || field.ends_with("_n") {
+                format!("assist.limits.{field}")
+            } else {
+                format!("assist.{field}")
+            };
+            (p, problem.to_string())
+        }
+        other => ("assist".into(), other.to_string()),
+    })?;
+
+    // World
+    let pt = |p: &[f64; 2], path: String| -> Result<Vec2, Invalid> {
+        check(
+            p[0].is_finite() && p[1].is_finite(),
+            path,
+            "coordinates must be finite",
+        )?;
+        Ok(Vec2::new(p[0], p[1]))
+    };
+    let mut shapes = Vec::new();
+    for (i, w) in f.world.walls.iter().enumerate() {
+        let p = format!("world.walls[{i}].points");
+        check(w.points.len() >= 2, &p, "a wall needs at least two points")?;
+        let points = w
+            .points
+            .iter()
+            .map(|q| pt(q, p.clone()))
+            .collect::<Result<Vec<_>, _>>()?;
+        shapes.push(Shape::Polyline { points });
+    }
+    for (i, w) in f.world.polygons.iter().enumerate() {
+        let p = format!("world.polygons[{i}].points");
+        check(
+            w.points.len() >= 3,
+            &p,
+            "a polygon needs at least three points",
+        )?;
+        let points = w
+            .points
+            .iter()
+            .map(|q| pt(q, p.clone()))
+            .collect::<Result<Vec<_>, _>>()?;
+        shapes.push(Shape::Polygon { points });
+    }
+    for (i, r) in f.world.rects.iter().enumerate() {
+        let p = format!("world.rects[{i}]");
+        let centre = pt(&r.centre, format!("{p}.centre"))?;
+        finite_pos(r.size[0], &format!("{p}.size"))?;
+        finite_pos(r.size[1], &format!("{p}.size"))?;
+        check(
+            r.angle_rad.is_finite(),
+            format!("{p}.angle_rad"),
+            "must be finite",
+        )?;
+        shapes.push(Shape::Rect {
+            centre,
+            half_extents: Vec2::new(r.size[0] / 2.0, r.size[1] / 2.0),
+            angle_rad: r.angle_rad,
+        });
+    }
+    for (i, c) in f.world.circles.iter().enumerate() {
+        let p = format!("world.circles[{i}]");
+        let centre = pt(&c.centre, format!("{p}.centre"))?;
+        finite_pos(c.radius_m, &format!("{p}.radius_m"))?;
+        shapes.push(Shape::Circle {
+            centre,
+            radius_m: c.radius_m,
+        });
+    }
+
+    // Start, goal, operator, course
+    let s = f.start;
+    check(
+        s.x_m.is_finite() && s.y_m.is_finite() && s.heading_rad.is_finite(),
+        "start",
+        "x_m, y_m and heading_rad must be finite",
+    )?;
+    if let Some(g) = f.goal {
+        check(
+            g.min_m.iter().chain(&g.max_m).all(|v| v.is_finite()),
+            "goal",
+            "corners must be finite",
+        )?;
+        check(
+            g.min_m[0] < g.max_m[0] && g.min_m[1] < g.max_m[1],
+            "goal.max_m",
+            "must be above and right of goal.min_m",
+        )?;
+    }
+    let o = &f.operator;
+    check(
+        o.force_on_n.is_finite(),
+        "operator.force_on_n",
+        "must be finite",
+    )?;
+    check(o.force_n.is_finite(), "operator.force_n", "must be finite")?;
+    check(
+        o.steer_rad.is_finite(),
+        "operator.steer_rad",
+        "must be finite",
+    )?;
+    for (i, q) in f.course.path.iter().enumerate() {
+        pt(q, format!("course.path[{i}]"))?;
+    }
+
+    let robot = Robot {
+        vehicle: r.vehicle,
+        steering,
+        footprint: fp,
+        sensors,
+    };
+    let setup = Setup {
+        robot,
+        world: World::new(&shapes),
+        assist: a.enabled.then_some(assist),
+        start: s,
+        goal: f.goal,
+        timing: t,
+        contact: f.contact,
+        track_clearance: true,
+    };
+    Ok(Scenario {
+        name: f.name.unwrap_or_else(|| default_name.to_string()),
+        description: f.description.unwrap_or_default(),
+        seed: f.seed.unwrap_or(1),
+        setup,
+        assist,
+        operator: f.operator,
+        path_m: f.course.path,
+        shapes,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> ScenarioError {
+        Scenario::parse(text, "t.toml", "t").unwrap_err()
+    }
+
+    #[test]
+    fn empty_file_is_the_default_scenario() {
+        let s = Scenario::parse("", "t.toml", "t").unwrap();
+        assert_eq!(s.setup.robot.sensors.len(), 4);
+        assert!(s.setup.assist.is_some());
+        assert_eq!(s.name, "t");
+    }
+
+    #[test]
+    fn syntax_error_has_line_and_column() {
+        let e = err("seed = 1\n[timing\nduration_s = 2\n");
+        assert_eq!(e.line, Some(2), "{e}");
+        assert!(e.column.is_some());
+    }
+
+    #[test]
+    fn unknown_key_names_the_field_and_line() {
+        let e = err("seed = 1\n\n[timing]\nduraton_s = 2.0\n");
+        assert_eq!(e.line, Some(4), "{e}");
+        assert!(e.message.contains("duraton_s"), "{e}");
+    }
+
+    #[test]
+    fn wrong_type_names_the_field() {
+        let e = err("[robot.vehicle]\nmass_kg = \"heavy\"\n");
+        assert_eq!(e.field.as_deref(), Some("robot.vehicle.mass_kg"), "{e}");
+        assert_eq!(e.line, Some(2), "{e}");
+    }
+
+    #[test]
+    fn out_of_range_value_is_located() {
+        let e = err("[timing]\nphysics_dt_s = 0.001\ncontrol_dt_s = 0.0015\n");
+        assert_eq!(e.field.as_deref(), Some("timing.control_dt_s"));
+        assert_eq!(e.line, Some(3), "{e}");
+        let e = err("[world]\n[[world.circles]]\ncentre = [0.0, 0.0]\nradius_m = -1.0\n");
+        assert_eq!(e.field.as_deref(), Some("world.circles[0].radius_m"));
+        assert_eq!(e.line, Some(4), "{e}");
+        let e = err("[robot.vehicle]\nmass_kg = 0.0\n");
+        assert_eq!(e.field.as_deref(), Some("robot.vehicle.mass_kg"), "{e}");
+        assert_eq!(e.line, Some(2), "{e}");
+        assert!(e.to_string().starts_with("t.toml:2:"), "{e}");
+    }
+
+    #[test]
+    fn laws_and_sensors_from_the_file() {
+        let s = Scenario::parse(
+            r#"
+[[robot.sensors]]
+name = "l"
+side = "left"
+offset_m = 0.1
+[[robot.sensors]]
+name = "r"
+side = "right"
+offset_m = 0.1
+[[assist.laws]]
+steer = { law = "root-continuous", gain = 0.05, n = 2 }
+brake = { law = "off" }
+[[assist.laws]]
+steer = { law = "linear", p = 1.0, q = 0.5 }
+brake = { law = "root", gain = 0.1, n = 1 }
+"#,
+            "t.toml",
+            "t",
+        )
+        .unwrap();
+        assert_eq!(s.setup.robot.sensors[1].mount.lateral_m, -0.08);
+        assert_eq!(
+            s.assist.sensor(0).unwrap().steer,
+            Shaping::RootContinuous { gain: 0.05, n: 2 }
+        );
+        let e = err("[[robot.sensors]]\nname = \"l\"\nside = \"left\"\noffset_m = 0.1\n");
+        assert_eq!(e.field.as_deref(), Some("assist.laws"), "{e}");
+    }
+}

@@ -1,0 +1,582 @@
+//! Infrared range sensors as cheap Sharp-type sensors behave: a ray cast from the mount,
+//! a valid window, noise that grows with distance, sample-and-hold updates with latency,
+//! optional beam width, and injected faults (dropouts, stuck readings, bias).
+//!
+//! What it does not model: the sensor's analogue voltage curve itself (readings are
+//! distances), surface reflectance, or cross-talk between sensors.
+
+use crate::geometry::{Vec2, World};
+use rand::{Rng, RngExt};
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use veer_assist::{FaultKind, Reading};
+
+/// What a sensor reports for an obstacle nearer than its minimum range.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum NearBehaviour {
+    /// Reports the minimum range (an idealised sensor).
+    #[default]
+    Clamp,
+    /// Reports a farther distance, as real Sharp sensors do: their output voltage peaks
+    /// near the minimum range and falls again for nearer objects. Modelled as
+    /// `d_min^2 / d`, which is beyond the maximum range (no return) for very near objects.
+    FoldBack,
+}
+
+/// Fault injection, off by default.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Faults {
+    /// Probability, per sensor update, that the update is lost and the sensor reports no
+    /// return (a dropout). Default 0.
+    pub dropout_probability: f64,
+    /// Rate, per second, at which the sensor gets stuck on its current reading. Default 0.
+    pub stuck_rate_per_s: f64,
+    /// How long a stuck reading lasts, s. Default 0.5.
+    pub stuck_duration_s: f64,
+    /// Constant bias added to every distance, m. Default 0.
+    pub bias_m: f64,
+    /// Report stuck readings as [`FaultKind::Stale`] faults instead of the stuck value (a
+    /// driver that detects a frozen sensor). Default false.
+    pub stuck_reports_fault: bool,
+}
+
+impl Default for Faults {
+    fn default() -> Self {
+        Faults {
+            dropout_probability: 0.0,
+            stuck_rate_per_s: 0.0,
+            stuck_duration_s: 0.5,
+            bias_m: 0.0,
+            stuck_reports_fault: false,
+        }
+    }
+}
+
+/// The sensor's behaviour, shared by all sensors unless a scenario sets one per sensor.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct IrModel {
+    /// What an obstacle nearer than the minimum range reads as. Default `clamp`.
+    pub near: NearBehaviour,
+    /// Noise standard deviation at zero distance, m. Default 0.002.
+    pub noise_sd_m: f64,
+    /// Growth of the noise standard deviation with the square of distance, 1/m: the
+    /// standard deviation is `noise_sd_m + noise_sd_per_m2 * d^2` (Sharp sensors measure by
+    /// triangulation, so their resolution falls with the square of distance). Default
+    /// 0.02 (1.5 cm at 0.8 m).
+    pub noise_sd_per_m2: f64,
+    /// Time between updates, s (the sensor holds its reading between them). Default 0.02
+    /// (50 Hz; Sharp GP2Y0A21-type sensors update every 16-40 ms).
+    pub update_period_s: f64,
+    /// Delay between sampling and the reading becoming visible, s. Default 0.
+    pub latency_s: f64,
+    /// Number of rays in the beam (nearest wins). Default 1.
+    pub beam_rays: u32,
+    /// Full beam width, rad, over which the rays spread evenly. Default 0.
+    pub beam_width_rad: f64,
+    /// Injected faults.
+    pub faults: Faults,
+}
+
+impl Default for IrModel {
+    fn default() -> Self {
+        IrModel {
+            near: NearBehaviour::Clamp,
+            noise_sd_m: 0.002,
+            noise_sd_per_m2: 0.02,
+            update_period_s: 0.02,
+            latency_s: 0.0,
+            beam_rays: 1,
+            beam_width_rad: 0.0,
+            faults: Faults::default(),
+        }
+    }
+}
+
+impl IrModel {
+    /// A noiseless sensor that updates every `period_s` with no latency and no faults.
+    pub fn ideal(period_s: f64) -> IrModel {
+        IrModel {
+            noise_sd_m: 0.0,
+            noise_sd_per_m2: 0.0,
+            update_period_s: period_s,
+            ..IrModel::default()
+        }
+    }
+
+    /// Checks the values; returns the name of the first bad field and why.
+    pub fn validate(&self) -> Result<(), (&'static str, &'static str)> {
+        let f = &self.faults;
+        let checks: [(&'static str, f64, bool, &'static str); 9] = [
+            (
+                "noise_sd_m",
+                self.noise_sd_m,
+                self.noise_sd_m >= 0.0,
+                "must be >= 0",
+            ),
+            (
+                "noise_sd_per_m2",
+                self.noise_sd_per_m2,
+                self.noise_sd_per_m2 >= 0.0,
+                "must be >= 0",
+            ),
+            (
+                "update_period_s",
+                self.update_period_s,
+                self.update_period_s > 0.0,
+                "must be > 0",
+            ),
+            (
+                "latency_s",
+                self.latency_s,
+                self.latency_s >= 0.0,
+                "must be >= 0",
+            ),
+            (
+                "beam_width_rad",
+                self.beam_width_rad,
+                (0.0..std::f64::consts::PI).contains(&self.beam_width_rad),
+                "must be in [0, pi)",
+            ),
+            (
+                "faults.dropout_probability",
+                f.dropout_probability,
+                (0.0..=1.0).contains(&f.dropout_probability),
+                "must be in [0, 1]",
+            ),
+            (
+                "faults.stuck_rate_per_s",
+                f.stuck_rate_per_s,
+                f.stuck_rate_per_s >= 0.0,
+                "must be >= 0",
+            ),
+            (
+                "faults.stuck_duration_s",
+                f.stuck_duration_s,
+                f.stuck_duration_s >= 0.0,
+                "must be >= 0",
+            ),
+            ("faults.bias_m", f.bias_m, true, ""),
+        ];
+        for (name, v, ok, why) in checks {
+            if !v.is_finite() {
+                return Err((name, "must be finite"));
+            }
+            if !ok {
+                return Err((name, why));
+            }
+        }
+        if self.beam_rays == 0 {
+            return Err(("beam_rays", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
+/// A sensor placed on the robot: body-frame pose, window, and behaviour.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SensorSpec {
+    /// Name used in logs (`range_NAME_m`).
+    pub name: String,
+    /// Mount on the body (shared with the assist).
+    pub mount: veer_assist::SensorMount,
+    /// Behaviour.
+    pub model: IrModel,
+}
+
+/// A sample waiting out its latency.
+#[derive(Clone, Copy, Debug)]
+struct Pending {
+    visible_at_s: f64,
+    reading: Reading,
+}
+
+/// Run-time state of one sensor.
+#[derive(Clone, Debug)]
+pub struct SensorState {
+    next_update_s: f64,
+    held: Reading,
+    /// Up to a few samples in flight (latency longer than the period).
+    pending: [Option<Pending>; 4],
+    stuck_until_s: f64,
+    stuck_value: Reading,
+    /// Precomputed ray directions in the body frame (cos, sin of beam angle offsets).
+    rays_body: [(f64, f64); 8],
+    n_rays: usize,
+}
+
+impl SensorState {
+    /// Fresh state for `spec`: first update at `t = 0`, reading no return until then.
+    pub fn new(spec: &SensorSpec) -> SensorState {
+        let n = (spec.model.beam_rays as usize).clamp(1, 8);
+        let mut rays_body = [(0.0, 0.0); 8];
+        for (k, r) in rays_body.iter_mut().enumerate().take(n) {
+            let frac = if n == 1 {
+                0.0
+            } else {
+                k as f64 / (n - 1) as f64 - 0.5
+            };
+            let a = spec.mount.beam_angle_rad + frac * spec.model.beam_width_rad;
+            *r = (a.cos(), a.sin());
+        }
+        SensorState {
+            next_update_s: 0.0,
+            held: Reading::NoReturn,
+            pending: [None; 4],
+            stuck_until_s: f64::NEG_INFINITY,
+            stuck_value: Reading::NoReturn,
+            rays_body,
+            n_rays: n,
+        }
+    }
+
+    /// The reading the sensor currently reports.
+    pub fn reading(&self) -> Reading {
+        self.held
+    }
+
+    /// Advances the sensor to time `t_s` given the robot pose; samples if an update is due.
+    /// `cos_h`, `sin_h`: heading of the body; `(x, y)`: centre of gravity in the world.
+    #[allow(clippy::too_many_arguments)]
+    pub fn advance<R: Rng + ?Sized>(
+        &mut self,
+        spec: &SensorSpec,
+        world: &World,
+        t_s: f64,
+        x_m: f64,
+        y_m: f64,
+        cos_h: f64,
+        sin_h: f64,
+        rng: &mut R,
+    ) {
+        let model = &spec.model;
+        // Publish samples whose latency has passed.
+        for slot in &mut self.pending {
+            if let Some(p) = *slot {
+                if p.visible_at_s <= t_s + 1e-12 {
+                    self.held = p.reading;
+                    *slot = None;
+                }
+            }
+        }
+        if t_s + 1e-12 < self.next_update_s {
+            return;
+        }
+        self.next_update_s += model.update_period_s;
+        if self.next_update_s <= t_s {
+            // Far behind (a long step): resynchronise rather than sample many times.
+            self.next_update_s = t_s + model.update_period_s;
+        }
+        let sample = self.sample(spec, world, t_s, x_m, y_m, cos_h, sin_h, rng);
+        if model.latency_s <= 0.0 {
+            self.held = sample;
+        } else {
+            let visible_at_s = t_s + model.latency_s;
+            // Keep the slot that frees first; with latency up to 4 periods nothing is lost.
+            let slot = self
+                .pending
+                .iter_mut()
+                .min_by(|a, b| {
+                    let ka = a.map_or(f64::NEG_INFINITY, |p| p.visible_at_s);
+                    let kb = b.map_or(f64::NEG_INFINITY, |p| p.visible_at_s);
+                    ka.total_cmp(&kb)
+                })
+                .expect("four slots");
+            *slot = Some(Pending {
+                visible_at_s,
+                reading: sample,
+            });
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn sample<R: Rng + ?Sized>(
+        &mut self,
+        spec: &SensorSpec,
+        world: &World,
+        t_s: f64,
+        x_m: f64,
+        y_m: f64,
+        cos_h: f64,
+        sin_h: f64,
+        rng: &mut R,
+    ) -> Reading {
+        let model = &spec.model;
+        let mount = &spec.mount;
+        let faults = &model.faults;
+        // Faults first, with random draws in a fixed order for determinism.
+        if faults.stuck_rate_per_s > 0.0 && t_s >= self.stuck_until_s {
+            let p = 1.0 - (-faults.stuck_rate_per_s * model.update_period_s).exp();
+            if rng.random::<f64>() < p {
+                self.stuck_until_s = t_s + faults.stuck_duration_s;
+                self.stuck_value = self.held;
+            }
+        }
+        if t_s < self.stuck_until_s {
+            return if faults.stuck_reports_fault {
+                Reading::Fault(FaultKind::Stale)
+            } else {
+                self.stuck_value
+            };
+        }
+        if faults.dropout_probability > 0.0 && rng.random::<f64>() < faults.dropout_probability {
+            return Reading::NoReturn;
+        }
+        // The beam: nearest hit over the rays, out to the maximum range.
+        let ox = x_m + cos_h * mount.offset_m - sin_h * mount.lateral_m;
+        let oy = y_m + sin_h * mount.offset_m + cos_h * mount.lateral_m;
+        let origin = Vec2::new(ox, oy);
+        let mut nearest = f64::INFINITY;
+        // Cast a little beyond the window so noise can still bring a far wall into range.
+        let reach = mount.range_max_m * 1.25;
+        for &(c, s) in &self.rays_body[..self.n_rays] {
+            let dir = Vec2::new(cos_h * c - sin_h * s, sin_h * c + cos_h * s);
+            if let Some(d) = world.cast_ray(origin, dir, reach.min(nearest)) {
+                nearest = nearest.min(d);
+            }
+        }
+        if !nearest.is_finite() {
+            return Reading::NoReturn;
+        }
+        let mut d = nearest;
+        if d < mount.range_min_m {
+            d = match model.near {
+                NearBehaviour::Clamp => mount.range_min_m,
+                NearBehaviour::FoldBack => mount.range_min_m * mount.range_min_m / d.max(1e-9),
+            };
+        }
+        let sd = model.noise_sd_m + model.noise_sd_per_m2 * d * d;
+        if sd > 0.0 {
+            let z: f64 = StandardNormal.sample(rng);
+            d += sd * z;
+        }
+        d += faults.bias_m;
+        if d > mount.range_max_m {
+            Reading::NoReturn
+        } else {
+            // A reading below the window (noise, bias) is what the sensor reports; the
+            // assist treats it as the minimum range.
+            Reading::Distance(d.max(0.0))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+    use rand::SeedableRng;
+    use rand_pcg::Pcg64Mcg;
+    use veer_assist::SensorMount;
+
+    fn wall_at(y: f64) -> World {
+        World::new(&[Shape::Segment {
+            a: Vec2::new(-10.0, y),
+            b: Vec2::new(10.0, y),
+        }])
+    }
+
+    fn spec(model: IrModel) -> SensorSpec {
+        SensorSpec {
+            name: "lf".into(),
+            mount: SensorMount::left(0.1, 0.08),
+            model,
+        }
+    }
+
+    fn read(
+        spec: &SensorSpec,
+        world: &World,
+        t: f64,
+        state: &mut SensorState,
+        rng: &mut Pcg64Mcg,
+    ) -> Reading {
+        state.advance(spec, world, t, 0.0, 0.0, 1.0, 0.0, rng);
+        state.reading()
+    }
+
+    #[test]
+    fn ideal_sensor_reads_the_wall_distance() {
+        let s = spec(IrModel::ideal(0.01));
+        let mut st = SensorState::new(&s);
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        // Sensor at y = 0.08 looking +y; wall at y = 0.38: 0.30 m.
+        let r = read(&s, &wall_at(0.38), 0.0, &mut st, &mut rng);
+        assert!((r.distance_m().unwrap() - 0.30).abs() < 1e-12);
+        // Beyond 0.8 m: no return.
+        let mut st = SensorState::new(&s);
+        assert_eq!(
+            read(&s, &wall_at(1.0), 0.0, &mut st, &mut rng),
+            Reading::NoReturn
+        );
+    }
+
+    #[test]
+    fn near_behaviour_clamp_and_fold_back() {
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let near = wall_at(0.13); // 0.05 m from the sensor
+        let s = spec(IrModel::ideal(0.01));
+        let mut st = SensorState::new(&s);
+        assert!(
+            (read(&s, &near, 0.0, &mut st, &mut rng)
+                .distance_m()
+                .unwrap()
+                - 0.10)
+                .abs()
+                < 1e-12
+        );
+        let s = spec(IrModel {
+            near: NearBehaviour::FoldBack,
+            ..IrModel::ideal(0.01)
+        });
+        let mut st = SensorState::new(&s);
+        // 0.1^2 / 0.05 = 0.2 m: a near wall reads as farther away.
+        assert!(
+            (read(&s, &near, 0.0, &mut st, &mut rng)
+                .distance_m()
+                .unwrap()
+                - 0.20)
+                .abs()
+                < 1e-12
+        );
+        let mut st = SensorState::new(&s);
+        // 0.1^2 / 0.01 = 1.0 m: beyond range, reads as free space.
+        assert_eq!(
+            read(&s, &wall_at(0.09), 0.0, &mut st, &mut rng),
+            Reading::NoReturn
+        );
+    }
+
+    #[test]
+    fn sample_and_hold_and_latency() {
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let s = spec(IrModel {
+            latency_s: 0.015,
+            ..IrModel::ideal(0.02)
+        });
+        let mut st = SensorState::new(&s);
+        let (w1, w2) = (wall_at(0.38), wall_at(0.48));
+        assert_eq!(read(&s, &w1, 0.0, &mut st, &mut rng), Reading::NoReturn); // sampled, not yet visible
+        assert!(
+            (read(&s, &w2, 0.015, &mut st, &mut rng)
+                .distance_m()
+                .unwrap()
+                - 0.30)
+                .abs()
+                < 1e-12
+        );
+        // The 0.02 s sample (0.40 m) shows at 0.035 s; until then the old value holds.
+        assert!(
+            (read(&s, &w2, 0.02, &mut st, &mut rng).distance_m().unwrap() - 0.30).abs() < 1e-12
+        );
+        assert!(
+            (read(&s, &w1, 0.034, &mut st, &mut rng)
+                .distance_m()
+                .unwrap()
+                - 0.30)
+                .abs()
+                < 1e-12
+        );
+        assert!(
+            (read(&s, &w1, 0.035, &mut st, &mut rng)
+                .distance_m()
+                .unwrap()
+                - 0.40)
+                .abs()
+                < 1e-12
+        );
+    }
+
+    #[test]
+    fn noise_grows_with_distance() {
+        let sd_at = |y: f64| {
+            let s = spec(IrModel {
+                update_period_s: 0.001,
+                ..IrModel::default()
+            });
+            let mut st = SensorState::new(&s);
+            let mut rng = Pcg64Mcg::seed_from_u64(7);
+            let w = wall_at(y);
+            let xs: Vec<f64> = (0..4000)
+                .filter_map(|i| read(&s, &w, i as f64 * 0.001, &mut st, &mut rng).distance_m())
+                .collect();
+            let mean = xs.iter().sum::<f64>() / xs.len() as f64;
+            (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / xs.len() as f64).sqrt()
+        };
+        // expected sd: 0.002 + 0.02 d^2: 0.0028 at 0.2 m, 0.0092 at 0.6 m
+        let (near, far) = (sd_at(0.28), sd_at(0.68));
+        assert!((near / 0.0028 - 1.0).abs() < 0.1, "{near}");
+        assert!((far / 0.0092 - 1.0).abs() < 0.1, "{far}");
+    }
+
+    #[test]
+    fn faults_dropout_stuck_bias() {
+        let w = wall_at(0.38);
+        let mut rng = Pcg64Mcg::seed_from_u64(3);
+        let faults = Faults {
+            dropout_probability: 0.3,
+            ..Faults::default()
+        };
+        let s = spec(IrModel {
+            faults,
+            ..IrModel::ideal(0.001)
+        });
+        let mut st = SensorState::new(&s);
+        let n = (0..5000)
+            .filter(|i| read(&s, &w, *i as f64 * 0.001, &mut st, &mut rng) == Reading::NoReturn)
+            .count();
+        assert!((n as f64 / 5000.0 - 0.3).abs() < 0.03, "{n}");
+
+        let s = spec(IrModel {
+            faults: Faults {
+                bias_m: 0.05,
+                ..Faults::default()
+            },
+            ..IrModel::ideal(0.001)
+        });
+        let mut st = SensorState::new(&s);
+        assert!((read(&s, &w, 0.0, &mut st, &mut rng).distance_m().unwrap() - 0.35).abs() < 1e-12);
+
+        let faults = Faults {
+            stuck_rate_per_s: 1e6,
+            stuck_duration_s: 0.1,
+            stuck_reports_fault: true,
+            ..Faults::default()
+        };
+        let s = spec(IrModel {
+            faults,
+            ..IrModel::ideal(0.001)
+        });
+        let mut st = SensorState::new(&s);
+        assert_eq!(
+            read(&s, &w, 0.0, &mut st, &mut rng),
+            Reading::Fault(FaultKind::Stale)
+        );
+    }
+
+    #[test]
+    fn beam_width_takes_the_nearest_ray() {
+        // A post ahead-left that only an off-axis ray sees.
+        let w = World::new(&[Shape::Circle {
+            centre: Vec2::new(0.35, 0.40),
+            radius_m: 0.03,
+        }]);
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let narrow = spec(IrModel::ideal(0.01));
+        let mut st = SensorState::new(&narrow);
+        assert_eq!(read(&narrow, &w, 0.0, &mut st, &mut rng), Reading::NoReturn);
+        let wide = spec(IrModel {
+            beam_rays: 7,
+            beam_width_rad: 1.2,
+            ..IrModel::ideal(0.01)
+        });
+        let mut st = SensorState::new(&wide);
+        assert!(
+            read(&wide, &w, 0.0, &mut st, &mut rng)
+                .distance_m()
+                .is_some()
+        );
+    }
+}

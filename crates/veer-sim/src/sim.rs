@@ -1,0 +1,481 @@
+//! The closed loop: world, robot, sensors, the assist of `veer-assist`, and a fixed-step
+//! physics loop, behind `reset(seed)` and `step(command)`.
+//!
+//! Rates: physics (RK4, default 1 ms), control (the assist and the operator, default
+//! 10 ms) and each sensor's own update period are separate; the control period must be a
+//! whole number of physics steps.
+//!
+//! The assist runs through the `veer_assist::hal` traits ([`Assist::run_cycle`]), so the
+//! controller code and its calling sequence are the ones a robot would run.
+
+use crate::geometry::{OrientedRect, PreparedRect, Vec2, World};
+use crate::robot::Robot;
+use crate::sensor::SensorState;
+use crate::vehicle::{SteeringActuator, VehicleInput, VehicleModel, VehicleState};
+use rand::SeedableRng;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
+use veer_assist::{Assist, AssistOutput, OperatorCommand, Reading};
+
+/// Most sensors a simulated robot may carry (the assist's fixed capacity).
+pub const MAX_SENSORS: usize = 16;
+
+/// The assist as the simulator runs it.
+pub type SimAssist = Assist<MAX_SENSORS>;
+
+/// A pose in the world frame.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct Pose {
+    /// Centre of gravity `x`, m.
+    pub x_m: f64,
+    /// Centre of gravity `y`, m.
+    pub y_m: f64,
+    /// Heading, rad, counter-clockwise from world `+x`.
+    pub heading_rad: f64,
+}
+
+/// An axis-aligned goal region in the world frame, reached when the centre of gravity is
+/// inside it.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Goal {
+    /// Lower-left corner `[x, y]`, m.
+    pub min_m: [f64; 2],
+    /// Upper-right corner `[x, y]`, m.
+    pub max_m: [f64; 2],
+}
+
+impl Goal {
+    /// Whether the point is inside (edges included).
+    pub fn contains(&self, x_m: f64, y_m: f64) -> bool {
+        (self.min_m[0]..=self.max_m[0]).contains(&x_m)
+            && (self.min_m[1]..=self.max_m[1]).contains(&y_m)
+    }
+}
+
+/// What happens at the first contact with the world.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContactMode {
+    /// The run ends (default).
+    #[default]
+    End,
+    /// The robot stops just short of the contact and the run goes on.
+    Stop,
+}
+
+/// Step sizes and run length.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Timing {
+    /// Physics step, s (RK4). Default 0.001.
+    pub physics_dt_s: f64,
+    /// Control period, s: the assist and the operator run once per period. A whole number
+    /// of physics steps. Default 0.01 (100 Hz).
+    pub control_dt_s: f64,
+    /// Longest run, s. Default 30.
+    pub duration_s: f64,
+}
+
+impl Default for Timing {
+    fn default() -> Self {
+        Timing {
+            physics_dt_s: 0.001,
+            control_dt_s: 0.01,
+            duration_s: 30.0,
+        }
+    }
+}
+
+impl Timing {
+    /// Physics steps per control period.
+    pub fn substeps(&self) -> usize {
+        ((self.control_dt_s / self.physics_dt_s).round() as usize).max(1)
+    }
+}
+
+/// Everything a run needs except the operator.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// The robot.
+    pub robot: Robot,
+    /// Static geometry.
+    pub world: World,
+    /// The assist; `None` drives the operator's command straight to the robot.
+    pub assist: Option<SimAssist>,
+    /// Start pose (at rest).
+    pub start: Pose,
+    /// Goal region, if any.
+    pub goal: Option<Goal>,
+    /// Rates and duration.
+    pub timing: Timing,
+    /// What a contact does.
+    pub contact: ContactMode,
+    /// Track the clearance to the world at each control step (costs a distance query).
+    pub track_clearance: bool,
+}
+
+/// The first contact of a run.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Contact {
+    /// Time of the physics step at which the footprint first touched, s.
+    pub t_s: f64,
+    /// A point of the contact, world frame, m.
+    pub point_m: [f64; 2],
+}
+
+/// What can be observed after a step.
+#[derive(Clone, Debug)]
+pub struct Observation {
+    /// Simulation time, s.
+    pub t_s: f64,
+    /// Pose and body velocities.
+    pub state: VehicleState,
+    /// Actual front wheel angle after the servo, rad.
+    pub wheel_angle_rad: f64,
+    /// The operator's command of the last step.
+    pub operator: OperatorCommand,
+    /// Steering command sent to the servo in the last step, rad (the assist's output, or
+    /// the operator's with the assist off).
+    pub steer_rad: f64,
+    /// Drive force applied in the last step, N.
+    pub force_n: f64,
+    /// The readings the controller saw in the last step, in sensor order.
+    pub readings: [Reading; MAX_SENSORS],
+    /// Number of sensors.
+    pub n_sensors: usize,
+    /// The assist's explanation of the last step, if the assist is on.
+    pub assist: Option<AssistOutput<MAX_SENSORS>>,
+    /// The first contact so far.
+    pub contact: Option<Contact>,
+    /// Whether the robot touched the world during the last step.
+    pub touching: bool,
+    /// Whether the centre of gravity is in the goal region now.
+    pub in_goal: bool,
+    /// First time the goal was reached, s.
+    pub goal_time_s: Option<f64>,
+    /// Smallest clearance to the world seen so far, m (if tracked).
+    pub min_clearance_m: f64,
+    /// Whether the run is over (contact in `End` mode, goal reached, or time up).
+    pub done: bool,
+}
+
+impl Observation {
+    /// The used part of `readings`.
+    pub fn readings(&self) -> &[Reading] {
+        &self.readings[..self.n_sensors]
+    }
+}
+
+/// The simulator.
+#[derive(Clone, Debug)]
+pub struct Simulator {
+    setup: Setup,
+    model: VehicleModel,
+    actuator: SteeringActuator,
+    sensors: Vec<SensorState>,
+    rng: Pcg64Mcg,
+    state: VehicleState,
+    step_count: u64,
+    physics_steps: u64,
+    obs: Observation,
+}
+
+// The simulator as the assist's hardware: the hal traits over borrowed parts.
+struct SensorBus<'a>(&'a [SensorState]);
+impl RangeSensors for SensorBus<'_> {
+    fn read_range(&mut self, index: usize) -> Reading {
+        self.0
+            .get(index)
+            .map_or(Reading::NoReturn, SensorState::reading)
+    }
+}
+struct Stick(OperatorCommand);
+impl OperatorInput for Stick {
+    fn operator_command(&mut self) -> OperatorCommand {
+        self.0
+    }
+}
+struct Encoders(f64);
+impl Odometry for Encoders {
+    fn forward_speed_mps(&mut self) -> f64 {
+        self.0
+    }
+}
+#[derive(Default)]
+struct Drive {
+    steer_rad: f64,
+    force_n: f64,
+}
+impl Actuators for Drive {
+    fn apply(&mut self, steer_rad: f64, force_n: f64) {
+        self.steer_rad = steer_rad;
+        self.force_n = force_n;
+    }
+}
+
+impl Simulator {
+    /// A simulator for `setup`, reset with seed 0.
+    pub fn new(setup: Setup) -> Simulator {
+        let model = VehicleModel::new(setup.robot.vehicle);
+        let actuator = setup.robot.steering.clone();
+        let n = setup.robot.sensors.len().min(MAX_SENSORS);
+        let mut sim = Simulator {
+            sensors: setup.robot.sensors.iter().map(SensorState::new).collect(),
+            model,
+            actuator,
+            rng: Pcg64Mcg::seed_from_u64(0),
+            state: VehicleState::default(),
+            step_count: 0,
+            physics_steps: 0,
+            obs: Observation {
+                t_s: 0.0,
+                state: VehicleState::default(),
+                wheel_angle_rad: 0.0,
+                operator: OperatorCommand::idle(0.0),
+                steer_rad: 0.0,
+                force_n: 0.0,
+                readings: [Reading::NoReturn; MAX_SENSORS],
+                n_sensors: n,
+                assist: None,
+                contact: None,
+                touching: false,
+                in_goal: false,
+                goal_time_s: None,
+                min_clearance_m: f64::INFINITY,
+                done: false,
+            },
+            setup,
+        };
+        sim.reset(0);
+        sim
+    }
+
+    /// The setup.
+    pub fn setup(&self) -> &Setup {
+        &self.setup
+    }
+
+    /// Control steps taken since the last reset.
+    pub fn steps(&self) -> u64 {
+        self.step_count
+    }
+
+    /// Physics steps taken since the last reset.
+    pub fn physics_steps(&self) -> u64 {
+        self.physics_steps
+    }
+
+    /// The latest observation.
+    pub fn observation(&self) -> &Observation {
+        &self.obs
+    }
+
+    /// Puts the robot at rest at the start pose, clears the sensors and seeds the random
+    /// source (sensor noise and faults) with `seed`. Returns the first observation.
+    pub fn reset(&mut self, seed: u64) -> &Observation {
+        let s = self.setup.start;
+        self.state = VehicleState {
+            x_m: s.x_m,
+            y_m: s.y_m,
+            heading_rad: s.heading_rad,
+            ..VehicleState::default()
+        };
+        self.actuator.reset(0.0);
+        self.rng = Pcg64Mcg::seed_from_u64(seed);
+        self.sensors = self
+            .setup
+            .robot
+            .sensors
+            .iter()
+            .map(SensorState::new)
+            .collect();
+        self.step_count = 0;
+        self.physics_steps = 0;
+        let o = &mut self.obs;
+        o.t_s = 0.0;
+        o.operator = OperatorCommand::idle(0.0);
+        o.steer_rad = 0.0;
+        o.force_n = 0.0;
+        o.assist = None;
+        o.contact = None;
+        o.touching = false;
+        o.goal_time_s = None;
+        o.min_clearance_m = f64::INFINITY;
+        o.done = false;
+        self.sample_sensors(0.0);
+        self.refresh_observation(false);
+        let st = self.state;
+        if self
+            .setup
+            .world
+            .prepared_rect_contact(&self.footprint(&st))
+            .is_some()
+        {
+            self.obs.touching = true;
+            self.obs.contact = Some(Contact {
+                t_s: 0.0,
+                point_m: [st.x_m, st.y_m],
+            });
+            self.obs.done = self.setup.contact == ContactMode::End;
+        }
+        &self.obs
+    }
+
+    fn footprint(&self, s: &VehicleState) -> PreparedRect {
+        let f = &self.setup.robot.footprint;
+        let (sin, cos) = s.heading_rad.sin_cos();
+        let fwd = Vec2::new(cos, sin);
+        let centre = Vec2::new(
+            s.x_m + cos * f.centre_offset_m,
+            s.y_m + sin * f.centre_offset_m,
+        );
+        PreparedRect::from_axes(centre, fwd, f.length_m / 2.0, f.width_m / 2.0)
+    }
+
+    /// The footprint rectangle at the current pose.
+    pub fn footprint_rect(&self) -> OrientedRect {
+        let f = &self.setup.robot.footprint;
+        OrientedRect::from_pose(
+            self.state.x_m,
+            self.state.y_m,
+            self.state.heading_rad,
+            f.centre_offset_m,
+            f.length_m / 2.0,
+            f.width_m / 2.0,
+        )
+    }
+
+    fn sample_sensors(&mut self, t_s: f64) {
+        let s = &self.state;
+        let (sin, cos) = s.heading_rad.sin_cos();
+        for (spec, st) in self.setup.robot.sensors.iter().zip(self.sensors.iter_mut()) {
+            st.advance(
+                spec,
+                &self.setup.world,
+                t_s,
+                s.x_m,
+                s.y_m,
+                cos,
+                sin,
+                &mut self.rng,
+            );
+        }
+    }
+
+    fn refresh_observation(&mut self, touching: bool) {
+        let o = &mut self.obs;
+        o.state = self.state;
+        o.wheel_angle_rad = self.actuator.angle_rad();
+        for (r, s) in o.readings.iter_mut().zip(&self.sensors) {
+            *r = s.reading();
+        }
+        o.touching = touching;
+        o.in_goal = self
+            .setup
+            .goal
+            .is_some_and(|g| g.contains(self.state.x_m, self.state.y_m));
+    }
+
+    /// One control period with the operator's `command`: the assist (if on) turns it into
+    /// steering and force from the current readings, then physics runs for the period.
+    /// After the run is over, further steps change nothing.
+    pub fn step(&mut self, command: OperatorCommand) -> &Observation {
+        if self.obs.done {
+            return &self.obs;
+        }
+        let t0 = self.obs.t_s;
+        let mut drive = Drive::default();
+        match &self.setup.assist {
+            Some(assist) => {
+                let out = assist.run_cycle(
+                    t0,
+                    &mut SensorBus(&self.sensors),
+                    &mut Stick(command),
+                    &mut Encoders(self.state.ux_mps),
+                    &mut drive,
+                );
+                self.obs.assist = Some(out);
+            }
+            None => {
+                drive.apply(command.steer_rad, command.force_n);
+                self.obs.assist = None;
+            }
+        }
+        self.obs.operator = command;
+        self.obs.steer_rad = drive.steer_rad;
+        self.obs.force_n = drive.force_n;
+
+        let timing = self.setup.timing;
+        let dt = timing.physics_dt_s;
+        let mut touching = false;
+        let mut t = t0;
+        for _ in 0..timing.substeps() {
+            let wheel = self.actuator.step(drive.steer_rad, dt);
+            let input = VehicleInput {
+                wheel_angle_rad: wheel,
+                drive_force_n: drive.force_n,
+            };
+            let next = self.model.rk4_step(&self.state, &input, dt);
+            self.physics_steps += 1;
+            // Time as a multiple of the step, so it does not drift with many additions.
+            t = self.physics_steps as f64 * dt;
+            if let Some(p) = self
+                .setup
+                .world
+                .prepared_rect_contact(&self.footprint(&next))
+            {
+                touching = true;
+                if self.obs.contact.is_none() {
+                    self.obs.contact = Some(Contact {
+                        t_s: t,
+                        point_m: [p.x, p.y],
+                    });
+                }
+                match self.setup.contact {
+                    ContactMode::End => {
+                        self.state = next;
+                        self.obs.done = true;
+                        break;
+                    }
+                    ContactMode::Stop => {
+                        // Stay at the last free pose, at rest.
+                        self.state.ux_mps = 0.0;
+                        self.state.uy_mps = 0.0;
+                        self.state.yaw_rate_radps = 0.0;
+                    }
+                }
+            } else {
+                self.state = next;
+            }
+            self.sample_sensors(t);
+            if self.obs.goal_time_s.is_none()
+                && self
+                    .setup
+                    .goal
+                    .is_some_and(|g| g.contains(self.state.x_m, self.state.y_m))
+            {
+                self.obs.goal_time_s = Some(t);
+                self.obs.done = true;
+                break;
+            }
+        }
+        self.step_count += 1;
+        self.obs.t_s = t;
+        if !self.state.is_finite() {
+            // Cannot happen with validated parameters; end the run rather than go on with NaN.
+            self.obs.done = true;
+        }
+        if t >= timing.duration_s - 1e-9 {
+            self.obs.done = true;
+        }
+        if self.setup.track_clearance {
+            let c = self.setup.world.rect_clearance(&self.footprint_rect());
+            self.obs.min_clearance_m = self.obs.min_clearance_m.min(c);
+        }
+        self.refresh_observation(touching);
+        &self.obs
+    }
+}
