@@ -220,7 +220,7 @@ impl Simulator {
     /// A simulator for `setup`, reset with seed 0.
     pub fn new(setup: Setup) -> Simulator {
         let model = VehicleModel::new(setup.robot.vehicle);
-        let actuator = setup.robot.steering.clone();
+        let actuator = setup.robot.steering;
         let n = setup.robot.sensors.len().min(MAX_SENSORS);
         let mut sim = Simulator {
             sensors: setup.robot.sensors.iter().map(SensorState::new).collect(),
@@ -305,13 +305,14 @@ impl Simulator {
         o.goal_time_s = None;
         o.min_clearance_m = f64::INFINITY;
         o.done = false;
-        self.sample_sensors(0.0);
-        self.refresh_observation(false);
         let st = self.state;
+        let (sin, cos) = st.heading_rad.sin_cos();
+        self.sample_sensors(0.0, sin, cos);
+        self.refresh_observation(false);
         if self
             .setup
             .world
-            .prepared_rect_contact(&self.footprint(&st))
+            .prepared_rect_contact(&self.footprint(&st, sin, cos))
             .is_some()
         {
             self.obs.touching = true;
@@ -324,9 +325,9 @@ impl Simulator {
         &self.obs
     }
 
-    fn footprint(&self, s: &VehicleState) -> PreparedRect {
+    /// The footprint at state `s`, whose heading has sine `sin` and cosine `cos`.
+    fn footprint(&self, s: &VehicleState, sin: f64, cos: f64) -> PreparedRect {
         let f = &self.setup.robot.footprint;
-        let (sin, cos) = s.heading_rad.sin_cos();
         let fwd = Vec2::new(cos, sin);
         let centre = Vec2::new(
             s.x_m + cos * f.centre_offset_m,
@@ -348,9 +349,10 @@ impl Simulator {
         )
     }
 
-    fn sample_sensors(&mut self, t_s: f64) {
+    /// Advances every sensor to `t_s` at the current state, whose heading has sine `sin`
+    /// and cosine `cos`.
+    fn sample_sensors(&mut self, t_s: f64, sin: f64, cos: f64) {
         let s = &self.state;
-        let (sin, cos) = s.heading_rad.sin_cos();
         for (spec, st) in self.setup.robot.sensors.iter().zip(self.sensors.iter_mut()) {
             st.advance(
                 spec,
@@ -422,10 +424,12 @@ impl Simulator {
             self.physics_steps += 1;
             // Time as a multiple of the step, so it does not drift with many additions.
             t = self.physics_steps as f64 * dt;
+            // One sine and cosine of the heading per step serves the footprint and the sensors.
+            let (mut sin, mut cos) = next.heading_rad.sin_cos();
             if let Some(p) = self
                 .setup
                 .world
-                .prepared_rect_contact(&self.footprint(&next))
+                .prepared_rect_contact(&self.footprint(&next, sin, cos))
             {
                 touching = true;
                 if self.obs.contact.is_none() {
@@ -442,6 +446,7 @@ impl Simulator {
                     }
                     ContactMode::Stop => {
                         // Stay at the last free pose, at rest.
+                        (sin, cos) = self.state.heading_rad.sin_cos();
                         self.state.ux_mps = 0.0;
                         self.state.uy_mps = 0.0;
                         self.state.yaw_rate_radps = 0.0;
@@ -450,7 +455,7 @@ impl Simulator {
             } else {
                 self.state = next;
             }
-            self.sample_sensors(t);
+            self.sample_sensors(t, sin, cos);
             if self.obs.goal_time_s.is_none()
                 && self
                     .setup
