@@ -5,7 +5,8 @@
 //! * `World::cast_ray` agrees with parry's ray casts (hit/miss and distance), with solid
 //!   shapes hit from inside at their exit point (parry's `solid = false`);
 //! * rays aimed exactly at a vertex (segment / polyline endpoint, rectangle corner) hit it
-//!   (or something nearer, as parry reports);
+//!   (or something nearer, as parry reports) wherever the ray must cross the outline there;
+//!   at a silhouette vertex a sub-ulp graze may miss (see that test's comment);
 //! * `World::rect_contact` agrees with parry's `intersection_test` (closed-set overlap,
 //!   including containment), and `World::rect_clearance` with parry's `distance`.
 //!
@@ -249,6 +250,8 @@ fn rel_tol(x: f64) -> f64 {
 proptest! {
     #![proptest_config(config())]
 
+    /// Random rays into random worlds: same hit/miss and distance as parry (cast unbounded,
+    /// range limit applied here, since parry's limited cuboid cast truncates exits).
     #[test]
     fn cast_ray_matches_parry(
         shapes in world_shapes(),
@@ -337,6 +340,7 @@ proptest! {
         }
     }
 
+    /// Closed-set footprint overlap (touching, containment either way) as parry sees it.
     #[test]
     fn rect_contact_matches_parry(shapes in world_shapes(), r in footprint()) {
         let verdict = world_verdict(&r, &shapes);
@@ -352,6 +356,7 @@ proptest! {
         );
     }
 
+    /// Clearance equals parry's minimum distance when apart, and is exactly 0 in contact.
     #[test]
     fn rect_clearance_matches_parry(shapes in world_shapes(), r in footprint()) {
         let verdict = world_verdict(&r, &shapes);

@@ -1,0 +1,212 @@
+//! The closed loop as a whole: determinism, collisions, goals, mirror symmetry, steady
+//! cornering through the full simulator, and the shipped scenarios.
+
+use rayon::prelude::*;
+use veer_assist::{OperatorCommand, SensorMount};
+use veer_sim::episode;
+use veer_sim::geometry::{Shape, Vec2, World};
+use veer_sim::operator::{Constant, OnOff, Operator};
+use veer_sim::robot::Robot;
+use veer_sim::scenario::Scenario;
+use veer_sim::sim::{ContactMode, Goal, Pose, Setup, Simulator, Timing};
+
+fn shipped(name: &str) -> Scenario {
+    let path = format!("{}/../../scenarios/{name}.toml", env!("CARGO_MANIFEST_DIR"));
+    Scenario::load(std::path::Path::new(&path)).unwrap()
+}
+
+fn open_ground(shapes: &[Shape], start: Pose) -> Setup {
+    Setup {
+        robot: Robot::default(),
+        world: World::new(shapes),
+        assist: None,
+        start,
+        goal: None,
+        timing: Timing { duration_s: 10.0, ..Timing::default() },
+        contact: ContactMode::End,
+        track_clearance: true,
+    }
+}
+
+fn wall(x0: f64, y0: f64, x1: f64, y1: f64) -> Shape {
+    Shape::Segment { a: Vec2::new(x0, y0), b: Vec2::new(x1, y1) }
+}
+
+#[test]
+fn shipped_scenarios_load() {
+    for name in ["corridor-straight", "course-fig4", "open-loop-turn"] {
+        let s = shipped(name);
+        assert_eq!(s.name, name);
+        assert_eq!(s.setup.robot.sensors.len(), 4);
+    }
+    assert!(shipped("course-fig4").setup.goal.is_some());
+    assert!(shipped("open-loop-turn").setup.assist.is_none());
+}
+
+#[test]
+fn same_seed_same_bytes_whatever_the_thread_count() {
+    let sc = shipped("course-fig4");
+    let run_all = |threads: usize| -> Vec<String> {
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        pool.install(|| {
+            (0..4u64)
+                .into_par_iter()
+                .map(|seed| {
+                    let mut sim = Simulator::new(sc.setup.clone());
+                    let mut op = OnOff::default();
+                    let (_, t) = episode::run(&mut sim, &mut op, seed, true);
+                    t.unwrap().to_csv()
+                })
+                .collect()
+        })
+    };
+    let one = run_all(1);
+    let two = run_all(2);
+    assert_eq!(one, two);
+    assert_eq!(one, run_all(2));
+    // and the seed matters: sensor noise differs between seeds
+    assert_ne!(one[0], one[1]);
+}
+
+#[test]
+fn driving_into_a_wall_ends_the_run_at_the_contact() {
+    // Wall across the path at x = 1.0; the front edge of the footprint is 0.15 m ahead
+    // of the centre of gravity, so contact comes when the CG reaches x = 0.85.
+    let setup = open_ground(&[wall(1.0, -1.0, 1.0, 1.0)], Pose::default());
+    let mut sim = Simulator::new(setup);
+    let mut op = Constant { steer_rad: 0.0, force_n: 0.5 };
+    let (s, t) = episode::run(&mut sim, &mut op, 1, true);
+    assert!(s.collided && !s.reached_goal);
+    let p = s.collision_point_m.unwrap();
+    assert!((p[0] - 1.0).abs() < 1e-9, "{p:?}");
+    let t = t.unwrap();
+    let x = t.column("x_m").unwrap();
+    let last = *x.last().unwrap();
+    // The CG is at most one physics step of travel past 0.85 m.
+    assert!((0.85..0.85 + 0.0006).contains(&last), "{last}");
+    assert_eq!(t.column("contact").unwrap().last(), Some(&1.0));
+}
+
+#[test]
+fn corner_hit_and_grazing() {
+    // A post whose corner the robot's front-left corner clips.
+    let post = Shape::Rect { centre: Vec2::new(1.0, 0.13), half_extents: Vec2::new(0.05, 0.05), angle_rad: 0.0 };
+    let mut sim = Simulator::new(open_ground(&[post], Pose::default()));
+    let (s, _) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, false);
+    assert!(s.collided);
+    // A wall parallel to the path 1 mm beside the footprint's side: no contact.
+    let side = 0.08 + 0.001;
+    let mut sim = Simulator::new(open_ground(&[wall(-1.0, side, 5.0, side)], Pose::default()));
+    let (s, _) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, false);
+    assert!(!s.collided, "{s:?}");
+    assert!((s.min_clearance_m.unwrap() - 0.001).abs() < 1e-9, "{:?}", s.min_clearance_m);
+}
+
+#[test]
+fn contact_mode_stop_holds_the_robot_at_the_wall() {
+    let mut setup = open_ground(&[wall(1.0, -1.0, 1.0, 1.0)], Pose::default());
+    setup.contact = ContactMode::Stop;
+    setup.timing.duration_s = 5.0;
+    let mut sim = Simulator::new(setup);
+    let (s, t) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, true);
+    assert!(s.collided);
+    assert!((s.sim_time_s - 5.0).abs() < 1e-9, "the run goes on: {}", s.sim_time_s);
+    let x = t.unwrap().column("x_m").unwrap();
+    let last = *x.last().unwrap();
+    assert!(last < 0.85 && last > 0.84, "stopped short of the wall: {last}");
+}
+
+#[test]
+fn reaching_the_goal_ends_the_run() {
+    let mut setup = open_ground(&[], Pose::default());
+    setup.goal = Some(Goal { min_m: [1.0, -0.5], max_m: [1.5, 0.5] });
+    let mut sim = Simulator::new(setup);
+    let (s, _) = episode::run(&mut sim, &mut OnOff::default(), 1, false);
+    assert!(s.reached_goal && !s.collided);
+    let t = s.time_to_goal_s.unwrap();
+    assert!(t > 2.0 && t < 4.0, "{t}"); // about 1 m at up to 0.49 m/s from rest
+    assert_eq!(s.sim_time_s, t);
+}
+
+#[test]
+fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
+    let sc = shipped("course-fig4");
+    let mut setup = sc.setup.clone();
+    // strong enough laws that the assist steers: table 1 steering x 200, brakes off
+    let mut strong = sc.clone();
+    strong.use_preset("paper-table1", 200.0, 0.0).unwrap();
+    setup.assist = Some(strong.assist);
+    let mut mirrored = setup.clone();
+    mirrored.world = setup.world.mirrored_y();
+    mirrored.goal = setup.goal.map(|g| Goal { min_m: [g.min_m[0], -g.max_m[1]], max_m: [g.max_m[0], -g.min_m[1]] });
+    mirrored.start = Pose { x_m: setup.start.x_m, y_m: -setup.start.y_m, heading_rad: -setup.start.heading_rad };
+    for s in &mut mirrored.robot.sensors {
+        s.mount = s.mount.mirrored();
+    }
+    let mirrored_mounts: Vec<SensorMount> = mirrored.robot.sensors.iter().map(|s| s.mount).collect();
+    let configs: Vec<veer_assist::SensorConfig> = (0..4)
+        .map(|i| {
+            let c = *setup.assist.as_ref().unwrap().sensor(i).unwrap();
+            veer_assist::SensorConfig { mount: mirrored_mounts[i], ..c }
+        })
+        .collect();
+    mirrored.assist = Some(veer_sim::sim::SimAssist::new(&configs, *setup.assist.as_ref().unwrap().settings()).unwrap());
+
+    struct Weave;
+    impl Operator for Weave {
+        fn command(&mut self, o: &veer_sim::sim::Observation) -> OperatorCommand {
+            OperatorCommand { steer_rad: 0.1 * (2.0 * o.t_s).sin(), force_n: 0.45, stamp_s: o.t_s }
+        }
+    }
+    struct MirrorWeave;
+    impl Operator for MirrorWeave {
+        fn command(&mut self, o: &veer_sim::sim::Observation) -> OperatorCommand {
+            OperatorCommand { steer_rad: -0.1 * (2.0 * o.t_s).sin(), force_n: 0.45, stamp_s: o.t_s }
+        }
+    }
+    let (_, a) = episode::run(&mut Simulator::new(setup), &mut Weave, 3, true);
+    let (_, b) = episode::run(&mut Simulator::new(mirrored), &mut MirrorWeave, 3, true);
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert_eq!(a.len(), b.len());
+    assert!(a.len() > 100);
+    let (ya, yb) = (a.column("y_m").unwrap(), b.column("y_m").unwrap());
+    let (xa, xb) = (a.column("x_m").unwrap(), b.column("x_m").unwrap());
+    let (sa, sb) = (a.column("steer_rad").unwrap(), b.column("steer_rad").unwrap());
+    for i in 0..a.len() {
+        assert!((xa[i] - xb[i]).abs() < 1e-9, "row {i}");
+        assert!((ya[i] + yb[i]).abs() < 1e-9, "row {i}: {} vs {}", ya[i], yb[i]);
+        assert!((sa[i] + sb[i]).abs() < 1e-9, "row {i}");
+    }
+    // the assist did steer on its own in this run
+    let corr = a.column("steer_lf_rad").unwrap();
+    assert!(corr.iter().any(|c| c.abs() > 1e-3));
+}
+
+#[test]
+fn open_loop_turn_settles_on_the_single_track_circle() {
+    let sc = shipped("open-loop-turn");
+    let mut sim = Simulator::new(sc.setup.clone());
+    let mut op = sc.operator.build(&sc.path_m).unwrap();
+    let (s, t) = episode::run(&mut sim, op.as_mut(), 1, true);
+    assert!(!s.collided && (s.sim_time_s - 20.0).abs() < 1e-9);
+    let t = t.unwrap();
+    let (u, r) = (t.column("ux_mps").unwrap(), t.column("yaw_rate_radps").unwrap());
+    let (u_end, r_end) = (*u.last().unwrap(), *r.last().unwrap());
+    // top speed (0.30 - 0.05) / 1.0 = 0.25 m/s; yaw rate u delta / (l + K u^2)
+    let p = sc.setup.robot.vehicle;
+    assert!((u_end - 0.25).abs() < 0.01 * 0.25, "{u_end}");
+    let expected = p.steady_state_yaw_rate_radps(u_end, 0.10);
+    assert!((r_end / expected - 1.0).abs() < 0.01, "{r_end} vs {expected}");
+}
+
+#[test]
+fn table1_gains_in_si_units_brake_the_robot_to_a_standstill_in_the_corridor() {
+    // Four sensors see walls 0.17-0.37 m away; the braking sum of eq. 29 with Table 1's
+    // beta (0.4, 0.5 N m^(1/3)) is above the 0.54 N full-forward force: the robot never moves.
+    let sc = shipped("corridor-straight");
+    let mut sim = Simulator::new(sc.setup.clone());
+    let (s, t) = episode::run(&mut sim, &mut OnOff::default(), 1, true);
+    assert!(!s.reached_goal && !s.collided);
+    let x = t.unwrap().column("x_m").unwrap();
+    assert!((x.last().unwrap() - sc.setup.start.x_m).abs() < 1e-3);
+}
