@@ -7,14 +7,15 @@
 //! after parsing and located in the document by their path.
 
 use crate::geometry::{Shape, Vec2, World};
-use crate::operator::{Constant, OnOff, Operator};
+use crate::operator::human::{self, Human, HumanParams};
+use crate::operator::{Constant, OnOff, Operator, Replay};
 use crate::robot::{DEFAULT_SENSOR_NAMES, Footprint, Robot};
 use crate::sensor::{IrModel, SensorSpec};
 use crate::sim::{ContactMode, Goal, MAX_SENSORS, Pose, Setup, SimAssist, Timing};
 use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::Deserialize;
 use std::fmt;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use veer_assist::{
     FaultPolicy, Limits, SensorConfig, SensorMount, Settings, Shaping, Side, preset,
 };
@@ -267,7 +268,7 @@ struct CourseFile {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(default, deny_unknown_fields)]
 pub struct OperatorSpec {
-    /// `"on-off"` (the paper's worst case), `"constant"`, or a kind added by other modules.
+    /// `"on-off"` (the paper's worst case), `"constant"`, `"human"` or `"replay"`.
     pub kind: OperatorKind,
     /// Force while on (`on-off`), N. Default: eq. 31 at 5 V, 0.5405 N.
     pub force_on_n: f64,
@@ -275,6 +276,18 @@ pub struct OperatorSpec {
     pub steer_rad: f64,
     /// Constant force (`constant`), N. Default 0.3.
     pub force_n: f64,
+    /// Built-in human operator (`human`): `"operator-1"` (skilled) .. `"operator-6"`
+    /// (unskilled). Default: `operator-1`'s parameters.
+    pub name: Option<String>,
+    /// Human parameter overrides (`human`), applied over `name`'s: any field of
+    /// [`HumanParams`], e.g. `human = { delay_s = 0.3 }`.
+    pub human: Option<toml::Table>,
+    /// Recorded drive (`replay`): a CSV file, relative to the scenario file's folder.
+    pub file: Option<String>,
+    /// Folder that a relative `file` is resolved against; set by [`Scenario::load`] (not a
+    /// key of the file). `None` means the working directory.
+    #[serde(skip)]
+    pub base_dir: Option<PathBuf>,
 }
 
 /// The kinds of operator a scenario can name.
@@ -286,6 +299,10 @@ pub enum OperatorKind {
     OnOff,
     /// The same command throughout.
     Constant,
+    /// A human-like driver following `course.path` ([`Human`]).
+    Human,
+    /// A recorded drive played back from CSV ([`Replay`]).
+    Replay,
 }
 
 impl Default for OperatorSpec {
@@ -295,14 +312,71 @@ impl Default for OperatorSpec {
             force_on_n: OnOff::default().force_on_n,
             steer_rad: 0.0,
             force_n: 0.3,
+            name: None,
+            human: None,
+            file: None,
+            base_dir: None,
         }
     }
 }
 
 impl OperatorSpec {
-    /// A fresh operator of this kind.
-    pub fn build(&self) -> Box<dyn Operator> {
-        match self.kind {
+    /// The human parameters this spec describes: `name`'s (or the defaults), with the
+    /// `human` overrides applied, checked.
+    ///
+    /// # Errors
+    /// `(field path, message)`, e.g. `("operator.human.delay_s", "must be ...")`.
+    pub fn human_params(&self) -> Result<HumanParams, (String, String)> {
+        let base = match &self.name {
+            None => HumanParams::default(),
+            Some(n) => human::named(n).ok_or_else(|| {
+                (
+                    "operator.name".to_string(),
+                    format!("unknown operator `{n}`; known: {}", human::NAMES.join(", ")),
+                )
+            })?,
+        };
+        let params = match &self.human {
+            None => base,
+            Some(over) => {
+                let mut table = toml::Table::try_from(base)
+                    .map_err(|e| ("operator.human".to_string(), e.to_string()))?;
+                for (k, v) in over {
+                    table.insert(k.clone(), v.clone());
+                }
+                serde_path_to_error::deserialize::<_, HumanParams>(toml::Value::Table(table))
+                    .map_err(|e| {
+                        let path = e.path().to_string();
+                        let msg = first_line(&e.into_inner().to_string());
+                        let field = if path.is_empty() || path == "." {
+                            // An unknown key: serde names it in the message.
+                            "operator.human".to_string()
+                        } else {
+                            format!("operator.human.{path}")
+                        };
+                        (field, msg)
+                    })?
+            }
+        };
+        params.validate().map_err(|(f, why)| {
+            let field = if self.human.as_ref().is_some_and(|h| h.contains_key(f)) {
+                format!("operator.human.{f}")
+            } else {
+                "operator.name".to_string()
+            };
+            (field, why)
+        })?;
+        Ok(params)
+    }
+
+    /// A fresh operator of this kind. `path_m` is the course's centre line (world frame,
+    /// m), which a human operator follows.
+    ///
+    /// # Errors
+    /// A message naming the field: bad human parameters, a course path too short for a
+    /// human, a replay without `file` or with a file that cannot be read.
+    pub fn build(&self, path_m: &[[f64; 2]]) -> Result<Box<dyn Operator>, String> {
+        Ok(match self.kind {
             OperatorKind::OnOff => Box::new(OnOff {
                 force_on_n: self.force_on_n,
             }),
@@ -310,7 +384,25 @@ impl OperatorSpec {
                 steer_rad: self.steer_rad,
                 force_n: self.force_n,
             }),
-        }
+            OperatorKind::Human => {
+                let p = self
+                    .human_params()
+                    .map_err(|(f, why)| format!("field `{f}`: {why}"))?;
+                Box::new(Human::new(p, path_m).map_err(|e| format!("operator: {e}"))?)
+            }
+            OperatorKind::Replay => {
+                let file = self.file.as_deref().ok_or_else(|| {
+                    "field `operator.file`: is required for kind `replay`".to_string()
+                })?;
+                let path = match &self.base_dir {
+                    Some(d) => d.join(file),
+                    None => PathBuf::from(file),
+                };
+                Box::new(
+                    Replay::from_file(&path).map_err(|e| format!("field `operator.file`: {e}"))?,
+                )
+            }
+        })
     }
 }
 
@@ -356,7 +448,9 @@ impl Scenario {
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("scenario");
-        Scenario::parse(&text, &label, stem)
+        let mut scenario = Scenario::parse(&text, &label, stem)?;
+        scenario.operator.base_dir = path.parent().map(Path::to_path_buf);
+        Ok(scenario)
     }
 
     /// Parses and checks scenario text; `label` names it in errors, `default_name` is used
@@ -862,6 +956,24 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
     )?;
     for (i, q) in f.course.path.iter().enumerate() {
         pt(q, format!("course.path[{i}]"))?;
+    }
+    match o.kind {
+        OperatorKind::Human => {
+            o.human_params()?;
+            check(
+                f.course.path.len() >= 2,
+                "course.path",
+                "a human operator needs a course path of at least two points",
+            )?;
+        }
+        OperatorKind::Replay => {
+            check(
+                o.file.is_some(),
+                "operator.file",
+                "is required for kind `replay`",
+            )?;
+        }
+        _ => {}
     }
 
     let robot = Robot {

@@ -5,6 +5,7 @@ use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
 use veer_report::output::Outputs;
 use veer_sim::episode;
+use veer_sim::scenario::{OperatorKind, OperatorSpec};
 use veer_sim::sim::Simulator;
 
 /// Assist switch on the command line.
@@ -30,6 +31,10 @@ pub struct Args {
     /// Seed for sensor noise and the operator (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Drive with a replay of this CSV (`t_s` and `v_s_v,v_f_v` or `steer_rad,force_n`)
+    /// instead of the scenario's operator; relative to the working directory.
+    #[arg(long, value_name = "FILE")]
+    pub replay: Option<PathBuf>,
     /// Output folder (default `out/run/NAME`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -50,7 +55,18 @@ pub fn run(args: &Args) -> CliResult {
         scenario.set_assist(a == OnOff::On);
     }
     let seed = args.seed.unwrap_or(scenario.seed);
-    let mut operator = scenario.operator.build();
+    if let Some(file) = &args.replay {
+        scenario.operator = OperatorSpec {
+            kind: OperatorKind::Replay,
+            file: Some(file.display().to_string()),
+            base_dir: None,
+            ..OperatorSpec::default()
+        };
+    }
+    let mut operator = scenario
+        .operator
+        .build(&scenario.path_m)
+        .map_err(|e| CliError::input(format!("{}: {e}", scenario.name)))?;
     let mut sim = Simulator::new(scenario.setup.clone());
     let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true);
     let traj = traj.expect("recording was asked for");

@@ -2,10 +2,17 @@
 //! returns a command, as a person with a joystick would.
 //!
 //! This module has the simple ones: a constant command and the paper's worst-case on/off
-//! operator. Human-like drivers and replays of recorded drives build on the same trait.
+//! operator. [`human`] has a human-like driver (two-point visual steering, delay, noise,
+//! lapses, a joystick read by an ADC) and [`replay`] plays a recorded drive back from CSV.
 
 use crate::sim::Observation;
 use veer_assist::OperatorCommand;
+
+pub mod human;
+pub mod replay;
+
+pub use human::{Human, HumanParams};
+pub use replay::{Replay, ReplayError};
 
 /// Something that drives: one command per control step.
 pub trait Operator: Send {
