@@ -1,0 +1,83 @@
+//! `veer drive`: drive the robot yourself in a browser, assist on or off.
+//!
+//! Serves the page on `127.0.0.1` only and prints its address; the simulation runs here in
+//! real time (see `veer_drive`). Ctrl-C (or SIGTERM) stops it cleanly, with the last
+//! recording written.
+
+use super::common::load_scenario;
+use super::run::OnOff;
+use crate::error::{CliError, CliResult};
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use veer_drive::{Server, Session};
+
+/// Arguments of `veer drive`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file, or the name of a shipped scenario.
+    #[arg(default_value = "course-fig4")]
+    pub scenario: String,
+    /// Port on 127.0.0.1 (0 picks a free one).
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// Record each drive as CSV: the first to FILE, later ones (after a restart) to
+    /// FILE-2, FILE-3, ... beside it. Replay with `veer run SCENARIO --replay FILE`.
+    #[arg(long, value_name = "FILE")]
+    pub record: Option<PathBuf>,
+    /// Start with the assist on or off (default: the scenario's switch). The page switches
+    /// it at any time.
+    #[arg(long, value_enum)]
+    pub assist: Option<OnOff>,
+    /// Use this assist preset's laws instead of the scenario's (e.g. `veer-calibrated`).
+    #[arg(long)]
+    pub assist_preset: Option<String>,
+    /// Seed for sensor noise (default: the scenario's).
+    #[arg(long)]
+    pub seed: Option<u64>,
+}
+
+/// Runs `veer drive`.
+pub fn run(args: &Args) -> CliResult {
+    let mut scenario = load_scenario(&args.scenario)?;
+    if let Some(p) = &args.assist_preset {
+        scenario
+            .use_preset(p, 1.0, 1.0)
+            .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
+    }
+    let assist_on = args
+        .assist
+        .map_or(scenario.setup.assist.is_some(), |a| a == OnOff::On);
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let session = Session::new(&scenario, assist_on, seed);
+    let server = Server::bind(args.port, session, args.record.clone())
+        .map_err(|e| CliError::run(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
+    }
+    println!(
+        "veer drive: {} with the assist {}; open {} (Ctrl-C to stop)",
+        scenario.name,
+        if assist_on { "on" } else { "off" },
+        server.url()
+    );
+    let summary = server.run(stop)?;
+    let files: Vec<String> = summary
+        .recordings
+        .iter()
+        .map(|p| p.display().to_string())
+        .collect();
+    if files.is_empty() {
+        println!("veer drive: stopped after {} drive(s)", summary.drives);
+    } else {
+        println!(
+            "veer drive: stopped after {} drive(s); recorded {}",
+            summary.drives,
+            files.join(", ")
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,122 @@
+//! Recording drives as CSV for the replay operator: one row per control step, written to a
+//! temporary file beside the target and renamed into place when the drive ends, so a
+//! reader never sees half a file.
+//!
+//! Columns: `t_s,steer_rad,force_n,v_s_v,v_f_v` (the operator's command at `t_s`, after the
+//! mode and the watchdog, and the joystick voltages of eq. 30-31 that give it), then
+//! `assist,mode,applied_steer_rad,applied_force_n,x_m,y_m,heading_rad,ux_mps,touching,
+//! collisions` for analysis. Numbers are written in Rust's shortest round-trip form.
+
+use crate::session::StepRecord;
+use std::fs::File;
+use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+/// The header line (without the newline).
+pub const HEADER: &str = "t_s,steer_rad,force_n,v_s_v,v_f_v,assist,mode,applied_steer_rad,\
+applied_force_n,x_m,y_m,heading_rad,ux_mps,touching,collisions";
+
+/// Where drive `n` (from 1) of a session recording to `base` goes: `base` itself for the
+/// first, `STEM-n.EXT` beside it for later ones.
+pub fn drive_path(base: &Path, n: u32) -> PathBuf {
+    if n <= 1 {
+        return base.to_path_buf();
+    }
+    let stem = base.file_stem().and_then(|s| s.to_str()).unwrap_or("drive");
+    let name = match base.extension().and_then(|e| e.to_str()) {
+        Some(ext) => format!("{stem}-{n}.{ext}"),
+        None => format!("{stem}-{n}"),
+    };
+    base.with_file_name(name)
+}
+
+/// One drive being written.
+#[derive(Debug)]
+pub struct Recorder {
+    target: PathBuf,
+    temp: PathBuf,
+    out: BufWriter<File>,
+    rows: u64,
+}
+
+impl Recorder {
+    /// Starts a recording that will end up at `target` (its folder is created).
+    ///
+    /// # Errors
+    /// The folder or the temporary file cannot be created.
+    pub fn create(target: &Path) -> io::Result<Recorder> {
+        if let Some(dir) = target.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        let name = target
+            .file_name()
+            .and_then(|s| s.to_str())
+            .unwrap_or("drive.csv");
+        let temp = target.with_file_name(format!(".{name}.{}.tmp", std::process::id()));
+        let mut out = BufWriter::new(File::create(&temp)?);
+        writeln!(out, "{HEADER}")?;
+        Ok(Recorder {
+            target: target.to_path_buf(),
+            temp,
+            out,
+            rows: 0,
+        })
+    }
+
+    /// Rows written so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+
+    /// Appends one step.
+    ///
+    /// # Errors
+    /// Writing failed.
+    pub fn row(&mut self, r: &StepRecord) -> io::Result<()> {
+        self.rows += 1;
+        writeln!(
+            self.out,
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            r.t_s,
+            r.operator.steer_rad,
+            r.operator.force_n,
+            r.voltages_v.0,
+            r.voltages_v.1,
+            u8::from(r.assist),
+            r.mode.name(),
+            r.steer_rad,
+            r.force_n,
+            r.pose[0],
+            r.pose[1],
+            r.pose[2],
+            r.ux_mps,
+            u8::from(r.touching),
+            r.collisions
+        )
+    }
+
+    /// Flushes, syncs and renames the file into place. Returns the final path.
+    ///
+    /// # Errors
+    /// Flushing, syncing or renaming failed (the temporary file is left for inspection).
+    pub fn finish(self) -> io::Result<PathBuf> {
+        let file = self.out.into_inner().map_err(|e| e.into_error())?;
+        file.sync_all()?;
+        drop(file);
+        std::fs::rename(&self.temp, &self.target)?;
+        Ok(self.target)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn later_drives_get_numbered_names() {
+        let b = Path::new("out/drive.csv");
+        assert_eq!(drive_path(b, 1), PathBuf::from("out/drive.csv"));
+        assert_eq!(drive_path(b, 3), PathBuf::from("out/drive-3.csv"));
+        assert_eq!(drive_path(Path::new("d"), 2), PathBuf::from("d-2"));
+    }
+}

@@ -1,0 +1,561 @@
+//! The server: plain HTTP and WebSocket on one loopback port, with threads and no async
+//! runtime.
+//!
+//! - The accepting thread (the caller of [`Server::run`]) polls the listener so it notices
+//!   the shutdown flag, and gives each connection a thread.
+//! - A connection reads one HTTP request head itself: `GET /` gets the page, `GET /ws` is
+//!   upgraded to a WebSocket (the accept key from `tungstenite`'s handshake helper, the
+//!   framing from `tungstenite`). The `Host` header must name the loopback address and port
+//!   and a WebSocket's `Origin`, if sent, must be the page's own, so another web site open
+//!   in the same browser cannot drive the robot.
+//! - The simulation thread owns the [`Session`] and the recorder, steps the simulation in
+//!   real time and publishes a state frame every [`FRAME_PERIOD`]; the connections send the
+//!   newest frame and pass the driver's checked messages back over a channel.
+//!
+//! The first WebSocket connection drives; others while it is open are view-only, and the
+//! first of them takes over when it closes.
+
+use crate::protocol::{self, Hello, Rejected, Rejection, Role};
+use crate::recorder::{Recorder, drive_path};
+use crate::session::{Applied, Session};
+use std::io::{self, Read, Write};
+use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, TcpListener, TcpStream};
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::{Arc, Mutex, PoisonError};
+use std::thread::{self, JoinHandle};
+use std::time::{Duration, Instant};
+use tungstenite::protocol::{
+    CloseFrame, Role as WsRole, WebSocketConfig, frame::coding::CloseCode,
+};
+use tungstenite::{Message, WebSocket};
+
+/// Time between state frames (50 Hz).
+pub const FRAME_PERIOD: Duration = Duration::from_millis(20);
+
+/// Longest HTTP request head accepted, bytes.
+const MAX_HEAD_BYTES: usize = 8 * 1024;
+
+/// Largest WebSocket message read at all, bytes. Messages over
+/// [`protocol::MAX_MESSAGE_BYTES`] but under this are rejected and the connection goes on;
+/// beyond this the connection is closed, since the frame cannot be skipped cheaply.
+const MAX_WS_BYTES: usize = 64 * 1024;
+
+/// Most connections open at once; more get `503`.
+const MAX_CONNECTIONS: usize = 16;
+
+/// The page, embedded in the binary.
+pub const PAGE: &str = include_str!("../web/index.html");
+
+/// What a finished run left behind.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// Drives started (1 plus restarts).
+    pub drives: u32,
+    /// Recordings written, in order.
+    pub recordings: Vec<PathBuf>,
+}
+
+enum Event {
+    Msg(protocol::ClientMsg),
+    DriverLeft,
+}
+
+struct Shared {
+    /// Newest state frame and its number.
+    frame: Mutex<(u64, Arc<str>)>,
+    world: Arc<str>,
+    driver: Mutex<Option<u64>>,
+    stop: AtomicBool,
+    port: u16,
+}
+
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    // A panicked connection thread must not take the others down with it.
+    m.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+fn log(msg: impl std::fmt::Display) {
+    eprintln!("veer drive: {msg}");
+}
+
+/// A bound server, not yet running.
+#[derive(Debug)]
+pub struct Server {
+    listener: TcpListener,
+    addr: SocketAddr,
+    session: Session,
+    record: Option<PathBuf>,
+}
+
+impl Server {
+    /// Binds `127.0.0.1:port` (port 0 picks a free one). Drives are recorded to `record`
+    /// (the first drive) and numbered files beside it (later drives), if given.
+    ///
+    /// # Errors
+    /// The port cannot be bound.
+    pub fn bind(port: u16, session: Session, record: Option<PathBuf>) -> io::Result<Server> {
+        let listener = TcpListener::bind(SocketAddrV4::new(Ipv4Addr::LOCALHOST, port))?;
+        let addr = listener.local_addr()?;
+        Ok(Server {
+            listener,
+            addr,
+            session,
+            record,
+        })
+    }
+
+    /// The bound address.
+    pub fn local_addr(&self) -> SocketAddr {
+        self.addr
+    }
+
+    /// The page's address.
+    pub fn url(&self) -> String {
+        format!("http://{}/", self.addr)
+    }
+
+    /// Serves until `shutdown` is set, then stops the simulation, writes the last recording
+    /// and closes the connections.
+    ///
+    /// # Errors
+    /// The listener fails in a way that is not one connection's problem.
+    pub fn run(self, shutdown: Arc<AtomicBool>) -> io::Result<Summary> {
+        let Server {
+            listener,
+            addr,
+            session,
+            record,
+        } = self;
+        listener.set_nonblocking(true)?;
+        let shared = Arc::new(Shared {
+            frame: Mutex::new((0, Arc::from(state_json(&session)))),
+            world: Arc::from(serde_json::to_string(&session.world_msg()).unwrap_or_default()),
+            driver: Mutex::new(None),
+            stop: AtomicBool::new(false),
+            port: addr.port(),
+        });
+        let (tx, rx) = channel();
+        let sim = {
+            let shared = Arc::clone(&shared);
+            thread::Builder::new()
+                .name("veer-drive-sim".into())
+                .spawn(move || simulate(session, record, rx, &shared))?
+        };
+        let next_id = AtomicU64::new(1);
+        let mut conns: Vec<JoinHandle<()>> = Vec::new();
+        while !shutdown.load(Ordering::Relaxed) {
+            match listener.accept() {
+                Ok((stream, peer)) => {
+                    conns.retain(|h| !h.is_finished());
+                    if conns.len() >= MAX_CONNECTIONS {
+                        log(format!("{peer}: too many connections, refused"));
+                        let mut s = stream;
+                        let _ = s.set_nonblocking(false);
+                        let _ = respond(&mut s, "503 Service Unavailable", "text/plain", b"busy");
+                        continue;
+                    }
+                    let id = next_id.fetch_add(1, Ordering::Relaxed);
+                    let shared = Arc::clone(&shared);
+                    let tx = tx.clone();
+                    let h = thread::Builder::new()
+                        .name(format!("veer-drive-conn-{id}"))
+                        .spawn(move || {
+                            if let Err(e) = connection(stream, id, &shared, &tx) {
+                                log(format!("{peer}: {e}"));
+                            }
+                        })?;
+                    conns.push(h);
+                }
+                Err(e) if e.kind() == io::ErrorKind::WouldBlock => {
+                    thread::sleep(Duration::from_millis(20));
+                }
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+                Err(e) => {
+                    // E.g. out of file descriptors: wait rather than spin or give up.
+                    log(format!("accept: {e}"));
+                    thread::sleep(Duration::from_millis(200));
+                }
+            }
+        }
+        shared.stop.store(true, Ordering::Relaxed);
+        for h in conns {
+            let _ = h.join();
+        }
+        drop(tx);
+        sim.join()
+            .map_err(|_| io::Error::other("the simulation thread panicked"))
+    }
+}
+
+fn state_json(session: &Session) -> String {
+    serde_json::to_string(&session.state_msg()).unwrap_or_default()
+}
+
+/// The simulation thread: real-time stepping, events, frames, recording.
+fn simulate(
+    mut session: Session,
+    record: Option<PathBuf>,
+    rx: Receiver<Event>,
+    shared: &Shared,
+) -> Summary {
+    let mut summary = Summary {
+        drives: 1,
+        recordings: Vec::new(),
+    };
+    let open = |n: u32| -> Option<Recorder> {
+        let base = record.as_ref()?;
+        let path = drive_path(base, n);
+        Recorder::create(&path)
+            .map_err(|e| log(format!("cannot record to {}: {e}", path.display())))
+            .ok()
+    };
+    let close = |r: Option<Recorder>, summary: &mut Summary| {
+        if let Some(r) = r {
+            let rows = r.rows();
+            match r.finish() {
+                Ok(p) => {
+                    log(format!("drive recorded to {} ({rows} steps)", p.display()));
+                    summary.recordings.push(p);
+                }
+                Err(e) => log(format!("cannot finish the recording: {e}")),
+            }
+        }
+    };
+    let mut recorder = open(1);
+    let step = Duration::from_secs_f64(session.control_dt_s());
+    let mut next_step = Instant::now();
+    let mut next_frame = Instant::now();
+    let mut seq = 0u64;
+    while !shared.stop.load(Ordering::Relaxed) {
+        while let Ok(ev) = rx.try_recv() {
+            match ev {
+                Event::Msg(m) => {
+                    if session.apply(m) == Applied::Restarted {
+                        close(recorder.take(), &mut summary);
+                        summary.drives = session.drive();
+                        recorder = open(session.drive());
+                        next_frame = Instant::now();
+                    }
+                }
+                Event::DriverLeft => session.release_input(),
+            }
+        }
+        let now = Instant::now();
+        let mut n = 0;
+        while next_step <= now && n < 20 {
+            if let Some(row) = session.step() {
+                if let Some(r) = recorder.as_mut() {
+                    if let Err(e) = r.row(&row) {
+                        log(format!("recording stopped: {e}"));
+                        recorder = None;
+                    }
+                }
+            }
+            next_step += step;
+            n += 1;
+        }
+        if n == 20 {
+            // Far behind (the machine was busy): drop the backlog rather than race to
+            // catch up, so the robot never jumps.
+            next_step = now + step;
+        }
+        if next_frame <= now {
+            seq += 1;
+            *lock(&shared.frame) = (seq, Arc::from(state_json(&session)));
+            next_frame += FRAME_PERIOD;
+            if next_frame < now {
+                next_frame = now + FRAME_PERIOD;
+            }
+        }
+        let wake = next_step.min(next_frame);
+        thread::sleep(wake.saturating_duration_since(Instant::now()));
+    }
+    close(recorder.take(), &mut summary);
+    summary
+}
+
+fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> io::Result<()> {
+    let head = format!(
+        "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\n\
+         Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n\
+         Content-Security-Policy: default-src 'none'; script-src 'unsafe-inline'; \
+         style-src 'unsafe-inline'; connect-src 'self'; img-src data:\r\n\
+         Connection: close\r\n\r\n",
+        body.len()
+    );
+    stream.write_all(head.as_bytes())?;
+    stream.write_all(body)?;
+    stream.flush()
+}
+
+/// A parsed request head.
+struct Head {
+    method: String,
+    path: String,
+    headers: Vec<(String, String)>,
+}
+
+impl Head {
+    fn header(&self, name: &str) -> Option<&str> {
+        self.headers
+            .iter()
+            .find(|(k, _)| k.eq_ignore_ascii_case(name))
+            .map(|(_, v)| v.as_str())
+    }
+    fn header_has(&self, name: &str, token: &str) -> bool {
+        self.header(name)
+            .is_some_and(|v| v.split(',').any(|t| t.trim().eq_ignore_ascii_case(token)))
+    }
+}
+
+/// Reads a request head; returns it and any bytes read past it.
+fn read_head(stream: &mut TcpStream) -> io::Result<Result<(Head, Vec<u8>), &'static str>> {
+    let mut buf = Vec::with_capacity(1024);
+    let mut chunk = [0u8; 1024];
+    let end = loop {
+        let n = stream.read(&mut chunk)?;
+        if n == 0 {
+            return Err(io::Error::new(
+                io::ErrorKind::UnexpectedEof,
+                "closed before the request head ended",
+            ));
+        }
+        buf.extend_from_slice(&chunk[..n]);
+        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
+            break i;
+        }
+        if buf.len() > MAX_HEAD_BYTES {
+            return Ok(Err("431 Request Header Fields Too Large"));
+        }
+    };
+    let rest = buf[end + 4..].to_vec();
+    let Ok(text) = std::str::from_utf8(&buf[..end]) else {
+        return Ok(Err("400 Bad Request"));
+    };
+    let mut lines = text.split("\r\n");
+    let mut first = lines.next().unwrap_or("").split(' ');
+    let (Some(method), Some(path), Some(version)) = (first.next(), first.next(), first.next())
+    else {
+        return Ok(Err("400 Bad Request"));
+    };
+    if !version.starts_with("HTTP/1.") {
+        return Ok(Err("505 HTTP Version Not Supported"));
+    }
+    let mut headers = Vec::new();
+    for line in lines {
+        let Some((k, v)) = line.split_once(':') else {
+            return Ok(Err("400 Bad Request"));
+        };
+        headers.push((k.trim().to_string(), v.trim().to_string()));
+    }
+    Ok(Ok((
+        Head {
+            method: method.to_string(),
+            path: path.to_string(),
+            headers,
+        },
+        rest,
+    )))
+}
+
+/// One connection: a page request or a WebSocket.
+fn connection(
+    mut stream: TcpStream,
+    id: u64,
+    shared: &Shared,
+    tx: &Sender<Event>,
+) -> io::Result<()> {
+    stream.set_nonblocking(false)?;
+    stream.set_read_timeout(Some(Duration::from_secs(5)))?;
+    stream.set_write_timeout(Some(Duration::from_secs(2)))?;
+    let (head, rest) = match read_head(&mut stream)? {
+        Ok(h) => h,
+        Err(status) => return respond(&mut stream, status, "text/plain", status.as_bytes()),
+    };
+    let port = shared.port;
+    let host_ok = head
+        .header("host")
+        .is_some_and(|h| h == format!("127.0.0.1:{port}") || h == format!("localhost:{port}"));
+    if !host_ok {
+        log(format!(
+            "refused a request for host {:?}",
+            head.header("host")
+        ));
+        return respond(&mut stream, "403 Forbidden", "text/plain", b"wrong host");
+    }
+    if head.method != "GET" {
+        return respond(
+            &mut stream,
+            "405 Method Not Allowed",
+            "text/plain",
+            b"GET only",
+        );
+    }
+    let path = head.path.split('?').next().unwrap_or("");
+    match path {
+        "/" | "/index.html" => respond(
+            &mut stream,
+            "200 OK",
+            "text/html; charset=utf-8",
+            PAGE.as_bytes(),
+        ),
+        "/ws" => websocket(stream, &head, rest, id, shared, tx),
+        "/favicon.ico" => respond(&mut stream, "204 No Content", "text/plain", b""),
+        _ => respond(&mut stream, "404 Not Found", "text/plain", b"not found"),
+    }
+}
+
+fn websocket(
+    mut stream: TcpStream,
+    head: &Head,
+    rest: Vec<u8>,
+    id: u64,
+    shared: &Shared,
+    tx: &Sender<Event>,
+) -> io::Result<()> {
+    let key = head.header("sec-websocket-key");
+    let upgrade = head.header_has("upgrade", "websocket")
+        && head.header_has("connection", "upgrade")
+        && head.header("sec-websocket-version") == Some("13");
+    let Some(key) = key.filter(|_| upgrade) else {
+        return respond(
+            &mut stream,
+            "426 Upgrade Required",
+            "text/plain",
+            b"WebSocket upgrade expected",
+        );
+    };
+    if let Some(origin) = head.header("origin") {
+        let port = shared.port;
+        if origin != format!("http://127.0.0.1:{port}")
+            && origin != format!("http://localhost:{port}")
+        {
+            log(format!("refused a WebSocket from origin {origin:?}"));
+            return respond(&mut stream, "403 Forbidden", "text/plain", b"wrong origin");
+        }
+    }
+    let accept = tungstenite::handshake::derive_accept_key(key.as_bytes());
+    write!(
+        stream,
+        "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\n\
+         Sec-WebSocket-Accept: {accept}\r\n\r\n"
+    )?;
+    stream.flush()?;
+    let peer = stream.peer_addr()?;
+    stream.set_nodelay(true)?;
+    // Short reads so one thread can both read the page's messages and send frames.
+    stream.set_read_timeout(Some(Duration::from_millis(5)))?;
+    let config = WebSocketConfig::default()
+        .max_message_size(Some(MAX_WS_BYTES))
+        .max_frame_size(Some(MAX_WS_BYTES));
+    let mut ws = WebSocket::from_partially_read(stream, rest, WsRole::Server, Some(config));
+
+    let role = {
+        let mut d = lock(&shared.driver);
+        if d.is_none() {
+            *d = Some(id);
+            Role::Driver
+        } else {
+            Role::Viewer
+        }
+    };
+    log(format!(
+        "{peer} connected ({})",
+        if role == Role::Driver {
+            "driving"
+        } else {
+            "view-only: another page is driving"
+        }
+    ));
+    let mut role = role;
+    let result = serve_ws(&mut ws, &mut role, id, peer, shared, tx);
+    if role == Role::Driver {
+        *lock(&shared.driver) = None;
+        let _ = tx.send(Event::DriverLeft);
+    }
+    log(format!("{peer} disconnected"));
+    result
+}
+
+/// Serves one WebSocket until it closes. A viewer is promoted to driver (and told so with
+/// a new `hello`) when the driving page goes, e.g. when a tab is reloaded and the new page
+/// connected before the old one had closed.
+fn serve_ws(
+    ws: &mut WebSocket<TcpStream>,
+    role: &mut Role,
+    id: u64,
+    peer: SocketAddr,
+    shared: &Shared,
+    tx: &Sender<Event>,
+) -> io::Result<()> {
+    let to_io = |e: tungstenite::Error| io::Error::other(e.to_string());
+    let hello = serde_json::to_string(&Hello::new(*role)).unwrap_or_default();
+    ws.send(Message::text(hello)).map_err(to_io)?;
+    ws.send(Message::text(shared.world.to_string()))
+        .map_err(to_io)?;
+    let mut sent_seq = 0;
+    let mut rejected = 0u64;
+    let mut reject = |ws: &mut WebSocket<TcpStream>, r: Rejection| -> io::Result<()> {
+        rejected += 1;
+        // Log the first few and then every hundredth, so a misbehaving page cannot flood
+        // the terminal.
+        if rejected <= 5 || rejected % 100 == 0 {
+            log(format!("{peer}: rejected message #{rejected}: {r}"));
+        }
+        let msg = serde_json::to_string(&Rejected::new(&r)).unwrap_or_default();
+        ws.send(Message::text(msg)).map_err(to_io)
+    };
+    loop {
+        if shared.stop.load(Ordering::Relaxed) {
+            let _ = ws.close(Some(CloseFrame {
+                code: CloseCode::Away,
+                reason: "veer drive stopped".into(),
+            }));
+            let _ = ws.flush();
+            return Ok(());
+        }
+        if *role == Role::Viewer {
+            let mut d = lock(&shared.driver);
+            if d.is_none() {
+                *d = Some(id);
+                *role = Role::Driver;
+                drop(d);
+                log(format!("{peer} now drives"));
+                let hello = serde_json::to_string(&Hello::new(*role)).unwrap_or_default();
+                ws.send(Message::text(hello)).map_err(to_io)?;
+            }
+        }
+        match ws.read() {
+            Ok(Message::Text(text)) => match protocol::parse_client(text.as_str()) {
+                Ok(_) if *role == Role::Viewer => reject(ws, Rejection::ViewOnly)?,
+                Ok(m) => {
+                    if tx.send(Event::Msg(m)).is_err() {
+                        return Ok(());
+                    }
+                }
+                Err(r) => reject(ws, r)?,
+            },
+            Ok(Message::Binary(_)) => reject(ws, Rejection::Binary)?,
+            Ok(_) => {} // ping, pong, close (answered by tungstenite), raw frames
+            Err(tungstenite::Error::Io(e))
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) => {}
+            Err(tungstenite::Error::ConnectionClosed | tungstenite::Error::AlreadyClosed) => {
+                return Ok(());
+            }
+            Err(e) => return Err(to_io(e)),
+        }
+        let (seq, frame) = {
+            let f = lock(&shared.frame);
+            (f.0, Arc::clone(&f.1))
+        };
+        if seq != sent_seq {
+            sent_seq = seq;
+            ws.send(Message::text(frame.to_string())).map_err(to_io)?;
+        }
+    }
+}

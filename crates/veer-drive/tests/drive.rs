@@ -1,0 +1,362 @@
+//! veer-drive end to end: the session in simulation time (watchdog, modes, recording) and
+//! the server over a real loopback socket with WebSocket clients.
+//!
+//! No timing assertions: waits are generous timeouts, and what is checked is what the
+//! frames say, not how fast they came.
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use tungstenite::{Message, WebSocket};
+use veer_assist::Joystick;
+use veer_drive::protocol::{ClientMsg, Mode, StateMsg};
+use veer_drive::recorder::{HEADER, Recorder};
+use veer_drive::{Server, Session};
+use veer_sim::scenario::Scenario;
+
+/// `course-fig4` with Table 1's steering laws and a twentieth of their braking: read in SI
+/// units, Table 1's braking holds the robot at the start of this corridor (both walls at
+/// 0.27 m), and these tests are about the drive, not the tuning.
+fn scenario() -> Scenario {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/course-fig4.toml");
+    let mut s = Scenario::load(&p).expect("shipped scenario loads");
+    s.use_preset("paper-table1", 1.0, 0.05).unwrap();
+    s
+}
+
+fn full_throttle() -> ClientMsg {
+    ClientMsg::Input {
+        steer: 0.0,
+        throttle: 1.0,
+    }
+}
+
+/// Steps for `seconds` of simulation time, sending `msg` before every step if given.
+fn drive_for(s: &mut Session, seconds: f64, msg: Option<ClientMsg>) {
+    let n = (seconds / s.control_dt_s()).round() as usize;
+    for _ in 0..n {
+        if let Some(m) = msg {
+            s.apply(m);
+        }
+        s.step();
+    }
+}
+
+#[test]
+fn watchdog_stops_a_silent_driver_with_the_assist_off_and_on() {
+    for assist_on in [false, true] {
+        let mut s = Session::new(&scenario(), assist_on, 1);
+        drive_for(&mut s, 1.5, Some(full_throttle()));
+        let moving = s.observation().state.ux_mps;
+        assert!(moving > 0.2, "assist {assist_on}: only {moving} m/s");
+        assert!(s.observation().force_n > 0.0 && s.state_msg().op_force_n > 0.5);
+        // Silence: still pushing within the timeout, nothing after it.
+        drive_for(&mut s, 0.4, None);
+        let st = s.state_msg();
+        assert!(
+            st.force_n > 0.0 && !st.stale,
+            "assist {assist_on}: stopped early"
+        );
+        drive_for(&mut s, 0.15, None);
+        let st = s.state_msg();
+        // Nothing pushes: zero with the assist off; with it on, only its braking is left.
+        assert!(
+            st.force_n == 0.0 || assist_on && st.force_n < 0.0,
+            "assist {assist_on}: {} N",
+            st.force_n
+        );
+        assert_eq!(st.op_force_n, 0.0);
+        assert!(st.stale && st.active.iter().any(|a| a == "watchdog"));
+        drive_for(&mut s, 5.0, None);
+        let v = s.observation().state.ux_mps;
+        assert!(v.abs() < 1e-3, "assist {assist_on}: still at {v} m/s");
+    }
+}
+
+#[test]
+fn a_driver_who_leaves_releases_the_stick_at_once() {
+    let mut s = Session::new(&scenario(), false, 1);
+    drive_for(&mut s, 1.0, Some(full_throttle()));
+    s.release_input();
+    s.step();
+    assert_eq!(s.observation().force_n, 0.0);
+}
+
+#[test]
+fn on_off_mode_never_steers_and_pushes_full_forward() {
+    let mut s = Session::new(&scenario(), false, 1);
+    s.apply(ClientMsg::Mode { mode: Mode::OnOff });
+    let left = ClientMsg::Input {
+        steer: 1.0,
+        throttle: 0.7,
+    };
+    drive_for(&mut s, 0.5, Some(left));
+    let st = s.state_msg();
+    assert_eq!(st.mode, Mode::OnOff);
+    assert_eq!((st.op_steer_rad, st.steer_rad), (0.0, 0.0));
+    assert!((st.op_force_n - Joystick::default().full_forward_n()).abs() < 1e-12);
+    // Below half throttle the switch is off.
+    let soft = ClientMsg::Input {
+        steer: 0.0,
+        throttle: 0.3,
+    };
+    drive_for(&mut s, 0.1, Some(soft));
+    assert_eq!(s.state_msg().op_force_n, 0.0);
+}
+
+#[test]
+fn the_assist_corrects_near_a_wall_and_restart_resets() {
+    // Steer left into the left wall with the assist on: the applied steering differs from
+    // the operator's (the correction pushes right) once the left sensors see the wall.
+    let mut s = Session::new(&scenario(), true, 1);
+    let into_wall = ClientMsg::Input {
+        steer: 0.6,
+        throttle: 1.0,
+    };
+    let mut corrected = false;
+    for _ in 0..300 {
+        s.apply(into_wall);
+        s.step();
+        let st = s.state_msg();
+        // Table 1's steering is weak (a few mrad here), but it is there and it is to the right.
+        corrected |= st.steer_rad < st.op_steer_rad - 0.004;
+    }
+    assert!(corrected);
+    // With the assist off the operator's steering goes through untouched.
+    s.apply(ClientMsg::Assist { on: false });
+    s.apply(into_wall);
+    s.step();
+    let st = s.state_msg();
+    assert_eq!((st.steer_rad, st.correction_rad), (st.op_steer_rad, 0.0));
+    assert_eq!(s.drive(), 1);
+    s.apply(ClientMsg::Restart {});
+    let st = s.state_msg();
+    assert_eq!((st.drive, st.collisions, st.t_s, st.x_m), (2, 0, 0.0, 0.0));
+    assert!(!st.assist, "restart keeps the assist switch (off here)");
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("veer-drive-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn a_recording_has_the_replay_columns_and_is_renamed_into_place() {
+    let dir = temp_dir("rec");
+    let target = dir.join("drive.csv");
+    let mut s = Session::new(&scenario(), false, 1);
+    let mut rec = Recorder::create(&target).unwrap();
+    let cmd = ClientMsg::Input {
+        steer: -0.5,
+        throttle: 0.8,
+    };
+    for _ in 0..50 {
+        s.apply(cmd);
+        rec.row(&s.step().unwrap()).unwrap();
+    }
+    assert!(
+        !target.exists(),
+        "only the temporary file exists while recording"
+    );
+    assert_eq!(rec.finish().unwrap(), target);
+    let text = std::fs::read_to_string(&target).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(lines.next(), Some(HEADER));
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 50);
+    let j = Joystick::default();
+    for (i, r) in rows.iter().enumerate() {
+        let f = |k: usize| r[k].parse::<f64>().unwrap();
+        assert!((f(0) - i as f64 * 0.01).abs() < 1e-9);
+        // eq. 30-31 of the recorded voltages give back the recorded command.
+        let c = j.command(f(3), f(4), 0.0);
+        assert!((c.steer_rad - f(1)).abs() < 1e-12 && (c.force_n - f(2)).abs() < 1e-12);
+        assert_eq!(r[6], "full");
+    }
+    assert!(rows[0][1].parse::<f64>().unwrap() < 0.0, "steering right");
+    let leftovers = std::fs::read_dir(&dir).unwrap().count();
+    assert_eq!(leftovers, 1, "no temporary file left");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+// ------------------------------------------------------------------ the server
+
+struct Running {
+    addr: SocketAddr,
+    stop: Arc<AtomicBool>,
+    handle: std::thread::JoinHandle<std::io::Result<veer_drive::Summary>>,
+}
+
+fn start(record: Option<PathBuf>) -> Running {
+    let server = Server::bind(0, Session::new(&scenario(), true, 1), record).unwrap();
+    let addr = server.local_addr();
+    assert!(addr.ip().is_loopback() && addr.port() != 0);
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    let handle = std::thread::spawn(move || server.run(flag));
+    Running { addr, stop, handle }
+}
+
+type Client = WebSocket<TcpStream>;
+
+fn connect(addr: SocketAddr) -> Client {
+    let tcp = TcpStream::connect(addr).unwrap();
+    tcp.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    let (ws, _) = tungstenite::client(format!("ws://{addr}/ws"), tcp).unwrap();
+    ws
+}
+
+fn next_json(ws: &mut Client) -> serde_json::Value {
+    loop {
+        match ws.read().expect("a message within the timeout") {
+            Message::Text(t) => return serde_json::from_str(t.as_str()).unwrap(),
+            _ => continue,
+        }
+    }
+}
+
+/// Reads until a message of `kind` satisfying `pred` arrives (30 s at most).
+fn wait_for(
+    ws: &mut Client,
+    kind: &str,
+    mut pred: impl FnMut(&serde_json::Value) -> bool,
+) -> serde_json::Value {
+    let until = Instant::now() + Duration::from_secs(30);
+    while Instant::now() < until {
+        let m = next_json(ws);
+        if m["type"] == kind && pred(&m) {
+            return m;
+        }
+    }
+    panic!("no {kind} message as expected");
+}
+
+fn send(ws: &mut Client, text: &str) {
+    ws.send(Message::text(text.to_string())).unwrap();
+}
+
+fn http_get(addr: SocketAddr, host: &str, path: &str) -> String {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    write!(s, "GET {path} HTTP/1.1\r\nHost: {host}\r\n\r\n").unwrap();
+    let mut out = String::new();
+    s.read_to_string(&mut out).unwrap();
+    out
+}
+
+#[test]
+fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
+    let dir = temp_dir("server");
+    let rec = dir.join("drive.csv");
+    let srv = start(Some(rec.clone()));
+    let host = srv.addr.to_string();
+
+    // The page, and what is refused over plain HTTP.
+    let page = http_get(srv.addr, &host, "/");
+    assert!(page.starts_with("HTTP/1.1 200 OK") && page.contains("<canvas"));
+    assert!(http_get(srv.addr, &host, "/nope").starts_with("HTTP/1.1 404"));
+    let rebinding = http_get(srv.addr, &format!("evil.example:{}", srv.addr.port()), "/");
+    assert!(rebinding.starts_with("HTTP/1.1 403"));
+
+    // The first WebSocket drives.
+    let mut a = connect(srv.addr);
+    let hello = next_json(&mut a);
+    assert_eq!(
+        (hello["type"].as_str(), hello["role"].as_str()),
+        (Some("hello"), Some("driver"))
+    );
+    let world = next_json(&mut a);
+    assert_eq!(world["type"], "world");
+    assert_eq!(world["name"], "course-fig4");
+    assert_eq!(world["sensors"].as_array().unwrap().len(), 4);
+    let first: StateMsg = serde_json::from_value(wait_for(&mut a, "state", |_| true)).unwrap();
+    assert!(first.assist);
+
+    // Its input moves the robot.
+    send(&mut a, r#"{"type":"input","steer":0,"throttle":1}"#);
+    let st = wait_for(&mut a, "state", |m| m["op_force_n"].as_f64() > Some(0.5));
+    assert!(st["force_n"].as_f64() > Some(0.0));
+    let x0 = st["x_m"].as_f64().unwrap();
+    let mut moved = false;
+    for _ in 0..1000 {
+        // Keep the stick fresh, as the page does, so the watchdog does not step in.
+        send(&mut a, r#"{"type":"input","steer":0,"throttle":1}"#);
+        let m = wait_for(&mut a, "state", |_| true);
+        if m["x_m"].as_f64() > Some(x0 + 0.02) && m["ux_mps"].as_f64() > Some(0.0) {
+            moved = true;
+            break;
+        }
+    }
+    assert!(moved, "the robot did not move");
+
+    // Junk is rejected, logged and survived.
+    for junk in [
+        "not json",
+        r#"{"type":"input","steer":3,"throttle":0}"#,
+        r#"{"type":"warp"}"#,
+        &format!(r#"{{"type":"restart","x":"{}"}}"#, "y".repeat(5000)),
+    ] {
+        send(&mut a, junk);
+        let r = wait_for(&mut a, "rejected", |_| true);
+        assert!(r["reason"].as_str().is_some_and(|s| !s.is_empty()));
+    }
+    a.send(Message::binary(vec![1u8, 2, 3])).unwrap();
+    let r = wait_for(&mut a, "rejected", |_| true);
+    assert!(r["reason"].as_str().unwrap().contains("binary"));
+
+    // A second connection only watches.
+    let mut b = connect(srv.addr);
+    let hello = next_json(&mut b);
+    assert_eq!(hello["role"], "viewer");
+    wait_for(&mut b, "state", |_| true);
+    send(&mut b, r#"{"type":"assist","on":false}"#);
+    let r = wait_for(&mut b, "rejected", |_| true);
+    assert!(r["reason"].as_str().unwrap().contains("view-only"));
+
+    // The driver's switches work; silence stops the robot.
+    send(&mut a, r#"{"type":"assist","on":false}"#);
+    send(&mut a, r#"{"type":"mode","mode":"on-off"}"#);
+    let st = wait_for(&mut a, "state", |m| {
+        m["assist"] == false && m["mode"] == "on-off"
+    });
+    assert_eq!(st["correction_rad"], 0.0);
+    let st = wait_for(&mut a, "state", |m| m["stale"] == true);
+    assert_eq!(st["op_force_n"], 0.0);
+
+    // When the driver leaves, the viewer takes over.
+    a.close(None).unwrap();
+    while a.read().is_ok() {}
+    let hello = wait_for(&mut b, "hello", |_| true);
+    assert_eq!(hello["role"], "driver");
+    let mut c = b;
+    send(&mut c, r#"{"type":"restart"}"#);
+    wait_for(&mut c, "state", |m| m["drive"] == 2);
+
+    srv.stop.store(true, Ordering::Relaxed);
+    let summary = srv.handle.join().unwrap().unwrap();
+    assert_eq!(summary.drives, 2);
+    assert_eq!(
+        summary.recordings,
+        vec![rec.clone(), dir.join("drive-2.csv")]
+    );
+    let text = std::fs::read_to_string(&rec).unwrap();
+    assert!(text.starts_with(HEADER) && text.lines().count() > 10);
+    // The server closed the last connection on the way out.
+    let mut closed = false;
+    for _ in 0..1000 {
+        match c.read() {
+            Ok(Message::Close(_)) | Err(_) => {
+                closed = true;
+                break;
+            }
+            Ok(_) => {}
+        }
+    }
+    assert!(closed);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
