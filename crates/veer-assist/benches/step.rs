@@ -69,28 +69,28 @@ fn step_8_sensors_root(b: divan::Bencher) {
 }
 
 #[divan::bench]
-fn cbrt_x4(b: divan::Bencher) {
-    let d = [0.31f64, 0.27, 0.12, 0.5];
-    b.bench(|| {
-        let d = black_box(d);
-        libm::cbrt(d[0]) + libm::cbrt(d[1]) + libm::cbrt(d[2]) + libm::cbrt(d[3])
-    });
-}
-#[divan::bench]
-fn step_4_free(b: divan::Bencher) {
+fn step_into_4_sensors_root(b: divan::Bencher) {
     let assist: Assist<4> = preset::paper_table1().build().unwrap();
-    let readings = [Reading::NoReturn; 4];
+    let readings = [
+        Reading::Distance(0.31),
+        Reading::Distance(0.27),
+        Reading::Distance(0.12),
+        Reading::Distance(0.45),
+    ];
     let op = OperatorCommand {
         steer_rad: 0.05,
         force_n: 0.5,
         stamp_s: 0.0,
     };
-    b.bench(|| {
-        assist.step(
+    let mut out = veer_assist::AssistOutput::empty();
+    b.bench_local(|| {
+        assist.step_into(
             black_box(0.01),
             black_box(&op),
             black_box(&readings),
             black_box(0.4),
-        )
+            &mut out,
+        );
+        black_box(out.steer_rad)
     });
 }

@@ -8,7 +8,7 @@ use crate::error::{ConfigError, Problem};
 use crate::mount::SensorMount;
 use crate::operator::OperatorCommand;
 use crate::reading::{FaultKind, Reading};
-use crate::shaping::{Shaping, inv_root};
+use crate::shaping::{RootPlan, Shaping, inv_root};
 
 /// One sensor as the assist sees it: where it is and how its distance is shaped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -222,6 +222,19 @@ pub struct AssistOutput<const N: usize> {
 }
 
 impl<const N: usize> AssistOutput<N> {
+    /// An output with no sensor and a zero command, to be filled by [`Assist::step_into`].
+    pub const fn empty() -> AssistOutput<N> {
+        AssistOutput {
+            steer_rad: 0.0,
+            force_n: 0.0,
+            correction_rad: 0.0,
+            brake_n: 0.0,
+            contributions: [Contribution::NONE; N],
+            len: 0,
+            active: Active::empty(),
+        }
+    }
+
     /// The used part of `contributions`.
     pub fn contributions(&self) -> &[Contribution] {
         &self.contributions[..self.len]
@@ -240,8 +253,8 @@ struct Prepared {
     /// `d_max^(-1/n)` of the steering and braking laws, for the continuous root law.
     steer_inv_root_max: f64,
     brake_inv_root_max: f64,
-    /// Whether both laws use the same root degree, so one root serves both.
-    shared_root: Option<u32>,
+    /// The root both laws share (same degree), so one root serves both.
+    shared_root: Option<RootPlan>,
 }
 
 /// The assist for up to `N` sensors, validated and ready to step.
@@ -288,7 +301,7 @@ impl<const N: usize> Assist<N> {
                     .map_or(0.0, |n| inv_root(s.mount.range_max_m, n))
             };
             let shared_root = match (s.steer.root_degree(), s.brake.root_degree()) {
-                (Some(a), Some(b)) if a == b => Some(a),
+                (Some(a), Some(b)) if a == b => Some(RootPlan::new(a)),
                 _ => None,
             };
             *slot = Some(Prepared {
@@ -344,6 +357,22 @@ impl<const N: usize> Assist<N> {
         readings: &[Reading],
         speed_mps: f64,
     ) -> AssistOutput<N> {
+        let mut out = AssistOutput::empty();
+        self.step_into(now_s, operator, readings, speed_mps, &mut out);
+        out
+    }
+
+    /// [`Assist::step`] writing into `out`, which is overwritten whole: for callers that
+    /// keep one output buffer (a microcontroller's static, the simulator's observation)
+    /// and would rather not move a few hundred bytes per step.
+    pub fn step_into(
+        &self,
+        now_s: f64,
+        operator: &OperatorCommand,
+        readings: &[Reading],
+        speed_mps: f64,
+        out: &mut AssistOutput<N>,
+    ) {
         let limits = &self.settings.limits;
         let mut active = Active::empty();
 
@@ -365,15 +394,15 @@ impl<const N: usize> Assist<N> {
         active.set(Active::DRIVE_LIMIT, force_op.abs() > drive_max);
         let force_op = force_op.clamp(-drive_max, drive_max);
 
-        // Each sensor's contribution (eq. 11-12 with eq. 13-14 or 28-29).
-        let mut contributions = [Contribution::NONE; N];
+        // Each sensor's contribution (eq. 11-12 with eq. 13-14 or 28-29), written in place.
+        out.contributions = [Contribution::NONE; N];
         let mut correction = 0.0;
         let mut brake = 0.0;
         let mut stop = false;
-        for (i, (slot, out)) in self
+        for (i, (slot, c)) in self
             .sensors
             .iter()
-            .zip(contributions.iter_mut())
+            .zip(out.contributions.iter_mut())
             .enumerate()
         {
             let Some(p) = slot else { break };
@@ -381,10 +410,15 @@ impl<const N: usize> Assist<N> {
                 .get(i)
                 .copied()
                 .unwrap_or(Reading::Fault(FaultKind::Missing));
-            let c = self.contribution(p, reading, &mut stop);
-            correction += c.steer_rad;
-            brake += c.brake_n;
-            *out = c;
+            // Field by field: building a whole `Contribution` and copying it stalled on store
+            // forwarding of its one-byte status, a third of the step's time.
+            let (steer, brake_n, distance_m, status) = self.contribution(p, reading, &mut stop);
+            correction += steer;
+            brake += brake_n;
+            c.steer_rad = steer;
+            c.brake_n = brake_n;
+            c.distance_m = distance_m;
+            c.status = status;
         }
 
         // Authority cap, then the steering limit. Only saturated laws on both sides
@@ -423,55 +457,53 @@ impl<const N: usize> Assist<N> {
         active.set(Active::BRAKE_HOLD, brake_applied < brake);
         let force_n = force_op - brake_applied;
 
-        AssistOutput {
-            steer_rad,
-            force_n,
-            correction_rad: correction,
-            brake_n: brake_applied,
-            contributions,
-            len: self.len,
-            active,
-        }
+        out.steer_rad = steer_rad;
+        out.force_n = force_n;
+        out.correction_rad = correction;
+        out.brake_n = brake_applied;
+        out.len = self.len;
+        out.active = active;
     }
 
     /// One sensor's contribution; sets `stop` for a fault under [`FaultPolicy::Stop`].
     #[inline]
-    fn contribution(&self, p: &Prepared, reading: Reading, stop: &mut bool) -> Contribution {
+    fn contribution(
+        &self,
+        p: &Prepared,
+        reading: Reading,
+        stop: &mut bool,
+    ) -> (f64, f64, Option<f64>, SensorStatus) {
         let mount = &p.config.mount;
         let reading = match reading {
             Reading::Distance(d) => Reading::from_distance_m(d),
             other => other,
         };
         let (d, status) = match reading {
-            Reading::Distance(d) if d > mount.range_max_m => return Contribution::NONE,
+            Reading::Distance(d) if d > mount.range_max_m => {
+                return (0.0, 0.0, None, SensorStatus::NoReturn);
+            }
             Reading::Distance(d) if d < mount.range_min_m => {
                 (mount.range_min_m, SensorStatus::ClampedToMin)
             }
             Reading::Distance(d) => (d, SensorStatus::Measured),
-            Reading::NoReturn => return Contribution::NONE,
+            Reading::NoReturn => return (0.0, 0.0, None, SensorStatus::NoReturn),
             Reading::Fault(kind) => {
                 let status = SensorStatus::Fault(kind);
                 match self.settings.fault_policy {
                     FaultPolicy::ObstacleAtMinRange => (mount.range_min_m, status),
                     FaultPolicy::Ignore => {
-                        return Contribution {
-                            status,
-                            ..Contribution::NONE
-                        };
+                        return (0.0, 0.0, None, status);
                     }
                     FaultPolicy::Stop => {
                         *stop = true;
-                        return Contribution {
-                            status,
-                            ..Contribution::NONE
-                        };
+                        return (0.0, 0.0, None, status);
                     }
                 }
             }
         };
         let (g, h) = match p.shared_root {
-            Some(n) => {
-                let r = inv_root(d, n);
+            Some(plan) => {
+                let r = plan.eval(d);
                 (
                     p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
                     p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
@@ -482,11 +514,6 @@ impl<const N: usize> Assist<N> {
                 p.config.brake.value(d, mount.range_max_m),
             ),
         };
-        Contribution {
-            steer_rad: mount.side.steer_sign() * g,
-            brake_n: h,
-            distance_m: Some(d),
-            status,
-        }
+        (mount.side.steer_sign() * g, h, Some(d), status)
     }
 }

@@ -35,7 +35,8 @@ pub trait Actuators {
 
 impl<const N: usize> Assist<N> {
     /// One control cycle on a robot: read the sensors, the operator and the speed, step the
-    /// law, apply the command, and return the explanation. No allocation.
+    /// law, apply the command, and leave the explanation in `out` (overwritten whole; keep
+    /// one buffer for the robot's lifetime). No allocation.
     pub fn run_cycle(
         &self,
         now_s: f64,
@@ -43,15 +44,15 @@ impl<const N: usize> Assist<N> {
         operator: &mut impl OperatorInput,
         odometry: &mut impl Odometry,
         actuators: &mut impl Actuators,
-    ) -> AssistOutput<N> {
+        out: &mut AssistOutput<N>,
+    ) {
         let mut readings = [Reading::NoReturn; N];
         for (i, r) in readings.iter_mut().enumerate().take(self.len()) {
             *r = sensors.read_range(i);
         }
         let command = operator.operator_command();
         let speed = odometry.forward_speed_mps();
-        let out = self.step(now_s, &command, &readings[..self.len()], speed);
+        self.step_into(now_s, &command, &readings[..self.len()], speed, out);
         actuators.apply(out.steer_rad, out.force_n);
-        out
     }
 }

@@ -106,13 +106,45 @@ pub fn paper_fig5() -> [Shaping; 3] {
     })
 }
 
+/// `veer-calibrated`, root degree `n` (from `experiments/tune-result.json`, the winner of
+/// `veer tune` with its defaults; see `docs/experiment.md`).
+pub const CALIBRATED_N: u32 = 5;
+/// `veer-calibrated`, front steering gain `alpha_1`, rad m^(1/n) (tune result, as above).
+pub const CALIBRATED_ALPHA_1: f64 = 1.695915;
+/// `veer-calibrated`, rear steering gain `alpha_2`, rad m^(1/n) (tune result, as above).
+pub const CALIBRATED_ALPHA_2: f64 = 0.754662;
+/// `veer-calibrated`, front braking gain `beta_1`, N m^(1/n) (tune result, as above).
+pub const CALIBRATED_BETA_1: f64 = 0.315777;
+/// `veer-calibrated`, rear braking gain `beta_2`, N m^(1/n) (tune result, as above).
+pub const CALIBRATED_BETA_2: f64 = 0.026248;
+
+/// `veer-calibrated`: the continuous root law (zero at the sensors' 0.80 m range) with the
+/// gains found by `veer tune` (the `CALIBRATED_*` constants), on veer's default layout,
+/// default limits. Table 1's gains read in SI units do not give the paper's outcome in
+/// simulation (the braking stops the robot, the steering is too weak); this preset does.
+pub fn veer_calibrated() -> Preset {
+    let law = |gain| Shaping::RootContinuous {
+        gain,
+        n: CALIBRATED_N,
+    };
+    Preset {
+        name: "veer-calibrated",
+        sensors: default_layout(
+            (law(CALIBRATED_ALPHA_1), law(CALIBRATED_BETA_1)),
+            (law(CALIBRATED_ALPHA_2), law(CALIBRATED_BETA_2)),
+        ),
+        settings: Settings::default(),
+    }
+}
+
 /// Names of the assist presets [`by_name`] knows.
-pub const NAMES: &[&str] = &["paper-table1"];
+pub const NAMES: &[&str] = &["paper-table1", "veer-calibrated"];
 
 /// The assist preset called `name`, if there is one.
 pub fn by_name(name: &str) -> Option<Preset> {
     match name {
         "paper-table1" => Some(paper_table1()),
+        "veer-calibrated" => Some(veer_calibrated()),
         _ => None,
     }
 }

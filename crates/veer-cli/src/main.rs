@@ -23,6 +23,14 @@ enum Command {
     Run(cmd::run::Args),
     /// Check scenario files and report the first problem in each.
     Check(cmd::check::Args),
+    /// Closed-loop simulation throughput on `course-fig4`, one core and all cores.
+    Bench(cmd::bench::Args),
+    /// The paper's experiment: operators, manual vs assisted, report with plots.
+    Experiment(cmd::experiment::Args),
+    /// Search the assist's parameters for the experiment's outcome.
+    Tune(cmd::tune::Args),
+    /// Drive the robot yourself in a browser, assist on or off.
+    Drive(cmd::drive::Args),
     /// Linear stability of the assisted robot in a corridor (eq. 20-27, derived again).
     Stability(cmd::stability::Args),
 }
@@ -33,6 +41,10 @@ fn main() -> ExitCode {
         Command::Profile(args) => cmd::profile::run(&args),
         Command::Run(args) => cmd::run::run(&args),
         Command::Check(args) => cmd::check::run(&args),
+        Command::Bench(args) => cmd::bench::run(&args),
+        Command::Experiment(args) => cmd::experiment::run(&args),
+        Command::Tune(args) => cmd::tune::run(&args),
+        Command::Drive(args) => cmd::drive::run(&args),
         Command::Stability(args) => cmd::stability::run(&args),
     };
     match result {

@@ -27,31 +27,92 @@ fn stderr(o: &Output) -> String {
 fn run_writes_the_documented_columns_and_keys() {
     let dir = tmp("run");
     let out = dir.join("o");
-    let o = veer(&["run", "corridor-straight", "--assist-preset", "paper-table1", "--seed", "3", "--out", out.to_str().unwrap(), "--json"]);
+    let o = veer(&[
+        "run",
+        "corridor-straight",
+        "--assist-preset",
+        "paper-table1",
+        "--seed",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [
-        "t_s", "x_m", "y_m", "heading_rad", "ux_mps", "uy_mps", "yaw_rate_radps", "steer_operator_rad",
-        "force_operator_n", "steer_rad", "force_n", "wheel_angle_rad", "contact", "range_lf_m", "steer_lf_rad",
-        "brake_lf_n", "range_rr_m",
+        "t_s",
+        "x_m",
+        "y_m",
+        "heading_rad",
+        "ux_mps",
+        "uy_mps",
+        "yaw_rate_radps",
+        "steer_operator_rad",
+        "force_operator_n",
+        "steer_rad",
+        "force_n",
+        "wheel_angle_rad",
+        "contact",
+        "range_lf_m",
+        "steer_lf_rad",
+        "brake_lf_n",
+        "range_rr_m",
     ] {
-        assert!(header.split(',').any(|c| c == col), "missing {col} in {header}");
+        assert!(
+            header.split(',').any(|c| c == col),
+            "missing {col} in {header}"
+        );
     }
-    let summary: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
-    for key in ["reached_goal", "time_to_goal_s", "collided", "collision_time_s", "min_clearance_m", "sim_time_s", "steps", "sensors", "robot"] {
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "reached_goal",
+        "time_to_goal_s",
+        "collided",
+        "collision_time_s",
+        "min_clearance_m",
+        "sim_time_s",
+        "steps",
+        "sensors",
+        "robot",
+    ] {
         assert!(summary.get(key).is_some(), "missing {key}");
     }
-    for key in ["name", "side", "offset_m", "lateral_m", "angle_rad", "range_min_m", "range_max_m"] {
-        assert!(summary["sensors"][0].get(key).is_some(), "missing sensors[].{key}");
+    for key in [
+        "name",
+        "side",
+        "offset_m",
+        "lateral_m",
+        "angle_rad",
+        "range_min_m",
+        "range_max_m",
+    ] {
+        assert!(
+            summary["sensors"][0].get(key).is_some(),
+            "missing sensors[].{key}"
+        );
     }
-    for key in ["m_kg", "I_kgm2", "a_m", "b_m", "cf_n_per_rad", "cr_n_per_rad", "length_m", "width_m"] {
+    for key in [
+        "m_kg",
+        "I_kgm2",
+        "a_m",
+        "b_m",
+        "cf_n_per_rad",
+        "cr_n_per_rad",
+        "length_m",
+        "width_m",
+    ] {
         assert!(summary["robot"].get(key).is_some(), "missing robot.{key}");
     }
     // --json prints the same summary
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(printed, summary);
-    assert_eq!(summary["steps"].as_u64().unwrap() as usize, csv.lines().count() - 1);
+    assert_eq!(
+        summary["steps"].as_u64().unwrap() as usize,
+        csv.lines().count() - 1
+    );
 }
 
 #[test]
@@ -59,10 +120,20 @@ fn same_scenario_and_seed_give_byte_identical_trajectories() {
     let dir = tmp("det");
     let (a, b) = (dir.join("a"), dir.join("b"));
     for d in [&a, &b] {
-        let o = veer(&["run", "course-fig4", "--seed", "7", "--out", d.to_str().unwrap()]);
+        let o = veer(&[
+            "run",
+            "course-fig4",
+            "--seed",
+            "7",
+            "--out",
+            d.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    let (ta, tb) = (std::fs::read(a.join("trajectory.csv")).unwrap(), std::fs::read(b.join("trajectory.csv")).unwrap());
+    let (ta, tb) = (
+        std::fs::read(a.join("trajectory.csv")).unwrap(),
+        std::fs::read(b.join("trajectory.csv")).unwrap(),
+    );
     assert!(ta.len() > 1000);
     assert_eq!(ta, tb);
 }
@@ -72,12 +143,20 @@ fn bad_input(name: &str, toml: &str, line: usize, needle: &str) {
     let file = dir.join("bad.toml");
     std::fs::write(&file, toml).unwrap();
     let out = dir.join("out");
-    let o = veer(&["run", file.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let o = veer(&[
+        "run",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.starts_with("error: "), "{err}");
     assert_eq!(err.trim().lines().count(), 1, "one line: {err}");
-    assert!(err.contains(&format!("bad.toml:{line}:")), "line {line} in: {err}");
+    assert!(
+        err.contains(&format!("bad.toml:{line}:")),
+        "line {line} in: {err}"
+    );
     assert!(err.contains(needle), "{needle} in: {err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!out.exists(), "nothing may be written");
@@ -89,23 +168,48 @@ fn bad_input(name: &str, toml: &str, line: usize, needle: &str) {
 
 #[test]
 fn syntax_error() {
-    bad_input("syntax", "seed = 1\n[timing\nduration_s = 2.0\n", 2, "bad.toml");
+    bad_input(
+        "syntax",
+        "seed = 1\n[timing\nduration_s = 2.0\n",
+        2,
+        "bad.toml",
+    );
 }
 
 #[test]
 fn unknown_key() {
-    bad_input("unknown", "seed = 1\n\n[timing]\nduraton_s = 2.0\n", 4, "duraton_s");
+    bad_input(
+        "unknown",
+        "seed = 1\n\n[timing]\nduraton_s = 2.0\n",
+        4,
+        "duraton_s",
+    );
 }
 
 #[test]
 fn wrong_type() {
-    bad_input("type", "[robot.vehicle]\nmass_kg = \"heavy\"\n", 2, "robot.vehicle.mass_kg");
+    bad_input(
+        "type",
+        "[robot.vehicle]\nmass_kg = \"heavy\"\n",
+        2,
+        "robot.vehicle.mass_kg",
+    );
 }
 
 #[test]
 fn value_out_of_range() {
-    bad_input("range", "[world]\n[[world.circles]]\ncentre = [1.0, 0.0]\nradius_m = -0.5\n", 4, "world.circles[0].radius_m");
-    bad_input("range2", "[robot.vehicle]\nmass_kg = -1.0\n", 2, "robot.vehicle.mass_kg");
+    bad_input(
+        "range",
+        "[world]\n[[world.circles]]\ncentre = [1.0, 0.0]\nradius_m = -0.5\n",
+        4,
+        "world.circles[0].radius_m",
+    );
+    bad_input(
+        "range2",
+        "[robot.vehicle]\nmass_kg = -1.0\n",
+        2,
+        "robot.vehicle.mass_kg",
+    );
 }
 
 #[test]
@@ -120,7 +224,14 @@ fn missing_file() {
 
 #[test]
 fn bad_arguments_are_named() {
-    let o = veer(&["run", "course-fig4", "--assist-preset", "nope", "--out", "/nonexistent/x"]);
+    let o = veer(&[
+        "run",
+        "course-fig4",
+        "--assist-preset",
+        "nope",
+        "--out",
+        "/nonexistent/x",
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--assist-preset"), "{}", stderr(&o));
     assert!(!Path::new("/nonexistent/x").exists());
@@ -131,9 +242,17 @@ fn bad_arguments_are_named() {
 
 #[test]
 fn check_accepts_the_shipped_scenarios() {
-    let o = veer(&["check", "scenarios/corridor-straight.toml", "scenarios/course-fig4.toml", "scenarios/open-loop-turn.toml"]);
+    let o = veer(&[
+        "check",
+        "scenarios/corridor-straight.toml",
+        "scenarios/course-fig4.toml",
+        "scenarios/open-loop-turn.toml",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert_eq!(String::from_utf8_lossy(&o.stdout).matches(": ok").count(), 3);
+    assert_eq!(
+        String::from_utf8_lossy(&o.stdout).matches(": ok").count(),
+        3
+    );
 }
 
 #[test]
@@ -144,26 +263,64 @@ fn profile_writes_fig5() {
     let csv = std::fs::read_to_string(dir.join("profile.csv")).unwrap();
     assert!(csv.starts_with("distance_m,g_n1_rad,g_n2_rad,g_n5_rad\n"));
     // Fig. 5 at d = 0.25 m: 0.5 / 0.25 = 2.0 (n = 1), 0.5 / 0.5 = 1.0 (n = 2)
-    let row: Vec<f64> = csv.lines().find(|l| l.starts_with("0.25,")).unwrap().split(',').map(|v| v.parse().unwrap()).collect();
+    let row: Vec<f64> = csv
+        .lines()
+        .find(|l| l.starts_with("0.25,"))
+        .unwrap()
+        .split(',')
+        .map(|v| v.parse().unwrap())
+        .collect();
     assert!((row[1] - 2.0).abs() < 1e-5 && (row[2] - 1.0).abs() < 1e-5);
-    assert!(std::fs::read_to_string(dir.join("profile.svg")).unwrap().contains("<svg"));
+    assert!(
+        std::fs::read_to_string(dir.join("profile.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
     assert!(std::fs::metadata(dir.join("profile.png")).unwrap().len() > 1000);
 }
 
 #[test]
 fn stability_json_has_the_documented_keys() {
-    let o = veer(&["stability", "--preset", "paper-table1", "--speed-mps", "0.3", "--half-width-m", "0.25", "--json"]);
+    let o = veer(&[
+        "stability",
+        "--preset",
+        "paper-table1",
+        "--speed-mps",
+        "0.3",
+        "--half-width-m",
+        "0.25",
+        "--json",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     for key in [
-        "speed_mps", "half_width_m", "state", "A", "A_numeric", "jacobian_max_abs_diff", "eigenvalues", "max_real",
-        "stable", "settling_time_s", "critical_speed_mps", "params",
+        "speed_mps",
+        "half_width_m",
+        "state",
+        "A",
+        "A_numeric",
+        "jacobian_max_abs_diff",
+        "eigenvalues",
+        "max_real",
+        "stable",
+        "settling_time_s",
+        "critical_speed_mps",
+        "params",
     ] {
         assert!(v.get(key).is_some(), "missing {key}");
     }
     assert!(v["jacobian_max_abs_diff"].as_f64().unwrap() < 1e-6);
     assert_eq!(v["A"].as_array().unwrap().len(), 4);
-    for key in ["m_kg", "I_kgm2", "a_m", "b_m", "cf_n_per_rad", "cr_n_per_rad", "B_m", "sensors"] {
+    for key in [
+        "m_kg",
+        "I_kgm2",
+        "a_m",
+        "b_m",
+        "cf_n_per_rad",
+        "cr_n_per_rad",
+        "B_m",
+        "sensors",
+    ] {
         assert!(v["params"].get(key).is_some(), "missing params.{key}");
     }
     let o = veer(&["stability", "--speed-mps", "-1"]);

@@ -12,7 +12,10 @@ fn main() {
 }
 
 fn simulator(preset_scale: f64) -> Simulator {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/course-fig4.toml");
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../scenarios/course-fig4.toml"
+    );
     let mut sc = Scenario::load(std::path::Path::new(path)).unwrap();
     // steering strong enough to follow the course, braking light enough to move
     sc.use_preset("paper-table1", preset_scale, 0.1).unwrap();
@@ -34,6 +37,13 @@ fn step_1ms_4_sensors(b: divan::Bencher) {
             sim.reset(1);
         }
         let t = sim.observation().t_s;
-        black_box(sim.step(OperatorCommand { steer_rad: 0.0, force_n: 0.54, stamp_s: t }).t_s)
+        black_box(
+            sim.step(OperatorCommand {
+                steer_rad: 0.0,
+                force_n: 0.54,
+                stamp_s: t,
+            })
+            .t_s,
+        )
     });
 }

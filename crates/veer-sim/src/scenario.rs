@@ -494,12 +494,23 @@ impl Scenario {
     ///
     /// # Errors
     /// An unknown preset or a sensor count that does not match, as text.
-    pub fn use_preset(&mut self, name: &str, steer_scale: f64, brake_scale: f64) -> Result<(), String> {
+    pub fn use_preset(
+        &mut self,
+        name: &str,
+        steer_scale: f64,
+        brake_scale: f64,
+    ) -> Result<(), String> {
         let p = preset::by_name(name)
-            .ok_or_else(|| format!("unknown preset `{name}`; known: {}", preset::NAMES.join(", ")))?
+            .ok_or_else(|| {
+                format!(
+                    "unknown preset `{name}`; known: {}",
+                    preset::NAMES.join(", ")
+                )
+            })?
             .scaled(steer_scale, brake_scale);
         let laws: Vec<(Shaping, Shaping)> = p.sensors.iter().map(|s| (s.steer, s.brake)).collect();
-        self.use_laws(&laws).map_err(|e| format!("preset `{name}`: {e}"))
+        self.use_laws(&laws)
+            .map_err(|e| format!("preset `{name}`: {e}"))
     }
 
     /// Replaces the assist's laws, `(steer, brake)` per sensor in order, keeping the
@@ -510,14 +521,23 @@ impl Scenario {
     pub fn use_laws(&mut self, laws: &[(Shaping, Shaping)]) -> Result<(), String> {
         let sensors = &self.setup.robot.sensors;
         if sensors.len() != laws.len() {
-            return Err(format!("laws for {} sensors, but the robot has {}", laws.len(), sensors.len()));
+            return Err(format!(
+                "laws for {} sensors, but the robot has {}",
+                laws.len(),
+                sensors.len()
+            ));
         }
         let configs: Vec<SensorConfig> = sensors
             .iter()
             .zip(laws)
-            .map(|(s, &(steer, brake))| SensorConfig { mount: s.mount, steer, brake })
+            .map(|(s, &(steer, brake))| SensorConfig {
+                mount: s.mount,
+                steer,
+                brake,
+            })
             .collect();
-        let assist = SimAssist::new(&configs, *self.assist.settings()).map_err(|e| e.to_string())?;
+        let assist =
+            SimAssist::new(&configs, *self.assist.settings()).map_err(|e| e.to_string())?;
         if self.setup.assist.is_some() {
             self.setup.assist = Some(assist);
         }

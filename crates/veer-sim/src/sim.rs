@@ -392,14 +392,16 @@ impl Simulator {
         let mut drive = Drive::default();
         match &self.setup.assist {
             Some(assist) => {
-                let out = assist.run_cycle(
+                // The observation's buffer is reused from step to step.
+                let out = self.obs.assist.get_or_insert_with(AssistOutput::empty);
+                assist.run_cycle(
                     t0,
                     &mut SensorBus(&self.sensors),
                     &mut Stick(command),
                     &mut Encoders(self.state.ux_mps),
                     &mut drive,
+                    out,
                 );
-                self.obs.assist = Some(out);
             }
             None => {
                 drive.apply(command.steer_rad, command.force_n);

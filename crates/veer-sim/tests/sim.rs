@@ -22,14 +22,20 @@ fn open_ground(shapes: &[Shape], start: Pose) -> Setup {
         assist: None,
         start,
         goal: None,
-        timing: Timing { duration_s: 10.0, ..Timing::default() },
+        timing: Timing {
+            duration_s: 10.0,
+            ..Timing::default()
+        },
         contact: ContactMode::End,
         track_clearance: true,
     }
 }
 
 fn wall(x0: f64, y0: f64, x1: f64, y1: f64) -> Shape {
-    Shape::Segment { a: Vec2::new(x0, y0), b: Vec2::new(x1, y1) }
+    Shape::Segment {
+        a: Vec2::new(x0, y0),
+        b: Vec2::new(x1, y1),
+    }
 }
 
 #[test]
@@ -47,7 +53,10 @@ fn shipped_scenarios_load() {
 fn same_seed_same_bytes_whatever_the_thread_count() {
     let sc = shipped("course-fig4");
     let run_all = |threads: usize| -> Vec<String> {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
         pool.install(|| {
             (0..4u64)
                 .into_par_iter()
@@ -74,7 +83,10 @@ fn driving_into_a_wall_ends_the_run_at_the_contact() {
     // of the centre of gravity, so contact comes when the CG reaches x = 0.85.
     let setup = open_ground(&[wall(1.0, -1.0, 1.0, 1.0)], Pose::default());
     let mut sim = Simulator::new(setup);
-    let mut op = Constant { steer_rad: 0.0, force_n: 0.5 };
+    let mut op = Constant {
+        steer_rad: 0.0,
+        force_n: 0.5,
+    };
     let (s, t) = episode::run(&mut sim, &mut op, 1, true);
     assert!(s.collided && !s.reached_goal);
     let p = s.collision_point_m.unwrap();
@@ -90,16 +102,40 @@ fn driving_into_a_wall_ends_the_run_at_the_contact() {
 #[test]
 fn corner_hit_and_grazing() {
     // A post whose corner the robot's front-left corner clips.
-    let post = Shape::Rect { centre: Vec2::new(1.0, 0.13), half_extents: Vec2::new(0.05, 0.05), angle_rad: 0.0 };
+    let post = Shape::Rect {
+        centre: Vec2::new(1.0, 0.13),
+        half_extents: Vec2::new(0.05, 0.05),
+        angle_rad: 0.0,
+    };
     let mut sim = Simulator::new(open_ground(&[post], Pose::default()));
-    let (s, _) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, false);
+    let (s, _) = episode::run(
+        &mut sim,
+        &mut Constant {
+            steer_rad: 0.0,
+            force_n: 0.5,
+        },
+        1,
+        false,
+    );
     assert!(s.collided);
     // A wall parallel to the path 1 mm beside the footprint's side: no contact.
     let side = 0.08 + 0.001;
     let mut sim = Simulator::new(open_ground(&[wall(-1.0, side, 5.0, side)], Pose::default()));
-    let (s, _) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, false);
+    let (s, _) = episode::run(
+        &mut sim,
+        &mut Constant {
+            steer_rad: 0.0,
+            force_n: 0.5,
+        },
+        1,
+        false,
+    );
     assert!(!s.collided, "{s:?}");
-    assert!((s.min_clearance_m.unwrap() - 0.001).abs() < 1e-9, "{:?}", s.min_clearance_m);
+    assert!(
+        (s.min_clearance_m.unwrap() - 0.001).abs() < 1e-9,
+        "{:?}",
+        s.min_clearance_m
+    );
 }
 
 #[test]
@@ -108,18 +144,36 @@ fn contact_mode_stop_holds_the_robot_at_the_wall() {
     setup.contact = ContactMode::Stop;
     setup.timing.duration_s = 5.0;
     let mut sim = Simulator::new(setup);
-    let (s, t) = episode::run(&mut sim, &mut Constant { steer_rad: 0.0, force_n: 0.5 }, 1, true);
+    let (s, t) = episode::run(
+        &mut sim,
+        &mut Constant {
+            steer_rad: 0.0,
+            force_n: 0.5,
+        },
+        1,
+        true,
+    );
     assert!(s.collided);
-    assert!((s.sim_time_s - 5.0).abs() < 1e-9, "the run goes on: {}", s.sim_time_s);
+    assert!(
+        (s.sim_time_s - 5.0).abs() < 1e-9,
+        "the run goes on: {}",
+        s.sim_time_s
+    );
     let x = t.unwrap().column("x_m").unwrap();
     let last = *x.last().unwrap();
-    assert!(last < 0.85 && last > 0.84, "stopped short of the wall: {last}");
+    assert!(
+        last < 0.85 && last > 0.84,
+        "stopped short of the wall: {last}"
+    );
 }
 
 #[test]
 fn reaching_the_goal_ends_the_run() {
     let mut setup = open_ground(&[], Pose::default());
-    setup.goal = Some(Goal { min_m: [1.0, -0.5], max_m: [1.5, 0.5] });
+    setup.goal = Some(Goal {
+        min_m: [1.0, -0.5],
+        max_m: [1.5, 0.5],
+    });
     let mut sim = Simulator::new(setup);
     let (s, _) = episode::run(&mut sim, &mut OnOff::default(), 1, false);
     assert!(s.reached_goal && !s.collided);
@@ -138,30 +192,52 @@ fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
     setup.assist = Some(strong.assist);
     let mut mirrored = setup.clone();
     mirrored.world = setup.world.mirrored_y();
-    mirrored.goal = setup.goal.map(|g| Goal { min_m: [g.min_m[0], -g.max_m[1]], max_m: [g.max_m[0], -g.min_m[1]] });
-    mirrored.start = Pose { x_m: setup.start.x_m, y_m: -setup.start.y_m, heading_rad: -setup.start.heading_rad };
+    mirrored.goal = setup.goal.map(|g| Goal {
+        min_m: [g.min_m[0], -g.max_m[1]],
+        max_m: [g.max_m[0], -g.min_m[1]],
+    });
+    mirrored.start = Pose {
+        x_m: setup.start.x_m,
+        y_m: -setup.start.y_m,
+        heading_rad: -setup.start.heading_rad,
+    };
     for s in &mut mirrored.robot.sensors {
         s.mount = s.mount.mirrored();
     }
-    let mirrored_mounts: Vec<SensorMount> = mirrored.robot.sensors.iter().map(|s| s.mount).collect();
+    let mirrored_mounts: Vec<SensorMount> =
+        mirrored.robot.sensors.iter().map(|s| s.mount).collect();
     let configs: Vec<veer_assist::SensorConfig> = (0..4)
         .map(|i| {
             let c = *setup.assist.as_ref().unwrap().sensor(i).unwrap();
-            veer_assist::SensorConfig { mount: mirrored_mounts[i], ..c }
+            veer_assist::SensorConfig {
+                mount: mirrored_mounts[i],
+                ..c
+            }
         })
         .collect();
-    mirrored.assist = Some(veer_sim::sim::SimAssist::new(&configs, *setup.assist.as_ref().unwrap().settings()).unwrap());
+    mirrored.assist = Some(
+        veer_sim::sim::SimAssist::new(&configs, *setup.assist.as_ref().unwrap().settings())
+            .unwrap(),
+    );
 
     struct Weave;
     impl Operator for Weave {
         fn command(&mut self, o: &veer_sim::sim::Observation) -> OperatorCommand {
-            OperatorCommand { steer_rad: 0.1 * (2.0 * o.t_s).sin(), force_n: 0.45, stamp_s: o.t_s }
+            OperatorCommand {
+                steer_rad: 0.1 * (2.0 * o.t_s).sin(),
+                force_n: 0.45,
+                stamp_s: o.t_s,
+            }
         }
     }
     struct MirrorWeave;
     impl Operator for MirrorWeave {
         fn command(&mut self, o: &veer_sim::sim::Observation) -> OperatorCommand {
-            OperatorCommand { steer_rad: -0.1 * (2.0 * o.t_s).sin(), force_n: 0.45, stamp_s: o.t_s }
+            OperatorCommand {
+                steer_rad: -0.1 * (2.0 * o.t_s).sin(),
+                force_n: 0.45,
+                stamp_s: o.t_s,
+            }
         }
     }
     let (_, a) = episode::run(&mut Simulator::new(setup), &mut Weave, 3, true);
@@ -171,10 +247,18 @@ fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
     assert!(a.len() > 100);
     let (ya, yb) = (a.column("y_m").unwrap(), b.column("y_m").unwrap());
     let (xa, xb) = (a.column("x_m").unwrap(), b.column("x_m").unwrap());
-    let (sa, sb) = (a.column("steer_rad").unwrap(), b.column("steer_rad").unwrap());
+    let (sa, sb) = (
+        a.column("steer_rad").unwrap(),
+        b.column("steer_rad").unwrap(),
+    );
     for i in 0..a.len() {
         assert!((xa[i] - xb[i]).abs() < 1e-9, "row {i}");
-        assert!((ya[i] + yb[i]).abs() < 1e-9, "row {i}: {} vs {}", ya[i], yb[i]);
+        assert!(
+            (ya[i] + yb[i]).abs() < 1e-9,
+            "row {i}: {} vs {}",
+            ya[i],
+            yb[i]
+        );
         assert!((sa[i] + sb[i]).abs() < 1e-9, "row {i}");
     }
     // the assist did steer on its own in this run
@@ -190,13 +274,19 @@ fn open_loop_turn_settles_on_the_single_track_circle() {
     let (s, t) = episode::run(&mut sim, op.as_mut(), 1, true);
     assert!(!s.collided && (s.sim_time_s - 20.0).abs() < 1e-9);
     let t = t.unwrap();
-    let (u, r) = (t.column("ux_mps").unwrap(), t.column("yaw_rate_radps").unwrap());
+    let (u, r) = (
+        t.column("ux_mps").unwrap(),
+        t.column("yaw_rate_radps").unwrap(),
+    );
     let (u_end, r_end) = (*u.last().unwrap(), *r.last().unwrap());
     // top speed (0.30 - 0.05) / 1.0 = 0.25 m/s; yaw rate u delta / (l + K u^2)
     let p = sc.setup.robot.vehicle;
     assert!((u_end - 0.25).abs() < 0.01 * 0.25, "{u_end}");
     let expected = p.steady_state_yaw_rate_radps(u_end, 0.10);
-    assert!((r_end / expected - 1.0).abs() < 0.01, "{r_end} vs {expected}");
+    assert!(
+        (r_end / expected - 1.0).abs() < 0.01,
+        "{r_end} vs {expected}"
+    );
 }
 
 #[test]

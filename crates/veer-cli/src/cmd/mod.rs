@@ -1,7 +1,11 @@
 //! The subcommands, one module each.
 
+pub mod bench;
 pub mod check;
 pub mod common;
+pub mod drive;
+pub mod experiment;
 pub mod profile;
 pub mod run;
 pub mod stability;
+pub mod tune;

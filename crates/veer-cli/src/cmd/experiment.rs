@@ -1,0 +1,245 @@
+//! `veer experiment`: the paper's experiment in simulation (six operators, manual vs the
+//! assisted worst case, over seeds and courses): `results.json`, `runs.csv`, `report.md`
+//! and Fig. 5-8 and course maps as SVG and PNG.
+
+use super::common::load_scenario;
+use crate::error::{CliError, CliResult};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use veer_experiment::config::ExperimentConfig;
+use veer_experiment::plots;
+use veer_experiment::protocol::{self, trial_seed};
+use veer_experiment::report::{self, Notes};
+use veer_report::output::Outputs;
+use veer_report::plot::{self, Figure};
+
+/// Arguments of `veer experiment`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Configuration file (default: `experiments/paper.toml` if it exists, else built-in
+    /// defaults).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/experiment")]
+    pub out: PathBuf,
+    /// Seeds per course and operator (overrides the configuration).
+    #[arg(long)]
+    pub seeds: Option<u32>,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The configuration: `--config`, else `experiments/paper.toml` here or beside the
+/// sources, else the defaults. Returns it with a label saying where it came from.
+pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String)> {
+    if let Some(p) = arg {
+        return ExperimentConfig::load(p)
+            .map(|c| (c, p.display().to_string()))
+            .map_err(CliError::input);
+    }
+    let candidates = [
+        PathBuf::from("experiments/paper.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+    ];
+    for p in candidates {
+        if p.is_file() {
+            return ExperimentConfig::load(&p)
+                .map(|c| (c, p.display().to_string()))
+                .map_err(CliError::input);
+        }
+    }
+    Ok((ExperimentConfig::default(), "built-in defaults".into()))
+}
+
+/// A rayon pool of `threads` workers (all cores if `None`).
+pub fn pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads.unwrap_or(0))
+        .build()
+        .map_err(|e| CliError::run(e.to_string()))
+}
+
+/// A progress bar on standard error (hidden when it is not a terminal).
+pub fn progress(what: &str) -> ProgressBar {
+    let pb = ProgressBar::new(0);
+    if let Ok(style) =
+        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})")
+    {
+        pb.set_style(style.progress_chars("=> "));
+    }
+    pb.set_message(what.to_string());
+    pb
+}
+
+fn add_figure(
+    out: &mut Outputs,
+    name: &str,
+    panels: &[Figure],
+    width: u32,
+    panel_h: u32,
+) -> CliResult {
+    let size = (width, panel_h * panels.len() as u32);
+    out.add(
+        format!("{name}.svg"),
+        plot::svg(panels, size).map_err(CliError::run)?,
+    );
+    out.add(
+        format!("{name}.png"),
+        plot::png(panels, size).map_err(CliError::run)?,
+    );
+    Ok(())
+}
+
+/// Runs `veer experiment`.
+pub fn run(args: &Args) -> CliResult {
+    let started = Instant::now();
+    let (mut cfg, source) = load_config(args.config.as_deref())?;
+    if let Some(s) = args.seeds {
+        cfg.seeds = s;
+    }
+    cfg.validate()
+        .map_err(|e| CliError::input(format!("--seeds: {e}")))?;
+    let scenarios = cfg
+        .courses
+        .iter()
+        .map(|c| load_scenario(c))
+        .collect::<CliResult<Vec<_>>>()?;
+    let pool = pool(args.threads)?;
+    let pb = progress("experiment");
+    let exp = pool
+        .install(|| report::run_experiment(&cfg, scenarios.clone(), &pb))
+        .map_err(CliError::input)?;
+    pb.finish_and_clear();
+    let (plan, cells, r) = (&exp.plan, &exp.cells, &exp.results);
+
+    // Fig. 7: the assisted worst case on the first course, first operator's seed 0.
+    // Fig. 8: the first manual trial on the first course that collided, from the least
+    // skilled operator that has one.
+    let c0 = &plan.courses[0];
+    let seed7 = trial_seed(plan.master_seed, &c0.name, &plan.drivers[0].name, 0, 0);
+    let fig7 = protocol::record(c0, None, true, seed7);
+    let crash = cells
+        .iter()
+        .filter(|c| c.course == 0)
+        .rev()
+        .find_map(|c| {
+            c.manual
+                .trials
+                .iter()
+                .find(|d| d.collided)
+                .map(|d| (c.driver, d.seed))
+        })
+        .unwrap_or((plan.drivers.len() - 1, seed7));
+    let fig8 = protocol::record(c0, Some(&plan.drivers[crash.0]), false, crash.1);
+
+    let elapsed = started.elapsed().as_secs_f64();
+    let notes = Notes {
+        table1: report::table1_notes(),
+        preset: report::preset_notes(&cfg.preset),
+        run: format!(
+            "Configuration: {source}. Produced by `veer experiment` in {elapsed:.0} s \
+             ({} worker threads; results do not depend on the number).",
+            pool.current_num_threads()
+        ),
+    };
+    let mut md = report::markdown(r, &notes);
+    md.push_str("## What differs from the paper, and why\n\n");
+    md.push_str(&report::differences(r));
+    md.push_str(&format!(
+        "\nFig. 7 shows course `{}`, on/off operator, seed {seed7}; Fig. 8 shows `{}` driving \
+         manually, seed {}.\n",
+        c0.name, plan.drivers[crash.0].name, crash.1
+    ));
+
+    let mut out = Outputs::new(&args.out);
+    let json = serde_json::to_string_pretty(r).map_err(|e| CliError::run(e.to_string()))?;
+    out.add("results.json", format!("{json}\n"));
+    out.add("runs.csv", report::runs_csv(plan, cells));
+    out.add("report.md", md);
+    out.add(
+        "config.toml",
+        toml::to_string(&cfg).map_err(|e| CliError::run(e.to_string()))?,
+    );
+    let used = veer_assist::preset::by_name(&cfg.preset).expect("validated");
+    let table1 = veer_assist::preset::paper_table1();
+    let mut fig5_presets: Vec<(&str, &[veer_assist::SensorConfig])> =
+        vec![(used.name, &used.sensors)];
+    if cfg.preset != table1.name {
+        fig5_presets.push((table1.name, &table1.sensors));
+    }
+    add_figure(&mut out, "fig5", &plots::fig5(&fig5_presets), 900, 380)?;
+    add_figure(&mut out, "fig6", &plots::fig6(r, plan, cells), 900, 480)?;
+    add_figure(
+        &mut out,
+        "fig7",
+        &plots::time_panels("Fig. 7 assisted, on/off operator:", &fig7),
+        900,
+        300,
+    )?;
+    add_figure(
+        &mut out,
+        "fig8",
+        &plots::time_panels(
+            &format!("Fig. 8 manual, {}:", plan.drivers[crash.0].name),
+            &fig8,
+        ),
+        900,
+        300,
+    )?;
+    for (k, c) in plan.courses.iter().enumerate() {
+        add_figure(
+            &mut out,
+            &format!("map-{}", c.name),
+            &plots::map(plan, cells, k),
+            1000,
+            420,
+        )?;
+    }
+    let written = out.commit()?;
+
+    println!(
+        "{} operators x {} courses x {} seeds, preset {} ({elapsed:.1} s)",
+        plan.drivers.len(),
+        plan.courses.len(),
+        plan.seeds,
+        cfg.preset
+    );
+    println!(
+        "operator     manual coll/series  trials  t_manual  | assisted coll  reached  t_assisted"
+    );
+    for o in &r.operators {
+        println!(
+            "{:<12} {:>18.2} {:>7.2} {:>9} | {:>13} {:>7.0}% {:>11}",
+            o.name,
+            o.manual.collisions,
+            o.manual.trials,
+            o.manual
+                .time_to_goal_s
+                .map_or("-".into(), |t| format!("{t:.2}")),
+            o.assisted.collisions_total,
+            100.0 * o.assisted.reached_goal,
+            o.assisted
+                .time_to_goal_s
+                .map_or("-".into(), |t| format!("{t:.2}")),
+        );
+    }
+    println!(
+        "mean time: manual {:.2} s, assisted {:.2} s, ratio {} (paper 9.42 s, 10.12 s, 1.074)",
+        r.mean_time_manual_s,
+        r.mean_time_assisted_s,
+        r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
+    );
+    for c in &r.checks {
+        println!(
+            "[{}] {}: {}",
+            if c.pass { "pass" } else { "FAIL" },
+            c.name,
+            c.detail
+        );
+    }
+    println!("wrote {} files to {}", written.len(), args.out.display());
+    Ok(())
+}

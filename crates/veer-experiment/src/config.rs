@@ -1,0 +1,161 @@
+//! What an experiment runs: courses, operators, seeds, the trial cap and the assist
+//! presets, read from a TOML file (`experiments/paper.toml`) or taken from the defaults.
+//!
+//! Every key is optional; an unknown key is an error naming the key and its line.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The experiment's configuration. Keys and defaults are listed in `docs/experiment.md`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ExperimentConfig {
+    /// Scenario names (shipped scenarios) or paths of the courses, in report order.
+    /// Default: `course-fig4`, `corridor-straight`, `course-fig4-mirrored`.
+    pub courses: Vec<String>,
+    /// Human-like operators by name (`veer_sim::operator::human::NAMES`). Default: all six.
+    pub operators: Vec<String>,
+    /// Repetitions per course and operator (operator and sensor noise differ). Default 20.
+    pub seeds: u32,
+    /// Most manual trials per series: after a collision the operator starts again, at most
+    /// this many times in all (default 10).
+    pub max_trials: u32,
+    /// Root of every trial's seed (see [`crate::protocol::trial_seed`]). Default 2015.
+    pub master_seed: u64,
+    /// The assist preset of the main comparison. Default `veer-calibrated`.
+    pub preset: String,
+    /// Presets run in the assisted worst case only, for comparison. Default
+    /// `["paper-table1"]`.
+    pub compare_presets: Vec<String>,
+    /// Also let each human-like operator drive with the assist on (not in the paper).
+    /// Default true.
+    pub human_assisted: bool,
+    /// Force of the on/off operator while on, N. Default: eq. 31 at a 5 V stick, 0.5405 N.
+    pub on_off_force_n: f64,
+    /// Bootstrap resamples for the time ratio's interval. Default 2000.
+    pub bootstrap_resamples: u32,
+    /// Seed of the bootstrap. Default 7.
+    pub bootstrap_seed: u64,
+}
+
+impl Default for ExperimentConfig {
+    fn default() -> Self {
+        ExperimentConfig {
+            courses: DEFAULT_COURSES.iter().map(|s| s.to_string()).collect(),
+            operators: veer_sim::operator::human::NAMES
+                .iter()
+                .map(|s| s.to_string())
+                .collect(),
+            seeds: 20,
+            max_trials: 10,
+            master_seed: 2015,
+            preset: "veer-calibrated".into(),
+            compare_presets: vec!["paper-table1".into()],
+            human_assisted: true,
+            on_off_force_n: veer_assist::OnOff::default().force_on_n,
+            bootstrap_resamples: 2000,
+            bootstrap_seed: 7,
+        }
+    }
+}
+
+/// The default courses: the Fig. 4-like course, the straight corridor of Fig. 2, and the
+/// Fig. 4 course mirrored (jog to the right, obstacle on the left), so that parameters
+/// are not fitted to one layout or one side.
+pub const DEFAULT_COURSES: [&str; 3] = ["course-fig4", "corridor-straight", "course-fig4-mirrored"];
+
+impl ExperimentConfig {
+    /// Parses TOML text; `label` names it in errors.
+    ///
+    /// # Errors
+    /// A one-line message with the label, line and key, or a value out of range.
+    pub fn parse(text: &str, label: &str) -> Result<ExperimentConfig, String> {
+        let de = toml::Deserializer::parse(text).map_err(|e| format!("{label}: {e}"))?;
+        let cfg: ExperimentConfig = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner();
+            let line = inner
+                .span()
+                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+            let msg = inner
+                .message()
+                .trim()
+                .lines()
+                .next()
+                .unwrap_or("")
+                .to_string();
+            match line {
+                Some(l) => format!("{label}:{l}: field `{path}`: {msg}"),
+                None => format!("{label}: field `{path}`: {msg}"),
+            }
+        })?;
+        cfg.validate().map_err(|e| format!("{label}: {e}"))?;
+        Ok(cfg)
+    }
+
+    /// Reads and parses a file.
+    ///
+    /// # Errors
+    /// As [`ExperimentConfig::parse`], or the file cannot be read.
+    pub fn load(path: &Path) -> Result<ExperimentConfig, String> {
+        let label = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{label}: {e}"))?;
+        ExperimentConfig::parse(&text, &label)
+    }
+
+    /// Checks the values serde cannot.
+    ///
+    /// # Errors
+    /// The first bad field, as text.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.courses.is_empty() {
+            return Err("field `courses`: needs at least one course".into());
+        }
+        if self.operators.is_empty() {
+            return Err("field `operators`: needs at least one operator".into());
+        }
+        for o in &self.operators {
+            if veer_sim::operator::human::named(o).is_none() {
+                return Err(format!(
+                    "field `operators`: unknown operator `{o}`; known: {}",
+                    veer_sim::operator::human::NAMES.join(", ")
+                ));
+            }
+        }
+        for p in std::iter::once(&self.preset).chain(&self.compare_presets) {
+            if veer_assist::preset::by_name(p).is_none() {
+                return Err(format!(
+                    "unknown preset `{p}`; known: {}",
+                    veer_assist::preset::NAMES.join(", ")
+                ));
+            }
+        }
+        if self.seeds == 0 {
+            return Err("field `seeds`: must be at least 1".into());
+        }
+        if self.max_trials == 0 {
+            return Err("field `max_trials`: must be at least 1".into());
+        }
+        if !(self.on_off_force_n.is_finite() && self.on_off_force_n > 0.0) {
+            return Err("field `on_off_force_n`: must be a finite number > 0".into());
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn empty_file_is_the_default_and_unknown_keys_fail() {
+        assert_eq!(
+            ExperimentConfig::parse("", "x").unwrap(),
+            ExperimentConfig::default()
+        );
+        let e = ExperimentConfig::parse("seeds = 3\nsedes = 4\n", "f.toml").unwrap_err();
+        assert!(e.contains("f.toml") && e.contains("sedes"), "{e}");
+        let e = ExperimentConfig::parse("seeds = 0\n", "f.toml").unwrap_err();
+        assert!(e.contains("seeds"), "{e}");
+    }
+}

@@ -1,0 +1,24 @@
+//! # veer-experiment
+//!
+//! The paper's experiment (Experiments section, Tables 1-2, Fig. 6-8) in simulation, and
+//! the search for assist parameters that give its outcome.
+//!
+//! - [`config`]: what to run (courses, operators, seeds, preset), from TOML with defaults.
+//! - [`protocol`]: the manual protocol (drive, and after a collision start again, up to a
+//!   cap) and the assisted worst case (the on/off operator, steering and braking by the
+//!   assist alone), seeded per trial by a fixed hash, run in parallel in a fixed order.
+//! - [`statistics`]: mean, standard deviation, t-based and bootstrap 95 % intervals.
+//! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours.
+//! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
+//! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
+//!
+//! What it leaves out: command-line parsing and file locations (the `veer` binary does
+//! that), and any model of its own: operators, robot and assist come from `veer-sim` and
+//! `veer-assist`.
+
+pub mod config;
+pub mod plots;
+pub mod protocol;
+pub mod report;
+pub mod statistics;
+pub mod tune;

@@ -1,0 +1,751 @@
+//! The experiment's results: aggregation per operator and course, `results.json` (keys
+//! that scripts read are listed in `docs/experiment.md`), `runs.csv` (one row per trial)
+//! and `report.md` (the paper's Table 2 and Fig. 6 beside ours, and Table 1's outcome).
+
+use crate::protocol::{Cell, Drive, Plan};
+use crate::statistics::{Estimate, estimate, mean, ratio_of_means};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// The paper's numbers the experiment is compared with.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Paper {
+    /// Table 2, manual collisions of operators 1-6.
+    pub table2_manual: [u32; 6],
+    /// Table 2, collisions with the assist.
+    pub table2_assisted: [u32; 6],
+    /// Fig. 6, mean time to goal, manual (last trial), s.
+    pub mean_time_manual_s: f64,
+    /// Fig. 6, mean time to goal with the assist, s.
+    pub mean_time_assisted_s: f64,
+}
+
+/// The paper's values (Table 2, Fig. 6 text).
+pub const PAPER: Paper = Paper {
+    table2_manual: [3, 2, 1, 3, 1, 2],
+    table2_assisted: [0; 6],
+    mean_time_manual_s: 9.42,
+    mean_time_assisted_s: 10.12,
+};
+
+/// Manual series of one operator, aggregated.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ManualAgg {
+    /// Mean collisions per series (Table 2's "Manual" per operator).
+    pub collisions: f64,
+    /// Its spread and interval.
+    pub collisions_estimate: Option<Estimate>,
+    /// Collisions over all series.
+    pub collisions_total: u32,
+    /// Share of series with at least one collision.
+    pub series_with_collision: f64,
+    /// Mean trials per series.
+    pub trials: f64,
+    /// Mean time of the last trial over series that reached the goal, s (Fig. 6).
+    pub time_to_goal_s: Option<f64>,
+    /// Its spread and interval.
+    pub time_estimate: Option<Estimate>,
+    /// Share of series whose last trial reached the goal (below 1 only at the trial cap).
+    pub goal_rate: f64,
+    /// Series.
+    pub runs: usize,
+}
+
+/// Assisted runs of one operator, aggregated.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct AssistedAgg {
+    /// Mean collisions per run (Table 2's "Proposed").
+    pub collisions: f64,
+    /// Collisions over all runs.
+    pub collisions_total: u32,
+    /// Mean time to goal over runs that reached it, s.
+    pub time_to_goal_s: Option<f64>,
+    /// Its spread and interval.
+    pub time_estimate: Option<Estimate>,
+    /// Share of runs that reached the goal.
+    pub reached_goal: f64,
+    /// Whether every run reached the goal.
+    pub all_reached_goal: bool,
+    /// Mean |steering correction|, rad.
+    pub mean_abs_correction_rad: f64,
+    /// Mean braking force, N.
+    pub mean_brake_n: f64,
+    /// Smallest clearance over all runs, m.
+    pub min_clearance_m: Option<f64>,
+    /// Mean distance driven, m.
+    pub distance_m: f64,
+    /// Runs.
+    pub runs: usize,
+}
+
+/// One operator's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct OperatorAgg {
+    /// Name.
+    pub name: String,
+    /// Case 1.
+    pub manual: ManualAgg,
+    /// Case 2, the on/off worst case.
+    pub assisted: AssistedAgg,
+    /// The human-like operator with the assist, if run.
+    pub human_assisted: Option<AssistedAgg>,
+}
+
+/// One course's results.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct CourseAgg {
+    /// Course name.
+    pub course: String,
+    /// Per operator on this course.
+    pub operators: Vec<OperatorAgg>,
+    /// Mean over operators of the manual time, s.
+    pub mean_time_manual_s: f64,
+    /// Mean over operators of the assisted time, s.
+    pub mean_time_assisted_s: f64,
+    /// Their ratio.
+    pub time_ratio: f64,
+}
+
+/// The worst case with another preset (Table 1's), aggregated per course.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Comparison {
+    /// Preset name.
+    pub preset: String,
+    /// Steering scale applied to the preset.
+    pub steer_scale: f64,
+    /// Braking scale applied (0: braking off).
+    pub brake_scale: f64,
+    /// Per course: name and aggregate.
+    pub courses: Vec<(String, AssistedAgg)>,
+}
+
+/// Checks of the paper's claim.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Check {
+    /// What is checked.
+    pub name: String,
+    /// Whether it holds.
+    pub pass: bool,
+    /// The numbers behind it.
+    pub detail: String,
+}
+
+/// Everything in `results.json`.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Results {
+    /// Format tag.
+    pub schema: String,
+    /// The assist preset of the main comparison.
+    pub preset: String,
+    /// Repetitions per course and operator.
+    pub seeds: u32,
+    /// Cap on manual trials.
+    pub max_trials: u32,
+    /// Master seed.
+    pub master_seed: u64,
+    /// Course names.
+    pub courses: Vec<String>,
+    /// Per operator, over all seeds and courses.
+    pub operators: Vec<OperatorAgg>,
+    /// Mean over operators of their mean manual (last-trial) time, s.
+    pub mean_time_manual_s: f64,
+    /// Mean over operators of their mean assisted (on/off) time, s.
+    pub mean_time_assisted_s: f64,
+    /// Ratio of mean assisted to mean manual time over paired runs (both reached the goal).
+    pub time_ratio: Option<f64>,
+    /// Bootstrap 95 % interval of the ratio.
+    pub time_ratio_ci95: Option<[f64; 2]>,
+    /// Mean over operators of their human-assisted time, s.
+    pub mean_time_human_assisted_s: Option<f64>,
+    /// Per course.
+    pub per_course: Vec<CourseAgg>,
+    /// The paper's numbers.
+    pub paper: Paper,
+    /// Table 1 (and variants) in the worst case.
+    pub comparisons: Vec<Comparison>,
+    /// Checks of the paper's claim.
+    pub checks: Vec<Check>,
+}
+
+fn manual_agg<'a>(cells: impl Iterator<Item = &'a Cell>) -> ManualAgg {
+    let cells: Vec<&Cell> = cells.collect();
+    let coll: Vec<f64> = cells.iter().map(|c| c.manual.collisions() as f64).collect();
+    let times: Vec<f64> = cells
+        .iter()
+        .filter_map(|c| c.manual.time_to_goal_s())
+        .collect();
+    let trials: Vec<f64> = cells.iter().map(|c| c.manual.trials.len() as f64).collect();
+    let n = cells.len().max(1) as f64;
+    let te = estimate(&times);
+    ManualAgg {
+        collisions: mean(&coll),
+        collisions_estimate: estimate(&coll),
+        collisions_total: cells.iter().map(|c| c.manual.collisions()).sum(),
+        series_with_collision: cells.iter().filter(|c| c.manual.collisions() > 0).count() as f64
+            / n,
+        trials: mean(&trials),
+        time_to_goal_s: te.map(|e| e.mean),
+        time_estimate: te,
+        goal_rate: cells.iter().filter(|c| c.manual.reached_goal()).count() as f64 / n,
+        runs: cells.len(),
+    }
+}
+
+/// Aggregates runs with the assist on.
+pub fn assisted_agg<'a>(drives: impl Iterator<Item = &'a Drive>) -> AssistedAgg {
+    let d: Vec<&Drive> = drives.collect();
+    let n = d.len().max(1) as f64;
+    let times: Vec<f64> = d.iter().filter_map(|x| x.time_to_goal_s).collect();
+    let te = estimate(&times);
+    let f = |g: fn(&Drive) -> f64| mean(&d.iter().map(|x| g(x)).collect::<Vec<_>>());
+    AssistedAgg {
+        collisions: d.iter().filter(|x| x.collided).count() as f64 / n,
+        collisions_total: d.iter().filter(|x| x.collided).count() as u32,
+        time_to_goal_s: te.map(|e| e.mean),
+        time_estimate: te,
+        reached_goal: d.iter().filter(|x| x.reached_goal).count() as f64 / n,
+        all_reached_goal: d.iter().all(|x| x.reached_goal),
+        mean_abs_correction_rad: f(|x| x.mean_abs_correction_rad),
+        mean_brake_n: f(|x| x.mean_brake_n),
+        min_clearance_m: d
+            .iter()
+            .filter_map(|x| x.min_clearance_m)
+            .min_by(f64::total_cmp),
+        distance_m: f(|x| x.distance_m),
+        runs: d.len(),
+    }
+}
+
+fn operator_aggs(plan: &Plan, cells: &[Cell], course: Option<usize>) -> Vec<OperatorAgg> {
+    plan.drivers
+        .iter()
+        .enumerate()
+        .map(|(i, d)| {
+            let mine = || {
+                cells
+                    .iter()
+                    .filter(move |c| c.driver == i && course.is_none_or(|k| c.course == k))
+            };
+            OperatorAgg {
+                name: d.name.clone(),
+                manual: manual_agg(mine()),
+                assisted: assisted_agg(mine().map(|c| &c.assisted)),
+                human_assisted: plan
+                    .human_assisted
+                    .then(|| assisted_agg(mine().filter_map(|c| c.human_assisted.as_ref()))),
+            }
+        })
+        .collect()
+}
+
+fn mean_of(ops: &[OperatorAgg], f: impl Fn(&OperatorAgg) -> Option<f64>) -> f64 {
+    mean(&ops.iter().filter_map(f).collect::<Vec<_>>())
+}
+
+/// Builds the results from the cells of [`crate::protocol::run`] and the comparison runs.
+pub fn results(
+    plan: &Plan,
+    preset: &str,
+    cells: &[Cell],
+    comparisons: Vec<Comparison>,
+    bootstrap: (u32, u64),
+) -> Results {
+    let operators = operator_aggs(plan, cells, None);
+    let per_course: Vec<CourseAgg> = plan
+        .courses
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let ops = operator_aggs(plan, cells, Some(k));
+            let m = mean_of(&ops, |o| o.manual.time_to_goal_s);
+            let a = mean_of(&ops, |o| o.assisted.time_to_goal_s);
+            CourseAgg {
+                course: c.name.clone(),
+                operators: ops,
+                mean_time_manual_s: m,
+                mean_time_assisted_s: a,
+                time_ratio: a / m,
+            }
+        })
+        .collect();
+    let pairs: Vec<(f64, f64)> = cells
+        .iter()
+        .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
+        .collect();
+    let ratio = ratio_of_means(&pairs, bootstrap.0, bootstrap.1);
+    let mean_time_manual_s = mean_of(&operators, |o| o.manual.time_to_goal_s);
+    let mean_time_assisted_s = mean_of(&operators, |o| o.assisted.time_to_goal_s);
+    let mean_time_human_assisted_s = plan.human_assisted.then(|| {
+        mean_of(&operators, |o| {
+            o.human_assisted.as_ref().and_then(|h| h.time_to_goal_s)
+        })
+    });
+    let checks = checks(&operators, ratio.map(|r| r.0));
+    Results {
+        schema: "veer-experiment/1".into(),
+        preset: preset.into(),
+        seeds: plan.seeds,
+        max_trials: plan.max_trials,
+        master_seed: plan.master_seed,
+        courses: plan.courses.iter().map(|c| c.name.clone()).collect(),
+        operators,
+        mean_time_manual_s,
+        mean_time_assisted_s,
+        time_ratio: ratio.map(|r| r.0),
+        time_ratio_ci95: ratio.map(|r| r.1),
+        mean_time_human_assisted_s,
+        per_course,
+        paper: PAPER,
+        comparisons,
+        checks,
+    }
+}
+
+fn checks(ops: &[OperatorAgg], ratio: Option<f64>) -> Vec<Check> {
+    let coll: u32 = ops.iter().map(|o| o.assisted.collisions_total).sum();
+    let runs: usize = ops.iter().map(|o| o.assisted.runs).sum();
+    let all_goal = ops.iter().all(|o| o.assisted.all_reached_goal);
+    let half = ops.len() / 2;
+    let unskilled: Vec<String> = ops[half..]
+        .iter()
+        .map(|o| format!("{} {:.2}", o.name, o.manual.collisions))
+        .collect();
+    let unskilled_collide = ops[half..].iter().all(|o| o.manual.collisions > 0.0);
+    let r = ratio.unwrap_or(f64::NAN);
+    vec![
+        Check {
+            name: "assisted worst case: no collision".into(),
+            pass: coll == 0,
+            detail: format!("{coll} collisions in {runs} on/off runs"),
+        },
+        Check {
+            name: "assisted worst case: every run reaches the goal".into(),
+            pass: all_goal,
+            detail: ops
+                .iter()
+                .map(|o| format!("{} {:.3}", o.name, o.assisted.reached_goal))
+                .collect::<Vec<_>>()
+                .join(", "),
+        },
+        Check {
+            name: "manual: the less skilled half collide".into(),
+            pass: unskilled_collide,
+            detail: format!("mean collisions per series: {}", unskilled.join(", ")),
+        },
+        Check {
+            name: "time ratio assisted / manual in [0.9, 1.3]".into(),
+            pass: (0.9..=1.3).contains(&r),
+            detail: format!("{r:.3} (paper: {:.3})", 10.12 / 9.42),
+        },
+    ]
+}
+
+/// One row per trial: course, operator, seed index, mode, trial and the trial's summary.
+pub fn runs_csv(plan: &Plan, cells: &[Cell]) -> String {
+    let mut out = String::from(
+        "course,operator,seed_index,mode,trial,seed,reached_goal,time_to_goal_s,collided,\
+         collision_time_s,collision_x_m,collision_y_m,distance_m,mean_abs_correction_rad,\
+         mean_brake_n,min_clearance_m\n",
+    );
+    let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
+    let mut row = |c: &Cell, mode: &str, trial: usize, d: &Drive| {
+        writeln!(
+            out,
+            "{},{},{},{mode},{trial},{},{},{},{},{},{},{},{},{},{},{}",
+            plan.courses[c.course].name,
+            plan.drivers[c.driver].name,
+            c.seed_index,
+            d.seed,
+            d.reached_goal,
+            opt(d.time_to_goal_s),
+            d.collided,
+            opt(d.collision_time_s),
+            opt(d.collision_point_m.map(|p| p[0])),
+            opt(d.collision_point_m.map(|p| p[1])),
+            d.distance_m,
+            d.mean_abs_correction_rad,
+            d.mean_brake_n,
+            opt(d.min_clearance_m),
+        )
+        .expect("write to String");
+    };
+    for c in cells {
+        for (t, d) in c.manual.trials.iter().enumerate() {
+            row(c, "manual", t, d);
+        }
+        row(c, "assisted-on-off", 0, &c.assisted);
+        if let Some(h) = &c.human_assisted {
+            row(c, "assisted-human", 0, h);
+        }
+    }
+    out
+}
+
+fn opt_s(v: Option<f64>) -> String {
+    v.map_or("-".into(), |x| format!("{x:.2}"))
+}
+
+fn ci(e: &Option<Estimate>) -> String {
+    e.map_or("-".into(), |e| format!("{:.2}-{:.2}", e.ci95[0], e.ci95[1]))
+}
+
+/// Extra text for the report: Table 1's evidence, the preset's laws, the run's settings.
+#[derive(Clone, Debug, Default)]
+pub struct Notes {
+    /// A paragraph on Table 1's gains in SI units (numbers by hand from the laws).
+    pub table1: String,
+    /// A description of the preset used.
+    pub preset: String,
+    /// Anything else (seeds, run time).
+    pub run: String,
+}
+
+/// `report.md`.
+pub fn markdown(r: &Results, notes: &Notes) -> String {
+    let mut s = String::new();
+    let w = &mut s;
+    let _ = writeln!(w, "# The paper's experiment in simulation\n");
+    let _ = writeln!(
+        w,
+        "Preset `{}`; {} courses ({}); {} operators; {} seeds per course and operator; \
+         manual trials capped at {}; master seed {}. {}\n",
+        r.preset,
+        r.courses.len(),
+        r.courses.join(", "),
+        r.operators.len(),
+        r.seeds,
+        r.max_trials,
+        r.master_seed,
+        notes.run
+    );
+    let _ = writeln!(w, "## Checks\n");
+    for c in &r.checks {
+        let _ = writeln!(
+            w,
+            "- [{}] {}: {}",
+            if c.pass { "x" } else { " " },
+            c.name,
+            c.detail
+        );
+    }
+    let _ = writeln!(w, "\n## Table 2: collisions per operator\n");
+    let _ = writeln!(
+        w,
+        "Paper: one series per operator on one course. Here: mean collisions per series \
+         over {} seeds x {} courses (95 % t-interval), the share of series with a collision, \
+         and the collisions of the assisted runs. The paper's operator numbers are people; \
+         ours are model drivers ordered from skilled (`operator-1`) to unskilled \
+         (`operator-6`), so rows are not the same people.\n",
+        r.seeds,
+        r.courses.len()
+    );
+    let _ = writeln!(
+        w,
+        "| operator | paper manual | paper assisted | manual (mean per series) | 95 % CI | series with a collision | mean trials | assisted on/off (total) | human + assist (total) |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
+    for (i, o) in r.operators.iter().enumerate() {
+        let e = o.manual.collisions_estimate;
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {:.2} | {} | {:.0} % | {:.2} | {} / {} runs | {} |",
+            o.name,
+            r.paper
+                .table2_manual
+                .get(i)
+                .map_or("-".into(), |v| v.to_string()),
+            r.paper
+                .table2_assisted
+                .get(i)
+                .map_or("-".into(), |v| v.to_string()),
+            o.manual.collisions,
+            e.map_or("-".into(), |e| format!("{:.2}-{:.2}", e.ci95[0], e.ci95[1])),
+            100.0 * o.manual.series_with_collision,
+            o.manual.trials,
+            o.assisted.collisions_total,
+            o.assisted.runs,
+            o.human_assisted.as_ref().map_or("-".into(), |h| format!(
+                "{} / {} runs",
+                h.collisions_total, h.runs
+            )),
+        );
+    }
+    let _ = writeln!(w, "\n## Fig. 6: time to goal\n");
+    let _ = writeln!(
+        w,
+        "Manual: the last (successful) trial of each series, as in Fig. 6. Assisted: the \
+         on/off worst case. Means over seeds and courses, s, with 95 % t-intervals.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| operator | manual | 95 % CI | assisted on/off | 95 % CI | human + assist | reached goal (on/off) |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|");
+    for o in &r.operators {
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} | {:.0} % |",
+            o.name,
+            opt_s(o.manual.time_to_goal_s),
+            ci(&o.manual.time_estimate),
+            opt_s(o.assisted.time_to_goal_s),
+            ci(&o.assisted.time_estimate),
+            opt_s(o.human_assisted.as_ref().and_then(|h| h.time_to_goal_s)),
+            100.0 * o.assisted.reached_goal,
+        );
+    }
+    let _ = writeln!(
+        w,
+        "\n| | paper | ours |\n|---|---|---|\n| mean time, manual (s) | {:.2} | {:.2} |\n| mean time, assisted (s) | {:.2} | {:.2} |\n| ratio assisted / manual | {:.3} | {} |",
+        r.paper.mean_time_manual_s,
+        r.mean_time_manual_s,
+        r.paper.mean_time_assisted_s,
+        r.mean_time_assisted_s,
+        r.paper.mean_time_assisted_s / r.paper.mean_time_manual_s,
+        match (r.time_ratio, r.time_ratio_ci95) {
+            (Some(x), Some(c)) => format!("{x:.3} (bootstrap 95 % CI {:.3}-{:.3})", c[0], c[1]),
+            _ => "-".into(),
+        }
+    );
+    if let Some(h) = r.mean_time_human_assisted_s {
+        let _ = writeln!(w, "| mean time, human + assist (s) | - | {h:.2} |");
+    }
+    let _ = writeln!(w, "\n### Per course\n");
+    let _ = writeln!(
+        w,
+        "| course | manual time (s) | assisted time (s) | ratio | manual collisions per series | assisted collisions |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|");
+    for c in &r.per_course {
+        let mc = mean(
+            &c.operators
+                .iter()
+                .map(|o| o.manual.collisions)
+                .collect::<Vec<_>>(),
+        );
+        let ac: u32 = c
+            .operators
+            .iter()
+            .map(|o| o.assisted.collisions_total)
+            .sum();
+        let _ = writeln!(
+            w,
+            "| {} | {:.2} | {:.2} | {:.3} | {:.2} | {} |",
+            c.course, c.mean_time_manual_s, c.mean_time_assisted_s, c.time_ratio, mc, ac
+        );
+    }
+    let _ = writeln!(w, "\n## Table 1's gains\n\n{}\n", notes.table1);
+    let _ = writeln!(
+        w,
+        "| preset | steer x | brake x | course | runs | collisions | reached goal | mean distance (m) | mean time (s) | mean brake (N) |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|---|");
+    for c in &r.comparisons {
+        for (name, a) in &c.courses {
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} | {} | {} | {} | {:.0} % | {:.2} | {} | {:.3} |",
+                c.preset,
+                c.steer_scale,
+                c.brake_scale,
+                name,
+                a.runs,
+                a.collisions_total,
+                100.0 * a.reached_goal,
+                a.distance_m,
+                opt_s(a.time_to_goal_s),
+                a.mean_brake_n
+            );
+        }
+    }
+    let _ = writeln!(w, "\n## The preset used\n\n{}\n", notes.preset);
+    let _ = writeln!(
+        w,
+        "## Figures\n\n- `fig5.png`: the preset's shaping laws (Fig. 5), Table 1's beside them.\n\
+         - `fig6.png`: time to goal per operator, manual and assisted (Fig. 6).\n\
+         - `fig7.png`: one assisted on/off run: stick voltages, position, heading (Fig. 7).\n\
+         - `fig8.png`: one manual run that collides: the same (Fig. 8).\n\
+         - `map-COURSE.png`: every trajectory on each course, manual and assisted.\n"
+    );
+    s
+}
+
+/// A finished experiment: the plan, every cell, and the aggregated results.
+#[derive(Clone, Debug)]
+pub struct Experiment {
+    /// What was run.
+    pub plan: Plan,
+    /// Every course x operator x seed cell, in [`crate::protocol::jobs`] order.
+    pub cells: Vec<Cell>,
+    /// Aggregates, checks and comparisons.
+    pub results: Results,
+}
+
+/// Runs the experiment of `cfg` on `scenarios` (the config's courses, loaded): the main
+/// plan with the config's preset, then the worst case with each comparison preset as
+/// printed and with its braking off. `progress` ticks once per cell of the main plan.
+///
+/// # Errors
+/// As [`Plan::from_config`].
+pub fn run_experiment(
+    cfg: &crate::config::ExperimentConfig,
+    scenarios: Vec<veer_sim::scenario::Scenario>,
+    progress: &indicatif::ProgressBar,
+) -> Result<Experiment, String> {
+    let plan = Plan::from_config(cfg, scenarios.clone())?;
+    let cells = crate::protocol::run(&plan, progress);
+    let mut comparisons = Vec::new();
+    for p in &cfg.compare_presets {
+        for (steer_scale, brake_scale) in [(1.0, 1.0), (1.0, 0.0)] {
+            let courses =
+                crate::protocol::with_preset(scenarios.clone(), p, steer_scale, brake_scale)?;
+            let drives = crate::protocol::run_on_off(
+                &courses,
+                &cfg.operators,
+                cfg.seeds,
+                cfg.master_seed,
+                cfg.on_off_force_n,
+            );
+            let per = cfg.operators.len() * cfg.seeds as usize;
+            comparisons.push(Comparison {
+                preset: p.clone(),
+                steer_scale,
+                brake_scale,
+                courses: courses
+                    .iter()
+                    .enumerate()
+                    .map(|(k, c)| {
+                        (
+                            c.name.clone(),
+                            assisted_agg(drives[k * per..(k + 1) * per].iter()),
+                        )
+                    })
+                    .collect(),
+            });
+        }
+    }
+    let results = results(
+        &plan,
+        &cfg.preset,
+        &cells,
+        comparisons,
+        (cfg.bootstrap_resamples, cfg.bootstrap_seed),
+    );
+    Ok(Experiment {
+        plan,
+        cells,
+        results,
+    })
+}
+
+/// Table 1's gains by hand, in SI units: the numbers the report's Table 1 section quotes.
+pub fn table1_notes() -> String {
+    use veer_assist::preset;
+    let p = preset::paper_table1();
+    let r = PAPER_RANGE_MAX_M;
+    let g = |i: usize, d: f64| p.sensors[i].steer.value(d, r);
+    let h = |i: usize, d: f64| p.sensors[i].brake.value(d, r);
+    let centred = 0.35 - preset::HALF_WIDTH_M;
+    let brake_sum = 2.0 * (h(0, centred) + h(1, centred));
+    let full = veer_assist::OnOff::default().force_on_n;
+    format!(
+        "Read in SI units (d in metres), Table 1's laws give, by hand: steering \
+         g_1(0.10 m) = {:.4} rad and g_2(0.10 m) = {:.4} rad ({:.2} and {:.2} degrees) at the \
+         sensors' minimum range; braking for a robot centred in the 0.70 m corridor \
+         (d = {centred:.2} m at all four sensors) 2 (h_1 + h_2) = {brake_sum:.2} N, against \
+         {full:.4} N of full forward stick (eq. 31 at 5 V) and veer's 1.0 N brake limit. \
+         Even one front sensor at the 0.80 m range end brakes with {:.2} N. So the robot \
+         cannot start wherever a wall is in range, and the steering is two orders of \
+         magnitude below what turns it away from a wall. The simulation agrees (below): \
+         with Table 1 as printed the on/off robot does not move (distance 0.00 m, no \
+         collision, no goal); with its braking switched off it drives, and its steering \
+         is too weak to follow the course's jog, so it collides there. The paper does not \
+         say in which unit d enters eq. 28-29; with d in centimetres every value above \
+         shrinks by 100^(1/3) = 4.64 (braking sum {:.2} N, still above full stick, and the \
+         steering weaker still), so no reading of the units rescues Table 1. It is kept as \
+         a preset for this comparison; the experiment uses a calibrated one.",
+        g(0, 0.10),
+        g(1, 0.10),
+        g(0, 0.10).to_degrees(),
+        g(1, 0.10).to_degrees(),
+        h(0, 0.80),
+        brake_sum / 100f64.cbrt(),
+    )
+}
+
+const PAPER_RANGE_MAX_M: f64 = veer_assist::mount::PAPER_RANGE_M.1;
+
+/// A description of a preset's laws at a few distances, for the report.
+pub fn preset_notes(name: &str) -> String {
+    let Some(p) = veer_assist::preset::by_name(name) else {
+        return format!("`{name}` (unknown)");
+    };
+    let mut s = format!("`{name}`, left sensors (the right ones mirror them):\n\n");
+    s.push_str("| sensor | offset l (m) | steering law | braking law | g(0.10) rad | g(0.20) | g(0.30) | h(0.10) N | h(0.20) | h(0.30) |\n|---|---|---|---|---|---|---|---|---|---|\n");
+    for (i, c) in p
+        .sensors
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.mount.side == veer_assist::Side::Left)
+    {
+        let r = c.mount.range_max_m;
+        let _ = writeln!(
+            s,
+            "| {} | {:.2} | {:?} | {:?} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+            i + 1,
+            c.mount.offset_m,
+            c.steer,
+            c.brake,
+            c.steer.value(0.10, r),
+            c.steer.value(0.20, r),
+            c.steer.value(0.30, r),
+            c.brake.value(0.10, r),
+            c.brake.value(0.20, r),
+            c.brake.value(0.30, r),
+        );
+    }
+    s
+}
+
+/// What differs from the paper and why, written from the results.
+pub fn differences(r: &Results) -> String {
+    let zero_manual: Vec<&str> = r
+        .operators
+        .iter()
+        .filter(|o| o.manual.collisions_total == 0)
+        .map(|o| o.name.as_str())
+        .collect();
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "- Times: ours are {:.2} s manual and {:.2} s assisted against the paper's 9.42 s and \
+         10.12 s. The course geometry of Fig. 4 is not given; veer's courses are about 4.9 m \
+         of centre line and the robot's top speed at full stick is veer's assumption \
+         (0.49 m/s), so absolute times are not comparable; the ratio is ({} ours, 1.074 paper).",
+        r.mean_time_manual_s,
+        r.mean_time_assisted_s,
+        r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
+    );
+    let _ = writeln!(
+        s,
+        "- Collisions: the paper has one series per person on one course; ours are means over \
+         seeds and courses of model drivers, so they are rates, not counts. {}",
+        if zero_manual.is_empty() {
+            "Every model operator collides in some series, as every person did in Table 2."
+                .to_string()
+        } else {
+            format!(
+                "{} never collided manually: the human model's skilled end is more skilled \
+                 than the paper's unskilled operators (every one of whom collided at least \
+                 once).",
+                zero_manual.join(", ")
+            )
+        }
+    );
+    let _ = writeln!(
+        s,
+        "- Assisted: the worst case (no steering at all) is what the paper reports; ours uses \
+         veer's calibrated gains, not Table 1's (see below), and veer's continuous root law."
+    );
+    s
+}

@@ -1,0 +1,149 @@
+//! Summary statistics over repetitions: mean, sample standard deviation, and 95 %
+//! confidence intervals, t-based for means and percentile bootstrap (fixed seed) for
+//! ratios of means.
+//!
+//! What it leaves out: tests of significance and any correction for multiple comparisons;
+//! the report gives intervals and lets the reader compare.
+
+use rand::{RngExt, SeedableRng};
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+
+/// A mean with its spread and interval.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct Estimate {
+    /// Number of values.
+    pub n: usize,
+    /// Arithmetic mean.
+    pub mean: f64,
+    /// Sample standard deviation (`n - 1` in the denominator); 0 for one value.
+    pub sd: f64,
+    /// 95 % confidence interval of the mean, `mean ± t(0.975, n - 1) sd / sqrt(n)`; the
+    /// mean itself for one value.
+    pub ci95: [f64; 2],
+}
+
+/// Two-sided 95 % quantiles `t(0.975, df)` of Student's t for df = 1..=30.
+const T975: [f64; 30] = [
+    12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
+    2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
+    2.052, 2.048, 2.045, 2.042,
+];
+
+/// `t(0.975, df)`: the table for df <= 30, beyond it the Cornish-Fisher expansion around
+/// the normal quantile 1.959964 (error below 1e-4 for df > 30).
+pub fn t975(df: usize) -> f64 {
+    match df {
+        0 => f64::INFINITY,
+        1..=30 => T975[df - 1],
+        _ => {
+            let z: f64 = 1.959_964;
+            let v = df as f64;
+            z + (z.powi(3) + z) / (4.0 * v)
+                + (5.0 * z.powi(5) + 16.0 * z.powi(3) + 3.0 * z) / (96.0 * v * v)
+        }
+    }
+}
+
+/// Mean, standard deviation and t-based 95 % interval of `xs`; `None` if empty.
+///
+/// # Example
+/// ```
+/// let e = veer_experiment::statistics::estimate(&[1.0, 2.0, 3.0]).unwrap();
+/// assert_eq!(e.mean, 2.0);
+/// assert_eq!(e.sd, 1.0);
+/// // t(0.975, 2) = 4.303: 2 ± 4.303 / sqrt(3)
+/// assert!((e.ci95[1] - (2.0 + 4.303 / 3f64.sqrt())).abs() < 1e-12);
+/// ```
+pub fn estimate(xs: &[f64]) -> Option<Estimate> {
+    let n = xs.len();
+    if n == 0 {
+        return None;
+    }
+    let mean = xs.iter().sum::<f64>() / n as f64;
+    let sd = if n > 1 {
+        (xs.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt()
+    } else {
+        0.0
+    };
+    let half = if n > 1 {
+        t975(n - 1) * sd / (n as f64).sqrt()
+    } else {
+        0.0
+    };
+    Some(Estimate {
+        n,
+        mean,
+        sd,
+        ci95: [mean - half, mean + half],
+    })
+}
+
+/// Mean of `xs`, `NaN` if empty.
+pub fn mean(xs: &[f64]) -> f64 {
+    if xs.is_empty() {
+        f64::NAN
+    } else {
+        xs.iter().sum::<f64>() / xs.len() as f64
+    }
+}
+
+/// Ratio of means `mean(a) / mean(b)` over paired units `(a_i, b_i)`, with a percentile
+/// bootstrap 95 % interval: `resamples` resamples of the units with replacement, drawn
+/// from a PCG generator seeded with `seed`, so the interval is reproducible. `None` if
+/// there is no pair.
+pub fn ratio_of_means(pairs: &[(f64, f64)], resamples: u32, seed: u64) -> Option<(f64, [f64; 2])> {
+    if pairs.is_empty() {
+        return None;
+    }
+    let ratio = |it: &mut dyn Iterator<Item = (f64, f64)>| {
+        let (sa, sb) = it.fold((0.0, 0.0), |(sa, sb), (a, b)| (sa + a, sb + b));
+        sa / sb
+    };
+    let point = ratio(&mut pairs.iter().copied());
+    if resamples == 0 {
+        return Some((point, [point, point]));
+    }
+    let mut rng = Pcg64Mcg::seed_from_u64(seed);
+    let n = pairs.len();
+    let mut rs: Vec<f64> = (0..resamples)
+        .map(|_| {
+            let mut it = (0..n).map(|_| pairs[rng.random_range(0..n)]);
+            ratio(&mut it)
+        })
+        .collect();
+    rs.sort_by(f64::total_cmp);
+    let q = |p: f64| rs[((p * (rs.len() - 1) as f64).round() as usize).min(rs.len() - 1)];
+    Some((point, [q(0.025), q(0.975)]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn t_quantiles_join_smoothly() {
+        assert_eq!(t975(1), 12.706);
+        assert!((t975(31) - 2.0395).abs() < 1e-3);
+        assert!((t975(120) - 1.9799).abs() < 1e-3);
+        assert!(t975(31) < t975(30));
+    }
+
+    #[test]
+    fn estimate_of_one_and_none() {
+        assert!(estimate(&[]).is_none());
+        let e = estimate(&[4.0]).unwrap();
+        assert_eq!((e.mean, e.sd, e.ci95), (4.0, 0.0, [4.0, 4.0]));
+    }
+
+    #[test]
+    fn bootstrap_is_reproducible_and_brackets_the_ratio() {
+        let pairs: Vec<(f64, f64)> = (0..40)
+            .map(|i| (10.0 + (i % 7) as f64 * 0.1, 9.0 + (i % 5) as f64 * 0.2))
+            .collect();
+        let a = ratio_of_means(&pairs, 500, 3).unwrap();
+        let b = ratio_of_means(&pairs, 500, 3).unwrap();
+        assert_eq!(a, b);
+        assert!(a.1[0] <= a.0 && a.0 <= a.1[1]);
+    }
+}

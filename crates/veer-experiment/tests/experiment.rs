@@ -1,0 +1,148 @@
+//! The paper's claim, checked in simulation at small sizes (opt-level 2 test profile):
+//! the assisted worst case never collides and always reaches the goal with the calibrated
+//! preset, the less skilled operators collide when driving manually, the time ratio is
+//! near the paper's, Table 1 as printed does not move the robot, and results do not
+//! depend on the number of threads.
+
+use indicatif::ProgressBar;
+use std::path::PathBuf;
+use veer_experiment::config::{DEFAULT_COURSES, ExperimentConfig};
+use veer_experiment::protocol::{self, Plan, trial_seed};
+use veer_experiment::report;
+use veer_sim::scenario::Scenario;
+
+fn scenarios(names: &[&str]) -> Vec<Scenario> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+    names
+        .iter()
+        .map(|n| Scenario::load(&dir.join(format!("{n}.toml"))).expect("shipped scenario"))
+        .collect()
+}
+
+fn config(seeds: u32) -> ExperimentConfig {
+    ExperimentConfig {
+        seeds,
+        human_assisted: false,
+        bootstrap_resamples: 200,
+        ..ExperimentConfig::default()
+    }
+}
+
+/// The headline: 6 operators x 20 seeds x 3 courses of the on/off worst case with the
+/// calibrated preset, on the experiment's own seeds: no collision, every run at the goal.
+#[test]
+fn calibrated_worst_case_never_collides_and_always_arrives() {
+    let cfg = config(20);
+    let courses = protocol::with_preset(scenarios(&DEFAULT_COURSES), &cfg.preset, 1.0, 1.0)
+        .expect("preset applies");
+    let drives = protocol::run_on_off(
+        &courses,
+        &cfg.operators,
+        cfg.seeds,
+        cfg.master_seed,
+        cfg.on_off_force_n,
+    );
+    assert_eq!(drives.len(), 3 * 6 * 20);
+    let collided = drives.iter().filter(|d| d.collided).count();
+    let missed = drives.iter().filter(|d| !d.reached_goal).count();
+    assert_eq!((collided, missed), (0, 0));
+}
+
+/// A reduced reproduction (3 seeds): every check of the report passes: no assisted
+/// collision, every assisted run at the goal, the less skilled half collide manually, and
+/// the time ratio assisted / manual lies in [0.9, 1.3].
+#[test]
+fn reduced_reproduction_passes_every_check() {
+    let cfg = config(3);
+    let exp = report::run_experiment(&cfg, scenarios(&DEFAULT_COURSES), &ProgressBar::hidden())
+        .expect("runs");
+    let r = &exp.results;
+    for c in &r.checks {
+        assert!(c.pass, "{}: {}", c.name, c.detail);
+    }
+    let ratio = r.time_ratio.expect("paired runs");
+    assert!((0.9..=1.3).contains(&ratio), "{ratio}");
+    // the unskilled end collides more than the skilled end
+    let coll: Vec<f64> = r.operators.iter().map(|o| o.manual.collisions).collect();
+    assert!(coll[5] > coll[0], "{coll:?}");
+    // Table 1 as printed: the robot does not move on any course (braking >= full stick)
+    let table1 = &r.comparisons[0];
+    assert_eq!((table1.steer_scale, table1.brake_scale), (1.0, 1.0));
+    for (name, a) in &table1.courses {
+        assert!(a.distance_m < 0.01, "{name}: {} m", a.distance_m);
+        assert_eq!((a.collisions_total, a.reached_goal), (0, 0.0), "{name}");
+    }
+    // and with its braking off, its steering does not get the robot around the jog
+    let steer_only = &r.comparisons[1];
+    assert_eq!(steer_only.brake_scale, 0.0);
+    assert!(steer_only.courses[0].1.collisions_total > 0);
+    // the outputs render
+    let md = report::markdown(r, &report::Notes::default());
+    assert!(md.contains("Table 2") && md.contains("9.42"));
+    let json = serde_json::to_value(r).unwrap();
+    for key in [
+        "operators",
+        "mean_time_manual_s",
+        "mean_time_assisted_s",
+        "preset",
+        "seeds",
+    ] {
+        assert!(json.get(key).is_some(), "{key}");
+    }
+    let op = &json["operators"][0];
+    for key in ["collisions", "trials", "time_to_goal_s"] {
+        assert!(op["manual"].get(key).is_some(), "manual.{key}");
+    }
+    for key in ["collisions", "time_to_goal_s", "reached_goal"] {
+        assert!(op["assisted"].get(key).is_some(), "assisted.{key}");
+    }
+}
+
+/// Same plan on one thread and on two: identical cells.
+#[test]
+fn results_do_not_depend_on_the_thread_count() {
+    let mut cfg = config(2);
+    cfg.operators = vec!["operator-5".into(), "operator-6".into()];
+    cfg.human_assisted = true;
+    let plan = Plan::from_config(&cfg, scenarios(&["course-fig4", "corridor-straight"])).unwrap();
+    let on = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| protocol::run(&plan, &ProgressBar::hidden()))
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one.len(), 2 * 2 * 2);
+    assert_eq!(one, two);
+    let r1 = report::results(&plan, &cfg.preset, &one, vec![], (100, 1));
+    let r2 = report::results(&plan, &cfg.preset, &two, vec![], (100, 1));
+    assert_eq!(
+        serde_json::to_string(&r1).unwrap(),
+        serde_json::to_string(&r2).unwrap()
+    );
+}
+
+/// A manual trial recorded again from its seed is the same trial (Fig. 8 relies on it).
+#[test]
+fn a_recorded_trial_reproduces_the_series_trial() {
+    let mut cfg = config(1);
+    cfg.operators = vec!["operator-6".into()];
+    let plan = Plan::from_config(&cfg, scenarios(&["course-fig4"])).unwrap();
+    let series = protocol::manual_series(&plan.courses[0], &plan.drivers[0], 0, 10, 2015);
+    let last = series.trials.last().unwrap();
+    assert_eq!(
+        last.seed,
+        trial_seed(
+            2015,
+            "course-fig4",
+            "operator-6",
+            0,
+            series.trials.len() as u32 - 1
+        )
+    );
+    let traj = protocol::record(&plan.courses[0], Some(&plan.drivers[0]), false, last.seed);
+    let x = traj.column("x_m").unwrap();
+    let end = last.track_m.last().unwrap();
+    assert!((x.last().unwrap() - end[0]).abs() < 1e-12);
+}
