@@ -58,7 +58,7 @@ pub fn fig5(presets: &[(&str, &[SensorConfig])]) -> Vec<Figure> {
             f.series.push(Series::new(
                 label,
                 vec![(edge, 0.0), (edge, top)],
-                Style::Faint(6),
+                Style::Line(6),
             ));
         }
     }
@@ -96,8 +96,15 @@ pub fn fig6(r: &Results, plan: &Plan, cells: &[Cell]) -> Vec<Figure> {
                 Some((c.driver as f64 + 1.0 + off + jitter, t))
             })
             .collect();
+        // each run in a light shade of its mean's colour: sky blue with blue, orange with
+        // vermillion
+        let (runs_colour, runs_label) = if colour == 0 {
+            (5, "manual, each series")
+        } else {
+            (4, "assisted, each run")
+        };
         f.series
-            .push(Series::new("", pts, Style::Points(colour + 4)));
+            .push(Series::new(runs_label, pts, Style::Points(runs_colour)));
         let mut means = Vec::new();
         for (i, o) in r.operators.iter().enumerate() {
             let e = if colour == 0 {
@@ -136,7 +143,7 @@ pub fn fig6(r: &Results, plan: &Plan, cells: &[Cell]) -> Vec<Figure> {
         f.series.push(Series::new(
             label,
             vec![(0.5, t), (n + 0.5, t)],
-            Style::Faint(colour),
+            Style::Line(colour),
         ));
     }
     f.x_range = Some((0.5, n + 0.5));

@@ -35,7 +35,6 @@ use std::cmp::Ordering;
 use veer_assist::mount::PAPER_RANGE_M;
 use veer_assist::{SensorConfig, Shaping, preset};
 use veer_sim::scenario::Scenario;
-use veer_sim::sim::SimAssist;
 
 /// A root law's family.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -124,31 +123,9 @@ impl Candidate {
     /// # Errors
     /// The robot does not have four sensors, or a law is invalid.
     pub fn apply(&self, scenario: &mut Scenario) -> Result<(), String> {
-        let laws = self.sensors();
-        let sensors = &scenario.setup.robot.sensors;
-        if sensors.len() != laws.len() {
-            return Err(format!(
-                "a candidate has laws for {} sensors, the robot has {}",
-                laws.len(),
-                sensors.len()
-            ));
-        }
-        let configs: Vec<SensorConfig> = sensors
-            .iter()
-            .zip(&laws)
-            .map(|(s, l)| SensorConfig {
-                mount: s.mount,
-                steer: l.steer,
-                brake: l.brake,
-            })
-            .collect();
-        let assist =
-            SimAssist::new(&configs, *scenario.assist.settings()).map_err(|e| e.to_string())?;
-        scenario.assist = assist;
-        if scenario.setup.assist.is_some() {
-            scenario.setup.assist = Some(assist);
-        }
-        Ok(())
+        let laws: Vec<(Shaping, Shaping)> =
+            self.sensors().iter().map(|l| (l.steer, l.brake)).collect();
+        scenario.use_laws(&laws)
     }
 
     /// A random candidate (see the module docs for the distribution).

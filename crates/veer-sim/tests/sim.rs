@@ -267,6 +267,19 @@ fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
 }
 
 #[test]
+fn the_shipped_courses_are_driven_to_the_goal_by_the_assist_alone() {
+    // The paper's worst case with the calibrated preset the scenarios ship with.
+    for name in ["corridor-straight", "course-fig4"] {
+        let sc = shipped(name);
+        for seed in 0..3 {
+            let mut sim = Simulator::new(sc.setup.clone());
+            let (s, _) = episode::run(&mut sim, &mut OnOff::default(), seed, false);
+            assert!(s.reached_goal && !s.collided, "{name} seed {seed}: {s:?}");
+        }
+    }
+}
+
+#[test]
 fn open_loop_turn_settles_on_the_single_track_circle() {
     let sc = shipped("open-loop-turn");
     let mut sim = Simulator::new(sc.setup.clone());
@@ -293,7 +306,8 @@ fn open_loop_turn_settles_on_the_single_track_circle() {
 fn table1_gains_in_si_units_brake_the_robot_to_a_standstill_in_the_corridor() {
     // Four sensors see walls 0.17-0.37 m away; the braking sum of eq. 29 with Table 1's
     // beta (0.4, 0.5 N m^(1/3)) is above the 0.54 N full-forward force: the robot never moves.
-    let sc = shipped("corridor-straight");
+    let mut sc = shipped("corridor-straight");
+    sc.use_preset("paper-table1", 1.0, 1.0).unwrap();
     let mut sim = Simulator::new(sc.setup.clone());
     let (s, t) = episode::run(&mut sim, &mut OnOff::default(), 1, true);
     assert!(!s.reached_goal && !s.collided);

@@ -117,7 +117,7 @@ pub fn run(args: &Args) -> CliResult {
             fig = fig.with(Series::new(
                 label,
                 vec![(edge, 0.0), (edge, top)],
-                Style::Faint(6),
+                Style::Line(6),
             ));
         }
         fig
