@@ -1,5 +1,6 @@
-//! One control step of the assist, 4 and 8 sensors, root law (Table 1, n = 3).
-//! Run: `cargo bench -p veer-assist`.
+//! One control step of the assist, 4 and 8 sensors, root law (Table 1, n = 3), every
+//! sensor seeing a wall: `step` (returns the output by value) and `step_into` (fills a
+//! caller-owned output). Run: `cargo bench -p veer-assist`.
 use divan::black_box;
 use veer_assist::{Assist, OperatorCommand, Reading, SensorConfig, preset};
 
@@ -23,7 +24,7 @@ fn step_4_sensors_root(b: divan::Bencher) {
         Reading::Distance(0.31),
         Reading::Distance(0.27),
         Reading::Distance(0.12),
-        Reading::NoReturn,
+        Reading::Distance(0.45),
     ];
     let op = OperatorCommand {
         steer_rad: 0.05,

@@ -213,7 +213,8 @@ pub struct AssistOutput<const N: usize> {
     pub correction_rad: f64,
     /// The braking force applied after the brake limit and standstill hold, newtons, `>= 0`.
     pub brake_n: f64,
-    /// Each sensor's contribution; entries at and beyond `len` are unused.
+    /// Each sensor's contribution; entries at and beyond `len` are unused (whatever an
+    /// earlier step left there).
     pub contributions: [Contribution; N],
     /// Number of sensors.
     pub len: usize,
@@ -357,9 +358,20 @@ impl<const N: usize> Assist<N> {
         readings: &[Reading],
         speed_mps: f64,
     ) -> AssistOutput<N> {
-        let mut out = AssistOutput::empty();
-        self.step_into(now_s, operator, readings, speed_mps, &mut out);
-        out
+        // Built from a local array rather than through `step_into`: returning a filled
+        // buffer cost a second copy of the whole output.
+        let mut contributions = [Contribution::NONE; N];
+        let (steer_rad, force_n, correction_rad, brake_n, active) =
+            self.compute(now_s, operator, readings, speed_mps, &mut contributions);
+        AssistOutput {
+            steer_rad,
+            force_n,
+            correction_rad,
+            brake_n,
+            contributions,
+            len: self.len,
+            active,
+        }
     }
 
     /// [`Assist::step`] writing into `out`, which is overwritten whole: for callers that
@@ -373,6 +385,27 @@ impl<const N: usize> Assist<N> {
         speed_mps: f64,
         out: &mut AssistOutput<N>,
     ) {
+        let (steer_rad, force_n, correction_rad, brake_n, active) =
+            self.compute(now_s, operator, readings, speed_mps, &mut out.contributions);
+        out.steer_rad = steer_rad;
+        out.force_n = force_n;
+        out.correction_rad = correction_rad;
+        out.brake_n = brake_n;
+        out.len = self.len;
+        out.active = active;
+    }
+
+    /// The law itself: fills the first `len` contributions and returns
+    /// `(steer_rad, force_n, correction_rad, brake_n, active)`.
+    #[inline(always)]
+    fn compute(
+        &self,
+        now_s: f64,
+        operator: &OperatorCommand,
+        readings: &[Reading],
+        speed_mps: f64,
+        contributions: &mut [Contribution; N],
+    ) -> (f64, f64, f64, f64, Active) {
         let limits = &self.settings.limits;
         let mut active = Active::empty();
 
@@ -394,15 +427,15 @@ impl<const N: usize> Assist<N> {
         active.set(Active::DRIVE_LIMIT, force_op.abs() > drive_max);
         let force_op = force_op.clamp(-drive_max, drive_max);
 
-        // Each sensor's contribution (eq. 11-12 with eq. 13-14 or 28-29), written in place.
-        out.contributions = [Contribution::NONE; N];
+        // Each sensor's contribution (eq. 11-12 with eq. 13-14 or 28-29), written in place;
+        // entries at and beyond `len` are left as they are (documented as unused).
         let mut correction = 0.0;
         let mut brake = 0.0;
         let mut stop = false;
         for (i, (slot, c)) in self
             .sensors
             .iter()
-            .zip(out.contributions.iter_mut())
+            .zip(contributions.iter_mut())
             .enumerate()
         {
             let Some(p) = slot else { break };
@@ -457,12 +490,7 @@ impl<const N: usize> Assist<N> {
         active.set(Active::BRAKE_HOLD, brake_applied < brake);
         let force_n = force_op - brake_applied;
 
-        out.steer_rad = steer_rad;
-        out.force_n = force_n;
-        out.correction_rad = correction;
-        out.brake_n = brake_applied;
-        out.len = self.len;
-        out.active = active;
+        (steer_rad, force_n, correction, brake_applied, active)
     }
 
     /// One sensor's contribution; sets `stop` for a fault under [`FaultPolicy::Stop`].
