@@ -37,3 +37,39 @@ pub fn load_scenario(arg: &str) -> CliResult<Scenario> {
     let path = find_scenario(arg)?;
     Scenario::load(&path).map_err(|e| CliError::input(e.to_string()))
 }
+
+/// Assist switch on the command line.
+#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OnOff {
+    /// Assist on.
+    On,
+    /// Assist off.
+    Off,
+}
+
+/// The assist options shared by `veer run` and `veer drive`.
+#[derive(clap::Args, Debug)]
+pub struct AssistArgs {
+    /// Assist on or off (default: the scenario's switch).
+    #[arg(long, value_enum)]
+    pub assist: Option<OnOff>,
+    /// Use this assist preset's laws instead of the scenario's (`veer-calibrated`,
+    /// `paper-table1`).
+    #[arg(long)]
+    pub assist_preset: Option<String>,
+}
+
+impl AssistArgs {
+    /// Applies the options to `scenario`; returns whether the assist is on.
+    pub fn apply(&self, scenario: &mut Scenario) -> CliResult<bool> {
+        if let Some(p) = &self.assist_preset {
+            scenario
+                .use_preset(p, 1.0, 1.0)
+                .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
+        }
+        if let Some(a) = self.assist {
+            scenario.set_assist(a == OnOff::On);
+        }
+        Ok(scenario.setup.assist.is_some())
+    }
+}

@@ -4,8 +4,7 @@
 //! real time (see `veer_drive`). Ctrl-C (or SIGTERM) stops it cleanly, with the last
 //! recording written.
 
-use super::common::load_scenario;
-use super::run::OnOff;
+use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -25,13 +24,9 @@ pub struct Args {
     /// FILE-2, FILE-3, ... beside it. Replay with `veer run SCENARIO --replay FILE`.
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
-    /// Start with the assist on or off (default: the scenario's switch). The page switches
-    /// it at any time.
-    #[arg(long, value_enum)]
-    pub assist: Option<OnOff>,
-    /// Use this assist preset's laws instead of the scenario's (e.g. `veer-calibrated`).
-    #[arg(long)]
-    pub assist_preset: Option<String>,
+    /// The assist at the start (the page switches it at any time).
+    #[command(flatten)]
+    pub assist: AssistArgs,
     /// Seed for sensor noise (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -40,14 +35,7 @@ pub struct Args {
 /// Runs `veer drive`.
 pub fn run(args: &Args) -> CliResult {
     let mut scenario = load_scenario(&args.scenario)?;
-    if let Some(p) = &args.assist_preset {
-        scenario
-            .use_preset(p, 1.0, 1.0)
-            .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
-    }
-    let assist_on = args
-        .assist
-        .map_or(scenario.setup.assist.is_some(), |a| a == OnOff::On);
+    let assist_on = args.assist.apply(&mut scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed);
     let session = Session::new(&scenario, assist_on, seed);
     let server = Server::bind(args.port, session, args.record.clone())

@@ -1,6 +1,6 @@
 //! `veer run`: simulate a scenario once and write `trajectory.csv` and `summary.json`.
 
-use super::common::load_scenario;
+use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
 use veer_report::output::Outputs;
@@ -8,26 +8,13 @@ use veer_sim::episode;
 use veer_sim::scenario::{OperatorKind, OperatorSpec};
 use veer_sim::sim::Simulator;
 
-/// Assist switch on the command line.
-#[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
-pub enum OnOff {
-    /// Assist on.
-    On,
-    /// Assist off.
-    Off,
-}
-
 /// Arguments of `veer run`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Scenario file, or the name of a shipped scenario (`course-fig4`).
     pub scenario: String,
-    /// Override the scenario's assist switch.
-    #[arg(long, value_enum)]
-    pub assist: Option<OnOff>,
-    /// Use this assist preset's laws instead of the scenario's.
-    #[arg(long)]
-    pub assist_preset: Option<String>,
+    #[command(flatten)]
+    pub assist: AssistArgs,
     /// Seed for sensor noise and the operator (default: the scenario's).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -46,14 +33,7 @@ pub struct Args {
 /// Runs `veer run`.
 pub fn run(args: &Args) -> CliResult {
     let mut scenario = load_scenario(&args.scenario)?;
-    if let Some(p) = &args.assist_preset {
-        scenario
-            .use_preset(p, 1.0, 1.0)
-            .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
-    }
-    if let Some(a) = args.assist {
-        scenario.set_assist(a == OnOff::On);
-    }
+    args.assist.apply(&mut scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed);
     if let Some(file) = &args.replay {
         scenario.operator = OperatorSpec {

@@ -45,27 +45,12 @@ impl Operator for Constant {
     }
 }
 
-/// The paper's worst case (Experiments, case 2): forward force on, no steering, off once the
-/// robot is in the goal region. Steering and braking are the assist's alone.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct OnOff {
-    /// Force while on, N (default: eq. 31 at a 5 V stick, 0.5405 N).
-    pub force_on_n: f64,
-}
-
-impl Default for OnOff {
-    fn default() -> Self {
-        OnOff {
-            force_on_n: veer_assist::OnOff::default().force_on_n,
-        }
-    }
-}
+/// The paper's worst case (Experiments, case 2), from the assist crate: forward force on,
+/// no steering; as an [`Operator`] it switches off once the robot is in the goal region.
+pub use veer_assist::OnOff;
 
 impl Operator for OnOff {
     fn command(&mut self, obs: &Observation) -> OperatorCommand {
-        veer_assist::OnOff {
-            force_on_n: self.force_on_n,
-        }
-        .command(!obs.in_goal, obs.t_s)
+        OnOff::command(self, !obs.in_goal, obs.t_s)
     }
 }
