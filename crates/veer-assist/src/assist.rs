@@ -90,6 +90,15 @@ impl Default for Settings {
 }
 
 impl Settings {
+    /// The watchdog's rule: whether a command stamped `stamp_s` still counts at `now_s`
+    /// (its age, either way, within `watchdog_timeout_s`; a non-finite age never counts).
+    /// For callers that bypass the assist but keep its rule, such as a driver with the
+    /// assist switched off.
+    pub fn command_is_fresh(&self, now_s: f64, stamp_s: f64) -> bool {
+        let age_s = now_s - stamp_s;
+        age_s.is_finite() && age_s.abs() <= self.watchdog_timeout_s
+    }
+
     /// Checks every field.
     ///
     /// # Errors
@@ -410,8 +419,7 @@ impl<const N: usize> Assist<N> {
         let mut active = Active::empty();
 
         // Operator command, guarded by the watchdog.
-        let age_s = now_s - operator.stamp_s;
-        let fresh = age_s.is_finite() && age_s.abs() <= self.settings.watchdog_timeout_s;
+        let fresh = self.settings.command_is_fresh(now_s, operator.stamp_s);
         active.set(Active::WATCHDOG, !fresh);
         let (mut steer_op, mut force_op) = if fresh {
             (operator.steer_rad, operator.force_n)

@@ -224,8 +224,7 @@ impl Session {
         let ux_mps = obs.state.ux_mps;
         let raw = self.stick_command();
         // The assist's watchdog rule, applied here too so it holds with the assist off.
-        let age_s = now - raw.stamp_s;
-        self.stale = !(age_s.is_finite() && age_s.abs() <= self.watchdog_timeout_s());
+        self.stale = !self.assist.settings().command_is_fresh(now, raw.stamp_s);
         let operator = if self.stale {
             OperatorCommand::idle(now)
         } else {

@@ -201,16 +201,18 @@ pub fn run(
 ) -> (Summary, Option<Trajectory>) {
     operator.reset(seed);
     sim.reset(seed);
-    let names: Vec<String> = sim
-        .setup()
-        .robot
-        .sensors
-        .iter()
-        .map(|s| s.name.clone())
-        .collect();
-    let mut traj = record.then(|| Trajectory {
-        columns: columns(&names),
-        values: Vec::new(),
+    let mut traj = record.then(|| {
+        let names: Vec<String> = sim
+            .setup()
+            .robot
+            .sensors
+            .iter()
+            .map(|s| s.name.clone())
+            .collect();
+        Trajectory {
+            columns: columns(&names),
+            values: Vec::new(),
+        }
     });
     while !sim.observation().done {
         let cmd = operator.command(sim.observation());

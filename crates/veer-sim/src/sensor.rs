@@ -397,6 +397,15 @@ mod tests {
         state.reading()
     }
 
+    /// Asserts that a reading is a distance of `expected_m` (to 1e-12 m).
+    fn assert_distance(r: Reading, expected_m: f64) {
+        let d = r.distance_m().unwrap_or(f64::NAN);
+        assert!(
+            (d - expected_m).abs() < 1e-12,
+            "{r:?}, expected {expected_m} m"
+        );
+    }
+
     #[test]
     fn ideal_sensor_reads_the_wall_distance() {
         let s = spec(IrModel::ideal(0.01));
@@ -419,28 +428,14 @@ mod tests {
         let near = wall_at(0.13); // 0.05 m from the sensor
         let s = spec(IrModel::ideal(0.01));
         let mut st = SensorState::new(&s);
-        assert!(
-            (read(&s, &near, 0.0, &mut st, &mut rng)
-                .distance_m()
-                .unwrap()
-                - 0.10)
-                .abs()
-                < 1e-12
-        );
+        assert_distance(read(&s, &near, 0.0, &mut st, &mut rng), 0.10);
         let s = spec(IrModel {
             near: NearBehaviour::FoldBack,
             ..IrModel::ideal(0.01)
         });
         let mut st = SensorState::new(&s);
         // 0.1^2 / 0.05 = 0.2 m: a near wall reads as farther away.
-        assert!(
-            (read(&s, &near, 0.0, &mut st, &mut rng)
-                .distance_m()
-                .unwrap()
-                - 0.20)
-                .abs()
-                < 1e-12
-        );
+        assert_distance(read(&s, &near, 0.0, &mut st, &mut rng), 0.20);
         let mut st = SensorState::new(&s);
         // 0.1^2 / 0.01 = 1.0 m: beyond range, reads as free space.
         assert_eq!(
@@ -459,34 +454,11 @@ mod tests {
         let mut st = SensorState::new(&s);
         let (w1, w2) = (wall_at(0.38), wall_at(0.48));
         assert_eq!(read(&s, &w1, 0.0, &mut st, &mut rng), Reading::NoReturn); // sampled, not yet visible
-        assert!(
-            (read(&s, &w2, 0.015, &mut st, &mut rng)
-                .distance_m()
-                .unwrap()
-                - 0.30)
-                .abs()
-                < 1e-12
-        );
+        assert_distance(read(&s, &w2, 0.015, &mut st, &mut rng), 0.30);
         // The 0.02 s sample (0.40 m) shows at 0.035 s; until then the old value holds.
-        assert!(
-            (read(&s, &w2, 0.02, &mut st, &mut rng).distance_m().unwrap() - 0.30).abs() < 1e-12
-        );
-        assert!(
-            (read(&s, &w1, 0.034, &mut st, &mut rng)
-                .distance_m()
-                .unwrap()
-                - 0.30)
-                .abs()
-                < 1e-12
-        );
-        assert!(
-            (read(&s, &w1, 0.035, &mut st, &mut rng)
-                .distance_m()
-                .unwrap()
-                - 0.40)
-                .abs()
-                < 1e-12
-        );
+        assert_distance(read(&s, &w2, 0.02, &mut st, &mut rng), 0.30);
+        assert_distance(read(&s, &w1, 0.034, &mut st, &mut rng), 0.30);
+        assert_distance(read(&s, &w1, 0.035, &mut st, &mut rng), 0.40);
     }
 
     #[test]
@@ -537,7 +509,7 @@ mod tests {
             ..IrModel::ideal(0.001)
         });
         let mut st = SensorState::new(&s);
-        assert!((read(&s, &w, 0.0, &mut st, &mut rng).distance_m().unwrap() - 0.35).abs() < 1e-12);
+        assert_distance(read(&s, &w, 0.0, &mut st, &mut rng), 0.35);
 
         let faults = Faults {
             stuck_rate_per_s: 1e6,
