@@ -135,7 +135,9 @@ impl ClosedLoop {
             stamp_s: 0.0,
         };
         let r = self.readings(x_m, phi_rad);
-        self.assist
+        // A copy with the safety memory as built: the law alone, one pure evaluation.
+        let mut assist = self.assist;
+        assist
             .step(0.0, &op, &r[..self.sensors.len()], self.speed_mps)
             .steer_rad
     }

@@ -185,7 +185,7 @@ fn simulate(setup: &Setup, x0_m: f64, t_end_s: f64) -> Vec<(f64, f64)> {
         viscous_drag_n_per_mps: 0.0,
         ..setup.vehicle
     };
-    let assist = Assist::<8>::new(&setup.sensors, setup.settings).unwrap();
+    let mut assist = Assist::<8>::new(&setup.sensors, setup.settings).unwrap();
     let l = setup.half_width_m;
     let world = World::new(&[
         Shape::Segment {

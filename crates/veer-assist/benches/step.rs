@@ -19,7 +19,7 @@ fn sensors8() -> [SensorConfig; 8] {
 
 #[divan::bench]
 fn step_4_sensors_root(b: divan::Bencher) {
-    let assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),
@@ -31,7 +31,7 @@ fn step_4_sensors_root(b: divan::Bencher) {
         force_n: 0.5,
         stamp_s: 0.0,
     };
-    b.bench(|| {
+    b.bench_local(|| {
         assist.step(
             black_box(0.01),
             black_box(&op),
@@ -43,7 +43,7 @@ fn step_4_sensors_root(b: divan::Bencher) {
 
 #[divan::bench]
 fn step_8_sensors_root(b: divan::Bencher) {
-    let assist: Assist<8> = Assist::new(&sensors8(), preset::paper_table1().settings).unwrap();
+    let mut assist: Assist<8> = Assist::new(&sensors8(), preset::paper_table1().settings).unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),
@@ -59,7 +59,7 @@ fn step_8_sensors_root(b: divan::Bencher) {
         force_n: 0.5,
         stamp_s: 0.0,
     };
-    b.bench(|| {
+    b.bench_local(|| {
         assist.step(
             black_box(0.01),
             black_box(&op),
@@ -71,7 +71,7 @@ fn step_8_sensors_root(b: divan::Bencher) {
 
 #[divan::bench]
 fn step_into_4_sensors_root(b: divan::Bencher) {
-    let assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),

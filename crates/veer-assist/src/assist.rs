@@ -1,14 +1,21 @@
 //! The assist law of eq. 11-12: the operator's command plus a steering correction, less a
-//! braking force, from the side sensors' distances.
+//! braking force, from the side sensors' distances, behind the fail-safe layer (the
+//! [watchdog](crate::watchdog), the [stop latch and odometry check](crate::latch) and the
+//! [range guard](crate::guard)).
 //!
-//! The step is a pure function of its inputs (`&self`): no state, no allocation, no panic,
-//! and a finite, in-limit output for any input, NaN and infinities included.
+//! The step keeps a small fixed state (those safety functions' memory) and allocates
+//! nothing; it never panics and gives a finite, in-limit output for any input, NaN and
+//! infinities included.
 
-use crate::error::{ConfigError, Problem};
+use crate::error::ConfigError;
+use crate::guard::{Guard, Guarded};
+use crate::latch::{OdometryCheck, StopLatch};
 use crate::mount::SensorMount;
 use crate::operator::OperatorCommand;
 use crate::reading::{FaultKind, Reading};
+use crate::settings::{FaultPolicy, Settings};
 use crate::shaping::{RootPlan, Shaping, inv_root};
+use crate::watchdog::Watchdog;
 
 /// One sensor as the assist sees it: where it is and how its distance is shaped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -21,111 +28,6 @@ pub struct SensorConfig {
     pub brake: Shaping,
 }
 
-/// What the assist does with a faulted reading.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum FaultPolicy {
-    /// The sensor contributes nothing, as if it saw free space.
-    Ignore,
-    /// The sensor reads an obstacle at its minimum range: the strongest correction it can
-    /// give. The default: a cheap IR sensor fails most often when something is too close.
-    #[default]
-    ObstacleAtMinRange,
-    /// Drop the operator's force and brake with the full brake limit, until the fault clears.
-    /// Steering corrections from the healthy sensors still apply.
-    Stop,
-}
-
-/// Bounds on the command the assist emits.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Limits {
-    /// Largest steering command either way, radians (default 0.61 rad = 35 deg, a hobby
-    /// servo's usual travel; the paper gives none).
-    pub steer_max_rad: f64,
-    /// Largest correction the assist may add to the operator's steering either way,
-    /// radians (default: as `steer_max_rad`, full authority, as in the paper).
-    pub correction_max_rad: f64,
-    /// Largest operator drive force either way, newtons (default 0.6 N: just above the
-    /// 0.54 N of eq. 31 at a 5 V stick).
-    pub drive_force_max_n: f64,
-    /// Largest total braking force the assist adds, newtons (default 1.0 N).
-    pub brake_force_max_n: f64,
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits {
-            steer_max_rad: 0.61,
-            correction_max_rad: 0.61,
-            drive_force_max_n: 0.6,
-            brake_force_max_n: 1.0,
-        }
-    }
-}
-
-/// Settings shared by all sensors.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
-    /// Output bounds.
-    pub limits: Limits,
-    /// What a faulted reading does.
-    pub fault_policy: FaultPolicy,
-    /// An operator command older than this, seconds, is replaced by zero steering and zero
-    /// force (default 0.5 s).
-    pub watchdog_timeout_s: f64,
-    /// Below this forward speed, m/s, the part of the braking force that exceeds the
-    /// operator's forward force fades out linearly to zero at standstill, so braking stops
-    /// the robot and holds it but never drives it backward (default 0.02 m/s).
-    pub brake_fade_speed_mps: f64,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings {
-            limits: Limits::default(),
-            fault_policy: FaultPolicy::default(),
-            watchdog_timeout_s: 0.5,
-            brake_fade_speed_mps: 0.02,
-        }
-    }
-}
-
-impl Settings {
-    /// The watchdog's rule: whether a command stamped `stamp_s` still counts at `now_s`
-    /// (its age, either way, within `watchdog_timeout_s`; a non-finite age never counts).
-    /// For callers that bypass the assist but keep its rule, such as a driver with the
-    /// assist switched off.
-    pub fn command_is_fresh(&self, now_s: f64, stamp_s: f64) -> bool {
-        let age_s = now_s - stamp_s;
-        age_s.is_finite() && age_s.abs() <= self.watchdog_timeout_s
-    }
-
-    /// Checks every field.
-    ///
-    /// # Errors
-    /// [`ConfigError::Setting`] naming the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        let l = &self.limits;
-        for (field, v) in [
-            ("steer_max_rad", l.steer_max_rad),
-            ("correction_max_rad", l.correction_max_rad),
-            ("drive_force_max_n", l.drive_force_max_n),
-            ("brake_force_max_n", l.brake_force_max_n),
-            ("watchdog_timeout_s", self.watchdog_timeout_s),
-            ("brake_fade_speed_mps", self.brake_fade_speed_mps),
-        ] {
-            let problem = if !v.is_finite() {
-                Problem::NonFinite
-            } else if v <= 0.0 {
-                Problem::NotPositive
-            } else {
-                continue;
-            };
-            return Err(ConfigError::Setting { field, problem });
-        }
-        Ok(())
-    }
-}
-
 /// How one sensor's reading was used this step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SensorStatus {
@@ -133,6 +35,12 @@ pub enum SensorStatus {
     Measured,
     /// A distance below the minimum range, used as the minimum range.
     ClampedToMin,
+    /// An outward jump the robot's motion cannot explain (a lost sample): the last
+    /// plausible distance was used ([`RangeGuard`](crate::RangeGuard)).
+    Held,
+    /// An outward jump from near the minimum range (IR fold-back): used as the minimum
+    /// range.
+    FoldBack,
     /// No return, or a distance beyond the maximum range: no contribution.
     NoReturn,
     /// A fault, handled by the fault policy.
@@ -177,14 +85,22 @@ impl Active {
     pub const BRAKE_LIMIT: Active = Active(1 << 3);
     /// Braking was reduced near standstill so it would not drive the robot backward.
     pub const BRAKE_HOLD: Active = Active(1 << 4);
-    /// The operator command was stale: zero steering and force were used.
+    /// The watchdog stop is in force: the operator's command went stale (or came from the
+    /// future, or only invalid commands came for the timeout); the assist brakes to rest and
+    /// holds until a fresh neutral command.
     pub const WATCHDOG: Active = Active(1 << 5);
-    /// A fault with [`FaultPolicy::Stop`] commanded a stop.
+    /// A latched stop is in force: a faulted reading under [`FaultPolicy::Stop`], or invalid
+    /// odometry; braking against the motion with the full brake limit.
     pub const FAULT_STOP: Active = Active(1 << 6);
-    /// The operator command held a non-finite value, replaced by zero.
+    /// The operator command held a non-finite value: the idle command was used.
     pub const OPERATOR_INVALID: Active = Active(1 << 7);
-    /// The speed given was not finite; standstill was assumed.
+    /// The odometry speed was not finite or beyond `speed_max_mps`: a fault (it latches a
+    /// stop); the speed was estimated from the last valid one.
     pub const SPEED_INVALID: Active = Active(1 << 8);
+    /// A reading was held by the range guard.
+    pub const RANGE_HELD: Active = Active(1 << 9);
+    /// A reading was taken as fold-back (near) by the range guard.
+    pub const FOLD_BACK: Active = Active(1 << 10);
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -202,7 +118,7 @@ impl Active {
     pub const fn bits(self) -> u16 {
         self.0
     }
-    fn set(&mut self, flag: Active, on: bool) {
+    pub(crate) fn set(&mut self, flag: Active, on: bool) {
         if on {
             self.0 |= flag.0;
         }
@@ -216,11 +132,14 @@ pub struct AssistOutput<const N: usize> {
     /// `±steer_max_rad`.
     pub steer_rad: f64,
     /// Rear drive force `f_xr` of eq. 12, newtons, forward positive, within
-    /// `[-(drive_force_max_n + brake_force_max_n), drive_force_max_n]`.
+    /// `±(drive_force_max_n + brake_force_max_n)`. The braking part acts against the
+    /// motion (at rest, against the operator's push) and never drives the robot the other
+    /// way; so the force exceeds `drive_force_max_n` only when it slows a reversing robot.
     pub force_n: f64,
     /// The correction added to the operator's steering after the authority cap, radians.
     pub correction_rad: f64,
-    /// The braking force applied after the brake limit and standstill hold, newtons, `>= 0`.
+    /// The braking force applied after the brake limit and standstill hold, newtons, `>= 0`,
+    /// acting against the motion.
     pub brake_n: f64,
     /// Each sensor's contribution; entries at and beyond `len` are unused (whatever an
     /// earlier step left there).
@@ -245,9 +164,9 @@ impl<const N: usize> AssistOutput<N> {
         }
     }
 
-    /// The used part of `contributions`.
+    /// The used part of `contributions` (never more than `N`, whatever `len` says).
     pub fn contributions(&self) -> &[Contribution] {
-        &self.contributions[..self.len]
+        &self.contributions[..self.len.min(N)]
     }
     /// Whether any sensor reading was faulted.
     pub fn any_fault(&self) -> bool {
@@ -267,12 +186,59 @@ struct Prepared {
     shared_root: Option<RootPlan>,
 }
 
+/// The safety functions' memory, one per assist.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct State<const N: usize> {
+    watchdog: Watchdog,
+    latch: StopLatch,
+    odometry: OdometryCheck,
+    guards: [Guard; N],
+}
+
+impl<const N: usize> State<N> {
+    const fn new() -> State<N> {
+        State {
+            watchdog: Watchdog::new(),
+            latch: StopLatch::new(),
+            odometry: OdometryCheck::new(),
+            guards: [Guard::new(); N],
+        }
+    }
+}
+
+/// A configuration that [`Assist::new`] accepts but that can stop the robot for good:
+/// with every sensor at its minimum range (a wall close on both sides) the braking is at
+/// least the operator's largest push, so the robot can never move there. Table 1 read in SI
+/// units is such a configuration. `veer check` prints it as a warning.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Deadlock {
+    /// Summed braking with every sensor at its minimum range, after the brake limit, N.
+    pub brake_at_min_range_n: f64,
+    /// The operator's largest force, `drive_force_max_n`, N.
+    pub drive_force_max_n: f64,
+}
+
+impl core::fmt::Display for Deadlock {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        write!(
+            f,
+            "with every sensor at its minimum range the braking ({:.3} N) is at least the \
+             operator's largest push ({:.3} N): the robot can deadlock between close walls",
+            self.brake_at_min_range_n, self.drive_force_max_n
+        )
+    }
+}
+
 /// The assist for up to `N` sensors, validated and ready to step.
+///
+/// It keeps the memory of its safety functions (watchdog stop, stop latch, odometry
+/// estimate, range guard), so [`Assist::step`] takes `&mut self`; [`Assist::reset`] forgets
+/// it. Cloning copies that memory too.
 ///
 /// # Example
 /// ```
 /// use veer_assist::{Assist, OperatorCommand, Reading, preset};
-/// let assist: Assist<4> = preset::paper_table1().build().unwrap();
+/// let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
 /// let operator = OperatorCommand { steer_rad: 0.0, force_n: 0.3, stamp_s: 0.0 };
 /// // Sensor order of the preset: left front, left rear, right front, right rear.
 /// let readings = [Reading::NoReturn, Reading::NoReturn, Reading::Distance(0.15), Reading::NoReturn];
@@ -285,6 +251,7 @@ pub struct Assist<const N: usize> {
     sensors: [Option<Prepared>; N],
     len: usize,
     settings: Settings,
+    state: State<N>,
 }
 
 impl<const N: usize> Assist<N> {
@@ -325,6 +292,7 @@ impl<const N: usize> Assist<N> {
             sensors: prepared,
             len: sensors.len(),
             settings,
+            state: State::new(),
         })
     }
 
@@ -349,19 +317,50 @@ impl<const N: usize> Assist<N> {
         self.sensors.get(index)?.as_ref().map(|p| &p.config)
     }
 
+    /// Forgets the safety functions' memory: no watchdog stop, no latched stop, no range
+    /// history, speed estimate zero. For a new run; a robot calls it only at power-up.
+    pub fn reset(&mut self) {
+        self.state = State::new();
+    }
+
+    /// Whether a watchdog stop or a latched stop is in force.
+    pub fn is_stopping(&self) -> bool {
+        self.state.watchdog.stopped() || self.state.latch.is_on()
+    }
+
+    /// The configuration's deadlock risk, if it has one (see [`Deadlock`]).
+    pub fn deadlock(&self) -> Option<Deadlock> {
+        let limits = &self.settings.limits;
+        let brake: f64 = self
+            .sensors
+            .iter()
+            .flatten()
+            .map(|p| {
+                let m = &p.config.mount;
+                p.config.brake.value(m.range_min_m, m.range_max_m)
+            })
+            .sum();
+        let brake = brake.min(limits.brake_force_max_n);
+        (brake >= limits.drive_force_max_n).then_some(Deadlock {
+            brake_at_min_range_n: brake,
+            drive_force_max_n: limits.drive_force_max_n,
+        })
+    }
+
     /// One control step.
     ///
     /// - `now_s`: the controller's clock, seconds; compared with `operator.stamp_s` by the
-    ///   watchdog.
+    ///   watchdog and used by the latch and the range guard.
     /// - `operator`: the operator's command (`delta_d`, `f_d` of eq. 11-12).
     /// - `readings`: one per sensor, in configuration order. Missing readings are faults of
     ///   kind [`FaultKind::Missing`]; extra ones are ignored.
-    /// - `speed_mps`: the robot's forward speed `u_x`, for the standstill hold of braking.
+    /// - `speed_mps`: the robot's forward speed `u_x` from odometry, for braking against
+    ///   the motion; invalid values are a fault, never standstill.
     ///
     /// Returns the command and its explanation. Never panics; the command is finite and
     /// within the limits whatever the inputs.
     pub fn step(
-        &self,
+        &mut self,
         now_s: f64,
         operator: &OperatorCommand,
         readings: &[Reading],
@@ -387,7 +386,7 @@ impl<const N: usize> Assist<N> {
     /// keep one output buffer (a microcontroller's static, the simulator's observation)
     /// and would rather not move a few hundred bytes per step.
     pub fn step_into(
-        &self,
+        &mut self,
         now_s: f64,
         operator: &OperatorCommand,
         readings: &[Reading],
@@ -404,46 +403,43 @@ impl<const N: usize> Assist<N> {
         out.active = active;
     }
 
-    /// The law itself: fills the first `len` contributions and returns
-    /// `(steer_rad, force_n, correction_rad, brake_n, active)`.
+    /// The law behind the safety functions: fills the first `len` contributions and
+    /// returns `(steer_rad, force_n, correction_rad, brake_n, active)`.
     #[inline(always)]
     fn compute(
-        &self,
+        &mut self,
         now_s: f64,
         operator: &OperatorCommand,
         readings: &[Reading],
         speed_mps: f64,
         contributions: &mut [Contribution; N],
     ) -> (f64, f64, f64, f64, Active) {
-        let limits = &self.settings.limits;
+        let Assist {
+            sensors,
+            settings,
+            state,
+            ..
+        } = self;
+        let limits = &settings.limits;
         let mut active = Active::empty();
 
-        // Operator command, guarded by the watchdog.
-        let fresh = self.settings.command_is_fresh(now_s, operator.stamp_s);
-        active.set(Active::WATCHDOG, !fresh);
-        let (mut steer_op, mut force_op) = if fresh {
-            (operator.steer_rad, operator.force_n)
-        } else {
-            (0.0, 0.0)
-        };
-        if !steer_op.is_finite() || !force_op.is_finite() {
-            active.set(Active::OPERATOR_INVALID, true);
-            steer_op = if steer_op.is_finite() { steer_op } else { 0.0 };
-            force_op = if force_op.is_finite() { force_op } else { 0.0 };
-        }
+        // The operator's command through the watchdog, the speed through the odometry check.
+        let gated = state.watchdog.gate(settings, now_s, operator, &mut active);
+        let (speed, speed_fault) = state.odometry.update(settings, now_s, speed_mps);
+        active.set(Active::SPEED_INVALID, speed_fault);
         let drive_max = limits.drive_force_max_n;
-        active.set(Active::DRIVE_LIMIT, force_op.abs() > drive_max);
-        let force_op = force_op.clamp(-drive_max, drive_max);
+        active.set(Active::DRIVE_LIMIT, gated.force_n.abs() > drive_max);
+        let force_op = gated.force_n.clamp(-drive_max, drive_max);
 
         // Each sensor's contribution (eq. 11-12 with eq. 13-14 or 28-29), written in place;
         // entries at and beyond `len` are left as they are (documented as unused).
         let mut correction = 0.0;
         let mut brake = 0.0;
-        let mut stop = false;
-        for (i, (slot, c)) in self
-            .sensors
+        let mut fault_stop = false;
+        for (i, ((slot, c), guard)) in sensors
             .iter()
             .zip(contributions.iter_mut())
+            .zip(state.guards.iter_mut())
             .enumerate()
         {
             let Some(p) = slot else { break };
@@ -453,7 +449,10 @@ impl<const N: usize> Assist<N> {
                 .unwrap_or(Reading::Fault(FaultKind::Missing));
             // Field by field: building a whole `Contribution` and copying it stalled on store
             // forwarding of its one-byte status, a third of the step's time.
-            let (steer, brake_n, distance_m, status) = self.contribution(p, reading, &mut stop);
+            let (steer, brake_n, distance_m, status) =
+                contribution(settings, p, guard, now_s, reading, &mut fault_stop);
+            active.set(Active::RANGE_HELD, status == SensorStatus::Held);
+            active.set(Active::FOLD_BACK, status == SensorStatus::FoldBack);
             correction += steer;
             brake += brake_n;
             c.steer_rad = steer;
@@ -461,6 +460,10 @@ impl<const N: usize> Assist<N> {
             c.distance_m = distance_m;
             c.status = status;
         }
+        let latched = state
+            .latch
+            .update(settings, now_s, fault_stop || speed_fault);
+        active.set(Active::FAULT_STOP, latched);
 
         // Authority cap, then the steering limit. Only saturated laws on both sides
         // (+inf and -inf) can make the sum NaN; they cancel, so use zero.
@@ -468,88 +471,114 @@ impl<const N: usize> Assist<N> {
         let cmax = limits.correction_max_rad;
         active.set(Active::CORRECTION_LIMIT, correction.abs() > cmax);
         let correction = correction.clamp(-cmax, cmax);
-        let steer_raw = steer_op + correction;
+        let steer_raw = gated.steer_rad + correction;
         let smax = limits.steer_max_rad;
         active.set(Active::STEER_LIMIT, steer_raw.abs() > smax);
         let steer_rad = steer_raw.clamp(-smax, smax);
 
-        // Braking: limited, and faded near standstill so it never reverses the robot.
-        let force_op = if stop {
-            active.set(Active::FAULT_STOP, true);
-            brake = limits.brake_force_max_n;
-            0.0
-        } else {
-            force_op
-        };
+        // Braking: a stop drops the operator's force and brakes with the full limit;
+        // otherwise the summed braking of eq. 12, limited.
         let bmax = limits.brake_force_max_n;
-        active.set(Active::BRAKE_LIMIT, brake > bmax);
-        let brake = brake.min(bmax);
-        let speed = if speed_mps.is_finite() {
-            speed_mps
+        let (force_op, brake) = if gated.stop || latched {
+            (0.0, bmax)
         } else {
-            active.set(Active::SPEED_INVALID, true);
+            active.set(Active::BRAKE_LIMIT, brake > bmax);
+            (force_op, brake.min(bmax))
+        };
+        // The brake first cancels the operator's push: fully when the push is along the
+        // motion, and for a push against the motion (the operator braking) only as the robot
+        // nears rest, where that push would start it the other way. What is left acts
+        // against the motion and fades out below the fade speed, so braking stops and holds
+        // the robot but never drives it the other way, even on a noisy speed near zero.
+        let fade = (speed.abs() / settings.brake_fade_speed_mps).min(1.0);
+        let motion = if speed > 0.0 {
+            1.0
+        } else if speed < 0.0 {
+            -1.0
+        } else {
             0.0
         };
-        // The part of the brake that cancels the operator's forward push always applies;
-        // the rest (which would push backward at rest) scales with speed / fade speed.
-        let cancel = brake.min(force_op.max(0.0));
-        let fade = (speed / self.settings.brake_fade_speed_mps).clamp(0.0, 1.0);
-        let brake_applied = cancel + (brake - cancel) * fade;
+        let push = if force_op > 0.0 {
+            1.0
+        } else if force_op < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        let weight = if push * motion < 0.0 { 1.0 - fade } else { 1.0 };
+        let cancel = brake.min(force_op.abs()) * weight;
+        let against_motion = (brake - cancel) * fade;
+        let brake_applied = cancel + against_motion;
         active.set(Active::BRAKE_HOLD, brake_applied < brake);
-        let force_n = force_op - brake_applied;
+        let force_n = force_op - push * cancel - motion * against_motion;
 
         (steer_rad, force_n, correction, brake_applied, active)
     }
+}
 
-    /// One sensor's contribution; sets `stop` for a fault under [`FaultPolicy::Stop`].
-    #[inline]
-    fn contribution(
-        &self,
-        p: &Prepared,
-        reading: Reading,
-        stop: &mut bool,
-    ) -> (f64, f64, Option<f64>, SensorStatus) {
-        let mount = &p.config.mount;
-        let reading = match reading {
-            Reading::Distance(d) => Reading::from_distance_m(d),
-            other => other,
-        };
-        let (d, status) = match reading {
-            Reading::Distance(d) if d > mount.range_max_m => {
-                return (0.0, 0.0, None, SensorStatus::NoReturn);
-            }
-            Reading::Distance(d) if d < mount.range_min_m => {
-                (mount.range_min_m, SensorStatus::ClampedToMin)
-            }
-            Reading::Distance(d) => (d, SensorStatus::Measured),
-            Reading::NoReturn => return (0.0, 0.0, None, SensorStatus::NoReturn),
-            Reading::Fault(kind) => {
-                let status = SensorStatus::Fault(kind);
-                match self.settings.fault_policy {
-                    FaultPolicy::ObstacleAtMinRange => (mount.range_min_m, status),
-                    FaultPolicy::Ignore => {
-                        return (0.0, 0.0, None, status);
-                    }
-                    FaultPolicy::Stop => {
-                        *stop = true;
-                        return (0.0, 0.0, None, status);
-                    }
+/// One sensor's contribution after the range guard; sets `stop` for a fault under
+/// [`FaultPolicy::Stop`].
+#[inline]
+fn contribution(
+    settings: &Settings,
+    p: &Prepared,
+    guard: &mut Guard,
+    now_s: f64,
+    reading: Reading,
+    stop: &mut bool,
+) -> (f64, f64, Option<f64>, SensorStatus) {
+    let mount = &p.config.mount;
+    let reading = match reading {
+        Reading::Distance(d) => Reading::from_distance_m(d),
+        other => other,
+    };
+    let raw_m = match reading {
+        Reading::Distance(d) if d > mount.range_max_m => f64::INFINITY,
+        Reading::Distance(d) => d,
+        Reading::NoReturn => f64::INFINITY,
+        Reading::Fault(kind) => {
+            guard.forget();
+            let status = SensorStatus::Fault(kind);
+            return match settings.fault_policy {
+                FaultPolicy::ObstacleAtMinRange => law(p, mount.range_min_m, status),
+                FaultPolicy::Ignore => (0.0, 0.0, None, status),
+                FaultPolicy::Stop => {
+                    *stop = true;
+                    (0.0, 0.0, None, status)
                 }
-            }
-        };
-        let (g, h) = match p.shared_root {
-            Some(plan) => {
-                let r = plan.eval(d);
-                (
-                    p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
-                    p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
-                )
-            }
-            None => (
-                p.config.steer.value(d, mount.range_max_m),
-                p.config.brake.value(d, mount.range_max_m),
-            ),
-        };
-        (mount.side.steer_sign() * g, h, Some(d), status)
-    }
+            };
+        }
+    };
+    let (d, status) = match guard.apply(&settings.range_guard, now_s, raw_m, mount.range_min_m) {
+        Guarded::Accepted(d) if d == f64::INFINITY => {
+            return (0.0, 0.0, None, SensorStatus::NoReturn);
+        }
+        Guarded::Accepted(d) if d < mount.range_min_m => {
+            (mount.range_min_m, SensorStatus::ClampedToMin)
+        }
+        Guarded::Accepted(d) => (d, SensorStatus::Measured),
+        Guarded::Held(d) => (d.max(mount.range_min_m), SensorStatus::Held),
+        Guarded::FoldBack => (mount.range_min_m, SensorStatus::FoldBack),
+    };
+    law(p, d, status)
+}
+
+/// The shaping laws at distance `d` (within the sensor's window): `(signed g, h, d, status)`.
+#[inline]
+fn law(p: &Prepared, d: f64, status: SensorStatus) -> (f64, f64, Option<f64>, SensorStatus) {
+    let mount = &p.config.mount;
+    let (g, h) = match p.shared_root {
+        Some(plan) => {
+            let r = plan.eval(d);
+            (
+                p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
+                p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
+            )
+        }
+        None => (
+            p.config.steer.value(d, mount.range_max_m),
+            p.config.brake.value(d, mount.range_max_m),
+        ),
+    };
+    (mount.side.steer_sign() * g, h, Some(d), status)
 }

@@ -16,6 +16,14 @@ pub enum Problem {
     ZeroRootDegree,
     /// The minimum range is not below the maximum range.
     NotBelowRangeMax,
+    /// Larger than the documented maximum for this field.
+    TooLarge,
+    /// A sensor's `side` disagrees with where its beam points.
+    BeamAgainstSide,
+    /// A sensor's `side` disagrees with where it sits (`lateral_m` on the other side).
+    LateralAgainstSide,
+    /// The lowest value is not below the highest (a joystick's voltage range).
+    EmptyRange,
 }
 
 impl fmt::Display for Problem {
@@ -26,6 +34,14 @@ impl fmt::Display for Problem {
             Problem::NotPositive => "must be greater than zero",
             Problem::ZeroRootDegree => "root degree n must be a positive integer",
             Problem::NotBelowRangeMax => "must be below range_max_m",
+            Problem::TooLarge => "is larger than the documented maximum",
+            Problem::BeamAgainstSide => {
+                "points to the other side than `side` says (a left sensor must look left, a right one right)"
+            }
+            Problem::LateralAgainstSide => {
+                "puts the sensor on the other side than `side` says (left needs lateral_m >= 0, right <= 0)"
+            }
+            Problem::EmptyRange => "the lowest value must be below the highest",
         })
     }
 }

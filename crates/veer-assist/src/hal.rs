@@ -38,7 +38,7 @@ impl<const N: usize> Assist<N> {
     /// law, apply the command, and leave the explanation in `out` (overwritten whole; keep
     /// one buffer for the robot's lifetime). No allocation.
     pub fn run_cycle(
-        &self,
+        &mut self,
         now_s: f64,
         sensors: &mut impl RangeSensors,
         operator: &mut impl OperatorInput,

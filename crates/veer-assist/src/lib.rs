@@ -6,21 +6,23 @@
 //! front-steered, rear-driven robot with side range sensors: the operator's steering plus a
 //! correction away from near walls (eq. 11), the operator's drive force less a braking force
 //! that grows as walls come nearer (eq. 12), each sensor's effect shaped by a law of
-//! distance (eq. 13-14 or 28-29).
+//! distance (eq. 13-14 or 28-29), behind a fail-safe layer: a watchdog that stops the robot
+//! when the operator's command goes stale, a latched stop for faults and invalid odometry,
+//! and a guard against implausible range jumps (dropouts, IR fold-back).
 //!
 //! `no_std`, no allocation, no `unsafe`, `libm` only: the same code runs on a
-//! microcontroller and in veer's simulator.
+//! microcontroller and in veer's simulator. No public function panics, whatever it is given.
 //!
 //! Frames and signs: body `x` forward, `y` left; steering positive to the left; force
 //! forward positive; distances in metres from each sensor along its beam.
 //!
-//! What it leaves out: reading the hardware (implement the [`hal`] traits), filtering
-//! sensor noise, and any state across steps other than what the caller passes in.
+//! What it leaves out: reading the hardware (implement the [`hal`] traits) and filtering
+//! sensor noise.
 //!
 //! # Example
 //! ```
 //! use veer_assist::{preset, OperatorCommand, Reading};
-//! let assist = preset::paper_table1().build::<4>().unwrap();
+//! let mut assist = preset::paper_table1().build::<4>().unwrap();
 //! let op = OperatorCommand { steer_rad: 0.0, force_n: 0.5, stamp_s: 1.0 };
 //! let out = assist.step(1.0, &op, &[Reading::NoReturn; 4], 0.3);
 //! assert_eq!((out.steer_rad, out.force_n), (0.0, 0.5)); // free space: the operator's command
@@ -28,19 +30,23 @@
 
 pub mod assist;
 pub mod error;
+pub mod guard;
 pub mod hal;
+pub mod latch;
 pub mod mount;
 pub mod operator;
 pub mod preset;
 pub mod reading;
+pub mod settings;
 pub mod shaping;
+pub mod watchdog;
 
 pub use assist::{
-    Active, Assist, AssistOutput, Contribution, FaultPolicy, Limits, SensorConfig, SensorStatus,
-    Settings,
+    Active, Assist, AssistOutput, Contribution, Deadlock, SensorConfig, SensorStatus,
 };
 pub use error::{ConfigError, Problem};
 pub use mount::{SensorMount, Side};
 pub use operator::{Joystick, OnOff, OperatorCommand, Stick};
 pub use reading::{FaultKind, Reading};
+pub use settings::{FaultPolicy, Limits, RangeGuard, Settings};
 pub use shaping::Shaping;

@@ -120,7 +120,10 @@ impl SensorMount {
         }
     }
 
-    /// Checks that every field is finite and the range is ordered.
+    /// Checks that every field is finite, the range is ordered, and the sensor is where its
+    /// `side` says: a left sensor must look left (`sin(beam_angle_rad) > 0`) and sit on the
+    /// left half (`lateral_m >= 0`), a right one the mirror image. The steering sign of
+    /// eq. 11 comes from `side`, so a miswired sensor would steer the robot into the wall.
     ///
     /// # Errors
     /// [`ConfigError::Sensor`] naming sensor `index` and the field at fault.
@@ -149,6 +152,62 @@ impl SensorMount {
         if self.range_min_m >= self.range_max_m {
             return err("range_min_m", Problem::NotBelowRangeMax);
         }
+        // +1 for a side whose beam and position are on the body's +y (left) half.
+        let toward = match self.side {
+            Side::Left => 1.0,
+            Side::Right => -1.0,
+        };
+        if libm::sin(self.beam_angle_rad) * toward <= 0.0 {
+            return err("beam_angle_rad", Problem::BeamAgainstSide);
+        }
+        if self.lateral_m * toward < 0.0 {
+            return err("lateral_m", Problem::LateralAgainstSide);
+        }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_sensor_must_be_on_the_side_it_serves() {
+        assert_eq!(SensorMount::left(0.1, 0.08).validate(0), Ok(()));
+        assert_eq!(SensorMount::right(0.1, 0.08).validate(0), Ok(()));
+        // A forward-left beam is still a left sensor.
+        assert_eq!(
+            SensorMount::left(0.1, 0.08)
+                .with_beam_angle_rad(0.5)
+                .validate(0),
+            Ok(())
+        );
+        let problem = |m: SensorMount| match m.validate(3) {
+            Err(ConfigError::Sensor {
+                index: 3,
+                field,
+                problem,
+            }) => Some((field, problem)),
+            _ => None,
+        };
+        // A left sensor whose beam points right, or straight ahead.
+        let bad = SensorMount::left(0.1, 0.08).with_beam_angle_rad(-1.2);
+        assert_eq!(
+            problem(bad),
+            Some(("beam_angle_rad", Problem::BeamAgainstSide))
+        );
+        let ahead = SensorMount::right(0.1, 0.08).with_beam_angle_rad(0.0);
+        assert_eq!(
+            problem(ahead),
+            Some(("beam_angle_rad", Problem::BeamAgainstSide))
+        );
+        // A left sensor on the right edge.
+        let mut bad = SensorMount::left(0.1, 0.08);
+        bad.lateral_m = -0.08;
+        assert_eq!(
+            problem(bad),
+            Some(("lateral_m", Problem::LateralAgainstSide))
+        );
+        assert_eq!(problem(SensorMount::left(0.1, 0.08).mirrored()), None);
     }
 }

@@ -1,7 +1,7 @@
 //! The operator's command, and the input devices of the paper: a joystick read as voltages
 //! (eq. 30-31), a normalised stick, and the paper's worst-case on/off operator.
 
-use core::f64::consts::PI;
+use crate::error::{ConfigError, Problem};
 
 /// What the operator asks for: `delta_d` and `f_d` of eq. 11-12.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -26,33 +26,121 @@ impl OperatorCommand {
 }
 
 /// The paper's joystick: two voltages mapped to `delta_d` and `f_d` (eq. 30-31).
+///
+/// Built by [`Joystick::new`], which validates; the default is the paper's stick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Joystick {
-    /// Centre voltage `V_0`, volts (eq. 30-31: 2.65 V).
-    pub v0_v: f64,
-    /// Steering gain, rad per volt (eq. 30: `16.2 pi / 180`, i.e. 16.2 deg/V).
-    pub steer_gain_rad_per_v: f64,
-    /// Force gain, newtons per volt (eq. 31: 0.23 N/V).
-    pub force_gain_n_per_v: f64,
-    /// Lowest voltage the stick can give, volts (assumed 0 V: a 5 V ADC; the paper is silent).
-    pub v_min_v: f64,
-    /// Highest voltage the stick can give, volts (assumed 5 V).
-    pub v_max_v: f64,
+    v0_v: f64,
+    steer_gain_rad_per_v: f64,
+    force_gain_n_per_v: f64,
+    v_min_v: f64,
+    v_max_v: f64,
 }
 
 impl Default for Joystick {
     fn default() -> Self {
-        Joystick {
-            v0_v: 2.65,
-            steer_gain_rad_per_v: PI / 180.0 * 16.2,
-            force_gain_n_per_v: 0.23,
-            v_min_v: 0.0,
-            v_max_v: 5.0,
-        }
+        Joystick::PAPER
+    }
+}
+
+/// `x` limited to `[lo, hi]` for `lo <= hi`; never panics (unlike `f64::clamp`).
+fn limit(x: f64, lo: f64, hi: f64) -> f64 {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
     }
 }
 
 impl Joystick {
+    /// Eq. 30-31 as printed: `V_0` = 2.65 V, 16.2 deg/V, 0.23 N/V, on a 0-5 V stick (the
+    /// range is assumed: a 5 V ADC; the paper is silent).
+    pub const PAPER: Joystick = Joystick {
+        v0_v: 2.65,
+        steer_gain_rad_per_v: core::f64::consts::PI / 180.0 * 16.2,
+        force_gain_n_per_v: 0.23,
+        v_min_v: 0.0,
+        v_max_v: 5.0,
+    };
+
+    /// A joystick with centre voltage `v0_v`, steering gain `steer_gain_rad_per_v` (rad
+    /// per volt), force gain `force_gain_n_per_v` (N per volt) and voltage range
+    /// `[v_min_v, v_max_v]`.
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming the field: every value must be finite, the gains
+    /// positive, the range non-empty and `v0_v` inside it.
+    pub fn new(
+        v0_v: f64,
+        steer_gain_rad_per_v: f64,
+        force_gain_n_per_v: f64,
+        v_min_v: f64,
+        v_max_v: f64,
+    ) -> Result<Joystick, ConfigError> {
+        let err = |field, problem| Err(ConfigError::Setting { field, problem });
+        for (field, v) in [
+            ("v0_v", v0_v),
+            ("steer_gain_rad_per_v", steer_gain_rad_per_v),
+            ("force_gain_n_per_v", force_gain_n_per_v),
+            ("v_min_v", v_min_v),
+            ("v_max_v", v_max_v),
+        ] {
+            if !v.is_finite() {
+                return err(field, Problem::NonFinite);
+            }
+        }
+        if steer_gain_rad_per_v <= 0.0 {
+            return err("steer_gain_rad_per_v", Problem::NotPositive);
+        }
+        if force_gain_n_per_v <= 0.0 {
+            return err("force_gain_n_per_v", Problem::NotPositive);
+        }
+        if v_min_v >= v_max_v {
+            return err("v_min_v", Problem::EmptyRange);
+        }
+        if !(v_min_v..=v_max_v).contains(&v0_v) {
+            return err("v0_v", Problem::EmptyRange);
+        }
+        // The largest command must be a number too.
+        let span = v_max_v - v_min_v;
+        if !(steer_gain_rad_per_v * span).is_finite() || !span.is_finite() {
+            return err("steer_gain_rad_per_v", Problem::TooLarge);
+        }
+        if !(force_gain_n_per_v * span).is_finite() {
+            return err("force_gain_n_per_v", Problem::TooLarge);
+        }
+        Ok(Joystick {
+            v0_v,
+            steer_gain_rad_per_v,
+            force_gain_n_per_v,
+            v_min_v,
+            v_max_v,
+        })
+    }
+
+    /// Centre voltage `V_0`, volts.
+    pub const fn v0_v(&self) -> f64 {
+        self.v0_v
+    }
+    /// Steering gain, rad per volt.
+    pub const fn steer_gain_rad_per_v(&self) -> f64 {
+        self.steer_gain_rad_per_v
+    }
+    /// Force gain, N per volt.
+    pub const fn force_gain_n_per_v(&self) -> f64 {
+        self.force_gain_n_per_v
+    }
+    /// Lowest voltage the stick gives, volts.
+    pub const fn v_min_v(&self) -> f64 {
+        self.v_min_v
+    }
+    /// Highest voltage the stick gives, volts.
+    pub const fn v_max_v(&self) -> f64 {
+        self.v_max_v
+    }
+
     /// Eq. 30-31: steering voltage `v_s` and force voltage `v_f` (volts) to a command.
     /// Voltages are clamped to `[v_min_v, v_max_v]`; a non-finite voltage reads as `V_0`.
     ///
@@ -67,7 +155,7 @@ impl Joystick {
     pub fn command(&self, v_s: f64, v_f: f64, stamp_s: f64) -> OperatorCommand {
         let clamp = |v: f64| {
             if v.is_finite() {
-                v.clamp(self.v_min_v, self.v_max_v)
+                limit(v, self.v_min_v, self.v_max_v)
             } else {
                 self.v0_v
             }
@@ -80,9 +168,16 @@ impl Joystick {
     }
 
     /// The inverse of eq. 30-31: the voltages `(v_s, v_f)` that give `cmd`, clamped to the
-    /// stick's range.
+    /// stick's range (a non-finite value reads as `V_0`).
     pub fn voltages(&self, cmd: &OperatorCommand) -> (f64, f64) {
-        let v = |x: f64, gain: f64| (self.v0_v + x / gain).clamp(self.v_min_v, self.v_max_v);
+        let v = |x: f64, gain: f64| {
+            let v = self.v0_v + x / gain;
+            if v.is_nan() {
+                self.v0_v
+            } else {
+                limit(v, self.v_min_v, self.v_max_v)
+            }
+        };
         (
             v(cmd.steer_rad, self.steer_gain_rad_per_v),
             v(cmd.force_n, self.force_gain_n_per_v),
@@ -98,18 +193,50 @@ impl Joystick {
 /// A normalised stick: axes in `[-1, 1]` scaled to configured maxima.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stick {
-    /// Steering at full left deflection (`+1`), radians.
-    pub steer_max_rad: f64,
-    /// Force at full forward deflection (`+1`), newtons; `-1` gives the negative.
-    pub force_max_n: f64,
+    steer_max_rad: f64,
+    force_max_n: f64,
 }
 
 impl Stick {
+    /// A stick giving `steer_max_rad` at full left deflection (`+1`) and `force_max_n` at
+    /// full forward deflection (`+1`); `-1` gives the negatives.
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming a value that is not finite and positive.
+    pub fn new(steer_max_rad: f64, force_max_n: f64) -> Result<Stick, ConfigError> {
+        for (field, v) in [
+            ("steer_max_rad", steer_max_rad),
+            ("force_max_n", force_max_n),
+        ] {
+            let problem = if !v.is_finite() {
+                Problem::NonFinite
+            } else if v <= 0.0 {
+                Problem::NotPositive
+            } else {
+                continue;
+            };
+            return Err(ConfigError::Setting { field, problem });
+        }
+        Ok(Stick {
+            steer_max_rad,
+            force_max_n,
+        })
+    }
+
+    /// Steering at full left deflection, radians.
+    pub const fn steer_max_rad(&self) -> f64 {
+        self.steer_max_rad
+    }
+    /// Force at full forward deflection, newtons.
+    pub const fn force_max_n(&self) -> f64 {
+        self.force_max_n
+    }
+
     /// Axis values (clamped to `[-1, 1]`, non-finite read as 0) to a command.
     pub fn command(&self, steer_axis: f64, throttle_axis: f64, stamp_s: f64) -> OperatorCommand {
         let axis = |v: f64| {
             if v.is_finite() {
-                v.clamp(-1.0, 1.0)
+                limit(v, -1.0, 1.0)
             } else {
                 0.0
             }
@@ -167,6 +294,27 @@ mod tests {
     }
 
     #[test]
+    fn joystick_and_stick_validate_and_never_panic() {
+        assert_eq!(
+            Joystick::new(2.65, 0.28, 0.23, 0.0, 5.0).map(|j| j.v0_v()),
+            Ok(2.65)
+        );
+        // A reversed or NaN range is refused instead of panicking in `clamp` later.
+        assert!(Joystick::new(2.65, 0.28, 0.23, 5.0, 0.0).is_err());
+        assert!(Joystick::new(2.65, 0.28, 0.23, f64::NAN, 5.0).is_err());
+        assert!(Joystick::new(9.0, 0.28, 0.23, 0.0, 5.0).is_err());
+        assert!(Joystick::new(2.65, -0.28, 0.23, 0.0, 5.0).is_err());
+        assert!(Stick::new(0.5, f64::INFINITY).is_err() && Stick::new(0.0, 1.0).is_err());
+        let j = Joystick::default();
+        let (vs, vf) = j.voltages(&OperatorCommand {
+            steer_rad: f64::NAN,
+            force_n: f64::INFINITY,
+            stamp_s: 0.0,
+        });
+        assert_eq!((vs, vf), (2.65, 5.0));
+    }
+
+    #[test]
     fn joystick_inverse_round_trips() {
         let j = Joystick::default();
         let c = j.command(3.1, 1.2, 0.0);
@@ -180,10 +328,7 @@ mod tests {
         assert_eq!(o.command(true, 1.0).steer_rad, 0.0);
         assert!((o.command(true, 1.0).force_n - 0.5405).abs() < 1e-12);
         assert_eq!(o.command(false, 1.0).force_n, 0.0);
-        let s = Stick {
-            steer_max_rad: 0.5,
-            force_max_n: 0.6,
-        };
+        let s = Stick::new(0.5, 0.6).unwrap();
         assert_eq!(s.command(2.0, -0.5, 0.0).steer_rad, 0.5);
         assert_eq!(s.command(2.0, -0.5, 0.0).force_n, -0.3);
     }

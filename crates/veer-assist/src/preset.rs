@@ -7,9 +7,10 @@
 //! 0.10 m and one just ahead of the centre of gravity at `l_2` = 0.02 m (Fig. 2 puts all
 //! sensors ahead of the centre of gravity).
 
-use crate::assist::{Assist, SensorConfig, Settings};
+use crate::assist::{Assist, SensorConfig};
 use crate::error::ConfigError;
 use crate::mount::SensorMount;
+use crate::settings::Settings;
 use crate::shaping::Shaping;
 
 /// Half-width `B` of veer's default robot body, metres (assumed; see the module docs).

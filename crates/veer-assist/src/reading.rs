@@ -10,7 +10,7 @@
 pub enum FaultKind {
     /// The value is older than the driver accepts (set by the sensor driver).
     Stale,
-    /// NaN or infinite.
+    /// NaN or minus infinity (plus infinity is no return).
     NonFinite,
     /// Below zero.
     Negative,
@@ -33,11 +33,14 @@ pub enum Reading {
 }
 
 impl Reading {
-    /// Classifies a raw distance in metres: non-finite and negative values become faults,
-    /// anything else a [`Reading::Distance`]. Range limits are applied by the assist, which
-    /// knows each sensor's window.
+    /// Classifies a raw distance in metres: `+inf` is no return (how many drivers report
+    /// "no echo"), NaN, `-inf` and negative values are faults, anything else a
+    /// [`Reading::Distance`]. Range limits are applied by the assist, which knows each
+    /// sensor's window.
     pub fn from_distance_m(distance_m: f64) -> Reading {
-        if !distance_m.is_finite() {
+        if distance_m == f64::INFINITY {
+            Reading::NoReturn
+        } else if !distance_m.is_finite() {
             Reading::Fault(FaultKind::NonFinite)
         } else if distance_m < 0.0 {
             Reading::Fault(FaultKind::Negative)

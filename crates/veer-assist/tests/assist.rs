@@ -52,6 +52,18 @@ fn free() -> [Reading; 4] {
     [Reading::NoReturn; 4]
 }
 
+/// One step on a copy of `assist` with its safety memory as built (clean): the law alone.
+fn once<const N: usize>(
+    assist: &Assist<N>,
+    now_s: f64,
+    op: &OperatorCommand,
+    r: &[Reading],
+    speed_mps: f64,
+) -> AssistOutput<N> {
+    let mut a = *assist;
+    a.step(now_s, op, r, speed_mps)
+}
+
 fn close(a: f64, b: f64) -> bool {
     (a - b).abs() <= 1e-12 * (1.0 + a.abs().max(b.abs()))
 }
@@ -66,7 +78,7 @@ fn table1_root_law_by_hand() {
     // eq. 11: delta = 0 + 4.0e-3 = 4.0e-3 rad; eq. 12: f = 0.5 - 0.8 = -0.3 N.
     let mut r = free();
     r[RF] = Reading::Distance(0.125);
-    let out = assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.5), &r, 0.3);
     assert!(close(out.steer_rad, 4.0e-3));
     assert!(close(out.force_n, -0.3));
     assert!(close(out.contributions[RF].brake_n, 0.8));
@@ -74,18 +86,27 @@ fn table1_root_law_by_hand() {
 
     // Add the right rear sensor at 0.216 m: cbrt(0.216) = 0.6,
     //   g = 4.6e-3 / 0.6 = 7.6667e-3 rad, h = 0.5 / 0.6 = 0.8333 N.
-    // Steering 4.0e-3 + 7.6667e-3 = 1.16667e-2 rad. Braking 0.8 + 0.8333 = 1.6333 N is over
-    // the 1.0 N brake limit, so f = 0.5 - 1.0 = -0.5 N.
+    // Steering 4.0e-3 + 7.6667e-3 = 1.16667e-2 rad; braking 0.8 + 0.8333 = 1.6333 N, within
+    // the 3.0 N brake limit: f = 0.5 - 1.6333 = -1.1333 N.
     r[RR] = Reading::Distance(0.216);
-    let out = assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.5), &r, 0.3);
     assert!(close(out.steer_rad, 4.0e-3 + 4.6e-3 / 0.6));
-    assert!(close(out.force_n, -0.5));
+    assert!(close(out.force_n, 0.5 - 0.8 - 0.5 / 0.6));
+    assert!(!out.active.contains(Active::BRAKE_LIMIT));
+    // And both left sensors at 0.125 m as well: 0.8 + 1.0 N more, 3.4333 N in all, over the
+    // limit: f = 0.5 - 3.0 = -2.5 N; the left front's steering (-4.0e-3) cancels the right
+    // front's, the left rear's (-4.6e-3 / 0.5) is more than the right rear's.
+    r[LF] = Reading::Distance(0.125);
+    r[1] = Reading::Distance(0.125);
+    let out = once(&assist, 0.0, &op(0.0, 0.5), &r, 0.3);
+    assert!(close(out.steer_rad, 4.6e-3 / 0.6 - 4.6e-3 / 0.5));
+    assert!(close(out.force_n, -2.5));
     assert!(out.active.contains(Active::BRAKE_LIMIT));
 
     // The same wall on the left front steers right by the same amount (eq. 11, minus sign).
     let mut l = free();
     l[LF] = Reading::Distance(0.125);
-    let out = assist.step(0.0, &op(0.1, 0.5), &l, 0.3);
+    let out = once(&assist, 0.0, &op(0.1, 0.5), &l, 0.3);
     assert!(close(out.steer_rad, 0.1 - 4.0e-3));
 }
 
@@ -108,13 +129,13 @@ fn linear_law_by_hand() {
     let mut r = free();
     r[LF] = Reading::Distance(0.1);
     r[RF] = Reading::Distance(0.25);
-    let out = assist.step(0.0, &op(0.05, 0.3), &r, 0.5);
+    let out = once(&assist, 0.0, &op(0.05, 0.3), &r, 0.5);
     assert!(close(out.steer_rad, -0.25), "{}", out.steer_rad);
     assert!(close(out.force_n, -0.35), "{}", out.force_n);
     // Far away the linear law is zero, never negative: at 0.5 m, 0.6 - 1.0 < 0 -> 0.
     r[LF] = Reading::Distance(0.5);
     r[RF] = Reading::NoReturn;
-    let out = assist.step(0.0, &op(0.05, 0.3), &r, 0.5);
+    let out = once(&assist, 0.0, &op(0.05, 0.3), &r, 0.5);
     assert!(close(out.steer_rad, 0.05) && close(out.force_n, 0.3));
 }
 
@@ -124,12 +145,12 @@ fn range_window_is_applied() {
     // 0.05 m is below the 0.10 m minimum: used as 0.10 m.
     let mut r = free();
     r[RF] = Reading::Distance(0.05);
-    let out = assist.step(0.0, &op(0.0, 0.0), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.0), &r, 0.3);
     assert_eq!(out.contributions[RF].status, SensorStatus::ClampedToMin);
     assert!(close(out.steer_rad, 2.0e-3 / libm::cbrt(0.10)));
     // 0.9 m is beyond the 0.80 m maximum: no return.
     r[RF] = Reading::Distance(0.9);
-    let out = assist.step(0.0, &op(0.0, 0.0), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.0), &r, 0.3);
     assert_eq!(out.steer_rad, 0.0);
     assert_eq!(out.contributions[RF].status, SensorStatus::NoReturn);
 }
@@ -148,7 +169,7 @@ fn fault_policies() {
             ..Settings::default()
         };
         let assist = Assist::<4>::new(&preset::paper_table1().sensors, settings).unwrap();
-        let out = assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
+        let out = once(&assist, 0.0, &op(0.0, 0.5), &r, 0.3);
         assert_eq!(
             out.contributions[RF].status,
             SensorStatus::Fault(FaultKind::NonFinite)
@@ -157,13 +178,13 @@ fn fault_policies() {
         assert_eq!(out.steer_rad > 0.0, steers, "{policy:?}");
         assert_eq!(out.active.contains(Active::FAULT_STOP), stops, "{policy:?}");
         if stops {
-            // operator force dropped, full brake: 0 - 1.0 N
-            assert!(close(out.force_n, -1.0));
+            // operator force dropped, full brake: 0 - 3.0 N
+            assert!(close(out.force_n, -3.0));
         }
     }
     // Fewer readings than sensors: the missing ones are faults.
     let assist = preset::paper_table1().build::<4>().unwrap();
-    let out = assist.step(0.0, &op(0.0, 0.5), &[Reading::NoReturn; 2], 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.5), &[Reading::NoReturn; 2], 0.3);
     assert_eq!(
         out.contributions[RF].status,
         SensorStatus::Fault(FaultKind::Missing)
@@ -178,12 +199,14 @@ fn watchdog_drops_a_stale_command() {
         force_n: 0.5,
         stamp_s: 1.0,
     };
-    let fresh = assist.step(1.5, &cmd, &free(), 0.3);
+    // 0.25 s old is the last moment it counts.
+    let fresh = once(&assist, 1.25, &cmd, &free(), 0.3);
     assert_eq!((fresh.steer_rad, fresh.force_n), (0.2, 0.5));
-    let stale = assist.step(1.5001, &cmd, &free(), 0.3);
-    assert_eq!((stale.steer_rad, stale.force_n), (0.0, 0.0));
+    // Older: the watchdog stop brakes against the motion with the full 3.0 N limit.
+    let stale = once(&assist, 1.2501, &cmd, &free(), 0.3);
+    assert_eq!((stale.steer_rad, stale.force_n), (0.0, -3.0));
     assert!(stale.active.contains(Active::WATCHDOG));
-    let nan = assist.step(f64::NAN, &cmd, &free(), 0.3);
+    let nan = once(&assist, f64::NAN, &cmd, &free(), 0.3);
     assert!(nan.active.contains(Active::WATCHDOG));
 }
 
@@ -193,15 +216,19 @@ fn braking_holds_at_standstill_but_never_reverses() {
     let mut r = free();
     r[RF] = Reading::Distance(0.125); // h = 0.8 N
     // At rest with 0.3 N forward: the brake cancels the push, nothing more: f = 0.
-    let out = assist.step(0.0, &op(0.0, 0.3), &r, 0.0);
+    let out = once(&assist, 0.0, &op(0.0, 0.3), &r, 0.0);
     assert_eq!(out.force_n, 0.0);
     assert!(out.active.contains(Active::BRAKE_HOLD));
-    // At half the 0.02 m/s fade speed: 0.3 cancelled plus half the remaining 0.5 N.
-    let out = assist.step(0.0, &op(0.0, 0.3), &r, 0.01);
+    // At half the 0.1 m/s fade speed: 0.3 cancelled plus half the remaining 0.5 N.
+    let out = once(&assist, 0.0, &op(0.0, 0.3), &r, 0.05);
     assert!(close(out.force_n, -0.25));
-    // Reversing, the operator's own reverse force is left alone.
-    let out = assist.step(0.0, &op(0.0, -0.3), &r, -0.1);
-    assert!(close(out.force_n, -0.3));
+    // Reversing at 0.1 m/s, braking acts against the motion: the 0.3 N reverse push is
+    // cancelled and the rest (0.5 N) pushes forward: f = -0.3 + 0.8 = +0.5 N.
+    let out = once(&assist, 0.0, &op(0.0, -0.3), &r, -0.1);
+    assert!(close(out.force_n, 0.5), "{}", out.force_n);
+    // At rest with a reverse push, the brake cancels the push and no more.
+    let out = once(&assist, 0.0, &op(0.0, -0.3), &r, 0.0);
+    assert_eq!(out.force_n, 0.0);
 }
 
 #[test]
@@ -216,10 +243,10 @@ fn authority_and_steering_limits() {
     let assist = linear_assist(settings);
     let mut r = free();
     r[RF] = Reading::Distance(0.1); // g = 0.4 rad, capped to 0.1
-    let out = assist.step(0.0, &op(0.0, 0.0), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.0, 0.0), &r, 0.3);
     assert!(close(out.steer_rad, 0.1));
     assert!(out.active.contains(Active::CORRECTION_LIMIT));
-    let out = assist.step(0.0, &op(0.6, 0.0), &r, 0.3);
+    let out = once(&assist, 0.0, &op(0.6, 0.0), &r, 0.3);
     assert!(close(out.steer_rad, 0.61));
     assert!(out.active.contains(Active::STEER_LIMIT));
 }
@@ -281,7 +308,7 @@ fn the_control_step_allocates_nothing() {
     let mut sink = 0.0;
     let n = count_allocations(|| {
         for i in 0..1000 {
-            let out = assist.step(i as f64 * 1e-3, &op(0.1, 0.4), &r, 0.3);
+            let out = once(&assist, i as f64 * 1e-3, &op(0.1, 0.4), &r, 0.3);
             sink += out.steer_rad + out.force_n;
         }
     });
@@ -291,6 +318,199 @@ fn the_control_step_allocates_nothing() {
     assert_eq!(
         count_allocations(|| drop(std::hint::black_box(Box::new(1u8)))),
         1
+    );
+}
+
+// ---------------------------------------------------------------- fail-safe behaviour
+
+/// A point mass of the paper's 1.33 kg with no drag and no rolling resistance, stepped at
+/// 100 Hz: nothing but the assist can stop it.
+fn coast(
+    assist: &mut Assist<4>,
+    mut speed: f64,
+    mut cmd: impl FnMut(f64) -> OperatorCommand,
+    t_end: f64,
+) -> Vec<(f64, f64, AssistOutput<4>)> {
+    let mut log = Vec::new();
+    let mut t = 0.0;
+    while t < t_end {
+        let out = assist.step(t, &cmd(t), &free(), speed);
+        speed += out.force_n / 1.33 * 0.01;
+        t += 0.01;
+        log.push((t, speed, out));
+    }
+    log
+}
+
+#[test]
+fn a_lost_link_brakes_to_rest_and_holds_until_a_fresh_neutral_command() {
+    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    // The operator pushes at 0.5 N; the link dies at t = 1 s (the last command keeps its
+    // stamp); it comes back at t = 3 s still pushing, and goes neutral at t = 4 s.
+    let log = coast(
+        &mut assist,
+        0.5,
+        |t| {
+            if t < 1.0 {
+                op_at(0.0, 0.5, t)
+            } else if t < 3.0 {
+                op_at(0.0, 0.5, 0.99)
+            } else if t < 4.0 {
+                op_at(0.0, 0.5, t)
+            } else {
+                op_at(0.0, 0.0, t)
+            }
+        },
+        5.0,
+    );
+    let at = |t: f64| log.iter().find(|(tt, ..)| *tt >= t).unwrap();
+    // The link died at 0.99 s: at rest (below 0.01 m/s) within 1.0 s of that, with nothing
+    // but the assist braking (watchdog at 0.99 + 0.25 s; 3.0 N on 1.33 kg is 2.26 m/s^2).
+    let rest = log
+        .iter()
+        .find(|(t, v, _)| *t > 1.0 && v.abs() < 0.01)
+        .unwrap();
+    assert!(rest.0 < 1.99, "at rest at {} s", rest.0);
+    assert!(at(1.3).2.active.contains(Active::WATCHDOG));
+    // Held at rest, never driven backward, while the stale and then pushing commands come.
+    assert!(log.iter().all(|(_, v, _)| *v > -0.005));
+    assert!(at(3.5).1.abs() < 0.005 && at(3.5).2.active.contains(Active::WATCHDOG));
+    // The neutral command releases the stop; the flag goes.
+    assert!(!at(4.1).2.active.contains(Active::WATCHDOG));
+}
+
+fn op_at(steer_rad: f64, force_n: f64, stamp_s: f64) -> OperatorCommand {
+    OperatorCommand {
+        steer_rad,
+        force_n,
+        stamp_s,
+    }
+}
+
+#[test]
+fn invalid_odometry_brakes_against_the_last_valid_motion() {
+    for v0 in [0.4, -0.3] {
+        let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+        let first = assist.step(0.0, &op(0.0, 0.0), &free(), v0);
+        assert!(!first.active.contains(Active::SPEED_INVALID));
+        let out = assist.step(0.01, &op(0.0, 0.0), &free(), f64::NAN);
+        assert!(
+            out.active.contains(Active::SPEED_INVALID) && out.active.contains(Active::FAULT_STOP)
+        );
+        // Full brake against the sign of the last valid speed: forward motion gets -3 N,
+        // reversing +3 N (the old code assumed standstill and braked not at all).
+        assert!(
+            close(out.force_n, -3.0 * v0.signum()),
+            "{v0}: {}",
+            out.force_n
+        );
+        // Once the estimate says the robot has stopped, the brake fades: no reversal.
+        let mut t = 0.01;
+        let mut last = out;
+        while t < 1.0 {
+            t += 0.01;
+            last = assist.step(t, &op(0.0, 0.0), &free(), f64::INFINITY);
+        }
+        assert_eq!(last.force_n, 0.0);
+    }
+    // A speed beyond speed_max_mps is as invalid as NaN.
+    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    assert!(
+        assist
+            .step(0.0, &op(0.0, 0.3), &free(), 50.0)
+            .active
+            .contains(Active::SPEED_INVALID)
+    );
+}
+
+#[test]
+fn a_stop_fault_latches_and_needs_clean_cycles() {
+    let settings = Settings {
+        fault_policy: FaultPolicy::Stop,
+        ..Settings::default()
+    };
+    let mut assist = Assist::<4>::new(&preset::veer_calibrated().sensors, settings).unwrap();
+    let mut faulty = free();
+    faulty[RF] = Reading::from_distance_m(f64::NAN);
+    // An intermittent NaN every 0.2 s: the stop never releases between them (no toggling
+    // of full braking at the control rate).
+    let mut t = 0.0;
+    for k in 0..100 {
+        let r = if k % 20 == 0 { faulty } else { free() };
+        let out = assist.step(t, &op_at(0.0, 0.5, t), &r, 0.3);
+        assert!(out.active.contains(Active::FAULT_STOP), "cycle {k}");
+        t += 0.01;
+    }
+    // Clean from now on: released after the 0.5 s hold (and 10 clean cycles).
+    let mut released = None;
+    for _ in 0..100 {
+        let out = assist.step(t, &op_at(0.0, 0.5, t), &free(), 0.3);
+        if !out.active.contains(Active::FAULT_STOP) {
+            released = Some(t);
+            break;
+        }
+        t += 0.01;
+    }
+    let released = released.expect("the latch releases");
+    assert!((1.3..1.6).contains(&released), "{released}");
+}
+
+#[test]
+fn plus_infinity_is_no_return_and_nan_a_fault() {
+    assert_eq!(Reading::from_distance_m(f64::INFINITY), Reading::NoReturn);
+    assert_eq!(
+        Reading::from_distance_m(f64::NAN),
+        Reading::Fault(FaultKind::NonFinite)
+    );
+    assert_eq!(
+        Reading::from_distance_m(-0.1),
+        Reading::Fault(FaultKind::Negative)
+    );
+    let assist = preset::veer_calibrated().build::<4>().unwrap();
+    let out = once(
+        &assist,
+        0.0,
+        &op(0.0, 0.5),
+        &[Reading::Distance(f64::INFINITY); 4],
+        0.3,
+    );
+    // No echo on every sensor is free space, not four faults braking hard.
+    assert_eq!((out.steer_rad, out.force_n), (0.0, 0.5));
+    assert!(!out.any_fault());
+}
+
+#[test]
+fn a_dropout_next_to_a_wall_keeps_the_correction() {
+    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut r = free();
+    r[RF] = Reading::Distance(0.2);
+    let before = assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
+    r[RF] = Reading::NoReturn; // one lost sample
+    let during = assist.step(0.04, &op_at(0.0, 0.5, 0.04), &r, 0.3);
+    assert_eq!(during.contributions[RF].status, SensorStatus::Held);
+    assert!(close(during.steer_rad, before.steer_rad));
+    assert!(during.active.contains(Active::RANGE_HELD));
+    // Fold-back: from 0.11 m the reading jumps to 0.4 m; it is read as 0.10 m, near.
+    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    r[RF] = Reading::Distance(0.11);
+    assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
+    r[RF] = Reading::Distance(0.4);
+    let out = assist.step(0.04, &op_at(0.0, 0.5, 0.04), &r, 0.3);
+    assert_eq!(out.contributions[RF].status, SensorStatus::FoldBack);
+    assert_eq!(out.contributions[RF].distance_m, Some(0.10));
+    assert!(out.active.contains(Active::FOLD_BACK));
+}
+
+#[test]
+fn table1_as_printed_can_deadlock_and_the_calibrated_preset_cannot() {
+    let table1 = preset::paper_table1().build::<4>().unwrap();
+    let d = table1.deadlock().expect("Table 1 brakes 3.9 N at 0.10 m");
+    // 4 sensors at 0.10 m: 2 (0.4 + 0.5) / cbrt(0.1) = 3.878 N, capped at the 3.0 N limit.
+    assert_eq!((d.brake_at_min_range_n, d.drive_force_max_n), (3.0, 0.6));
+    assert!(d.to_string().contains("deadlock"));
+    assert_eq!(
+        preset::veer_calibrated().build::<4>().unwrap().deadlock(),
+        None
     );
 }
 
@@ -379,6 +599,145 @@ fn any_assist() -> impl Strategy<Value = Assist<4>> {
     })
 }
 
+/// Every public entry point, at 10^5 cases: arbitrary f64 (NaN and infinities included) in
+/// every configuration field and every input. Construction either refuses the value or
+/// gives an assist whose step is finite and within its limits; nothing panics.
+mod totality {
+    use super::*;
+
+    fn raw() -> impl Strategy<Value = f64> {
+        prop_oneof![
+            4 => -3.0..3.0f64,
+            2 => proptest::num::f64::ANY,
+            1 => Just(f64::NAN),
+            1 => Just(f64::INFINITY),
+            1 => Just(f64::NEG_INFINITY),
+            1 => Just(0.0),
+        ]
+    }
+
+    fn law() -> impl Strategy<Value = Shaping> {
+        prop_oneof![
+            Just(Shaping::Off),
+            (raw(), raw()).prop_map(|(p, q)| Shaping::Linear { p, q }),
+            (raw(), any::<u32>()).prop_map(|(gain, n)| Shaping::Root { gain, n }),
+            (raw(), 0u32..12).prop_map(|(gain, n)| Shaping::RootContinuous { gain, n }),
+        ]
+    }
+
+    fn sensor() -> impl Strategy<Value = SensorConfig> {
+        (any::<bool>(), prop::array::uniform5(raw()), law(), law()).prop_map(
+            |(
+                left,
+                [
+                    offset_m,
+                    lateral_m,
+                    beam_angle_rad,
+                    range_min_m,
+                    range_max_m,
+                ],
+                steer,
+                brake,
+            )| {
+                SensorConfig {
+                    mount: SensorMount {
+                        side: if left { Side::Left } else { Side::Right },
+                        offset_m,
+                        lateral_m,
+                        beam_angle_rad,
+                        range_min_m,
+                        range_max_m,
+                    },
+                    steer,
+                    brake,
+                }
+            },
+        )
+    }
+
+    fn settings() -> impl Strategy<Value = Settings> {
+        (
+            prop::array::uniform16(raw()),
+            any::<u32>(),
+            any::<bool>(),
+            0u8..3,
+        )
+            .prop_map(|(v, clear, guard_on, policy)| Settings {
+                limits: Limits {
+                    steer_max_rad: v[0],
+                    correction_max_rad: v[1],
+                    drive_force_max_n: v[2],
+                    brake_force_max_n: v[3],
+                },
+                fault_policy: [
+                    FaultPolicy::Ignore,
+                    FaultPolicy::ObstacleAtMinRange,
+                    FaultPolicy::Stop,
+                ][policy as usize],
+                watchdog_timeout_s: v[4],
+                clock_skew_s: v[5],
+                neutral_force_n: v[6],
+                brake_fade_speed_mps: v[7],
+                fault_hold_s: v[8],
+                fault_clear_cycles: clear,
+                speed_max_mps: v[9],
+                brake_decel_mps2: v[10],
+                range_guard: RangeGuard {
+                    enabled: guard_on,
+                    max_range_rate_mps: v[11],
+                    noise_margin_m: v[12],
+                    hold_s: v[13],
+                    fold_band_m: v[14],
+                    fold_hold_s: v[15],
+                },
+            })
+    }
+
+    fn reading() -> impl Strategy<Value = Reading> {
+        prop_oneof![
+            4 => raw().prop_map(Reading::Distance),
+            1 => raw().prop_map(Reading::from_distance_m),
+            1 => Just(Reading::NoReturn),
+            1 => Just(Reading::Fault(FaultKind::Hardware)),
+        ]
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(100_000))]
+
+        #[test]
+        fn no_input_panics_or_escapes_the_limits(
+            sensors in prop::collection::vec(sensor(), 0..5),
+            settings in settings(),
+            inputs in prop::collection::vec((prop::collection::vec(reading(), 0..5), prop::array::uniform4(raw())), 1..4),
+            joystick in prop::array::uniform5(raw()),
+            stick in prop::array::uniform4(raw()),
+        ) {
+            if let Ok(j) = Joystick::new(joystick[0], joystick[1], joystick[2], joystick[3], joystick[4]) {
+                let c = j.command(stick[0], stick[1], stick[2]);
+                prop_assert!(c.steer_rad.is_finite() && c.force_n.is_finite());
+                let _ = j.voltages(&c);
+            }
+            if let Ok(s) = Stick::new(stick[0], stick[1]) {
+                let c = s.command(stick[2], stick[3], 0.0);
+                prop_assert!(c.steer_rad.is_finite() && c.force_n.is_finite());
+            }
+            let Ok(mut assist) = Assist::<4>::new(&sensors, settings) else { return Ok(()) };
+            let _ = assist.deadlock();
+            let l = settings.limits;
+            for (readings, [steer, force, now, speed]) in inputs {
+                let cmd = OperatorCommand { steer_rad: steer, force_n: force, stamp_s: now };
+                let out = assist.step(now, &cmd, &readings, speed);
+                prop_assert!(out.steer_rad.is_finite() && out.force_n.is_finite());
+                prop_assert!(out.steer_rad.abs() <= l.steer_max_rad);
+                prop_assert!(out.force_n.abs() <= l.drive_force_max_n + l.brake_force_max_n);
+                prop_assert!(out.brake_n >= 0.0 && out.brake_n <= l.brake_force_max_n);
+                prop_assert!(out.contributions().len() <= 4);
+            }
+        }
+    }
+}
+
 /// Swap each left sensor's reading with its right twin (presets: 0 <-> 2, 1 <-> 3).
 fn mirrored(r: &[Reading; 4]) -> [Reading; 4] {
     [r[2], r[3], r[0], r[1]]
@@ -388,18 +747,38 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(2000))]
 
     #[test]
+    fn a_stateful_run_stays_finite_and_within_limits(
+        assist in any_assist(),
+        cycles in prop::collection::vec(
+            (prop::array::uniform4(any_reading()), any_f64(), any_f64(), any_f64(), any_f64(), any_f64()),
+            1..40,
+        ),
+    ) {
+        // Arbitrary sequences exercise the watchdog, the latch and the range guard.
+        let mut assist = assist;
+        let l = assist.settings().limits;
+        for (readings, steer, force, stamp, now, speed) in cycles {
+            let cmd = OperatorCommand { steer_rad: steer, force_n: force, stamp_s: stamp };
+            let out = assist.step(now, &cmd, &readings, speed);
+            prop_assert!(out.steer_rad.is_finite() && out.force_n.is_finite());
+            prop_assert!(out.steer_rad.abs() <= l.steer_max_rad);
+            prop_assert!(out.force_n.abs() <= l.drive_force_max_n + l.brake_force_max_n);
+            prop_assert!(out.brake_n >= 0.0 && out.brake_n <= l.brake_force_max_n);
+        }
+    }
+
+    #[test]
     fn output_is_finite_and_within_limits(
         assist in any_assist(),
         readings in prop::array::uniform4(any_reading()),
         steer in any_f64(), force in any_f64(), stamp in any_f64(), now in any_f64(), speed in any_f64(),
     ) {
-        let out = assist.step(now, &OperatorCommand { steer_rad: steer, force_n: force, stamp_s: stamp }, &readings, speed);
+        let out = once(&assist, now, &OperatorCommand { steer_rad: steer, force_n: force, stamp_s: stamp }, &readings, speed);
         let l = assist.settings().limits;
         prop_assert!(out.steer_rad.is_finite() && out.force_n.is_finite());
         prop_assert!(out.steer_rad.abs() <= l.steer_max_rad);
         prop_assert!(out.correction_rad.abs() <= l.correction_max_rad);
-        prop_assert!(out.force_n <= l.drive_force_max_n);
-        prop_assert!(out.force_n >= -(l.drive_force_max_n + l.brake_force_max_n));
+        prop_assert!(out.force_n.abs() <= l.drive_force_max_n + l.brake_force_max_n);
         prop_assert!(out.brake_n >= 0.0 && out.brake_n <= l.brake_force_max_n);
     }
 
@@ -409,10 +788,17 @@ proptest! {
         readings in prop::array::uniform4(any_reading()),
         steer in -1.0..1.0f64, force in -1.0..1.0f64, speed in -1.0..1.0f64,
     ) {
-        let a = assist.step(0.0, &op(steer, force), &readings, speed);
-        let b = assist.step(0.0, &op(-steer, force), &mirrored(&readings), speed);
-        prop_assert!(close(a.steer_rad, -b.steer_rad), "{} vs {}", a.steer_rad, b.steer_rad);
-        prop_assert!(close(a.force_n, b.force_n), "{} vs {}", a.force_n, b.force_n);
+        let a = once(&assist, 0.0, &op(steer, force), &readings, speed);
+        let b = once(&assist, 0.0, &op(-steer, force), &mirrored(&readings), speed);
+        // The sums run in another order when mirrored, so they agree to rounding of the
+        // largest term, not of the (possibly cancelled) result.
+        let scale = |o: &AssistOutput<4>, f: fn(&Contribution) -> f64| {
+            o.contributions().iter().map(|c| f(c).abs()).fold(1.0, f64::max)
+        };
+        let tol_s = 1e-12 * scale(&a, |c| c.steer_rad);
+        let tol_f = 1e-12 * scale(&a, |c| c.brake_n);
+        prop_assert!((a.steer_rad + b.steer_rad).abs() <= tol_s, "{} vs {}", a.steer_rad, b.steer_rad);
+        prop_assert!((a.force_n - b.force_n).abs() <= tol_f, "{} vs {}", a.force_n, b.force_n);
     }
 
     #[test]
@@ -426,8 +812,8 @@ proptest! {
         let mut r_near = readings;
         r_far[sensor] = Reading::Distance(near + farther);
         r_near[sensor] = Reading::Distance(near);
-        let far = assist.step(0.0, &op(steer, force), &r_far, speed);
-        let nearer = assist.step(0.0, &op(steer, force), &r_near, speed);
+        let far = once(&assist, 0.0, &op(steer, force), &r_far, speed);
+        let nearer = once(&assist, 0.0, &op(steer, force), &r_near, speed);
         // steering away: a right sensor (2, 3) steers left (+), a left one (0, 1) right (-)
         let away = if sensor >= 2 { 1.0 } else { -1.0 };
         prop_assert!(away * nearer.steer_rad >= away * far.steer_rad);
@@ -435,16 +821,16 @@ proptest! {
         // and nearer than "nothing there" too
         let mut r_free = readings;
         r_free[sensor] = Reading::NoReturn;
-        let none = assist.step(0.0, &op(steer, force), &r_free, speed);
+        let none = once(&assist, 0.0, &op(steer, force), &r_free, speed);
         prop_assert!(away * far.steer_rad >= away * none.steer_rad);
         prop_assert!(far.brake_n >= none.brake_n);
     }
 
     #[test]
     fn free_space_passes_the_operator_through_clamped(
-        assist in any_assist(), steer in finite_f64(), force in finite_f64(), speed in any_f64(),
+        assist in any_assist(), steer in finite_f64(), force in finite_f64(), speed in -3.0..3.0f64,
     ) {
-        let out = assist.step(0.0, &op(steer, force), &free(), speed);
+        let out = once(&assist, 0.0, &op(steer, force), &free(), speed);
         let l = assist.settings().limits;
         prop_assert_eq!(out.steer_rad, steer.clamp(-l.steer_max_rad, l.steer_max_rad));
         prop_assert_eq!(out.force_n, force.clamp(-l.drive_force_max_n, l.drive_force_max_n));

@@ -14,7 +14,7 @@ use veer_sim::scenario::Scenario;
 use veer_sim::sim::{ContactMode, MAX_SENSORS, Observation, SimAssist, Simulator};
 
 /// Names of the assist's [`Active`] flags, as sent to the page.
-pub const ACTIVE_NAMES: [(Active, &str); 9] = [
+pub const ACTIVE_NAMES: [(Active, &str); 11] = [
     (Active::STEER_LIMIT, "steer-limit"),
     (Active::CORRECTION_LIMIT, "correction-limit"),
     (Active::DRIVE_LIMIT, "drive-limit"),
@@ -24,6 +24,8 @@ pub const ACTIVE_NAMES: [(Active, &str); 9] = [
     (Active::FAULT_STOP, "fault-stop"),
     (Active::OPERATOR_INVALID, "operator-invalid"),
     (Active::SPEED_INVALID, "speed-invalid"),
+    (Active::RANGE_HELD, "range-held"),
+    (Active::FOLD_BACK, "fold-back"),
 ];
 
 /// One control step as the recorder writes it.
@@ -70,6 +72,8 @@ pub struct Session {
     path_m: Vec<[f64; 2]>,
     sim: Simulator,
     assist: SimAssist,
+    /// The assist with no sensor: what drives the robot with the assist off.
+    bare: SimAssist,
     seed: u64,
     assist_on: bool,
     mode: Mode,
@@ -100,10 +104,15 @@ impl Session {
         setup.timing.duration_s = f64::INFINITY;
         setup.track_clearance = false;
         let assist = scenario.assist;
-        let stick = Stick {
-            steer_max_rad: assist.settings().limits.steer_max_rad,
-            force_max_n: Joystick::default().full_forward_n(),
-        };
+        let stick = Stick::new(
+            assist.settings().limits.steer_max_rad,
+            Joystick::default().full_forward_n(),
+        )
+        .expect("validated limits and the paper's joystick are positive");
+        // With the assist off the robot still runs the assist crate's safety functions (the
+        // watchdog stop, the odometry check, the limits): an assist with no sensors.
+        let bare = SimAssist::new(&[], *assist.settings())
+            .expect("the settings were validated with the sensors");
         let mut sim = Simulator::new(setup);
         sim.reset(seed);
         Session {
@@ -112,6 +121,7 @@ impl Session {
             path_m: scenario.path_m.clone(),
             sim,
             assist,
+            bare,
             seed,
             assist_on,
             mode: Mode::Full,
@@ -192,6 +202,8 @@ impl Session {
     /// Back to the start, same assist and mode, stick centred, counters cleared.
     pub fn restart(&mut self) {
         self.sim.reset(self.seed);
+        self.assist.reset();
+        self.bare.reset();
         self.release_input();
         self.operator = OperatorCommand::idle(0.0);
         self.assist_out = None;
@@ -222,8 +234,8 @@ impl Session {
         let now = obs.t_s;
         let pose = [obs.state.x_m, obs.state.y_m, obs.state.heading_rad];
         let ux_mps = obs.state.ux_mps;
+        let odometry_mps = obs.odometry_mps;
         let raw = self.stick_command();
-        // The assist's watchdog rule, applied here too so it holds with the assist off.
         self.stale = !self.assist.settings().command_is_fresh(now, raw.stamp_s);
         let operator = if self.stale {
             OperatorCommand::idle(now)
@@ -234,12 +246,14 @@ impl Session {
             }
         };
         let (steer_rad, force_n) = if self.assist_on {
-            let out = self.assist.step(now, &raw, obs.readings(), ux_mps);
+            let out = self.assist.step(now, &raw, obs.readings(), odometry_mps);
             self.assist_out = Some(out);
             (out.steer_rad, out.force_n)
         } else {
+            // The same watchdog stop with the assist off: a lost stick brakes to rest.
+            let out = self.bare.step(now, &raw, &[], odometry_mps);
             self.assist_out = None;
-            (operator.steer_rad, operator.force_n)
+            (out.steer_rad, out.force_n)
         };
         if self.started_s.is_none() && (operator.steer_rad != 0.0 || operator.force_n != 0.0) {
             self.started_s = Some(now);
@@ -390,8 +404,8 @@ impl Session {
                     range_max_m: s.mount.range_max_m,
                 })
                 .collect(),
-            steer_max_rad: self.stick.steer_max_rad,
-            force_max_n: self.stick.force_max_n,
+            steer_max_rad: self.stick.steer_max_rad(),
+            force_max_n: self.stick.force_max_n(),
             watchdog_timeout_s: self.watchdog_timeout_s(),
         }
     }

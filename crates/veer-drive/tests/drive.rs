@@ -45,44 +45,104 @@ fn drive_for(s: &mut Session, seconds: f64, msg: Option<ClientMsg>) {
     }
 }
 
+/// `scenario()` on a robot with no rolling resistance and no viscous drag: nothing but the
+/// controller can stop it.
+fn frictionless() -> Scenario {
+    let mut s = scenario();
+    s.setup.robot.vehicle.rolling_resistance_n = 0.0;
+    s.setup.robot.vehicle.viscous_drag_n_per_mps = 0.0;
+    s
+}
+
 #[test]
-fn watchdog_stops_a_silent_driver_with_the_assist_off_and_on() {
+fn watchdog_brakes_a_silent_driver_to_rest_with_the_assist_off_and_on() {
     for assist_on in [false, true] {
-        let mut s = Session::new(&scenario(), assist_on, 1);
+        let mut s = Session::new(&frictionless(), assist_on, 1);
+        // A neutral stick first: after power-up (no command yet) the watchdog holds the
+        // robot until the stick has been centred.
+        drive_for(
+            &mut s,
+            0.1,
+            Some(ClientMsg::Input {
+                steer: 0.0,
+                throttle: 0.0,
+            }),
+        );
         drive_for(&mut s, 1.5, Some(full_throttle()));
         let moving = s.observation().state.ux_mps;
-        assert!(moving > 0.2, "assist {assist_on}: only {moving} m/s");
+        assert!(moving > 0.3, "assist {assist_on}: only {moving} m/s");
         assert!(s.observation().force_n > 0.0 && s.state_msg().op_force_n > 0.5);
-        // Silence: still pushing within the timeout, nothing after it.
-        drive_for(&mut s, 0.4, None);
+        // Silence: still pushing within the 0.25 s timeout...
+        drive_for(&mut s, 0.2, None);
         let st = s.state_msg();
         assert!(
             st.force_n > 0.0 && !st.stale,
             "assist {assist_on}: stopped early"
         );
-        drive_for(&mut s, 0.15, None);
+        // ...then the watchdog stop brakes against the motion with the 3.0 N limit.
+        drive_for(&mut s, 0.1, None);
         let st = s.state_msg();
-        // Nothing pushes: zero with the assist off; with it on, only its braking is left.
-        assert!(
-            st.force_n == 0.0 || assist_on && st.force_n < 0.0,
-            "assist {assist_on}: {} N",
-            st.force_n
-        );
+        assert!(st.force_n < -2.9, "assist {assist_on}: {} N", st.force_n);
         assert_eq!(st.op_force_n, 0.0);
         assert!(st.stale && st.active.iter().any(|a| a == "watchdog"));
-        drive_for(&mut s, 5.0, None);
+        // At rest within a second with no drag at all, and held there: never reversed.
+        let mut v_min = f64::INFINITY;
+        for _ in 0..100 {
+            drive_for(&mut s, 0.01, None);
+            v_min = v_min.min(s.observation().state.ux_mps);
+        }
         let v = s.observation().state.ux_mps;
-        assert!(v.abs() < 1e-3, "assist {assist_on}: still at {v} m/s");
+        // (At rest: below 0.01 m/s, about one encoder count per control period; with no
+        // friction at all the encoder's noise keeps it trembling around zero.)
+        assert!(v.abs() < 0.01, "assist {assist_on}: still at {v} m/s");
+        assert!(v_min > -0.01, "assist {assist_on}: reversed to {v_min} m/s");
+        let x = s.observation().state.x_m;
+        drive_for(&mut s, 5.0, None);
+        assert!(
+            (s.observation().state.x_m - x).abs() < 0.01,
+            "assist {assist_on}: crept"
+        );
+        // A stick still pushing does not release the stop; a centred one does.
+        drive_for(&mut s, 0.3, Some(full_throttle()));
+        assert!(
+            (s.observation().state.x_m - x).abs() < 0.01,
+            "assist {assist_on}: released"
+        );
+        drive_for(
+            &mut s,
+            0.05,
+            Some(ClientMsg::Input {
+                steer: 0.0,
+                throttle: 0.0,
+            }),
+        );
+        drive_for(&mut s, 0.3, Some(full_throttle()));
+        assert!(
+            s.state_msg().force_n > 0.0,
+            "assist {assist_on}: not released"
+        );
     }
 }
 
 #[test]
-fn a_driver_who_leaves_releases_the_stick_at_once() {
-    let mut s = Session::new(&scenario(), false, 1);
+fn a_driver_who_leaves_stops_the_robot_at_once() {
+    let mut s = Session::new(&frictionless(), false, 1);
+    drive_for(
+        &mut s,
+        0.1,
+        Some(ClientMsg::Input {
+            steer: 0.0,
+            throttle: 0.0,
+        }),
+    );
     drive_for(&mut s, 1.0, Some(full_throttle()));
+    assert!(s.observation().state.ux_mps > 0.2);
     s.release_input();
     s.step();
-    assert_eq!(s.observation().force_n, 0.0);
+    // No wait for the watchdog: the next step already brakes.
+    assert!(s.observation().force_n < 0.0);
+    drive_for(&mut s, 1.0, None);
+    assert!(s.observation().state.ux_mps.abs() < 0.01);
 }
 
 #[test]
@@ -277,7 +337,12 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     let first: StateMsg = serde_json::from_value(wait_for(&mut a, "state", |_| true)).unwrap();
     assert!(first.assist);
 
-    // Its input moves the robot.
+    // Its input moves the robot (after a centred stick, as the page sends first: the
+    // watchdog holds the robot until then).
+    send(&mut a, r#"{"type":"input","steer":0,"throttle":0}"#);
+    for _ in 0..3 {
+        wait_for(&mut a, "state", |_| true);
+    }
     send(&mut a, r#"{"type":"input","steer":0,"throttle":1}"#);
     let st = wait_for(&mut a, "state", |m| m["op_force_n"].as_f64() > Some(0.5));
     assert!(st["force_n"].as_f64() > Some(0.0));

@@ -4,6 +4,7 @@
 //! the paper does not give: a 0.26 m by 0.16 m body and the assist crate's default sensor
 //! layout (two IR sensors per side).
 
+use crate::odometry::Encoder;
 use crate::sensor::{IrModel, SensorSpec};
 use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::{Deserialize, Serialize};
@@ -45,6 +46,8 @@ pub struct Robot {
     pub footprint: Footprint,
     /// Range sensors, in the assist's order.
     pub sensors: Vec<SensorSpec>,
+    /// Wheel encoders, the assist's speed.
+    pub odometry: Encoder,
 }
 
 /// Names of the default sensors: left front, left rear, right front, right rear.
@@ -66,6 +69,7 @@ impl Default for Robot {
                     model: IrModel::default(),
                 })
                 .collect(),
+            odometry: Encoder::default(),
         }
     }
 }

@@ -7,17 +7,18 @@
 //! after parsing and located in the document by their path.
 
 use crate::geometry::{Shape, Vec2, World};
+use crate::odometry::Encoder;
 use crate::operator::human::{self, Human, HumanParams};
 use crate::operator::{Constant, OnOff, Operator, Replay};
 use crate::robot::{DEFAULT_SENSOR_NAMES, Footprint, Robot};
-use crate::sensor::{IrModel, SensorSpec};
+use crate::sensor::{Faults, IrModel, NearBehaviour, SensorSpec};
 use crate::sim::{ContactMode, Goal, MAX_SENSORS, Pose, Setup, SimAssist, Timing};
 use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use veer_assist::{
-    FaultPolicy, Limits, SensorConfig, SensorMount, Settings, Shaping, Side, preset,
+    FaultPolicy, Limits, RangeGuard, SensorConfig, SensorMount, Settings, Shaping, Side, preset,
 };
 
 /// A scenario that failed to load: where, and why.
@@ -91,8 +92,59 @@ struct RobotFile {
     #[serde(default)]
     footprint: Footprint,
     #[serde(default)]
-    sensor_model: IrModel,
+    sensor_model: IrModelFile,
     sensors: Option<Vec<SensorFile>>,
+    #[serde(default)]
+    odometry: Encoder,
+}
+
+/// Which sensor model the keys of a `sensor_model` table start from.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+enum SensorBase {
+    /// The GP2Y0A21 datasheet defaults ([`IrModel::default`]).
+    #[default]
+    Gp2y0a21,
+    /// The model veer used before ([`IrModel::idealised`]).
+    Idealised,
+}
+
+/// A sensor model as written: every key optional, laid over `base` (robot level) or over
+/// the robot's model (per sensor).
+#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct IrModelFile {
+    base: Option<SensorBase>,
+    near: Option<NearBehaviour>,
+    noise_sd_m: Option<f64>,
+    noise_sd_per_m2: Option<f64>,
+    update_period_s: Option<f64>,
+    update_jitter_s: Option<f64>,
+    latency_s: Option<f64>,
+    beam_rays: Option<u32>,
+    beam_width_rad: Option<f64>,
+    faults: Option<Faults>,
+}
+
+impl IrModelFile {
+    /// The model these keys describe, starting from `base` unless the file names one.
+    fn over(&self, base: IrModel) -> IrModel {
+        let mut m = match self.base {
+            None => base,
+            Some(SensorBase::Gp2y0a21) => IrModel::default(),
+            Some(SensorBase::Idealised) => IrModel::idealised(),
+        };
+        m.near = self.near.unwrap_or(m.near);
+        m.noise_sd_m = self.noise_sd_m.unwrap_or(m.noise_sd_m);
+        m.noise_sd_per_m2 = self.noise_sd_per_m2.unwrap_or(m.noise_sd_per_m2);
+        m.update_period_s = self.update_period_s.unwrap_or(m.update_period_s);
+        m.update_jitter_s = self.update_jitter_s.unwrap_or(m.update_jitter_s);
+        m.latency_s = self.latency_s.unwrap_or(m.latency_s);
+        m.beam_rays = self.beam_rays.unwrap_or(m.beam_rays);
+        m.beam_width_rad = self.beam_width_rad.unwrap_or(m.beam_width_rad);
+        m.faults = self.faults.unwrap_or(m.faults);
+        m
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -131,7 +183,7 @@ struct SensorFile {
     angle_rad: Option<f64>,
     range_min_m: Option<f64>,
     range_max_m: Option<f64>,
-    model: Option<IrModel>,
+    model: Option<IrModelFile>,
 }
 
 /// A shaping law as written: `{ law = "root", gain = 0.002, n = 3 }`.
@@ -181,7 +233,39 @@ struct AssistFile {
     limits: LimitsFile,
     fault_policy: FaultPolicyFile,
     watchdog_timeout_s: f64,
+    clock_skew_s: f64,
+    neutral_force_n: f64,
     brake_fade_speed_mps: f64,
+    fault_hold_s: f64,
+    fault_clear_cycles: u32,
+    speed_max_mps: f64,
+    brake_decel_mps2: f64,
+    range_guard: RangeGuardFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct RangeGuardFile {
+    enabled: bool,
+    max_range_rate_mps: f64,
+    noise_margin_m: f64,
+    hold_s: f64,
+    fold_band_m: f64,
+    fold_hold_s: f64,
+}
+
+impl Default for RangeGuardFile {
+    fn default() -> Self {
+        let g = RangeGuard::default();
+        RangeGuardFile {
+            enabled: g.enabled,
+            max_range_rate_mps: g.max_range_rate_mps,
+            noise_margin_m: g.noise_margin_m,
+            hold_s: g.hold_s,
+            fold_band_m: g.fold_band_m,
+            fold_hold_s: g.fold_hold_s,
+        }
+    }
 }
 
 impl Default for AssistFile {
@@ -196,7 +280,14 @@ impl Default for AssistFile {
             limits: LimitsFile::default(),
             fault_policy: FaultPolicyFile::default(),
             watchdog_timeout_s: s.watchdog_timeout_s,
+            clock_skew_s: s.clock_skew_s,
+            neutral_force_n: s.neutral_force_n,
             brake_fade_speed_mps: s.brake_fade_speed_mps,
+            fault_hold_s: s.fault_hold_s,
+            fault_clear_cycles: s.fault_clear_cycles,
+            speed_max_mps: s.speed_max_mps,
+            brake_decel_mps2: s.brake_decel_mps2,
+            range_guard: RangeGuardFile::default(),
         }
     }
 }
@@ -659,6 +750,11 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         "must be a whole multiple of timing.physics_dt_s",
     )?;
     finite_pos(t.duration_s, "timing.duration_s")?;
+    check(
+        t.control_late_max_s.is_finite() && (0.0..=t.control_dt_s).contains(&t.control_late_max_s),
+        "timing.control_late_max_s",
+        "must be in [0, timing.control_dt_s]",
+    )?;
 
     // Robot
     let r = &f.robot;
@@ -687,9 +783,13 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         "robot.footprint.centre_offset_m",
         "must be finite",
     )?;
-    r.sensor_model
+    let sensor_model = r.sensor_model.over(IrModel::default());
+    sensor_model
         .validate()
         .map_err(|(k, why)| (format!("robot.sensor_model.{k}"), why.to_string()))?;
+    r.odometry
+        .validate()
+        .map_err(|(k, why)| (format!("robot.odometry.{k}"), why.to_string()))?;
 
     let table1 = preset::paper_table1();
     let sensors: Vec<SensorSpec> = match &r.sensors {
@@ -699,7 +799,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             .map(|(n, s)| SensorSpec {
                 name: n.to_string(),
                 mount: s.mount,
-                model: r.sensor_model,
+                model: sensor_model,
             })
             .collect(),
         Some(list) => {
@@ -759,7 +859,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
                     };
                     return Err((format!("{p}.{key}"), problem.to_string()));
                 }
-                let model = s.model.unwrap_or(r.sensor_model);
+                let model = s.model.map_or(sensor_model, |m| m.over(sensor_model));
                 model
                     .validate()
                     .map_err(|(k, why)| (format!("{p}.model.{k}"), why.to_string()))?;
@@ -848,7 +948,21 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             FaultPolicyFile::Stop => FaultPolicy::Stop,
         },
         watchdog_timeout_s: a.watchdog_timeout_s,
+        clock_skew_s: a.clock_skew_s,
+        neutral_force_n: a.neutral_force_n,
         brake_fade_speed_mps: a.brake_fade_speed_mps,
+        fault_hold_s: a.fault_hold_s,
+        fault_clear_cycles: a.fault_clear_cycles,
+        speed_max_mps: a.speed_max_mps,
+        brake_decel_mps2: a.brake_decel_mps2,
+        range_guard: RangeGuard {
+            enabled: a.range_guard.enabled,
+            max_range_rate_mps: a.range_guard.max_range_rate_mps,
+            noise_margin_m: a.range_guard.noise_margin_m,
+            hold_s: a.range_guard.hold_s,
+            fold_band_m: a.range_guard.fold_band_m,
+            fold_hold_s: a.range_guard.fold_hold_s,
+        },
     };
     let assist = SimAssist::new(&configs, settings).map_err(|e| match e {
         veer_assist::ConfigError::Sensor {
@@ -992,6 +1106,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         steering,
         footprint: fp,
         sensors,
+        odometry: r.odometry,
     };
     let setup = Setup {
         robot,

@@ -1,6 +1,12 @@
 //! Infrared range sensors as cheap Sharp-type sensors behave: a ray cast from the mount,
-//! a valid window, noise that grows with distance, sample-and-hold updates with latency,
-//! optional beam width, and injected faults (dropouts, stuck readings, bias).
+//! a valid window, noise that grows with distance, sample-and-hold updates with a jittered
+//! period and latency, fold-back below the minimum range, optional beam width, and injected
+//! faults (dropouts, dead sensors, stuck readings, bias).
+//!
+//! Defaults are the Sharp GP2Y0A21YK0F's datasheet values (measuring period 38.3 ms
+//! ± 9.6 ms, output settling within 5 ms, 10-80 cm range, fold-back below 10 cm);
+//! [`IrModel::idealised`] is the model veer used before (clamped near range, 20 ms, no
+//! jitter or latency), one scenario key away (`robot.sensor_model.base = "idealised"`).
 //!
 //! What it does not model: the sensor's analogue voltage curve itself (readings are
 //! distances), surface reflectance, or cross-talk between sensors.
@@ -16,11 +22,11 @@ use veer_assist::{FaultKind, Reading};
 #[serde(rename_all = "kebab-case")]
 pub enum NearBehaviour {
     /// Reports the minimum range (an idealised sensor).
-    #[default]
     Clamp,
-    /// Reports a farther distance, as real Sharp sensors do: their output voltage peaks
-    /// near the minimum range and falls again for nearer objects. Modelled as
+    /// Reports a farther distance, as real Sharp sensors do (the default): their output
+    /// voltage peaks near the minimum range and falls again for nearer objects. Modelled as
     /// `d_min^2 / d`, which is beyond the maximum range (no return) for very near objects.
+    #[default]
     FoldBack,
 }
 
@@ -40,6 +46,9 @@ pub struct Faults {
     /// Report stuck readings as [`FaultKind::Stale`] faults instead of the stuck value (a
     /// driver that detects a frozen sensor). Default false.
     pub stuck_reports_fault: bool,
+    /// The sensor never returns anything (a dead emitter or a cut wire read as "no echo").
+    /// Default false.
+    pub dead: bool,
 }
 
 impl Default for Faults {
@@ -50,6 +59,7 @@ impl Default for Faults {
             stuck_duration_s: 0.5,
             bias_m: 0.0,
             stuck_reports_fault: false,
+            dead: false,
         }
     }
 }
@@ -58,7 +68,8 @@ impl Default for Faults {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct IrModel {
-    /// What an obstacle nearer than the minimum range reads as. Default `clamp`.
+    /// What an obstacle nearer than the minimum range reads as. Default `fold-back`
+    /// (GP2Y0A21 datasheet, output voltage against distance).
     pub near: NearBehaviour,
     /// Noise standard deviation at zero distance, m. Default 0.002.
     pub noise_sd_m: f64,
@@ -67,10 +78,14 @@ pub struct IrModel {
     /// triangulation, so their resolution falls with the square of distance). Default
     /// 0.02 (1.5 cm at 0.8 m).
     pub noise_sd_per_m2: f64,
-    /// Time between updates, s (the sensor holds its reading between them). Default 0.02
-    /// (50 Hz; Sharp GP2Y0A21-type sensors update every 16-40 ms).
+    /// Mean time between updates, s (the sensor holds its reading between them). Default
+    /// 0.0383 (GP2Y0A21 datasheet: measuring period 38.3 ms +- 9.6 ms).
     pub update_period_s: f64,
-    /// Delay between sampling and the reading becoming visible, s. Default 0.
+    /// Each period is `update_period_s` plus a uniform draw in `+-update_jitter_s`, s.
+    /// Default 0.0096 (the datasheet's tolerance).
+    pub update_jitter_s: f64,
+    /// Delay between sampling and the reading becoming visible, s. Default 0.005 (datasheet:
+    /// the output settles within 5.0 ms of a measurement).
     pub latency_s: f64,
     /// Number of rays in the beam (nearest wins). Default 1.
     pub beam_rays: u32,
@@ -83,11 +98,12 @@ pub struct IrModel {
 impl Default for IrModel {
     fn default() -> Self {
         IrModel {
-            near: NearBehaviour::Clamp,
+            near: NearBehaviour::FoldBack,
             noise_sd_m: 0.002,
             noise_sd_per_m2: 0.02,
-            update_period_s: 0.02,
-            latency_s: 0.0,
+            update_period_s: 0.0383,
+            update_jitter_s: 0.0096,
+            latency_s: 0.005,
             beam_rays: 1,
             beam_width_rad: 0.0,
             faults: Faults::default(),
@@ -96,20 +112,33 @@ impl Default for IrModel {
 }
 
 impl IrModel {
-    /// A noiseless sensor that updates every `period_s` with no latency and no faults.
+    /// The sensor veer modelled before the datasheet defaults: near range clamped to the
+    /// minimum, a fixed 20 ms period, no latency; the same noise.
+    pub fn idealised() -> IrModel {
+        IrModel {
+            near: NearBehaviour::Clamp,
+            update_period_s: 0.02,
+            update_jitter_s: 0.0,
+            latency_s: 0.0,
+            ..IrModel::default()
+        }
+    }
+
+    /// A noiseless sensor that updates every `period_s` exactly, clamps near range, with no
+    /// latency and no faults.
     pub fn ideal(period_s: f64) -> IrModel {
         IrModel {
             noise_sd_m: 0.0,
             noise_sd_per_m2: 0.0,
             update_period_s: period_s,
-            ..IrModel::default()
+            ..IrModel::idealised()
         }
     }
 
     /// Checks the values; returns the name of the first bad field and why.
     pub fn validate(&self) -> Result<(), (&'static str, &'static str)> {
         let f = &self.faults;
-        let checks: [(&'static str, f64, bool, &'static str); 9] = [
+        let checks: [(&'static str, f64, bool, &'static str); 10] = [
             (
                 "noise_sd_m",
                 self.noise_sd_m,
@@ -127,6 +156,12 @@ impl IrModel {
                 self.update_period_s,
                 self.update_period_s > 0.0,
                 "must be > 0",
+            ),
+            (
+                "update_jitter_s",
+                self.update_jitter_s,
+                (0.0..self.update_period_s).contains(&self.update_jitter_s),
+                "must be in [0, update_period_s)",
             ),
             (
                 "latency_s",
@@ -264,10 +299,14 @@ impl SensorState {
         if t_s + 1e-12 < self.next_update_s {
             return;
         }
-        self.next_update_s += model.update_period_s;
+        let mut period = model.update_period_s;
+        if model.update_jitter_s > 0.0 {
+            period += model.update_jitter_s * (2.0 * rng.random::<f64>() - 1.0);
+        }
+        self.next_update_s += period;
         if self.next_update_s <= t_s {
             // Far behind (a long step): resynchronise rather than sample many times.
-            self.next_update_s = t_s + model.update_period_s;
+            self.next_update_s = t_s + period;
         }
         let sample = self.sample(spec, world, t_s, x_m, y_m, cos_h, sin_h, rng);
         if model.latency_s <= 0.0 {
@@ -321,7 +360,10 @@ impl SensorState {
                 self.stuck_value
             };
         }
-        if faults.dropout_probability > 0.0 && rng.random::<f64>() < faults.dropout_probability {
+        if faults.dead
+            || (faults.dropout_probability > 0.0
+                && rng.random::<f64>() < faults.dropout_probability)
+        {
             return Reading::NoReturn;
         }
         // The beam: nearest hit over the rays, out to the maximum range.
@@ -466,6 +508,8 @@ mod tests {
         let sd_at = |y: f64| {
             let s = spec(IrModel {
                 update_period_s: 0.001,
+                update_jitter_s: 0.0,
+                latency_s: 0.0,
                 ..IrModel::default()
             });
             let mut st = SensorState::new(&s);
@@ -526,6 +570,58 @@ mod tests {
             read(&s, &w, 0.0, &mut st, &mut rng),
             Reading::Fault(FaultKind::Stale)
         );
+    }
+
+    #[test]
+    fn update_periods_follow_the_datasheet() {
+        // Default: 38.3 ms +- 9.6 ms between updates, each visible 5 ms after its sample.
+        let s = spec(IrModel {
+            noise_sd_m: 0.0,
+            noise_sd_per_m2: 0.0,
+            ..IrModel::default()
+        });
+        let mut st = SensorState::new(&s);
+        let mut rng = Pcg64Mcg::seed_from_u64(5);
+        let mut changes = Vec::new();
+        let mut last = Reading::NoReturn;
+        for i in 0..20_000 {
+            let t = i as f64 * 1e-4;
+            // The wall moves 1 mm per 0.1 ms step, so every sample differs.
+            let r = read(&s, &wall_at(0.2 + i as f64 * 1e-5), t, &mut st, &mut rng);
+            if r != last {
+                changes.push(t);
+                last = r;
+            }
+        }
+        let gaps: Vec<f64> = changes.windows(2).map(|w| w[1] - w[0]).collect();
+        let mean = gaps.iter().sum::<f64>() / gaps.len() as f64;
+        assert!((mean - 0.0383).abs() < 0.002, "{mean}");
+        assert!(
+            gaps.iter()
+                .all(|g| (0.0287 - 2e-4..=0.0479 + 2e-4).contains(g))
+        );
+        assert!(gaps.iter().any(|g| *g < 0.032) && gaps.iter().any(|g| *g > 0.044));
+        assert!(
+            (changes[0] - 0.005).abs() < 2e-4,
+            "first visible at {}",
+            changes[0]
+        );
+    }
+
+    #[test]
+    fn a_dead_sensor_never_returns() {
+        let s = spec(IrModel {
+            faults: Faults {
+                dead: true,
+                ..Faults::default()
+            },
+            ..IrModel::ideal(0.001)
+        });
+        let mut st = SensorState::new(&s);
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        assert!((0..100).all(
+            |i| read(&s, &wall_at(0.2), i as f64 * 1e-3, &mut st, &mut rng) == Reading::NoReturn
+        ));
     }
 
     #[test]

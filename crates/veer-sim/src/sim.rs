@@ -9,10 +9,11 @@
 //! controller code and its calling sequence are the ones a robot would run.
 
 use crate::geometry::{OrientedRect, PreparedRect, Vec2, World};
+use crate::odometry::OdometryState;
 use crate::robot::Robot;
 use crate::sensor::SensorState;
 use crate::vehicle::{SteeringActuator, VehicleInput, VehicleModel, VehicleState};
-use rand::SeedableRng;
+use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
@@ -77,6 +78,10 @@ pub struct Timing {
     pub control_dt_s: f64,
     /// Longest run, s. Default 30.
     pub duration_s: f64,
+    /// Each control cycle runs late by a uniform draw in `[0, control_late_max_s]`, s,
+    /// rounded to physics steps (a loop that misses its deadline; fault injection).
+    /// Default 0.
+    pub control_late_max_s: f64,
 }
 
 impl Default for Timing {
@@ -85,6 +90,7 @@ impl Default for Timing {
             physics_dt_s: 0.001,
             control_dt_s: 0.01,
             duration_s: 30.0,
+            control_late_max_s: 0.0,
         }
     }
 }
@@ -137,6 +143,8 @@ pub struct Observation {
     pub wheel_angle_rad: f64,
     /// The operator's command of the last step.
     pub operator: OperatorCommand,
+    /// The speed odometry reported to the controller in the last step, m/s.
+    pub odometry_mps: f64,
     /// Steering command sent to the servo in the last step, rad (the assist's output, or
     /// the operator's with the assist off).
     pub steer_rad: f64,
@@ -176,6 +184,7 @@ pub struct Simulator {
     model: VehicleModel,
     actuator: SteeringActuator,
     sensors: Vec<SensorState>,
+    odometry: OdometryState,
     rng: Pcg64Mcg,
     state: VehicleState,
     step_count: u64,
@@ -224,6 +233,7 @@ impl Simulator {
         let n = setup.robot.sensors.len().min(MAX_SENSORS);
         let mut sim = Simulator {
             sensors: setup.robot.sensors.iter().map(SensorState::new).collect(),
+            odometry: OdometryState::default(),
             model,
             actuator,
             rng: Pcg64Mcg::seed_from_u64(0),
@@ -235,6 +245,7 @@ impl Simulator {
                 state: VehicleState::default(),
                 wheel_angle_rad: 0.0,
                 operator: OperatorCommand::idle(0.0),
+                odometry_mps: 0.0,
                 steer_rad: 0.0,
                 force_n: 0.0,
                 readings: [Reading::NoReturn; MAX_SENSORS],
@@ -273,8 +284,9 @@ impl Simulator {
         &self.obs
     }
 
-    /// Puts the robot at rest at the start pose, clears the sensors and seeds the random
-    /// source (sensor noise and faults) with `seed`. Returns the first observation.
+    /// Puts the robot at rest at the start pose, clears the sensors, the odometry and the
+    /// assist's safety memory, and seeds the random source (sensor and odometry noise,
+    /// faults, control jitter) with `seed`. Returns the first observation.
     pub fn reset(&mut self, seed: u64) -> &Observation {
         let s = self.setup.start;
         self.state = VehicleState {
@@ -292,11 +304,16 @@ impl Simulator {
             .iter()
             .map(SensorState::new)
             .collect();
+        self.odometry = OdometryState::default();
+        if let Some(a) = &mut self.setup.assist {
+            a.reset();
+        }
         self.step_count = 0;
         self.physics_steps = 0;
         let o = &mut self.obs;
         o.t_s = 0.0;
         o.operator = OperatorCommand::idle(0.0);
+        o.odometry_mps = 0.0;
         o.steer_rad = 0.0;
         o.force_n = 0.0;
         o.assist = None;
@@ -390,7 +407,14 @@ impl Simulator {
         }
         let t0 = self.obs.t_s;
         let mut drive = Drive::default();
-        match &self.setup.assist {
+        let odometry_mps = self.odometry.read(
+            &self.setup.robot.odometry,
+            t0,
+            self.state.ux_mps,
+            &mut self.rng,
+        );
+        self.obs.odometry_mps = odometry_mps;
+        match &mut self.setup.assist {
             Some(assist) => {
                 // The observation's buffer is reused from step to step.
                 let out = self.obs.assist.get_or_insert_with(AssistOutput::empty);
@@ -398,7 +422,7 @@ impl Simulator {
                     t0,
                     &mut SensorBus(&self.sensors),
                     &mut Stick(command),
-                    &mut Encoders(self.state.ux_mps),
+                    &mut Encoders(odometry_mps),
                     &mut drive,
                     out,
                 );
@@ -414,15 +438,22 @@ impl Simulator {
 
         let timing = self.setup.timing;
         let dt = timing.physics_dt_s;
+        let mut substeps = timing.substeps();
+        if timing.control_late_max_s > 0.0 {
+            let late_max = (timing.control_late_max_s / dt).round() as usize;
+            substeps += (self.rng.random::<f64>() * (late_max + 1) as f64) as usize;
+        }
         let mut touching = false;
         let mut t = t0;
-        for _ in 0..timing.substeps() {
+        for _ in 0..substeps {
             let wheel = self.actuator.step(drive.steer_rad, dt);
             let input = VehicleInput {
                 wheel_angle_rad: wheel,
                 drive_force_n: drive.force_n,
             };
             let next = self.model.rk4_step(&self.state, &input, dt);
+            self.odometry
+                .advance(0.5 * (self.state.ux_mps + next.ux_mps) * dt);
             self.physics_steps += 1;
             // Time as a multiple of the step, so it does not drift with many additions.
             t = self.physics_steps as f64 * dt;

@@ -92,7 +92,7 @@ fn steer_noise(std_v: f64, corner_hz: f64, seconds: f64, seed: u64) -> Vec<f64> 
     .unwrap();
     h.reset(seed);
     let mut obs = blank_obs();
-    let v0 = Joystick::default().v0_v;
+    let v0 = Joystick::default().v0_v();
     (0..(seconds / DT_S) as usize)
         .map(|k| {
             obs.t_s = k as f64 * DT_S;

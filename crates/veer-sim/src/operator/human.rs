@@ -457,8 +457,8 @@ impl Human {
 
     fn steer_range_rad(&self) -> (f64, f64) {
         let j = &self.joystick;
-        let lo = j.steer_gain_rad_per_v * (j.v_min_v - j.v0_v);
-        let hi = j.steer_gain_rad_per_v * (j.v_max_v - j.v0_v);
+        let lo = j.steer_gain_rad_per_v() * (j.v_min_v() - j.v0_v());
+        let hi = j.steer_gain_rad_per_v() * (j.v_max_v() - j.v0_v());
         (lo, hi)
     }
 }
@@ -477,7 +477,7 @@ impl Operator for Human {
         self.steer_noise.x = self.params.steer_noise_std_v * z1;
         self.force_noise.x = self.params.force_noise_std_v * z2;
         self.lapse_until_s = f64::NEG_INFINITY;
-        let v0 = self.joystick.v0_v;
+        let v0 = self.joystick.v0_v();
         self.voltages_v = (self.quantise(v0), self.quantise(v0));
     }
 
@@ -515,7 +515,7 @@ impl Operator for Human {
             return self.joystick.command(vs, vf, t);
         }
         if !ready {
-            let v0 = self.quantise(self.joystick.v0_v);
+            let v0 = self.quantise(self.joystick.v0_v());
             self.voltages_v = (v0, v0);
             return self.joystick.command(v0, v0, t);
         }
@@ -541,7 +541,7 @@ impl Operator for Human {
         // in the direction of the error (anti-windup).
         let j = self.joystick;
         let f_max = j.full_forward_n();
-        let f_min = j.force_gain_n_per_v * (j.v_min_v - j.v0_v);
+        let f_min = j.force_gain_n_per_v() * (j.v_min_v() - j.v0_v());
         let err = p.speed_mps - seen.speed_mps;
         let raw = p.speed_kp_n_per_mps * err + p.speed_ki_n_per_m * self.speed_error_int_m;
         let force = if obs.in_goal {
@@ -553,8 +553,8 @@ impl Operator for Human {
             raw.clamp(f_min, f_max)
         };
 
-        let vs = j.v0_v + self.steer_rad / j.steer_gain_rad_per_v + self.steer_noise.x;
-        let vf = j.v0_v + force / j.force_gain_n_per_v + self.force_noise.x;
+        let vs = j.v0_v() + self.steer_rad / j.steer_gain_rad_per_v() + self.steer_noise.x;
+        let vf = j.v0_v() + force / j.force_gain_n_per_v() + self.force_noise.x;
         self.voltages_v = (self.quantise(vs), self.quantise(vf));
         let (vs, vf) = self.voltages_v;
         j.command(vs, vf, t)

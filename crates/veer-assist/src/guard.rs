@@ -1,0 +1,163 @@
+//! The range guard: outward jumps of a reading that the robot's motion cannot explain are
+//! held, and a jump from near the minimum range (IR fold-back) is read as near, not far.
+//! Settings and rationale: [`RangeGuard`].
+
+use crate::settings::RangeGuard;
+
+/// What the guard made of one reading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum Guarded {
+    /// The reading stands: a distance in metres, or `+inf` for no return.
+    Accepted(f64),
+    /// An implausible outward jump, held at the last plausible distance, m.
+    Held(f64),
+    /// An outward jump from near the fold, read as the minimum range.
+    FoldBack,
+}
+
+/// One sensor's guard state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Guard {
+    /// Last accepted distance, m (`+inf`: no return; NaN: none yet).
+    last_m: f64,
+    last_s: f64,
+    /// Since when a jump is being held or read as fold-back, s (NaN: not).
+    since_s: f64,
+    folded: bool,
+}
+
+impl Guard {
+    pub(crate) const fn new() -> Guard {
+        Guard {
+            last_m: f64::NAN,
+            last_s: f64::NAN,
+            since_s: f64::NAN,
+            folded: false,
+        }
+    }
+
+    /// Forgets the history (after a fault the next reading is taken as it is).
+    pub(crate) fn forget(&mut self) {
+        *self = Guard::new();
+    }
+
+    /// One cycle at `now_s` with distance `d_m` (`+inf` for no return), for a sensor whose
+    /// minimum range is `range_min_m`.
+    pub(crate) fn apply(
+        &mut self,
+        cfg: &RangeGuard,
+        now_s: f64,
+        d_m: f64,
+        range_min_m: f64,
+    ) -> Guarded {
+        if !cfg.enabled || self.last_m.is_nan() || !now_s.is_finite() {
+            return self.accept(now_s, d_m);
+        }
+        let waited = now_s - self.since_s; // NaN when nothing is held
+        if self.folded {
+            // Fold-back ends when the reading comes back down to the fold (the robot moved
+            // back out past the minimum range) or after the hold.
+            if d_m <= range_min_m + cfg.fold_band_m || !(waited <= cfg.fold_hold_s) {
+                return self.accept(now_s, d_m);
+            }
+            return Guarded::FoldBack;
+        }
+        let dt = (now_s - self.last_s).max(0.0);
+        let allowed = self.last_m + cfg.max_range_rate_mps * dt + cfg.noise_margin_m;
+        if d_m <= allowed {
+            return self.accept(now_s, d_m);
+        }
+        if self.since_s.is_nan() {
+            self.since_s = now_s;
+            if self.last_m <= range_min_m + cfg.fold_band_m {
+                self.folded = true;
+                return Guarded::FoldBack;
+            }
+        }
+        if now_s - self.since_s <= cfg.hold_s {
+            Guarded::Held(self.last_m)
+        } else {
+            self.accept(now_s, d_m)
+        }
+    }
+
+    fn accept(&mut self, now_s: f64, d_m: f64) -> Guarded {
+        self.last_m = d_m;
+        self.last_s = now_s;
+        self.since_s = f64::NAN;
+        self.folded = false;
+        Guarded::Accepted(d_m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const MIN: f64 = 0.10;
+
+    #[test]
+    fn a_dropout_is_held_then_accepted() {
+        let cfg = RangeGuard::default(); // 1.5 m/s, 0.03 m margin, hold 0.2 s
+        let mut g = Guard::new();
+        assert_eq!(g.apply(&cfg, 0.0, 0.30, MIN), Guarded::Accepted(0.30));
+        // A lost sample reads as no return 38 ms later: implausible, held at 0.30 m.
+        assert_eq!(
+            g.apply(&cfg, 0.038, f64::INFINITY, MIN),
+            Guarded::Held(0.30)
+        );
+        // The next good sample is accepted and ends the hold.
+        assert_eq!(g.apply(&cfg, 0.076, 0.31, MIN), Guarded::Accepted(0.31));
+        // A wall that really ends: held for 0.2 s, then believed.
+        assert_eq!(g.apply(&cfg, 0.1, f64::INFINITY, MIN), Guarded::Held(0.31));
+        assert_eq!(g.apply(&cfg, 0.3, f64::INFINITY, MIN), Guarded::Held(0.31));
+        assert_eq!(
+            g.apply(&cfg, 0.31, f64::INFINITY, MIN),
+            Guarded::Accepted(f64::INFINITY)
+        );
+    }
+
+    #[test]
+    fn plausible_changes_and_inward_jumps_pass_at_once() {
+        let cfg = RangeGuard::default();
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.30, MIN);
+        // 0.3 + 1.5 * 0.04 + 0.03 = 0.39 m is the most that is plausible after 40 ms.
+        assert_eq!(g.apply(&cfg, 0.04, 0.385, MIN), Guarded::Accepted(0.385));
+        assert_eq!(g.apply(&cfg, 0.05, 0.12, MIN), Guarded::Accepted(0.12));
+    }
+
+    #[test]
+    fn a_jump_from_the_fold_reads_near_until_it_comes_back() {
+        let cfg = RangeGuard::default(); // fold band 0.03 m, fold hold 0.3 s
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.11, MIN);
+        // Nearer than 0.10 m a Sharp sensor reads farther (0.01 / 0.04 = 0.25 m at 4 cm).
+        assert_eq!(g.apply(&cfg, 0.04, 0.25, MIN), Guarded::FoldBack);
+        assert_eq!(g.apply(&cfg, 0.08, f64::INFINITY, MIN), Guarded::FoldBack);
+        assert_eq!(g.apply(&cfg, 0.2, 0.2, MIN), Guarded::FoldBack);
+        // Moving back out, the reading passes the fold again: believed from there on.
+        assert_eq!(g.apply(&cfg, 0.25, 0.105, MIN), Guarded::Accepted(0.105));
+        // A fold that never comes back (the wall really ended) is believed after the hold.
+        g.apply(&cfg, 1.0, 0.11, MIN);
+        assert_eq!(g.apply(&cfg, 1.04, 0.5, MIN), Guarded::FoldBack);
+        assert_eq!(g.apply(&cfg, 1.33, 0.5, MIN), Guarded::FoldBack);
+        assert_eq!(g.apply(&cfg, 1.35, 0.5, MIN), Guarded::Accepted(0.5));
+    }
+
+    #[test]
+    fn off_or_without_history_it_passes_everything() {
+        let cfg = RangeGuard {
+            enabled: false,
+            ..RangeGuard::default()
+        };
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.11, MIN);
+        assert_eq!(g.apply(&cfg, 0.01, 0.7, MIN), Guarded::Accepted(0.7));
+        let mut g = Guard::new();
+        assert_eq!(
+            g.apply(&RangeGuard::default(), 0.0, f64::INFINITY, MIN),
+            Guarded::Accepted(f64::INFINITY)
+        );
+    }
+}

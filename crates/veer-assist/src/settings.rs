@@ -1,0 +1,260 @@
+//! What the assist is allowed to do and how it fails: output limits, the fault policy, the
+//! watchdog, the stop latch, the odometry bound and the range guard.
+//!
+//! Every field has a documented default; [`Settings::validate`] (called by
+//! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
+
+use crate::error::{ConfigError, Problem};
+
+/// What the assist does with a faulted range reading.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum FaultPolicy {
+    /// The sensor contributes nothing, as if it saw free space.
+    Ignore,
+    /// The sensor reads an obstacle at its minimum range: the strongest correction it can
+    /// give. The default: a cheap IR sensor fails most often when something is too close.
+    #[default]
+    ObstacleAtMinRange,
+    /// Drop the operator's force and brake against the motion with the full brake limit;
+    /// latched (see [`Settings::fault_hold_s`], [`Settings::fault_clear_cycles`]). Steering
+    /// corrections from the healthy sensors still apply.
+    Stop,
+}
+
+/// Bounds on the command the assist emits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Limits {
+    /// Largest steering command either way, radians (default 0.61 rad = 35 deg, a hobby
+    /// servo's usual travel; the paper gives none).
+    pub steer_max_rad: f64,
+    /// Largest correction the assist may add to the operator's steering either way,
+    /// radians (default: as `steer_max_rad`, full authority, as in the paper).
+    pub correction_max_rad: f64,
+    /// Largest operator drive force either way, newtons (default 0.6 N: just above the
+    /// 0.54 N of eq. 31 at a 5 V stick).
+    pub drive_force_max_n: f64,
+    /// Largest braking force the assist applies, newtons: the cap on the summed braking of
+    /// eq. 12 and the force of every fail-safe stop (default 3.0 N: 2.26 m/s^2 on the
+    /// 1.33 kg robot of Table 1, so a stop from 0.5 m/s takes 0.22 s; within the rear tyres'
+    /// grip, 0.6 of the 7.3 N static rear axle load. The paper's operator pushes with at most
+    /// 0.54 N; the motor is assumed able to brake harder than that).
+    pub brake_force_max_n: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            steer_max_rad: 0.61,
+            correction_max_rad: 0.61,
+            drive_force_max_n: 0.6,
+            brake_force_max_n: 3.0,
+        }
+    }
+}
+
+/// How implausible range readings are handled before the laws see them.
+///
+/// Two things make a cheap IR reading jump *outward* (farther) without the wall moving: a
+/// lost sample (a dropout reads as no return) and, below the minimum range, fold-back (a
+/// Sharp sensor's voltage falls again for nearer objects, so a very near wall reads far). An
+/// outward change faster than `max_range_rate_mps` allows is held: at the last plausible
+/// distance for up to `hold_s`, or, if that distance was within `fold_band_m` of the minimum
+/// range, at the minimum range (near, not far) for up to `fold_hold_s`. Inward changes are
+/// never held: a wall coming nearer always counts at once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RangeGuard {
+    /// Whether the guard acts (default true).
+    pub enabled: bool,
+    /// Fastest plausible outward change of a reading, m/s (default 1.5: three times the
+    /// default robot's top speed).
+    pub max_range_rate_mps: f64,
+    /// Allowance for noise on top of the rate, m (default 0.03: twice the GP2Y0A21's noise at
+    /// 0.8 m).
+    pub noise_margin_m: f64,
+    /// Longest time an implausible outward jump is held at the last plausible distance, s
+    /// (default 0.2: five samples of a GP2Y0A21).
+    pub hold_s: f64,
+    /// A reading within this of the minimum range, m, counts as "near the fold" (default
+    /// 0.03).
+    pub fold_band_m: f64,
+    /// Longest time a jump from near the fold is read as the minimum range, s (default 0.3).
+    pub fold_hold_s: f64,
+}
+
+impl Default for RangeGuard {
+    fn default() -> Self {
+        RangeGuard {
+            enabled: true,
+            max_range_rate_mps: 1.5,
+            noise_margin_m: 0.03,
+            hold_s: 0.2,
+            fold_band_m: 0.03,
+            fold_hold_s: 0.3,
+        }
+    }
+}
+
+/// Settings shared by all sensors.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Settings {
+    /// Output bounds.
+    pub limits: Limits,
+    /// What a faulted reading does.
+    pub fault_policy: FaultPolicy,
+    /// The operator's command counts only while its stamp is at most this old, seconds
+    /// (default 0.25 s: 25 cycles at 100 Hz, 12 frames of a 50 Hz link). A command that goes
+    /// stale trips the watchdog stop (see [`Settings::neutral_force_n`]).
+    pub watchdog_timeout_s: f64,
+    /// A stamp up to this far in the future, seconds, is accepted as clock skew between
+    /// the operator's clock and the controller's (default 0.02 s); beyond it the command is
+    /// stale.
+    pub clock_skew_s: f64,
+    /// After a watchdog stop, the assist brakes to rest and holds until a fresh command with
+    /// `|force_n|` at most this arrives (default 0.05 N: the 0.22 V dead band of eq. 31's
+    /// stick around `V_0`), so a link that comes back does not lurch the robot forward.
+    pub neutral_force_n: f64,
+    /// Below this speed, m/s, the part of the braking force that exceeds the operator's
+    /// push fades out linearly to zero at standstill, so braking stops the robot and holds it
+    /// but never drives it the other way (default 0.1 m/s). It must be well above what the
+    /// full brake changes the speed by in one control period (3.0 N on 1.33 kg over 10 ms:
+    /// 0.023 m/s) and above the encoder's resolution (9.4 mm/s at 10 ms), or the brake
+    /// chatters through zero on a delayed, quantised speed.
+    pub brake_fade_speed_mps: f64,
+    /// A latched stop (a fault under [`FaultPolicy::Stop`], or invalid odometry) lasts at
+    /// least this long after the last fault, seconds (default 0.5 s).
+    pub fault_hold_s: f64,
+    /// ... and releases only after this many consecutive clean cycles (default 10).
+    pub fault_clear_cycles: u32,
+    /// An odometry speed beyond this magnitude, m/s, is a fault (default 3.0 m/s: six times
+    /// the default robot's top speed).
+    pub speed_max_mps: f64,
+    /// Deceleration the brake limit gives the robot with nothing else resisting, m/s^2
+    /// (default 2.25, just under 3.0 N / 1.33 kg). Used only while odometry is invalid: the assist then
+    /// brakes against the last valid speed and estimates the speed from this.
+    pub brake_decel_mps2: f64,
+    /// Outward jumps of range readings (dropouts, fold-back).
+    pub range_guard: RangeGuard,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            limits: Limits::default(),
+            fault_policy: FaultPolicy::default(),
+            watchdog_timeout_s: 0.25,
+            clock_skew_s: 0.02,
+            neutral_force_n: 0.05,
+            brake_fade_speed_mps: 0.1,
+            fault_hold_s: 0.5,
+            fault_clear_cycles: 10,
+            speed_max_mps: 3.0,
+            brake_decel_mps2: 2.25,
+            range_guard: RangeGuard::default(),
+        }
+    }
+}
+
+impl Settings {
+    /// The watchdog's rule on one stamp: whether a command stamped `stamp_s` counts at
+    /// `now_s` (at most `watchdog_timeout_s` old and at most `clock_skew_s` in the future;
+    /// a non-finite age never counts). For callers that bypass the assist but keep its rule,
+    /// such as a driver with the assist switched off.
+    pub fn command_is_fresh(&self, now_s: f64, stamp_s: f64) -> bool {
+        let age_s = now_s - stamp_s;
+        age_s.is_finite() && age_s <= self.watchdog_timeout_s && age_s >= -self.clock_skew_s
+    }
+
+    /// Checks every field.
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let l = &self.limits;
+        let g = &self.range_guard;
+        let positive = [
+            ("steer_max_rad", l.steer_max_rad),
+            ("correction_max_rad", l.correction_max_rad),
+            ("drive_force_max_n", l.drive_force_max_n),
+            ("brake_force_max_n", l.brake_force_max_n),
+            ("watchdog_timeout_s", self.watchdog_timeout_s),
+            ("brake_fade_speed_mps", self.brake_fade_speed_mps),
+            ("speed_max_mps", self.speed_max_mps),
+            ("brake_decel_mps2", self.brake_decel_mps2),
+            ("range_guard.max_range_rate_mps", g.max_range_rate_mps),
+        ];
+        let non_negative = [
+            ("clock_skew_s", self.clock_skew_s),
+            ("neutral_force_n", self.neutral_force_n),
+            ("fault_hold_s", self.fault_hold_s),
+            ("range_guard.noise_margin_m", g.noise_margin_m),
+            ("range_guard.hold_s", g.hold_s),
+            ("range_guard.fold_band_m", g.fold_band_m),
+            ("range_guard.fold_hold_s", g.fold_hold_s),
+        ];
+        let err = |field, problem| Err(ConfigError::Setting { field, problem });
+        for (field, v) in positive {
+            if !v.is_finite() {
+                return err(field, Problem::NonFinite);
+            }
+            if v <= 0.0 {
+                return err(field, Problem::NotPositive);
+            }
+        }
+        for (field, v) in non_negative {
+            if !v.is_finite() {
+                return err(field, Problem::NonFinite);
+            }
+            if v < 0.0 {
+                return err(field, Problem::Negative);
+            }
+        }
+        if self.watchdog_timeout_s > WATCHDOG_TIMEOUT_MAX_S {
+            return err("watchdog_timeout_s", Problem::TooLarge);
+        }
+        if self.fault_clear_cycles == 0 {
+            return err("fault_clear_cycles", Problem::NotPositive);
+        }
+        Ok(())
+    }
+}
+
+/// The longest watchdog timeout [`Settings::validate`] accepts, seconds: a command older
+/// than 2 s (Nav2's default source timeout) says nothing about the operator's intent.
+pub const WATCHDOG_TIMEOUT_MAX_S: f64 = 2.0;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_each_bad_field_is_named() {
+        assert_eq!(Settings::default().validate(), Ok(()));
+        let mut s = Settings::default();
+        s.range_guard.hold_s = -1.0;
+        assert_eq!(
+            s.validate(),
+            Err(ConfigError::Setting {
+                field: "range_guard.hold_s",
+                problem: Problem::Negative
+            })
+        );
+        let mut s = Settings::default();
+        s.fault_clear_cycles = 0;
+        assert!(s.validate().is_err());
+        let mut s = Settings::default();
+        s.watchdog_timeout_s = 10.0;
+        assert!(s.validate().is_err());
+    }
+
+    #[test]
+    fn the_watchdog_rule_rejects_the_future_beyond_the_skew() {
+        let s = Settings::default();
+        assert!(s.command_is_fresh(1.0, 1.0));
+        assert!(s.command_is_fresh(1.0, 0.75)); // exactly the timeout old
+        assert!(!s.command_is_fresh(1.0, 0.7499));
+        assert!(s.command_is_fresh(1.0, 1.015)); // within the 0.02 s skew
+        assert!(!s.command_is_fresh(1.0, 1.03)); // a stamp from the future
+        assert!(!s.command_is_fresh(f64::NAN, 1.0));
+        assert!(!s.command_is_fresh(1.0, f64::INFINITY));
+    }
+}

@@ -1,0 +1,153 @@
+//! The operator command's watchdog: which command the law may use this cycle, and the
+//! watchdog stop that follows a stale or lost command.
+//!
+//! Rules (each flagged in [`Active`]):
+//! - a command with any non-finite field is replaced by the idle command
+//!   ([`Active::OPERATOR_INVALID`]) and does not feed the watchdog;
+//! - a command whose stamp is older than `watchdog_timeout_s`, or more than `clock_skew_s`
+//!   in the future, is stale; so is the input when no valid, timely command has come for
+//!   `watchdog_timeout_s`. Stale trips the watchdog stop;
+//! - during the stop ([`Active::WATCHDOG`]) the operator is ignored and the assist brakes
+//!   against the motion until at rest, then holds; it releases on the first fresh, valid
+//!   command whose force is within `neutral_force_n` of zero.
+
+use crate::assist::Active;
+use crate::operator::OperatorCommand;
+use crate::settings::Settings;
+
+/// Watchdog state: the time of the last valid, timely command and whether a stop is on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Watchdog {
+    last_fresh_s: f64,
+    stopped: bool,
+}
+
+/// What the watchdog lets through this cycle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Gated {
+    /// Operator steering to use, radians.
+    pub steer_rad: f64,
+    /// Operator force to use, newtons.
+    pub force_n: f64,
+    /// Whether the watchdog stop is in force.
+    pub stop: bool,
+}
+
+impl Watchdog {
+    /// No command seen yet, no stop.
+    pub(crate) const fn new() -> Watchdog {
+        Watchdog {
+            last_fresh_s: f64::NEG_INFINITY,
+            stopped: false,
+        }
+    }
+
+    /// Whether a watchdog stop is in force.
+    pub(crate) fn stopped(&self) -> bool {
+        self.stopped
+    }
+
+    /// One cycle at `now_s` with `cmd`; sets the flags it explains.
+    pub(crate) fn gate(
+        &mut self,
+        settings: &Settings,
+        now_s: f64,
+        cmd: &OperatorCommand,
+        active: &mut Active,
+    ) -> Gated {
+        let valid = cmd.steer_rad.is_finite() && cmd.force_n.is_finite();
+        let timely = settings.command_is_fresh(now_s, cmd.stamp_s);
+        active.set(Active::OPERATOR_INVALID, !valid);
+        if valid && timely {
+            self.last_fresh_s = now_s;
+        }
+        // `!(x <= t)` rather than `x > t`: a NaN age is stale.
+        let silent = !(now_s - self.last_fresh_s <= settings.watchdog_timeout_s);
+        if !timely || silent {
+            self.stopped = true;
+        } else if self.stopped && valid && cmd.force_n.abs() <= settings.neutral_force_n {
+            self.stopped = false;
+        }
+        active.set(Active::WATCHDOG, self.stopped);
+        if self.stopped || !valid {
+            Gated {
+                steer_rad: 0.0,
+                force_n: 0.0,
+                stop: self.stopped,
+            }
+        } else {
+            Gated {
+                steer_rad: cmd.steer_rad,
+                force_n: cmd.force_n,
+                stop: false,
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cmd(force_n: f64, stamp_s: f64) -> OperatorCommand {
+        OperatorCommand {
+            steer_rad: 0.1,
+            force_n,
+            stamp_s,
+        }
+    }
+
+    #[test]
+    fn a_stale_command_stops_until_a_fresh_neutral_one() {
+        let s = Settings::default();
+        let mut w = Watchdog::new();
+        let mut a = Active::empty();
+        assert_eq!(w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a).force_n, 0.5);
+        // The same command 0.3 s later is stale: stop.
+        let g = w.gate(&s, 0.3, &cmd(0.5, 0.0), &mut a);
+        assert!(g.stop && g.force_n == 0.0 && a.contains(Active::WATCHDOG));
+        // A fresh command that still pushes does not release the stop.
+        assert!(w.gate(&s, 0.4, &cmd(0.5, 0.4), &mut a).stop);
+        // A fresh neutral one does, and the next push goes through.
+        assert!(!w.gate(&s, 0.5, &cmd(0.01, 0.5), &mut a).stop);
+        let mut a = Active::empty();
+        let g = w.gate(&s, 0.51, &cmd(0.5, 0.51), &mut a);
+        assert_eq!((g.stop, g.force_n), (false, 0.5));
+        assert!(!a.contains(Active::WATCHDOG));
+    }
+
+    #[test]
+    fn invalid_commands_are_idle_and_starve_the_watchdog() {
+        let s = Settings::default();
+        let mut w = Watchdog::new();
+        let mut a = Active::empty();
+        w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a);
+        let mut t = 0.0;
+        // NaN steering with a valid force: idle, not half-trusted.
+        let nan = OperatorCommand {
+            steer_rad: f64::NAN,
+            force_n: 0.5,
+            stamp_s: 0.01,
+        };
+        let g = w.gate(&s, 0.01, &nan, &mut a);
+        assert_eq!((g.steer_rad, g.force_n, g.stop), (0.0, 0.0, false));
+        assert!(a.contains(Active::OPERATOR_INVALID));
+        // A stream of them trips the watchdog once the timeout has passed.
+        while t < 0.3 {
+            t += 0.01;
+            let nan = OperatorCommand { stamp_s: t, ..nan };
+            if w.gate(&s, t, &nan, &mut Active::empty()).stop {
+                break;
+            }
+        }
+        assert!(w.stopped() && t > 0.25 && t < 0.27, "{t}");
+    }
+
+    #[test]
+    fn stamps_from_the_future_are_stale() {
+        let s = Settings::default();
+        let mut w = Watchdog::new();
+        assert!(!w.gate(&s, 1.0, &cmd(0.5, 1.01), &mut Active::empty()).stop);
+        assert!(w.gate(&s, 1.0, &cmd(0.5, 1.5), &mut Active::empty()).stop);
+    }
+}
