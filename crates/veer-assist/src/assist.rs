@@ -41,6 +41,9 @@ pub enum SensorStatus {
     /// An outward jump from near the minimum range (IR fold-back): used as the minimum
     /// range.
     FoldBack,
+    /// No return for too long while another sensor on the same side sees a wall (a dead
+    /// sensor): that sensor's distance was used.
+    Substituted,
     /// No return, or a distance beyond the maximum range: no contribution.
     NoReturn,
     /// A fault, handled by the fault policy.
@@ -101,6 +104,8 @@ impl Active {
     pub const RANGE_HELD: Active = Active(1 << 9);
     /// A reading was taken as fold-back (near) by the range guard.
     pub const FOLD_BACK: Active = Active(1 << 10);
+    /// A silent sensor read its side partner's distance (range guard).
+    pub const SENSOR_SILENT: Active = Active(1 << 11);
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -436,6 +441,22 @@ impl<const N: usize> Assist<N> {
         let mut correction = 0.0;
         let mut brake = 0.0;
         let mut fault_stop = false;
+        // Each sensor's nearest same-side partner reading, for the silent-sensor check.
+        let mut partner_m = [f64::INFINITY; N];
+        for (i, (pi, slot)) in partner_m.iter_mut().zip(sensors.iter()).enumerate() {
+            let Some(p) = slot else { break };
+            for (j, other) in sensors.iter().enumerate() {
+                let Some(o) = other else { break };
+                if j == i || o.config.mount.side != p.config.mount.side {
+                    continue;
+                }
+                if let Some(&Reading::Distance(d)) = readings.get(j) {
+                    if d >= 0.0 && d <= o.config.mount.range_max_m {
+                        *pi = pi.min(d);
+                    }
+                }
+            }
+        }
         for (i, ((slot, c), guard)) in sensors
             .iter()
             .zip(contributions.iter_mut())
@@ -449,9 +470,17 @@ impl<const N: usize> Assist<N> {
                 .unwrap_or(Reading::Fault(FaultKind::Missing));
             // Field by field: building a whole `Contribution` and copying it stalled on store
             // forwarding of its one-byte status, a third of the step's time.
-            let (steer, brake_n, distance_m, status) =
-                contribution(settings, p, guard, now_s, reading, &mut fault_stop);
+            let (steer, brake_n, distance_m, status) = contribution(
+                settings,
+                p,
+                guard,
+                now_s,
+                reading,
+                partner_m[i],
+                &mut fault_stop,
+            );
             active.set(Active::RANGE_HELD, status == SensorStatus::Held);
+            active.set(Active::SENSOR_SILENT, status == SensorStatus::Substituted);
             active.set(Active::FOLD_BACK, status == SensorStatus::FoldBack);
             correction += steer;
             brake += brake_n;
@@ -525,6 +554,7 @@ fn contribution(
     guard: &mut Guard,
     now_s: f64,
     reading: Reading,
+    partner_m: f64,
     stop: &mut bool,
 ) -> (f64, f64, Option<f64>, SensorStatus) {
     let mount = &p.config.mount;
@@ -549,7 +579,14 @@ fn contribution(
             };
         }
     };
-    let (d, status) = match guard.apply(&settings.range_guard, now_s, raw_m, mount.range_min_m) {
+    let guarded = guard.apply(
+        &settings.range_guard,
+        now_s,
+        raw_m,
+        mount.range_min_m,
+        partner_m,
+    );
+    let (d, status) = match guarded {
         Guarded::Accepted(d) if d == f64::INFINITY => {
             return (0.0, 0.0, None, SensorStatus::NoReturn);
         }
@@ -559,6 +596,7 @@ fn contribution(
         Guarded::Accepted(d) => (d, SensorStatus::Measured),
         Guarded::Held(d) => (d.max(mount.range_min_m), SensorStatus::Held),
         Guarded::FoldBack => (mount.range_min_m, SensorStatus::FoldBack),
+        Guarded::Substituted(d) => (d.max(mount.range_min_m), SensorStatus::Substituted),
     };
     law(p, d, status)
 }

@@ -13,6 +13,9 @@ pub(crate) enum Guarded {
     Held(f64),
     /// An outward jump from near the fold, read as the minimum range.
     FoldBack,
+    /// Silent (no return) for too long while a sensor on the same side sees a wall: its
+    /// distance, m, stands in.
+    Substituted(f64),
 }
 
 /// One sensor's guard state.
@@ -24,6 +27,8 @@ pub(crate) struct Guard {
     /// Since when a jump is being held or read as fold-back, s (NaN: not).
     since_s: f64,
     folded: bool,
+    /// Since when the sensor has been silent while its side's partner saw a wall, s.
+    silent_since_s: f64,
 }
 
 impl Guard {
@@ -33,6 +38,7 @@ impl Guard {
             last_s: f64::NAN,
             since_s: f64::NAN,
             folded: false,
+            silent_since_s: f64::NAN,
         }
     }
 
@@ -42,14 +48,26 @@ impl Guard {
     }
 
     /// One cycle at `now_s` with distance `d_m` (`+inf` for no return), for a sensor whose
-    /// minimum range is `range_min_m`.
+    /// minimum range is `range_min_m`; `partner_m` is the nearest distance another sensor
+    /// on the same side reads now (`+inf` if none).
     pub(crate) fn apply(
         &mut self,
         cfg: &RangeGuard,
         now_s: f64,
         d_m: f64,
         range_min_m: f64,
+        partner_m: f64,
     ) -> Guarded {
+        if cfg.enabled && d_m == f64::INFINITY && partner_m <= cfg.silent_partner_m {
+            if self.silent_since_s.is_nan() {
+                self.silent_since_s = now_s;
+            }
+            if now_s - self.silent_since_s >= cfg.silent_after_s {
+                return Guarded::Substituted(partner_m);
+            }
+        } else {
+            self.silent_since_s = f64::NAN;
+        }
         if !cfg.enabled || self.last_m.is_nan() || !now_s.is_finite() {
             return self.accept(now_s, d_m);
         }
@@ -57,7 +75,7 @@ impl Guard {
         if self.folded {
             // Fold-back ends when the reading comes back down to the fold (the robot moved
             // back out past the minimum range) or after the hold.
-            if d_m <= range_min_m + cfg.fold_band_m || !(waited <= cfg.fold_hold_s) {
+            if d_m <= range_min_m + cfg.fold_band_m || waited.is_nan() || waited > cfg.fold_hold_s {
                 return self.accept(now_s, d_m);
             }
             return Guarded::FoldBack;
@@ -100,19 +118,31 @@ mod tests {
     fn a_dropout_is_held_then_accepted() {
         let cfg = RangeGuard::default(); // 1.5 m/s, 0.03 m margin, hold 0.2 s
         let mut g = Guard::new();
-        assert_eq!(g.apply(&cfg, 0.0, 0.30, MIN), Guarded::Accepted(0.30));
+        assert_eq!(
+            g.apply(&cfg, 0.0, 0.30, MIN, f64::INFINITY),
+            Guarded::Accepted(0.30)
+        );
         // A lost sample reads as no return 38 ms later: implausible, held at 0.30 m.
         assert_eq!(
-            g.apply(&cfg, 0.038, f64::INFINITY, MIN),
+            g.apply(&cfg, 0.038, f64::INFINITY, MIN, f64::INFINITY),
             Guarded::Held(0.30)
         );
         // The next good sample is accepted and ends the hold.
-        assert_eq!(g.apply(&cfg, 0.076, 0.31, MIN), Guarded::Accepted(0.31));
-        // A wall that really ends: held for 0.2 s, then believed.
-        assert_eq!(g.apply(&cfg, 0.1, f64::INFINITY, MIN), Guarded::Held(0.31));
-        assert_eq!(g.apply(&cfg, 0.3, f64::INFINITY, MIN), Guarded::Held(0.31));
         assert_eq!(
-            g.apply(&cfg, 0.31, f64::INFINITY, MIN),
+            g.apply(&cfg, 0.076, 0.31, MIN, f64::INFINITY),
+            Guarded::Accepted(0.31)
+        );
+        // A wall that really ends: held for 0.2 s, then believed.
+        assert_eq!(
+            g.apply(&cfg, 0.1, f64::INFINITY, MIN, f64::INFINITY),
+            Guarded::Held(0.31)
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.3, f64::INFINITY, MIN, f64::INFINITY),
+            Guarded::Held(0.31)
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.31, f64::INFINITY, MIN, f64::INFINITY),
             Guarded::Accepted(f64::INFINITY)
         );
     }
@@ -121,28 +151,75 @@ mod tests {
     fn plausible_changes_and_inward_jumps_pass_at_once() {
         let cfg = RangeGuard::default();
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.30, MIN);
+        g.apply(&cfg, 0.0, 0.30, MIN, f64::INFINITY);
         // 0.3 + 1.5 * 0.04 + 0.03 = 0.39 m is the most that is plausible after 40 ms.
-        assert_eq!(g.apply(&cfg, 0.04, 0.385, MIN), Guarded::Accepted(0.385));
-        assert_eq!(g.apply(&cfg, 0.05, 0.12, MIN), Guarded::Accepted(0.12));
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.385, MIN, f64::INFINITY),
+            Guarded::Accepted(0.385)
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.05, 0.12, MIN, f64::INFINITY),
+            Guarded::Accepted(0.12)
+        );
     }
 
     #[test]
     fn a_jump_from_the_fold_reads_near_until_it_comes_back() {
         let cfg = RangeGuard::default(); // fold band 0.03 m, fold hold 0.3 s
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN);
+        g.apply(&cfg, 0.0, 0.11, MIN, f64::INFINITY);
         // Nearer than 0.10 m a Sharp sensor reads farther (0.01 / 0.04 = 0.25 m at 4 cm).
-        assert_eq!(g.apply(&cfg, 0.04, 0.25, MIN), Guarded::FoldBack);
-        assert_eq!(g.apply(&cfg, 0.08, f64::INFINITY, MIN), Guarded::FoldBack);
-        assert_eq!(g.apply(&cfg, 0.2, 0.2, MIN), Guarded::FoldBack);
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.25, MIN, f64::INFINITY),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.08, f64::INFINITY, MIN, f64::INFINITY),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.2, 0.2, MIN, f64::INFINITY),
+            Guarded::FoldBack
+        );
         // Moving back out, the reading passes the fold again: believed from there on.
-        assert_eq!(g.apply(&cfg, 0.25, 0.105, MIN), Guarded::Accepted(0.105));
+        assert_eq!(
+            g.apply(&cfg, 0.25, 0.105, MIN, f64::INFINITY),
+            Guarded::Accepted(0.105)
+        );
         // A fold that never comes back (the wall really ended) is believed after the hold.
-        g.apply(&cfg, 1.0, 0.11, MIN);
-        assert_eq!(g.apply(&cfg, 1.04, 0.5, MIN), Guarded::FoldBack);
-        assert_eq!(g.apply(&cfg, 1.33, 0.5, MIN), Guarded::FoldBack);
-        assert_eq!(g.apply(&cfg, 1.35, 0.5, MIN), Guarded::Accepted(0.5));
+        g.apply(&cfg, 1.0, 0.11, MIN, f64::INFINITY);
+        assert_eq!(
+            g.apply(&cfg, 1.04, 0.5, MIN, f64::INFINITY),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 1.33, 0.5, MIN, f64::INFINITY),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 1.35, 0.5, MIN, f64::INFINITY),
+            Guarded::Accepted(0.5)
+        );
+    }
+
+    #[test]
+    fn a_sensor_silent_beside_a_seen_wall_takes_its_partners_distance() {
+        let cfg = RangeGuard::default(); // silent after 0.5 s while the partner is within 0.4 m
+        let mut g = Guard::new();
+        let inf = f64::INFINITY;
+        // Silent from the start (a dead sensor) with the partner at 0.25 m.
+        assert_eq!(g.apply(&cfg, 0.0, inf, MIN, 0.25), Guarded::Accepted(inf));
+        assert_eq!(g.apply(&cfg, 0.49, inf, MIN, 0.25), Guarded::Accepted(inf));
+        assert_eq!(
+            g.apply(&cfg, 0.5, inf, MIN, 0.26),
+            Guarded::Substituted(0.26)
+        );
+        // It comes back: its own reading again.
+        assert_eq!(g.apply(&cfg, 0.6, 0.27, MIN, 0.26), Guarded::Accepted(0.27));
+        // A partner that also sees nothing near (an opening on that side) never substitutes.
+        let mut g = Guard::new();
+        assert_eq!(g.apply(&cfg, 0.0, inf, MIN, 0.6), Guarded::Accepted(inf));
+        assert_eq!(g.apply(&cfg, 2.0, inf, MIN, inf), Guarded::Accepted(inf));
     }
 
     #[test]
@@ -152,11 +229,20 @@ mod tests {
             ..RangeGuard::default()
         };
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN);
-        assert_eq!(g.apply(&cfg, 0.01, 0.7, MIN), Guarded::Accepted(0.7));
+        g.apply(&cfg, 0.0, 0.11, MIN, f64::INFINITY);
+        assert_eq!(
+            g.apply(&cfg, 0.01, 0.7, MIN, f64::INFINITY),
+            Guarded::Accepted(0.7)
+        );
         let mut g = Guard::new();
         assert_eq!(
-            g.apply(&RangeGuard::default(), 0.0, f64::INFINITY, MIN),
+            g.apply(
+                &RangeGuard::default(),
+                0.0,
+                f64::INFINITY,
+                MIN,
+                f64::INFINITY
+            ),
             Guarded::Accepted(f64::INFINITY)
         );
     }

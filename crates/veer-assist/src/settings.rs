@@ -60,7 +60,8 @@ impl Default for Limits {
 /// outward change faster than `max_range_rate_mps` allows is held: at the last plausible
 /// distance for up to `hold_s`, or, if that distance was within `fold_band_m` of the minimum
 /// range, at the minimum range (near, not far) for up to `fold_hold_s`. Inward changes are
-/// never held: a wall coming nearer always counts at once.
+/// never held: a wall coming nearer always counts at once. A sensor silent beside a wall its
+/// side's other sensor sees (a dead sensor reads as free space) takes that sensor's distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RangeGuard {
     /// Whether the guard acts (default true).
@@ -79,6 +80,14 @@ pub struct RangeGuard {
     pub fold_band_m: f64,
     /// Longest time a jump from near the fold is read as the minimum range, s (default 0.3).
     pub fold_hold_s: f64,
+    /// A sensor that reports no return for this long, s, while another sensor on its side
+    /// sees a wall within `silent_partner_m`, is taken as dead and reads that sensor's
+    /// distance instead (default 0.5: at the default robot's speed the 8 cm between a
+    /// side's two sensors pass an opening's edge in 0.16 s, so a real opening makes both
+    /// silent long before).
+    pub silent_after_s: f64,
+    /// See `silent_after_s`, m (default 0.4: half the sensors' range).
+    pub silent_partner_m: f64,
 }
 
 impl Default for RangeGuard {
@@ -90,6 +99,8 @@ impl Default for RangeGuard {
             hold_s: 0.2,
             fold_band_m: 0.03,
             fold_hold_s: 0.3,
+            silent_after_s: 0.5,
+            silent_partner_m: 0.4,
         }
     }
 }
@@ -190,6 +201,8 @@ impl Settings {
             ("range_guard.hold_s", g.hold_s),
             ("range_guard.fold_band_m", g.fold_band_m),
             ("range_guard.fold_hold_s", g.fold_hold_s),
+            ("range_guard.silent_after_s", g.silent_after_s),
+            ("range_guard.silent_partner_m", g.silent_partner_m),
         ];
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
         for (field, v) in positive {
@@ -238,11 +251,15 @@ mod tests {
                 problem: Problem::Negative
             })
         );
-        let mut s = Settings::default();
-        s.fault_clear_cycles = 0;
+        let s = Settings {
+            fault_clear_cycles: 0,
+            ..Settings::default()
+        };
         assert!(s.validate().is_err());
-        let mut s = Settings::default();
-        s.watchdog_timeout_s = 10.0;
+        let s = Settings {
+            watchdog_timeout_s: 10.0,
+            ..Settings::default()
+        };
         assert!(s.validate().is_err());
     }
 

@@ -61,8 +61,9 @@ impl Watchdog {
         if valid && timely {
             self.last_fresh_s = now_s;
         }
-        // `!(x <= t)` rather than `x > t`: a NaN age is stale.
-        let silent = !(now_s - self.last_fresh_s <= settings.watchdog_timeout_s);
+        // A NaN age (a NaN clock) is stale too.
+        let quiet_s = now_s - self.last_fresh_s;
+        let silent = quiet_s.is_nan() || quiet_s > settings.watchdog_timeout_s;
         if !timely || silent {
             self.stopped = true;
         } else if self.stopped && valid && cmd.force_n.abs() <= settings.neutral_force_n {

@@ -689,6 +689,8 @@ mod totality {
                     hold_s: v[13],
                     fold_band_m: v[14],
                     fold_hold_s: v[15],
+                    silent_after_s: v[4].abs(),
+                    silent_partner_m: v[5].abs(),
                 },
             })
     }

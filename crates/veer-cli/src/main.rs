@@ -27,6 +27,8 @@ enum Command {
     Bench(cmd::bench::Args),
     /// The paper's experiment: operators, manual vs assisted, report with plots.
     Experiment(cmd::experiment::Args),
+    /// Fault-injection campaign: each fault against the same seeds without it.
+    Faults(cmd::faults::Args),
     /// Search the assist's parameters for the experiment's outcome.
     Tune(cmd::tune::Args),
     /// Drive the robot yourself in a browser, assist on or off.
@@ -43,6 +45,7 @@ fn main() -> ExitCode {
         Command::Check(args) => cmd::check::run(&args),
         Command::Bench(args) => cmd::bench::run(&args),
         Command::Experiment(args) => cmd::experiment::run(&args),
+        Command::Faults(args) => cmd::faults::run(&args),
         Command::Tune(args) => cmd::tune::run(&args),
         Command::Drive(args) => cmd::drive::run(&args),
         Command::Stability(args) => cmd::stability::run(&args),

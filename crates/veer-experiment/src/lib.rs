@@ -11,12 +11,15 @@
 //! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours.
 //! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
 //! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
+//! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
+//!   same seeds without it.
 //!
 //! What it leaves out: command-line parsing and file locations (the `veer` binary does
 //! that), and any model of its own: operators, robot and assist come from `veer-sim` and
 //! `veer-assist`.
 
 pub mod config;
+pub mod faults;
 pub mod plots;
 pub mod protocol;
 pub mod report;

@@ -252,6 +252,8 @@ struct RangeGuardFile {
     hold_s: f64,
     fold_band_m: f64,
     fold_hold_s: f64,
+    silent_after_s: f64,
+    silent_partner_m: f64,
 }
 
 impl Default for RangeGuardFile {
@@ -264,6 +266,8 @@ impl Default for RangeGuardFile {
             hold_s: g.hold_s,
             fold_band_m: g.fold_band_m,
             fold_hold_s: g.fold_hold_s,
+            silent_after_s: g.silent_after_s,
+            silent_partner_m: g.silent_partner_m,
         }
     }
 }
@@ -962,6 +966,8 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             hold_s: a.range_guard.hold_s,
             fold_band_m: a.range_guard.fold_band_m,
             fold_hold_s: a.range_guard.fold_hold_s,
+            silent_after_s: a.range_guard.silent_after_s,
+            silent_partner_m: a.range_guard.silent_partner_m,
         },
     };
     let assist = SimAssist::new(&configs, settings).map_err(|e| match e {

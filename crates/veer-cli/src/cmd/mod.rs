@@ -5,6 +5,7 @@ pub mod check;
 pub mod common;
 pub mod drive;
 pub mod experiment;
+pub mod faults;
 pub mod profile;
 pub mod run;
 pub mod stability;

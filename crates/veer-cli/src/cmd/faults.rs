@@ -1,0 +1,314 @@
+//! `veer faults`: the fault-injection campaign over the experiment's courses, with the on/off
+//! operator and the human-like operators, each fault against the same seeds without it:
+//! `faults.json`, `faults.md` and a plot. Exit code 1 (after writing every file) if a check
+//! fails.
+
+use super::common::load_scenario;
+use super::experiment::{load_config, pool, progress};
+use crate::error::{CliError, CliResult};
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::time::Instant;
+use veer_experiment::faults::{self, Campaign, FaultSummary};
+use veer_experiment::protocol::{Driver, with_preset};
+use veer_report::output::Outputs;
+use veer_report::plot::{self, Figure, Series, Style};
+
+/// Arguments of `veer faults`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Experiment configuration whose courses, operators and master seed to use (default
+    /// as for `veer experiment`).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder.
+    #[arg(long, default_value = "out/faults")]
+    pub out: PathBuf,
+    /// Seeds per course and operator.
+    #[arg(long, default_value_t = 10)]
+    pub seeds: u32,
+    /// The assist to test (default: the configuration's preset).
+    #[arg(long)]
+    pub assist_preset: Option<String>,
+    /// Only these faults, comma-separated (default: all).
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
+    /// Print `faults.json` on standard output instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// Runs `veer faults`.
+pub fn run(args: &Args) -> CliResult {
+    let started = Instant::now();
+    let (cfg, source) = load_config(args.config.as_deref())?;
+    if args.seeds == 0 || args.seeds > 10_000 {
+        return Err(CliError::input("--seeds: must be 1 to 10000"));
+    }
+    let preset = args.assist_preset.clone().unwrap_or(cfg.preset.clone());
+    let list = if args.only.is_empty() {
+        faults::ALL.to_vec()
+    } else {
+        args.only
+            .iter()
+            .map(|n| {
+                faults::Fault::by_name(n).ok_or_else(|| {
+                    let known: Vec<_> = faults::ALL.iter().map(|f| f.name()).collect();
+                    CliError::input(format!(
+                        "--only: unknown fault `{n}`; known: {}",
+                        known.join(", ")
+                    ))
+                })
+            })
+            .collect::<CliResult<Vec<_>>>()?
+    };
+    let scenarios = cfg
+        .courses
+        .iter()
+        .map(|c| load_scenario(c))
+        .collect::<CliResult<Vec<_>>>()?;
+    let courses = with_preset(scenarios, &preset, 1.0, 1.0)
+        .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
+    let drivers: Vec<Driver> = cfg
+        .operators
+        .iter()
+        .map(|n| {
+            veer_sim::operator::human::named(n)
+                .map(|params| Driver {
+                    name: n.clone(),
+                    params,
+                })
+                .ok_or_else(|| CliError::input(format!("{source}: unknown operator `{n}`")))
+        })
+        .collect::<CliResult<_>>()?;
+    let campaign = Campaign {
+        courses: &courses,
+        drivers: &drivers,
+        seeds: args.seeds,
+        master_seed: cfg.master_seed,
+        on_off_force_n: cfg.on_off_force_n,
+        faults: &list,
+    };
+    let pool = pool(args.threads)?;
+    let pb = progress("faults");
+    pb.set_length((list.len() * courses.len() * (drivers.len() + 1)) as u64 * args.seeds as u64);
+    let tick = || pb.inc(1);
+    let summaries = pool.install(|| campaign.run(&tick));
+    pb.finish_and_clear();
+    let checks = faults::checks(&summaries);
+    let elapsed = started.elapsed().as_secs_f64();
+
+    let json = serde_json::json!({
+        "faults": summaries,
+        "checks": checks,
+        "preset": preset,
+        "seeds": args.seeds,
+        "courses": courses.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
+        "operators": std::iter::once(faults::ON_OFF.to_string())
+            .chain(drivers.iter().map(|d| d.name.clone()))
+            .collect::<Vec<_>>(),
+        "rest_speed_mps": faults::REST_SPEED_MPS,
+        "onset_s": faults::ONSET_S,
+    });
+    let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::run(e.to_string()))?;
+    let mut md = markdown(
+        &summaries,
+        &preset,
+        args.seeds,
+        &courses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+    );
+    md.push_str("\n## Checks\n\n");
+    for c in &checks {
+        let _ = writeln!(
+            md,
+            "- [{}] {}: {}",
+            if c.pass { "pass" } else { "FAIL" },
+            c.name,
+            c.detail
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\nConfiguration: {source}. Produced by `veer faults --seeds {}` in {elapsed:.0} s.",
+        args.seeds
+    );
+    let mut out = Outputs::new(&args.out);
+    out.add("faults.json", format!("{json}\n"));
+    out.add("faults.md", md);
+    let fig = figure(&summaries);
+    out.add(
+        "faults.svg",
+        plot::svg(&fig, (900, 760)).map_err(CliError::run)?,
+    );
+    out.add(
+        "faults.png",
+        plot::png(&fig, (900, 760)).map_err(CliError::run)?,
+    );
+    let written = out.commit()?;
+
+    if args.json {
+        println!("{json}");
+    } else {
+        println!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
+        for f in &summaries {
+            println!(
+                "{:<16} {:>5} {:>11} {:>9} {:>8} {:>8} {:>14}",
+                f.name,
+                f.runs,
+                f.collisions,
+                f.baseline_collisions,
+                f.reached_goal,
+                f.stopped,
+                f.max_stop_time_s
+                    .map_or("-".into(), |t| format!("{t:.3} s"))
+            );
+        }
+        for c in &checks {
+            println!(
+                "[{}] {}: {}",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.detail
+            );
+        }
+        println!(
+            "wrote {} files to {} ({elapsed:.1} s)",
+            written.len(),
+            args.out.display()
+        );
+    }
+    if checks.iter().all(|c| c.pass) {
+        Ok(())
+    } else {
+        Err(CliError::run(
+            "a fault check failed (every file was written; see faults.md)",
+        ))
+    }
+}
+
+fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&str]) -> String {
+    let mut md = String::new();
+    let _ = writeln!(md, "# Fault campaign\n");
+    let _ = writeln!(
+        md,
+        "Assist `{preset}`, courses {}, the on/off operator and the human-like operators, {seeds} \
+         seeds each; every run with the fault is paired with the same seed without it. \
+         Stopped: ended at rest (below {} m/s) before the goal without a collision; the stop \
+         time runs from the fault's onset ({} s for the timed faults, 0 for the others).\n",
+        courses
+            .iter()
+            .map(|c| format!("`{c}`"))
+            .collect::<Vec<_>>()
+            .join(", "),
+        faults::REST_SPEED_MPS,
+        faults::ONSET_S,
+    );
+    md.push_str("| fault | runs | collisions | without the fault | at the goal | stopped | longest stop time |\n");
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
+    for f in summaries {
+        let _ = writeln!(
+            md,
+            "| `{}` | {} | {} | {} | {} | {} | {} |",
+            f.name,
+            f.runs,
+            f.collisions,
+            f.baseline_collisions,
+            f.reached_goal,
+            f.stopped,
+            f.max_stop_time_s
+                .map_or("-".into(), |t| format!("{t:.3} s"))
+        );
+    }
+    md.push_str("\n## Collisions per operator (with / without the fault, all courses)\n\n");
+    let mut ops: Vec<&str> = Vec::new();
+    for f in summaries {
+        for c in &f.cells {
+            if !ops.contains(&c.0.as_str()) {
+                ops.push(&c.0);
+            }
+        }
+    }
+    let _ = writeln!(md, "| fault | {} |", ops.join(" | "));
+    let _ = writeln!(md, "|---|{}", "---:|".repeat(ops.len()));
+    for f in summaries {
+        let cells: Vec<String> = ops
+            .iter()
+            .map(|o| {
+                let (a, b) = f
+                    .cells
+                    .iter()
+                    .filter(|c| c.0 == *o)
+                    .fold((0, 0), |(a, b), c| (a + c.3, b + c.4));
+                format!("{a} / {b}")
+            })
+            .collect();
+        let _ = writeln!(md, "| `{}` | {} |", f.name, cells.join(" | "));
+    }
+    md
+}
+
+fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
+    let names: Vec<String> = summaries
+        .iter()
+        .enumerate()
+        .map(|(i, f)| format!("{} {}", i + 1, f.name))
+        .collect();
+    let bars = |f: &dyn Fn(&FaultSummary) -> f64, colour, offset| {
+        Series::new(
+            "",
+            summaries
+                .iter()
+                .enumerate()
+                .map(|(i, s)| ((i + 1) as f64, f(s)))
+                .collect(),
+            Style::Bar {
+                colour,
+                offset,
+                width: 0.35,
+            },
+        )
+    };
+    let mut collisions = Figure::new(
+        format!(
+            "Collisions per fault: with (left) and without (right); {}",
+            names.join(", ")
+        ),
+        "fault",
+        "collisions",
+    );
+    collisions.series.push(Series {
+        label: "with the fault".into(),
+        ..bars(&|s| s.collisions as f64, 0, -0.2)
+    });
+    collisions.series.push(Series {
+        label: "without (same seeds)".into(),
+        ..bars(&|s| s.baseline_collisions as f64, 1, 0.2)
+    });
+    collisions.x_range = Some((0.4, summaries.len() as f64 + 0.6));
+    let max_c = summaries
+        .iter()
+        .map(|s| s.collisions.max(s.baseline_collisions))
+        .max()
+        .unwrap_or(0);
+    collisions.y_range = Some((0.0, (max_c as f64 * 1.3).max(1.0)));
+    let mut stops = Figure::new(
+        "Share of runs stopped short of the goal, and at the goal",
+        "fault",
+        "share of runs",
+    );
+    let share = |n: usize, s: &FaultSummary| n as f64 / s.runs.max(1) as f64;
+    stops.series.push(Series {
+        label: "stopped".into(),
+        ..bars(&|s| share(s.stopped, s), 2, -0.2)
+    });
+    stops.series.push(Series {
+        label: "at the goal".into(),
+        ..bars(&|s| share(s.reached_goal, s), 3, 0.2)
+    });
+    stops.x_range = collisions.x_range;
+    stops.y_range = Some((0.0, 1.3));
+    vec![collisions, stops]
+}
