@@ -8,7 +8,7 @@ use veer_assist::{OperatorCommand, Reading, preset};
 /// returns the steering command in radians.
 #[unsafe(no_mangle)]
 pub extern "C" fn veer_step_demo(right_m: f64) -> f64 {
-    let Ok(assist) = preset::paper_table1().build::<4>() else {
+    let Ok(mut assist) = preset::paper_table1().build::<4>() else {
         return 0.0;
     };
     let op = OperatorCommand {
