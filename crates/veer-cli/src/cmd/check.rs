@@ -19,18 +19,25 @@ pub fn run(args: &Args) -> CliResult {
         let result = find_scenario(f)
             .and_then(|p| Scenario::load(&p).map_err(|e| CliError::input(e.to_string())));
         match result {
-            Ok(s) => println!(
-                "{f}: ok ({}, {} sensors, {} wall segments, {} circles, assist {})",
-                s.name,
-                s.setup.robot.sensors.len(),
-                s.setup.world.segment_count(),
-                s.setup.world.circle_count(),
-                if s.setup.assist.is_some() {
-                    "on"
-                } else {
-                    "off"
+            Ok(s) => {
+                println!(
+                    "{f}: ok ({}, {} sensors, {} wall segments, {} circles, assist {})",
+                    s.name,
+                    s.setup.robot.sensors.len(),
+                    s.setup.world.segment_count(),
+                    s.setup.world.circle_count(),
+                    if s.setup.assist.is_some() {
+                        "on"
+                    } else {
+                        "off"
+                    }
+                );
+                // Accepted, but worth a warning: the robot could never move between close
+                // walls (Table 1 read in SI units is such a configuration).
+                if let Some(d) = s.assist.deadlock() {
+                    eprintln!("warning: {f}: assist: {d}");
                 }
-            ),
+            }
             Err(e) => {
                 eprintln!("error: {e}");
                 failed += 1;
