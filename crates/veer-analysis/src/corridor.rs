@@ -101,9 +101,10 @@ impl ClosedLoop {
         let assist = Assist::new(&setup.sensors, setup.settings)
             .map_err(|e| AnalysisError::input("sensors", format!("{e:?}")))?;
         let mut vehicle = setup.vehicle;
-        if vehicle.dynamic_above_mps >= setup.speed_mps {
-            vehicle.kinematic_below_mps = 0.25 * setup.speed_mps;
-            vehicle.dynamic_above_mps = 0.5 * setup.speed_mps;
+        let u = setup.speed_mps.abs();
+        if vehicle.dynamic_above_mps >= u {
+            vehicle.kinematic_below_mps = 0.25 * u;
+            vehicle.dynamic_above_mps = 0.5 * u;
         }
         Ok(ClosedLoop {
             assist,

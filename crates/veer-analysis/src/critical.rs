@@ -63,8 +63,9 @@ pub fn max_real_at(setup: &Setup, u_mps: f64) -> f64 {
     )))
 }
 
-/// The first speed in `[from_mps, to_mps]` where the loop of `setup` starts to grow, by a
-/// scan with step `step_mps` and bisection.
+/// The first speed magnitude in `[from_mps, to_mps]`, in the direction of the setup's own
+/// speed, where the loop of `setup` starts to grow, by a scan with step `step_mps` and
+/// bisection.
 pub fn critical_speed_in(
     setup: &Setup,
     from_mps: f64,
@@ -72,10 +73,12 @@ pub fn critical_speed_in(
     step_mps: f64,
 ) -> CriticalSpeed {
     let g = steering_gains(setup);
+    // Speeds are magnitudes, in the direction of the setup's own speed (reverse if < 0).
+    let direction = if setup.speed_mps < 0.0 { -1.0 } else { 1.0 };
     let growing = |u: f64| {
         is_growing(&eigenvalues(&closed_loop_matrix(
             &setup.vehicle,
-            u,
+            direction * u,
             g.k_x_rad_per_m,
             g.k_phi,
         )))
@@ -106,9 +109,23 @@ pub fn critical_speed_in(
     CriticalSpeed::NoneUpTo { to_mps }
 }
 
-/// [`critical_speed_in`] over the default range 0.05-6 m/s, step 0.01 m/s.
+/// [`critical_speed_in`] over the default range 0.05-6 m/s, step 0.01 m/s, in the
+/// direction of the setup's speed: for a reverse setup the speeds are negative (0.05 to 6
+/// m/s backward) and a crossing is reported as a negative speed.
 pub fn critical_speed(setup: &Setup) -> CriticalSpeed {
-    critical_speed_in(setup, SCAN_FROM_MPS, SCAN_TO_MPS, SCAN_STEP_MPS)
+    if setup.speed_mps >= 0.0 {
+        return critical_speed_in(setup, SCAN_FROM_MPS, SCAN_TO_MPS, SCAN_STEP_MPS);
+    }
+    // critical_speed_in scans speed magnitudes in the setup's direction.
+    match critical_speed_in(setup, SCAN_FROM_MPS, SCAN_TO_MPS, SCAN_STEP_MPS) {
+        CriticalSpeed::Crossing { speed_mps } => CriticalSpeed::Crossing {
+            speed_mps: -speed_mps,
+        },
+        CriticalSpeed::NoneUpTo { to_mps } => CriticalSpeed::NoneUpTo { to_mps: -to_mps },
+        CriticalSpeed::GrowingFrom { from_mps } => CriticalSpeed::GrowingFrom {
+            from_mps: -from_mps,
+        },
+    }
 }
 
 #[cfg(test)]

@@ -171,6 +171,17 @@ pub fn analyse(setup: &Setup) -> Result<Report, AnalysisError> {
             gains.equilibrium_steer_rad
         ));
     }
+    let share = setup.settings.correction_share(setup.speed_mps);
+    if share < 1.0 {
+        warnings.push(format!(
+            "reversing at {} m/s: the assist gates its steering corrections to {:.0} % \
+             (reverse_gate_mps = {} m/s), because kept or mirrored they make this loop grow; \
+             without them x and phi are not corrected (zero eigenvalues), braking still acts",
+            setup.speed_mps,
+            100.0 * share,
+            setup.settings.reverse_gate_mps
+        ));
+    }
     if gains.saturated {
         warnings.push("steering correction saturated at the operating point: gains are 0".into());
     }

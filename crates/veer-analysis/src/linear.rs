@@ -155,14 +155,19 @@ pub fn steering_gains(setup: &Setup) -> SteeringGains {
         steer += s.steer_rad;
     }
     let lim = &setup.settings.limits;
-    // As in Assist::step: cap the correction, then the command (operator steering is 0).
-    let saturated = steer.abs() > lim.correction_max_rad || steer.abs() > lim.steer_max_rad;
-    let steer = steer
-        .clamp(-lim.correction_max_rad, lim.correction_max_rad)
-        .clamp(-lim.steer_max_rad, lim.steer_max_rad);
+    // As in Assist::step: cap the correction, gate it in reverse, then limit the command
+    // (operator steering is 0).
+    let saturated = steer.abs() > lim.correction_max_rad;
+    let share = setup.settings.correction_share(setup.speed_mps);
+    let steer = steer.clamp(-lim.correction_max_rad, lim.correction_max_rad) * share;
+    let saturated = saturated || steer.abs() > lim.steer_max_rad;
+    let steer = steer.clamp(-lim.steer_max_rad, lim.steer_max_rad);
     if saturated {
         kx = 0.0;
         kphi = 0.0;
+    } else {
+        kx *= share;
+        kphi *= share;
     }
     SteeringGains {
         sensors,
@@ -175,6 +180,11 @@ pub fn steering_gains(setup: &Setup) -> SteeringGains {
 
 /// The closed-loop matrix `A` for steering gains `k_x` (rad/m) and `k_phi` (rad/rad) at
 /// speed `u0_mps`, rows and columns in the order of [`STATE_NAMES`].
+///
+/// Forward or reverse: the simulator measures slip angles against the wheel's direction of
+/// travel (`gamma_f = atan((u_y + a omega) / |u_x|) - sign(u_x) delta`), so in reverse the
+/// damping terms divide by `|u0|` and the terms in `phi` and in the steering angle change
+/// sign with `s = sign(u0)`. For `u0 > 0` this is the forward model of docs/stability.md.
 pub fn closed_loop_matrix(
     vehicle: &veer_sim::vehicle::VehicleParams,
     u0_mps: f64,
@@ -184,17 +194,18 @@ pub fn closed_loop_matrix(
     let (m, i) = (vehicle.mass_kg, vehicle.yaw_inertia_kgm2);
     let (a, b) = (vehicle.a_m, vehicle.b_m);
     let (cf, cr) = (vehicle.cf_n_per_rad, vehicle.cr_n_per_rad);
-    let u = u0_mps;
+    let u = u0_mps.abs();
+    let sg = if u0_mps < 0.0 { -1.0 } else { 1.0 };
     let cs = cf + cr;
     let cd = a * cf - b * cr;
     let cq = a * a * cf + b * b * cr;
     let (kx, kp) = (k_x_rad_per_m, k_phi);
     #[rustfmt::skip]
     let m4 = Matrix4::new(
-        0.0,              1.0,            0.0,                    0.0,
-        -cf * kx / m,     -cs / (m * u),  -(cs + cf * kp) / m,    cd / (m * u),
-        0.0,              0.0,            0.0,                    1.0,
-        a * cf * kx / i,  cd / (i * u),   (cd + a * cf * kp) / i, -cq / (i * u),
+        0.0,                   1.0,            0.0,                         0.0,
+        -sg * cf * kx / m,     -cs / (m * u),  -sg * (cs + cf * kp) / m,    cd / (m * u),
+        0.0,                   0.0,            0.0,                         1.0,
+        sg * a * cf * kx / i,  cd / (i * u),   sg * (cd + a * cf * kp) / i, -cq / (i * u),
     );
     m4
 }

@@ -7,6 +7,10 @@ use crate::error::AnalysisError;
 use veer_assist::{SensorConfig, Settings, preset::Preset};
 use veer_sim::vehicle::VehicleParams;
 
+/// Smallest operating speed magnitude analysed, m/s (the simulator's kinematic blend
+/// begins below it).
+pub const MIN_SPEED_MPS: f64 = 0.05;
+
 /// Most sensors an analysis takes (the capacity of the [`veer_assist::Assist`] it builds).
 pub const MAX_SENSORS: usize = 16;
 
@@ -90,10 +94,15 @@ impl Setup {
         self.vehicle
             .validate()
             .map_err(|e| AnalysisError::input("vehicle", e.to_string()))?;
-        if !(self.speed_mps.is_finite() && self.speed_mps > 0.0) {
+        // Reverse (negative) speeds are analysed too; near zero the slip angles, and so the
+        // dynamic model, are undefined.
+        if !(self.speed_mps.is_finite() && self.speed_mps.abs() >= MIN_SPEED_MPS) {
             return Err(AnalysisError::input(
                 "speed_mps",
-                format!("{} must be finite and > 0", self.speed_mps),
+                format!(
+                    "{} must be finite with |u| >= {MIN_SPEED_MPS} m/s (negative: reverse)",
+                    self.speed_mps
+                ),
             ));
         }
         if !self.half_width_m.is_finite() {

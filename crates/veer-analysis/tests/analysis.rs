@@ -304,3 +304,32 @@ fn simulation_grows_at_the_predicted_rate_above_the_critical_speed() {
         "fitted {rate}, predicted {predicted} ({peaks} peaks)"
     );
 }
+
+/// Reverse: the analytic matrix (|u| in the damping, sign(u) on the phi and steering
+/// terms) matches the numerical Jacobian of the nonlinear loop; with the corrections kept
+/// (the gate made negligible) the loop grows, with the default gate it has no growing mode.
+#[test]
+fn reverse_is_analysed_and_the_gate_keeps_it_from_growing() {
+    let preset = veer_assist::preset::veer_calibrated();
+    for u in [-0.1, -0.3, -0.8] {
+        let mut ungated = Setup::from_preset(&preset, u, 0.35);
+        ungated.settings.reverse_gate_mps = 1e6; // corrections at full strength
+        let r = analyse(&ungated).unwrap();
+        assert!(
+            r.jacobian_max_abs_diff < 1e-6,
+            "{u}: {}",
+            r.jacobian_max_abs_diff
+        );
+        assert!(
+            r.max_real > 0.05,
+            "{u}: kept corrections grow in reverse ({})",
+            r.max_real
+        );
+        let gated = analyse(&Setup::from_preset(&preset, u, 0.35)).unwrap();
+        assert!(gated.jacobian_max_abs_diff < 1e-6);
+        assert!(gated.max_real <= 1e-9, "{u}: {}", gated.max_real);
+    }
+    // Forward is unchanged by the gate.
+    let fwd = analyse(&Setup::from_preset(&preset, 0.3, 0.35)).unwrap();
+    assert!(fwd.stable);
+}

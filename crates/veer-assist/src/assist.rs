@@ -106,6 +106,8 @@ impl Active {
     pub const FOLD_BACK: Active = Active(1 << 10);
     /// A silent sensor read its side partner's distance (range guard).
     pub const SENSOR_SILENT: Active = Active(1 << 11);
+    /// Reversing: the steering corrections were reduced or off.
+    pub const REVERSE_GATE: Active = Active(1 << 12);
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -495,11 +497,15 @@ impl<const N: usize> Assist<N> {
         active.set(Active::FAULT_STOP, latched);
 
         // Authority cap, then the steering limit. Only saturated laws on both sides
-        // (+inf and -inf) can make the sum NaN; they cancel, so use zero.
+        // (+inf and -inf) can make the sum NaN; they cancel, so use zero. Reversing, the
+        // corrections are gated off (see `Settings::reverse_gate_mps`).
         let correction = if correction.is_nan() { 0.0 } else { correction };
         let cmax = limits.correction_max_rad;
         active.set(Active::CORRECTION_LIMIT, correction.abs() > cmax);
-        let correction = correction.clamp(-cmax, cmax);
+        // The gate scales the capped (finite) correction: an infinite sum times 0 is NaN.
+        let share = settings.correction_share(speed);
+        active.set(Active::REVERSE_GATE, share < 1.0);
+        let correction = correction.clamp(-cmax, cmax) * share;
         let steer_raw = gated.steer_rad + correction;
         let smax = limits.steer_max_rad;
         active.set(Active::STEER_LIMIT, steer_raw.abs() > smax);

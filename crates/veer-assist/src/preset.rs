@@ -109,15 +109,15 @@ pub fn paper_fig5() -> [Shaping; 3] {
 
 /// `veer-calibrated`, root degree `n` (from `experiments/tune-result.json`, the winner of
 /// `veer tune` with its defaults; see `docs/experiment.md`).
-pub const CALIBRATED_N: u32 = 5;
+pub const CALIBRATED_N: u32 = 3;
 /// `veer-calibrated`, front steering gain `alpha_1`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_1: f64 = 1.695915;
+pub const CALIBRATED_ALPHA_1: f64 = 1.027656;
 /// `veer-calibrated`, rear steering gain `alpha_2`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_2: f64 = 0.754662;
+pub const CALIBRATED_ALPHA_2: f64 = 0.696545;
 /// `veer-calibrated`, front braking gain `beta_1`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_1: f64 = 0.315777;
+pub const CALIBRATED_BETA_1: f64 = 0.008123;
 /// `veer-calibrated`, rear braking gain `beta_2`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_2: f64 = 0.026248;
+pub const CALIBRATED_BETA_2: f64 = 0.201863;
 
 /// `veer-calibrated`: the continuous root law (zero at the sensors' 0.80 m range) with the
 /// gains found by `veer tune` (the `CALIBRATED_*` constants), on veer's default layout,

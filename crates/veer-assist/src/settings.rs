@@ -143,6 +143,12 @@ pub struct Settings {
     /// (default 2.25, just under 3.0 N / 1.33 kg). Used only while odometry is invalid: the assist then
     /// brakes against the last valid speed and estimates the speed from this.
     pub brake_decel_mps2: f64,
+    /// Reversing faster than this, m/s, the steering corrections are off; between it and
+    /// standstill they fade out linearly (default 0.05). Why: with the side sensors ahead of
+    /// the centre of gravity and front steering, the linearised loop of eq. 20-26 grows in
+    /// reverse whether the corrections keep their sign or are mirrored (`veer stability
+    /// --speed-mps -0.3`); braking still acts against the motion.
+    pub reverse_gate_mps: f64,
     /// Outward jumps of range readings (dropouts, fold-back).
     pub range_guard: RangeGuard,
 }
@@ -160,12 +166,19 @@ impl Default for Settings {
             fault_clear_cycles: 10,
             speed_max_mps: 3.0,
             brake_decel_mps2: 2.25,
+            reverse_gate_mps: 0.05,
             range_guard: RangeGuard::default(),
         }
     }
 }
 
 impl Settings {
+    /// The share of the steering corrections that applies at forward speed `speed_mps`:
+    /// 1 at or above standstill, fading to 0 at `-reverse_gate_mps` and beyond.
+    pub fn correction_share(&self, speed_mps: f64) -> f64 {
+        (1.0 + speed_mps / self.reverse_gate_mps).clamp(0.0, 1.0)
+    }
+
     /// The watchdog's rule on one stamp: whether a command stamped `stamp_s` counts at
     /// `now_s` (at most `watchdog_timeout_s` old and at most `clock_skew_s` in the future;
     /// a non-finite age never counts). For callers that bypass the assist but keep its rule,
@@ -191,6 +204,7 @@ impl Settings {
             ("brake_fade_speed_mps", self.brake_fade_speed_mps),
             ("speed_max_mps", self.speed_max_mps),
             ("brake_decel_mps2", self.brake_decel_mps2),
+            ("reverse_gate_mps", self.reverse_gate_mps),
             ("range_guard.max_range_rate_mps", g.max_range_rate_mps),
         ];
         let non_negative = [

@@ -502,6 +502,23 @@ fn a_dropout_next_to_a_wall_keeps_the_correction() {
 }
 
 #[test]
+fn reversing_gates_the_corrections_and_brakes_against_the_motion() {
+    let assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut r = free();
+    r[RF] = Reading::Distance(0.3); // a correction below the authority cap
+    let fwd = once(&assist, 0.0, &op(0.0, -0.3), &r, 0.2);
+    assert!(fwd.steer_rad > 0.0 && !fwd.active.contains(Active::REVERSE_GATE));
+    // Halfway to the 0.05 m/s gate: half the correction.
+    let half = once(&assist, 0.0, &op(0.0, -0.3), &r, -0.025);
+    assert!(close(half.correction_rad, 0.5 * fwd.correction_rad));
+    assert!(half.active.contains(Active::REVERSE_GATE));
+    // Beyond it: none; the operator's reverse steering passes, braking pushes forward.
+    let back = once(&assist, 0.0, &op(0.1, -0.3), &r, -0.3);
+    assert_eq!((back.correction_rad, back.steer_rad), (0.0, 0.1));
+    assert!(back.brake_n > 0.0 && back.force_n > -0.3);
+}
+
+#[test]
 fn table1_as_printed_can_deadlock_and_the_calibrated_preset_cannot() {
     let table1 = preset::paper_table1().build::<4>().unwrap();
     let d = table1.deadlock().expect("Table 1 brakes 3.9 N at 0.10 m");
@@ -682,6 +699,7 @@ mod totality {
                 fault_clear_cycles: clear,
                 speed_max_mps: v[9],
                 brake_decel_mps2: v[10],
+                reverse_gate_mps: v[0].abs(),
                 range_guard: RangeGuard {
                     enabled: guard_on,
                     max_range_rate_mps: v[11],

@@ -323,7 +323,10 @@ fn stability_json_has_the_documented_keys() {
     ] {
         assert!(v["params"].get(key).is_some(), "missing params.{key}");
     }
-    let o = veer(&["stability", "--speed-mps", "-1"]);
+    // Reverse is analysed (negative speed); speeds too near standstill are refused.
+    let o = veer(&["stability", "--speed-mps", "-0.3", "--json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let o = veer(&["stability", "--speed-mps", "0.01"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--speed-mps"), "{}", stderr(&o));
 }

@@ -648,12 +648,13 @@ pub fn table1_notes() -> String {
     let centred = 0.35 - preset::HALF_WIDTH_M;
     let brake_sum = 2.0 * (h(0, centred) + h(1, centred));
     let full = veer_assist::OnOff::default().force_on_n;
+    let limit = veer_assist::Limits::default().brake_force_max_n;
     format!(
         "Read in SI units (d in metres), Table 1's laws give, by hand: steering \
          g_1(0.10 m) = {:.4} rad and g_2(0.10 m) = {:.4} rad ({:.2} and {:.2} degrees) at the \
          sensors' minimum range; braking for a robot centred in the 0.70 m corridor \
          (d = {centred:.2} m at all four sensors) 2 (h_1 + h_2) = {brake_sum:.2} N, against \
-         {full:.4} N of full forward stick (eq. 31 at 5 V) and veer's 1.0 N brake limit. \
+         {full:.4} N of full forward stick (eq. 31 at 5 V) and veer's {limit:.1} N brake limit. \
          Even one front sensor at the 0.80 m range end brakes with {:.2} N. So the robot \
          cannot start wherever a wall is in range, and the steering is two orders of \
          magnitude below what turns it away from a wall. The simulation agrees (below): \

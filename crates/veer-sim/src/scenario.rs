@@ -240,6 +240,7 @@ struct AssistFile {
     fault_clear_cycles: u32,
     speed_max_mps: f64,
     brake_decel_mps2: f64,
+    reverse_gate_mps: f64,
     range_guard: RangeGuardFile,
 }
 
@@ -291,6 +292,7 @@ impl Default for AssistFile {
             fault_clear_cycles: s.fault_clear_cycles,
             speed_max_mps: s.speed_max_mps,
             brake_decel_mps2: s.brake_decel_mps2,
+            reverse_gate_mps: s.reverse_gate_mps,
             range_guard: RangeGuardFile::default(),
         }
     }
@@ -959,6 +961,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         fault_clear_cycles: a.fault_clear_cycles,
         speed_max_mps: a.speed_max_mps,
         brake_decel_mps2: a.brake_decel_mps2,
+        reverse_gate_mps: a.reverse_gate_mps,
         range_guard: RangeGuard {
             enabled: a.range_guard.enabled,
             max_range_rate_mps: a.range_guard.max_range_rate_mps,

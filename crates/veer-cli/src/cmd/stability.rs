@@ -32,7 +32,7 @@ pub struct Args {
         allow_negative_numbers = true
     )]
     pub steer_scale: f64,
-    /// Operating forward speed u_x0, m/s (> 0).
+    /// Operating forward speed u_x0, m/s (negative: reverse; |u| >= 0.05).
     #[arg(
         long = "speed-mps",
         default_value_t = 0.3,
