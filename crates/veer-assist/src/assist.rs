@@ -506,9 +506,16 @@ impl<const N: usize> Assist<N> {
         let share = settings.correction_share(speed);
         active.set(Active::REVERSE_GATE, share < 1.0);
         let correction = correction.clamp(-cmax, cmax) * share;
-        let steer_raw = gated.steer_rad + correction;
+        // The operator's steering is limited to what the servo can do before the correction
+        // is added (eq. 11's delta_d beyond the servo is not achievable), so a stick held
+        // past the limit does not use up the assist's authority.
         let smax = limits.steer_max_rad;
-        active.set(Active::STEER_LIMIT, steer_raw.abs() > smax);
+        let steer_op = gated.steer_rad.clamp(-smax, smax);
+        let steer_raw = steer_op + correction;
+        active.set(
+            Active::STEER_LIMIT,
+            gated.steer_rad.abs() > smax || steer_raw.abs() > smax,
+        );
         let steer_rad = steer_raw.clamp(-smax, smax);
 
         // Braking: a stop drops the operator's force and brakes with the full limit;

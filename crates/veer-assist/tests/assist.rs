@@ -252,6 +252,18 @@ fn authority_and_steering_limits() {
 }
 
 #[test]
+fn a_stick_past_the_servo_limit_does_not_use_up_the_assists_authority() {
+    let assist = linear_assist(Settings::default());
+    let mut r = free();
+    r[RF] = Reading::Distance(0.1); // g = 0.6 - 2 * 0.1 = 0.4 rad, steering left
+    // The operator asks 0.8 rad to the right, beyond the 0.61 rad servo: it counts as
+    // -0.61, so the correction gives -0.61 + 0.4 = -0.21 rad (not -0.8 + 0.4 = -0.4).
+    let out = once(&assist, 0.0, &op(-0.8, 0.0), &r, 0.3);
+    assert!(close(out.steer_rad, -0.21), "{}", out.steer_rad);
+    assert!(out.active.contains(Active::STEER_LIMIT));
+}
+
+#[test]
 fn invalid_parameters_are_refused_with_the_field() {
     let table1 = preset::paper_table1();
     let mut bad = table1.sensors;

@@ -3,8 +3,8 @@
 //!
 //! A run is *stopped* when it ends at rest (below [`REST_SPEED_MPS`]) before the goal and
 //! without a collision; its stop time is from the fault's onset to the start of that final
-//! rest. A run that has been at rest for [`REST_END_S`] after the onset ends there, so a
-//! stopped robot does not idle out the rest of the scenario's duration.
+//! rest. A run that has moved after the onset and then been at rest for [`REST_END_S`]
+//! ends there, so a stopped robot does not idle out the rest of the scenario's duration.
 
 use crate::protocol::{Course, Driver, human, trial_seed};
 use rayon::prelude::*;
@@ -196,19 +196,22 @@ pub fn fault_run(setup: &Setup, operator: &mut dyn Operator, seed: u64, onset_s:
     let mut sim = Simulator::new(setup.clone());
     operator.reset(seed);
     sim.reset(seed);
-    // Start of the current stretch at rest after the onset, if the robot is at rest.
+    // Start of the current stretch at rest after the onset, if the robot is at rest, and
+    // whether it has moved since the onset (an operator may wait a while before starting).
     let mut rest_since: Option<f64> = None;
+    let mut moved = false;
     while !sim.observation().done {
         let cmd = operator.command(sim.observation());
         let o = sim.step(cmd);
         let t = o.t_s;
         if t >= onset_s && o.state.ux_mps.abs() < REST_SPEED_MPS {
             let since = *rest_since.get_or_insert(t);
-            if t - since >= REST_END_S && t - onset_s >= REST_END_S {
+            if moved && t - since >= REST_END_S {
                 break;
             }
         } else {
             rest_since = None;
+            moved |= t >= onset_s;
         }
     }
     let o = sim.observation();
@@ -412,12 +415,17 @@ pub fn checks(summaries: &[FaultSummary]) -> Vec<FaultCheck> {
         // (the frictionless robot already on its way into the wall) is not the loss's.
         let t = f.max_stop_time_s;
         out.push(FaultCheck {
-            name: "link-loss: every run at rest within 1.0 s of the loss, no collision caused by it".into(),
+            name:
+                "link-loss: every run at rest within 1.0 s of the loss, no collision caused by it"
+                    .into(),
             pass: f.stopped + f.collisions == f.runs
                 && f.caused_collisions == 0
                 && t.is_none_or(|t| t <= 1.0),
             detail: format!(
-                "{} of {} at rest, longest {} s after the loss; {} collisions, {} of them caused                  by the loss ({} before it; the others also in the run without the loss)",
+                concat!(
+                    "{} of {} at rest, longest {} s after the loss; {} collisions, {} of them ",
+                    "caused by the loss ({} before it; the others also in the run without it)"
+                ),
                 f.stopped,
                 f.runs,
                 t.map_or("-".into(), |t| format!("{t:.3}")),

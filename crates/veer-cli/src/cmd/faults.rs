@@ -251,15 +251,19 @@ fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&st
 }
 
 fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
-    let names: Vec<String> = summaries
+    // Link loss runs on a frictionless robot whose baseline collides often: it gets its
+    // figures in the title rather than a bar that would flatten the others.
+    let link = faults::Fault::LinkLoss.name();
+    let shown: Vec<&FaultSummary> = summaries.iter().filter(|s| s.name != link).collect();
+    let key: Vec<String> = shown
         .iter()
         .enumerate()
-        .map(|(i, f)| format!("{} {}", i + 1, f.name))
+        .map(|(i, f)| format!("{} {}", i + 1, f.name.trim_start_matches("sensor-")))
         .collect();
     let bars = |f: &dyn Fn(&FaultSummary) -> f64, colour, offset| {
         Series::new(
             "",
-            summaries
+            shown
                 .iter()
                 .enumerate()
                 .map(|(i, s)| ((i + 1) as f64, f(s)))
@@ -271,44 +275,46 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
             },
         )
     };
-    let mut collisions = Figure::new(
-        format!(
-            "Collisions per fault: with (left) and without (right); {}",
-            names.join(", ")
+    let title = match summaries.iter().find(|s| s.name == link) {
+        Some(l) => format!(
+            "Collisions with and without each fault (link-loss, frictionless robot: {} with, {} without)",
+            l.collisions, l.baseline_collisions
         ),
-        "fault",
-        "collisions",
-    );
+        None => "Collisions with and without each fault".into(),
+    };
+    let x_label = format!("fault: {}", key.join(", "));
+    let mut collisions = Figure::new(title, x_label.clone(), "collisions (same seeds)");
     collisions.series.push(Series {
         label: "with the fault".into(),
         ..bars(&|s| s.collisions as f64, 0, -0.2)
     });
     collisions.series.push(Series {
-        label: "without (same seeds)".into(),
+        label: "without".into(),
         ..bars(&|s| s.baseline_collisions as f64, 1, 0.2)
     });
-    collisions.x_range = Some((0.4, summaries.len() as f64 + 0.6));
-    let max_c = summaries
+    collisions.x_range = Some((0.4, shown.len() as f64 + 0.6));
+    let max_c = shown
         .iter()
         .map(|s| s.collisions.max(s.baseline_collisions))
         .max()
         .unwrap_or(0);
-    collisions.y_range = Some((0.0, (max_c as f64 * 1.3).max(1.0)));
+    // Head room above the tallest bar for the legend.
+    collisions.y_range = Some((0.0, (max_c as f64 * 1.6).max(4.0)));
     let mut stops = Figure::new(
-        "Share of runs stopped short of the goal, and at the goal",
-        "fault",
+        "Share of runs with the fault at the goal and stopped short of it",
+        x_label,
         "share of runs",
     );
     let share = |n: usize, s: &FaultSummary| n as f64 / s.runs.max(1) as f64;
     stops.series.push(Series {
-        label: "stopped".into(),
-        ..bars(&|s| share(s.stopped, s), 2, -0.2)
+        label: "at the goal".into(),
+        ..bars(&|s| share(s.reached_goal, s), 3, -0.2)
     });
     stops.series.push(Series {
-        label: "at the goal".into(),
-        ..bars(&|s| share(s.reached_goal, s), 3, 0.2)
+        label: "stopped".into(),
+        ..bars(&|s| share(s.stopped, s), 2, 0.2)
     });
     stops.x_range = collisions.x_range;
-    stops.y_range = Some((0.0, 1.3));
+    stops.y_range = Some((0.0, 1.45));
     vec![collisions, stops]
 }
