@@ -7,6 +7,7 @@
 //! nothing; it never panics and gives a finite, in-limit output for any input, NaN and
 //! infinities included.
 
+use crate::degraded::{Degraded, SensorHealth};
 use crate::error::ConfigError;
 use crate::guard::{Guard, Guarded};
 use crate::latch::{OdometryCheck, StopLatch};
@@ -108,6 +109,9 @@ impl Active {
     pub const SENSOR_SILENT: Active = Active(1 << 11);
     /// Reversing: the steering corrections were reduced or off.
     pub const REVERSE_GATE: Active = Active(1 << 12);
+    /// The degraded mode limited the operator's force (a fault, silent, folded, frozen or
+    /// flaky sensor, or invalid odometry, within the last `degraded.hold_s`).
+    pub const DEGRADED: Active = Active(1 << 13);
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -200,6 +204,8 @@ struct State<const N: usize> {
     latch: StopLatch,
     odometry: OdometryCheck,
     guards: [Guard; N],
+    degraded: Degraded,
+    health: [SensorHealth; N],
 }
 
 impl<const N: usize> State<N> {
@@ -209,6 +215,8 @@ impl<const N: usize> State<N> {
             latch: StopLatch::new(),
             odometry: OdometryCheck::new(),
             guards: [Guard::new(); N],
+            degraded: Degraded::new(),
+            health: [SensorHealth::new(); N],
         }
     }
 }
@@ -459,10 +467,13 @@ impl<const N: usize> Assist<N> {
                 }
             }
         }
-        for (i, ((slot, c), guard)) in sensors
+        let moving = speed.abs() > 0.05;
+        let mut degraded_signal = speed_fault;
+        for (i, (((slot, c), guard), health)) in sensors
             .iter()
             .zip(contributions.iter_mut())
             .zip(state.guards.iter_mut())
+            .zip(state.health.iter_mut())
             .enumerate()
         {
             let Some(p) = slot else { break };
@@ -483,6 +494,11 @@ impl<const N: usize> Assist<N> {
             );
             active.set(Active::RANGE_HELD, status == SensorStatus::Held);
             active.set(Active::SENSOR_SILENT, status == SensorStatus::Substituted);
+            let raw_m = match reading {
+                Reading::Distance(d) => d,
+                _ => f64::NAN,
+            };
+            degraded_signal |= health.degraded(&settings.degraded, now_s, raw_m, status, moving);
             active.set(Active::FOLD_BACK, status == SensorStatus::FoldBack);
             correction += steer;
             brake += brake_n;
@@ -495,6 +511,16 @@ impl<const N: usize> Assist<N> {
             .latch
             .update(settings, now_s, fault_stop || speed_fault);
         active.set(Active::FAULT_STOP, latched);
+        let degraded = state
+            .degraded
+            .update(&settings.degraded, now_s, degraded_signal);
+        active.set(Active::DEGRADED, degraded);
+        let slow_max = drive_max * settings.degraded.force_share;
+        let force_op = if degraded {
+            force_op.clamp(-slow_max, slow_max)
+        } else {
+            force_op
+        };
 
         // Authority cap, then the steering limit. Only saturated laws on both sides
         // (+inf and -inf) can make the sum NaN; they cancel, so use zero. Reversing, the

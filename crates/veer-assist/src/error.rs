@@ -24,6 +24,8 @@ pub enum Problem {
     LateralAgainstSide,
     /// The lowest value is not below the highest (a joystick's voltage range).
     EmptyRange,
+    /// Not a share in (0, 1].
+    NotAShare,
 }
 
 impl fmt::Display for Problem {
@@ -42,6 +44,7 @@ impl fmt::Display for Problem {
                 "puts the sensor on the other side than `side` says (left needs lateral_m >= 0, right <= 0)"
             }
             Problem::EmptyRange => "the lowest value must be below the highest",
+            Problem::NotAShare => "must be a share in (0, 1]",
         })
     }
 }

@@ -29,6 +29,7 @@
 //! ```
 
 pub mod assist;
+pub mod degraded;
 pub mod error;
 pub mod guard;
 pub mod hal;
@@ -48,5 +49,5 @@ pub use error::{ConfigError, Problem};
 pub use mount::{SensorMount, Side};
 pub use operator::{Joystick, OnOff, OperatorCommand, Stick};
 pub use reading::{FaultKind, Reading};
-pub use settings::{FaultPolicy, Limits, RangeGuard, Settings};
+pub use settings::{DegradedMode, FaultPolicy, Limits, RangeGuard, Settings};
 pub use shaping::Shaping;

@@ -109,15 +109,15 @@ pub fn paper_fig5() -> [Shaping; 3] {
 
 /// `veer-calibrated`, root degree `n` (from `experiments/tune-result.json`, the winner of
 /// `veer tune` with its defaults; see `docs/experiment.md`).
-pub const CALIBRATED_N: u32 = 3;
+pub const CALIBRATED_N: u32 = 1;
 /// `veer-calibrated`, front steering gain `alpha_1`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_1: f64 = 1.027656;
+pub const CALIBRATED_ALPHA_1: f64 = 0.169139;
 /// `veer-calibrated`, rear steering gain `alpha_2`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_2: f64 = 0.696545;
+pub const CALIBRATED_ALPHA_2: f64 = 0.005526;
 /// `veer-calibrated`, front braking gain `beta_1`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_1: f64 = 0.008123;
+pub const CALIBRATED_BETA_1: f64 = 0.028687;
 /// `veer-calibrated`, rear braking gain `beta_2`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_2: f64 = 0.201863;
+pub const CALIBRATED_BETA_2: f64 = 0.015043;
 
 /// `veer-calibrated`: the continuous root law (zero at the sensors' 0.80 m range) with the
 /// gains found by `veer tune` (the `CALIBRATED_*` constants), on veer's default layout,

@@ -105,6 +105,43 @@ impl Default for RangeGuard {
     }
 }
 
+/// The degraded mode: slower while the sensing is known to be degraded (see
+/// [`degraded`](crate::degraded) for what counts). A safety function that cannot trust its
+/// sensors fully reduces speed, as mobile-robot safety standards ask of reduced sensing;
+/// the assist's corrections and braking stay as they are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DegradedMode {
+    /// Whether the mode acts (default true).
+    pub enabled: bool,
+    /// The operator's force is limited to this share of `drive_force_max_n` (default 0.75:
+    /// the default robot's top speed falls from 0.49 to 0.40 m/s; 0.5 was slow enough that
+    /// most runs with a dead sensor missed a 30 s course limit, 0.85 let a stuck sensor
+    /// collide again in the fault campaign).
+    pub force_share: f64,
+    /// The mode lasts this long after the last sign of degraded sensing, s (default 1.0);
+    /// also the window in which `flaky_holds` holds make a sensor flaky.
+    pub hold_s: f64,
+    /// A distance unchanged to the bit for this long while the robot moves faster than
+    /// 0.05 m/s is frozen, s (default 0.2: five GP2Y0A21 samples, whose noise changes
+    /// every one).
+    pub frozen_after_s: f64,
+    /// This many held outward jumps of one sensor within `hold_s` make it flaky (default 3;
+    /// at most 8).
+    pub flaky_holds: u32,
+}
+
+impl Default for DegradedMode {
+    fn default() -> Self {
+        DegradedMode {
+            enabled: true,
+            force_share: 0.75,
+            hold_s: 1.0,
+            frozen_after_s: 0.2,
+            flaky_holds: 3,
+        }
+    }
+}
+
 /// Settings shared by all sensors.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Settings {
@@ -151,6 +188,8 @@ pub struct Settings {
     pub reverse_gate_mps: f64,
     /// Outward jumps of range readings (dropouts, fold-back).
     pub range_guard: RangeGuard,
+    /// Slower while the sensing is degraded.
+    pub degraded: DegradedMode,
 }
 
 impl Default for Settings {
@@ -168,6 +207,7 @@ impl Default for Settings {
             brake_decel_mps2: 2.25,
             reverse_gate_mps: 0.05,
             range_guard: RangeGuard::default(),
+            degraded: DegradedMode::default(),
         }
     }
 }
@@ -217,6 +257,8 @@ impl Settings {
             ("range_guard.fold_hold_s", g.fold_hold_s),
             ("range_guard.silent_after_s", g.silent_after_s),
             ("range_guard.silent_partner_m", g.silent_partner_m),
+            ("degraded.hold_s", self.degraded.hold_s),
+            ("degraded.frozen_after_s", self.degraded.frozen_after_s),
         ];
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
         for (field, v) in positive {
@@ -237,6 +279,16 @@ impl Settings {
         }
         if self.watchdog_timeout_s > WATCHDOG_TIMEOUT_MAX_S {
             return err("watchdog_timeout_s", Problem::TooLarge);
+        }
+        let share = self.degraded.force_share;
+        if !(share.is_finite() && share > 0.0 && share <= 1.0) {
+            return err("degraded.force_share", Problem::NotAShare);
+        }
+        if self.degraded.flaky_holds == 0 {
+            return err("degraded.flaky_holds", Problem::NotPositive);
+        }
+        if self.degraded.flaky_holds > 8 {
+            return err("degraded.flaky_holds", Problem::TooLarge);
         }
         if self.fault_clear_cycles == 0 {
             return err("fault_clear_cycles", Problem::NotPositive);

@@ -531,15 +531,60 @@ fn reversing_gates_the_corrections_and_brakes_against_the_motion() {
 }
 
 #[test]
-fn table1_as_printed_can_deadlock_and_the_calibrated_preset_cannot() {
+fn a_dead_sensor_slows_the_robot_until_it_recovers() {
+    // The left front sensor never returns while the left rear sees a wall at 0.25 m: after
+    // 0.5 s it reads its partner's distance, and the degraded mode limits the operator's
+    // force to 0.75 of the 0.6 N limit (0.45 N) until 1 s after it last signalled.
+    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut t = 0.0;
+    let mut r = free();
+    r[1] = Reading::Distance(0.25);
+    let mut last = assist.step(t, &op_at(0.0, 0.55, t), &r, 0.3);
+    assert!(!last.active.contains(Active::DEGRADED));
+    while t < 0.6 {
+        t += 0.01;
+        // A live partner: its noise changes every sample, so it is not frozen.
+        r[1] = Reading::Distance(0.25 + 1e-4 * (t * 100.0).sin());
+        last = assist.step(t, &op_at(0.0, 0.55, t), &r, 0.3);
+    }
+    assert_eq!(last.contributions[LF].status, SensorStatus::Substituted);
+    assert!(last.active.contains(Active::DEGRADED) && last.active.contains(Active::SENSOR_SILENT));
+    // 0.45 N less the braking of both left sensors at 0.25 m.
+    let brake: f64 = last.contributions().iter().map(|c| c.brake_n).sum();
+    assert!(
+        close(last.force_n, 0.45 - brake),
+        "{} vs {}",
+        last.force_n,
+        0.45 - brake
+    );
+    // The sensor comes back: still degraded for 1 s, then the full push again.
+    r[LF] = Reading::Distance(0.25);
+    let back = assist.step(t + 0.5, &op_at(0.0, 0.55, t + 0.5), &r, 0.3);
+    assert!(back.active.contains(Active::DEGRADED));
+    r[LF] = Reading::Distance(0.2501);
+    r[1] = Reading::Distance(0.2502); // still live, or it would count as frozen
+    let later = assist.step(t + 1.6, &op_at(0.0, 0.55, t + 1.6), &r, 0.3);
+    assert!(!later.active.contains(Active::DEGRADED));
+}
+
+#[test]
+fn a_configuration_that_can_deadlock_is_reported() {
     let table1 = preset::paper_table1().build::<4>().unwrap();
     let d = table1.deadlock().expect("Table 1 brakes 3.9 N at 0.10 m");
     // 4 sensors at 0.10 m: 2 (0.4 + 0.5) / cbrt(0.1) = 3.878 N, capped at the 3.0 N limit.
     assert_eq!((d.brake_at_min_range_n, d.drive_force_max_n), (3.0, 0.6));
     assert!(d.to_string().contains("deadlock"));
-    assert_eq!(
-        preset::veer_calibrated().build::<4>().unwrap().deadlock(),
-        None
+    // Light braking does not: 0.05 N per sensor at 0.10 m (eq. 14: 0.1 - 0.5 * 0.1), 0.2 N
+    // in all against 0.6 N.
+    let light = (Shaping::Off, Shaping::Linear { p: 0.5, q: 0.1 });
+    let a = Assist::<4>::new(&preset::default_layout(light, light), Settings::default()).unwrap();
+    assert_eq!(a.deadlock(), None);
+    // veer-calibrated (n = 1) brakes 2 (0.028687 + 0.015043) (1/0.1 - 1/0.8) = 0.765 N at
+    // 0.10 m on both sides: it would stop between walls 0.36 m apart, and says so.
+    let cal = preset::veer_calibrated().build::<4>().unwrap().deadlock();
+    assert!(
+        cal.is_some_and(|d| (d.brake_at_min_range_n - 0.765275).abs() < 1e-9),
+        "{cal:?}"
     );
 }
 
@@ -721,6 +766,13 @@ mod totality {
                     fold_hold_s: v[15],
                     silent_after_s: v[4].abs(),
                     silent_partner_m: v[5].abs(),
+                },
+                degraded: DegradedMode {
+                    enabled: guard_on,
+                    force_share: v[6],
+                    hold_s: v[7],
+                    frozen_after_s: v[8],
+                    flaky_holds: clear % 10,
                 },
             })
     }

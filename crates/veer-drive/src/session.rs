@@ -14,7 +14,7 @@ use veer_sim::scenario::Scenario;
 use veer_sim::sim::{ContactMode, MAX_SENSORS, Observation, SimAssist, Simulator};
 
 /// Names of the assist's [`Active`] flags, as sent to the page.
-pub const ACTIVE_NAMES: [(Active, &str); 13] = [
+pub const ACTIVE_NAMES: [(Active, &str); 14] = [
     (Active::STEER_LIMIT, "steer-limit"),
     (Active::CORRECTION_LIMIT, "correction-limit"),
     (Active::DRIVE_LIMIT, "drive-limit"),
@@ -28,6 +28,7 @@ pub const ACTIVE_NAMES: [(Active, &str); 13] = [
     (Active::FOLD_BACK, "fold-back"),
     (Active::SENSOR_SILENT, "sensor-silent"),
     (Active::REVERSE_GATE, "reverse-gate"),
+    (Active::DEGRADED, "degraded"),
 ];
 
 /// One control step as the recorder writes it.

@@ -207,7 +207,9 @@ pub struct TuneConfig {
     /// Seeds per course for the on/off worst case in stage 2. Default 16.
     pub final_seeds: u32,
     /// Seeds per course and operator for the human-like operators with the assist in
-    /// stage 2 (0: skip them). Default 4.
+    /// stage 2 (0: skip them). Default 12: with 4, the winner on the datasheet sensors
+    /// lost only 3.6 s but let 19 of the experiment's 900 human + assist runs collide
+    /// (seeds the tuning never saw); with 12 the winner's 1 in 900 holds up.
     pub human_seeds: u32,
     /// Seeds per course and operator for the manual reference times. Default 3.
     pub reference_seeds: u32,
@@ -227,7 +229,7 @@ impl Default for TuneConfig {
             stage1_human_seeds: 1,
             top: 12,
             final_seeds: 16,
-            human_seeds: 4,
+            human_seeds: 12,
             reference_seeds: 3,
             search_seed: 1,
             master_seed: 4242,

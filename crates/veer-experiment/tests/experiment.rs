@@ -51,7 +51,7 @@ fn calibrated_worst_case_never_collides_and_always_arrives() {
 /// A reduced reproduction (3 seeds): the report's safety checks pass (no assisted
 /// collision, every assisted run at the goal, the less skilled half collide manually). The
 /// time check (ratio assisted / manual in [0.9, 1.3]) is reported as it comes out: with
-/// the datasheet sensor defaults the retuned assist is slower than that (1.36 on the full
+/// the datasheet sensor defaults the retuned assist is slower than that (1.445 on the full
 /// run), and the check says so rather than being widened.
 #[test]
 fn reduced_reproduction_passes_the_safety_checks() {

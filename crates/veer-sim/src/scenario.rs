@@ -18,7 +18,8 @@ use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use veer_assist::{
-    FaultPolicy, Limits, RangeGuard, SensorConfig, SensorMount, Settings, Shaping, Side, preset,
+    DegradedMode, FaultPolicy, Limits, RangeGuard, SensorConfig, SensorMount, Settings, Shaping,
+    Side, preset,
 };
 
 /// A scenario that failed to load: where, and why.
@@ -242,6 +243,30 @@ struct AssistFile {
     brake_decel_mps2: f64,
     reverse_gate_mps: f64,
     range_guard: RangeGuardFile,
+    degraded: DegradedFile,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+struct DegradedFile {
+    enabled: bool,
+    force_share: f64,
+    hold_s: f64,
+    frozen_after_s: f64,
+    flaky_holds: u32,
+}
+
+impl Default for DegradedFile {
+    fn default() -> Self {
+        let d = DegradedMode::default();
+        DegradedFile {
+            enabled: d.enabled,
+            force_share: d.force_share,
+            hold_s: d.hold_s,
+            frozen_after_s: d.frozen_after_s,
+            flaky_holds: d.flaky_holds,
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -294,6 +319,7 @@ impl Default for AssistFile {
             brake_decel_mps2: s.brake_decel_mps2,
             reverse_gate_mps: s.reverse_gate_mps,
             range_guard: RangeGuardFile::default(),
+            degraded: DegradedFile::default(),
         }
     }
 }
@@ -971,6 +997,13 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             fold_hold_s: a.range_guard.fold_hold_s,
             silent_after_s: a.range_guard.silent_after_s,
             silent_partner_m: a.range_guard.silent_partner_m,
+        },
+        degraded: DegradedMode {
+            enabled: a.degraded.enabled,
+            force_share: a.degraded.force_share,
+            hold_s: a.degraded.hold_s,
+            frozen_after_s: a.degraded.frozen_after_s,
+            flaky_holds: a.degraded.flaky_holds,
         },
     };
     let assist = SimAssist::new(&configs, settings).map_err(|e| match e {
