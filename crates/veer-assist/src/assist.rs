@@ -338,11 +338,6 @@ impl<const N: usize> Assist<N> {
         self.state = State::new();
     }
 
-    /// Whether a watchdog stop or a latched stop is in force.
-    pub fn is_stopping(&self) -> bool {
-        self.state.watchdog.stopped() || self.state.latch.is_on()
-    }
-
     /// The configuration's deadlock risk, if it has one (see [`Deadlock`]).
     pub fn deadlock(&self) -> Option<Deadlock> {
         let limits = &self.settings.limits;

@@ -29,11 +29,6 @@ impl StopLatch {
         }
     }
 
-    /// Whether the stop is in force.
-    pub(crate) fn is_on(&self) -> bool {
-        self.latched
-    }
-
     /// One cycle at `now_s`; `fault` says whether a stop fault was seen in it. Returns
     /// whether the stop is in force.
     pub(crate) fn update(&mut self, settings: &Settings, now_s: f64, fault: bool) -> bool {

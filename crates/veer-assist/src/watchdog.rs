@@ -42,11 +42,6 @@ impl Watchdog {
         }
     }
 
-    /// Whether a watchdog stop is in force.
-    pub(crate) fn stopped(&self) -> bool {
-        self.stopped
-    }
-
     /// One cycle at `now_s` with `cmd`; sets the flags it explains.
     pub(crate) fn gate(
         &mut self,
@@ -134,14 +129,13 @@ mod tests {
         assert_eq!((g.steer_rad, g.force_n, g.stop), (0.0, 0.0, false));
         assert!(a.contains(Active::OPERATOR_INVALID));
         // A stream of them trips the watchdog once the timeout has passed.
-        while t < 0.3 {
+        let mut stopped = false;
+        while t < 0.3 && !stopped {
             t += 0.01;
             let nan = OperatorCommand { stamp_s: t, ..nan };
-            if w.gate(&s, t, &nan, &mut Active::empty()).stop {
-                break;
-            }
+            stopped = w.gate(&s, t, &nan, &mut Active::empty()).stop;
         }
-        assert!(w.stopped() && t > 0.25 && t < 0.27, "{t}");
+        assert!(stopped && t > 0.25 && t < 0.27, "{t}");
     }
 
     #[test]

@@ -395,6 +395,14 @@ pub struct FaultCheck {
     pub detail: String,
 }
 
+impl std::fmt::Display for FaultCheck {
+    /// `[pass] name: detail` or `[FAIL] name: detail`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let verdict = if self.pass { "pass" } else { "FAIL" };
+        write!(f, "[{verdict}] {}: {}", self.name, self.detail)
+    }
+}
+
 /// The campaign's checks: every fault collides no more than its baseline; link loss ends
 /// every run at rest within 1.0 s of the onset, with no collision.
 pub fn checks(summaries: &[FaultSummary]) -> Vec<FaultCheck> {

@@ -122,13 +122,7 @@ pub fn run(args: &Args) -> CliResult {
     );
     md.push_str("\n## Checks\n\n");
     for c in &checks {
-        let _ = writeln!(
-            md,
-            "- [{}] {}: {}",
-            if c.pass { "pass" } else { "FAIL" },
-            c.name,
-            c.detail
-        );
+        let _ = writeln!(md, "- {c}");
     }
     let _ = writeln!(
         md,
@@ -154,25 +148,13 @@ pub fn run(args: &Args) -> CliResult {
     } else {
         println!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
         for f in &summaries {
+            let [name, runs, with, without, goal, stopped, stop] = cells(f);
             println!(
-                "{:<16} {:>5} {:>11} {:>9} {:>8} {:>8} {:>14}",
-                f.name,
-                f.runs,
-                f.collisions,
-                f.baseline_collisions,
-                f.reached_goal,
-                f.stopped,
-                f.max_stop_time_s
-                    .map_or("-".into(), |t| format!("{t:.3} s"))
+                "{name:<16} {runs:>5} {with:>11} {without:>9} {goal:>8} {stopped:>8} {stop:>14}"
             );
         }
         for c in &checks {
-            println!(
-                "[{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
+            println!("{c}");
         }
         println!(
             "wrote {} files to {} ({elapsed:.1} s)",
@@ -187,6 +169,21 @@ pub fn run(args: &Args) -> CliResult {
             "a fault check failed (every file was written; see faults.md)",
         ))
     }
+}
+
+/// One fault's row, as the console table and `faults.md` both show it: name, runs,
+/// collisions with and without the fault, at the goal, stopped, longest stop time.
+fn cells(f: &FaultSummary) -> [String; 7] {
+    [
+        f.name.clone(),
+        f.runs.to_string(),
+        f.collisions.to_string(),
+        f.baseline_collisions.to_string(),
+        f.reached_goal.to_string(),
+        f.stopped.to_string(),
+        f.max_stop_time_s
+            .map_or("-".into(), |t| format!("{t:.3} s")),
+    ]
 }
 
 fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&str]) -> String {
@@ -209,18 +206,8 @@ fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&st
     md.push_str("| fault | runs | collisions | without the fault | at the goal | stopped | longest stop time |\n");
     md.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
     for f in summaries {
-        let _ = writeln!(
-            md,
-            "| `{}` | {} | {} | {} | {} | {} | {} |",
-            f.name,
-            f.runs,
-            f.collisions,
-            f.baseline_collisions,
-            f.reached_goal,
-            f.stopped,
-            f.max_stop_time_s
-                .map_or("-".into(), |t| format!("{t:.3} s"))
-        );
+        let [name, rest @ ..] = cells(f);
+        let _ = writeln!(md, "| `{name}` | {} |", rest.join(" | "));
     }
     md.push_str("\n## Collisions per operator (with / without the fault, all courses)\n\n");
     let mut ops: Vec<&str> = Vec::new();
