@@ -11,12 +11,17 @@ use crate::degraded::{Degraded, SensorHealth};
 use crate::error::ConfigError;
 use crate::guard::{Guard, Guarded};
 use crate::latch::{OdometryCheck, StopLatch};
+use crate::lookahead::{Hit, Memory, PathCheck};
 use crate::mount::SensorMount;
 use crate::operator::OperatorCommand;
 use crate::reading::{FaultKind, Reading};
-use crate::settings::{FaultPolicy, Settings};
+use crate::settings::{FaultPolicy, Law, Settings};
 use crate::shaping::{RootPlan, Shaping, inv_root};
 use crate::watchdog::Watchdog;
+
+/// `cos(30 deg)`: sensors whose beams differ by more are not partners for the silent-sensor
+/// check of the range guard.
+const PARTNER_COS: f64 = 0.866_025_403_784_438_6;
 
 /// One sensor as the assist sees it: where it is and how its distance is shaped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -112,6 +117,12 @@ impl Active {
     /// The degraded mode limited the operator's force (a fault, silent, folded, frozen or
     /// flaky sensor, or invalid odometry, within the last `degraded.hold_s`).
     pub const DEGRADED: Active = Active(1 << 13);
+    /// The `lookahead` law changed the operator's steering: the path it led to came within
+    /// the margin of a seen wall.
+    pub const PATH_STEER: Active = Active(1 << 14);
+    /// The `lookahead` law braked: the free path was shorter than the stopping distance
+    /// plus the headway.
+    pub const PATH_BRAKE: Active = Active(1 << 15);
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -159,6 +170,8 @@ pub struct AssistOutput<const N: usize> {
     pub len: usize,
     /// Limits and safety functions that were active.
     pub active: Active,
+    /// The `lookahead` law's view of the path (`None` under the paper's law).
+    pub path: Option<PathCheck>,
 }
 
 impl<const N: usize> AssistOutput<N> {
@@ -172,6 +185,7 @@ impl<const N: usize> AssistOutput<N> {
             contributions: [Contribution::NONE; N],
             len: 0,
             active: Active::empty(),
+            path: None,
         }
     }
 
@@ -206,6 +220,7 @@ struct State<const N: usize> {
     guards: [Guard; N],
     degraded: Degraded,
     health: [SensorHealth; N],
+    memory: Memory,
 }
 
 impl<const N: usize> State<N> {
@@ -217,6 +232,7 @@ impl<const N: usize> State<N> {
             guards: [Guard::new(); N],
             degraded: Degraded::new(),
             health: [SensorHealth::new(); N],
+            memory: Memory::new(),
         }
     }
 }
@@ -379,7 +395,7 @@ impl<const N: usize> Assist<N> {
         // Built from a local array rather than through `step_into`: returning a filled
         // buffer cost a second copy of the whole output.
         let mut contributions = [Contribution::NONE; N];
-        let (steer_rad, force_n, correction_rad, brake_n, active) =
+        let (steer_rad, force_n, correction_rad, brake_n, active, path) =
             self.compute(now_s, operator, readings, speed_mps, &mut contributions);
         AssistOutput {
             steer_rad,
@@ -389,6 +405,7 @@ impl<const N: usize> Assist<N> {
             contributions,
             len: self.len,
             active,
+            path,
         }
     }
 
@@ -403,8 +420,9 @@ impl<const N: usize> Assist<N> {
         speed_mps: f64,
         out: &mut AssistOutput<N>,
     ) {
-        let (steer_rad, force_n, correction_rad, brake_n, active) =
+        let (steer_rad, force_n, correction_rad, brake_n, active, path) =
             self.compute(now_s, operator, readings, speed_mps, &mut out.contributions);
+        out.path = path;
         out.steer_rad = steer_rad;
         out.force_n = force_n;
         out.correction_rad = correction_rad;
@@ -414,7 +432,7 @@ impl<const N: usize> Assist<N> {
     }
 
     /// The law behind the safety functions: fills the first `len` contributions and
-    /// returns `(steer_rad, force_n, correction_rad, brake_n, active)`.
+    /// returns `(steer_rad, force_n, correction_rad, brake_n, active, path)`.
     #[inline(always)]
     fn compute(
         &mut self,
@@ -423,13 +441,14 @@ impl<const N: usize> Assist<N> {
         readings: &[Reading],
         speed_mps: f64,
         contributions: &mut [Contribution; N],
-    ) -> (f64, f64, f64, f64, Active) {
+    ) -> (f64, f64, f64, f64, Active, Option<PathCheck>) {
         let Assist {
             sensors,
             settings,
             state,
-            ..
+            len: self_len,
         } = self;
+        let self_len = *self_len;
         let limits = &settings.limits;
         let mut active = Active::empty();
 
@@ -452,7 +471,13 @@ impl<const N: usize> Assist<N> {
             let Some(p) = slot else { break };
             for (j, other) in sensors.iter().enumerate() {
                 let Some(o) = other else { break };
-                if j == i || o.config.mount.side != p.config.mount.side {
+                // A partner is on the same side and looks the same way (within 30 degrees):
+                // a forward-looking sensor's silence says nothing of the side wall.
+                let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
+                if j == i
+                    || o.config.mount.side != p.config.mount.side
+                    || libm::cos(a - b) < PARTNER_COS
+                {
                     continue;
                 }
                 if let Some(&Reading::Distance(d)) = readings.get(j) {
@@ -517,6 +542,51 @@ impl<const N: usize> Assist<N> {
             force_op
         };
 
+        // veer's own law, if chosen: from the guarded distances, in place of the shaped sums.
+        let mut path = None;
+        if let Law::Lookahead(law) = &settings.law {
+            let smax = limits.steer_max_rad;
+            let mut hits: [Option<Hit>; N] = [None; N];
+            for ((slot, c), hit) in sensors.iter().zip(contributions.iter()).zip(&mut hits) {
+                let Some(p) = slot else { break };
+                let Some(d) = c.distance_m else { continue };
+                let m = &p.config.mount;
+                let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
+                *hit = Some(Hit {
+                    x: m.offset_m + d * cos_b + law.rear_axle_m,
+                    y: m.lateral_m + d * sin_b,
+                    side_looking: sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2,
+                    side: match m.side {
+                        crate::mount::Side::Left => 1,
+                        crate::mount::Side::Right => -1,
+                    },
+                });
+            }
+            let steer_op = gated.steer_rad.clamp(-smax, smax);
+            let d = state.memory.step(
+                law,
+                now_s,
+                &hits[..self_len.min(N)],
+                steer_op,
+                speed,
+                smax,
+                settings.brake_decel_mps2,
+            );
+            correction = d.steer_rad - steer_op;
+            brake = d.brake_share * limits.brake_force_max_n;
+            for c in contributions.iter_mut().take(self_len) {
+                c.steer_rad = 0.0;
+                c.brake_n = 0.0;
+            }
+            if let Some(c) = d.responsible.and_then(|i| contributions.get_mut(i)) {
+                c.steer_rad = correction;
+                c.brake_n = brake;
+            }
+            active.set(Active::PATH_STEER, correction.abs() > 1e-12);
+            active.set(Active::PATH_BRAKE, brake > 0.0);
+            path = Some(d.check);
+        }
+
         // Authority cap, then the steering limit. Only saturated laws on both sides
         // (+inf and -inf) can make the sum NaN; they cancel, so use zero. Reversing, the
         // corrections are gated off (see `Settings::reverse_gate_mps`).
@@ -575,7 +645,8 @@ impl<const N: usize> Assist<N> {
         active.set(Active::BRAKE_HOLD, brake_applied < brake);
         let force_n = force_op - push * cancel - motion * against_motion;
 
-        (steer_rad, force_n, correction, brake_applied, active)
+        state.memory.applied(steer_rad);
+        (steer_rad, force_n, correction, brake_applied, active, path)
     }
 }
 

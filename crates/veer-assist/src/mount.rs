@@ -121,7 +121,8 @@ impl SensorMount {
     }
 
     /// Checks that every field is finite, the range is ordered, and the sensor is where its
-    /// `side` says: a left sensor must look left (`sin(beam_angle_rad) > 0`) and sit on the
+    /// `side` says: a left sensor must not look right (`sin(beam_angle_rad) >= 0`; straight
+    /// ahead is allowed, for forward-looking sensors) and must sit on the
     /// left half (`lateral_m >= 0`), a right one the mirror image. The steering sign of
     /// eq. 11 comes from `side`, so a miswired sensor would steer the robot into the wall.
     ///
@@ -157,7 +158,8 @@ impl SensorMount {
             Side::Left => 1.0,
             Side::Right => -1.0,
         };
-        if libm::sin(self.beam_angle_rad) * toward <= 0.0 {
+        // A beam straight ahead (or back) may serve either side.
+        if libm::sin(self.beam_angle_rad) * toward < -1e-12 {
             return err("beam_angle_rad", Problem::BeamAgainstSide);
         }
         if self.lateral_m * toward < 0.0 {
@@ -196,11 +198,9 @@ mod tests {
             problem(bad),
             Some(("beam_angle_rad", Problem::BeamAgainstSide))
         );
+        // A beam straight ahead serves either side (a forward-looking sensor).
         let ahead = SensorMount::right(0.1, 0.08).with_beam_angle_rad(0.0);
-        assert_eq!(
-            problem(ahead),
-            Some(("beam_angle_rad", Problem::BeamAgainstSide))
-        );
+        assert_eq!(problem(ahead), None);
         // A left sensor on the right edge.
         let mut bad = SensorMount::left(0.1, 0.08);
         bad.lateral_m = -0.08;

@@ -9,8 +9,9 @@
 
 use crate::assist::{Assist, SensorConfig};
 use crate::error::ConfigError;
+use crate::lookahead::Lookahead;
 use crate::mount::SensorMount;
-use crate::settings::Settings;
+use crate::settings::{Law, Settings};
 use crate::shaping::Shaping;
 
 /// Half-width `B` of veer's default robot body, metres (assumed; see the module docs).
@@ -138,14 +139,34 @@ pub fn veer_calibrated() -> Preset {
     }
 }
 
-/// Names of the assist presets [`by_name`] knows.
-pub const NAMES: &[&str] = &["paper-table1", "veer-calibrated"];
+/// `lookahead`: veer's own law ([`Lookahead`], default parameters, sized for veer's
+/// default robot) on veer's default layout; the sensors' shaping laws are off. On a robot
+/// of another size, set the body fields of [`Lookahead`] to that robot's.
+pub fn lookahead() -> Preset {
+    let off = (Shaping::Off, Shaping::Off);
+    Preset {
+        name: "lookahead",
+        sensors: default_layout(off, off),
+        settings: Settings {
+            law: Law::Lookahead(Lookahead::default()),
+            ..Settings::default()
+        },
+    }
+}
 
-/// The assist preset called `name`, if there is one.
+/// The name that always means the project's recommended assist: today [`lookahead`].
+pub const RECOMMENDED: &str = "recommended";
+
+/// Names of the assist presets [`by_name`] knows; `recommended` is an alias.
+pub const NAMES: &[&str] = &["paper-table1", "veer-calibrated", "lookahead", RECOMMENDED];
+
+/// The assist preset called `name`, if there is one. `recommended` gives the recommended
+/// preset under its own name.
 pub fn by_name(name: &str) -> Option<Preset> {
     match name {
         "paper-table1" => Some(paper_table1()),
         "veer-calibrated" => Some(veer_calibrated()),
+        "lookahead" | RECOMMENDED => Some(lookahead()),
         _ => None,
     }
 }
@@ -163,5 +184,15 @@ mod tests {
         assert!(p.build::<3>().is_err());
         assert_eq!(by_name("paper-table1"), Some(p));
         assert_eq!(by_name("nope"), None);
+    }
+
+    #[test]
+    fn every_name_builds_and_recommended_is_lookahead() {
+        for name in NAMES {
+            let p = by_name(name).unwrap();
+            assert!(p.build::<4>().is_ok(), "{name}");
+        }
+        assert_eq!(by_name(RECOMMENDED), Some(lookahead()));
+        assert!(matches!(lookahead().settings.law, Law::Lookahead(_)));
     }
 }

@@ -5,6 +5,21 @@
 //! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
 
 use crate::error::{ConfigError, Problem};
+use crate::lookahead::Lookahead;
+
+/// Which law turns the readings into a correction and a braking force.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub enum Law {
+    /// The paper's law (eq. 11-12): each sensor's steering and braking shaped by its
+    /// distance ([`SensorConfig::steer`](crate::SensorConfig::steer) and
+    /// [`SensorConfig::brake`](crate::SensorConfig::brake)), summed. The default.
+    #[default]
+    Shaped,
+    /// veer's own law: the least change of the operator's steering that keeps the predicted
+    /// path clear of the seen walls, and braking on the free path left
+    /// ([`Lookahead`]); the sensors' shaping laws are not used.
+    Lookahead(Lookahead),
+}
 
 /// What the assist does with a faulted range reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -190,6 +205,8 @@ pub struct Settings {
     pub range_guard: RangeGuard,
     /// Slower while the sensing is degraded.
     pub degraded: DegradedMode,
+    /// The law (default: the paper's, [`Law::Shaped`]).
+    pub law: Law,
 }
 
 impl Default for Settings {
@@ -208,6 +225,7 @@ impl Default for Settings {
             reverse_gate_mps: 0.05,
             range_guard: RangeGuard::default(),
             degraded: DegradedMode::default(),
+            law: Law::Shaped,
         }
     }
 }
@@ -292,6 +310,9 @@ impl Settings {
         }
         if self.fault_clear_cycles == 0 {
             return err("fault_clear_cycles", Problem::NotPositive);
+        }
+        if let Law::Lookahead(l) = &self.law {
+            l.validate()?;
         }
         Ok(())
     }

@@ -735,8 +735,22 @@ mod totality {
             any::<u32>(),
             any::<bool>(),
             0u8..3,
+            (0u8..3, prop::array::uniform6(raw())),
         )
-            .prop_map(|(v, clear, guard_on, policy)| Settings {
+            .prop_map(|(v, clear, guard_on, policy, (law, w))| Settings {
+                law: match law {
+                    0 => Law::Shaped,
+                    1 => Law::Lookahead(Lookahead::default()),
+                    _ => Law::Lookahead(Lookahead {
+                        margin_m: w[0],
+                        headway_s: w[1],
+                        memory_m: w[2],
+                        spacing_m: w[3],
+                        extrapolate_m: w[4],
+                        fit_m: w[5],
+                        ..Lookahead::default()
+                    }),
+                },
                 limits: Limits {
                     steer_max_rad: v[0],
                     correction_max_rad: v[1],

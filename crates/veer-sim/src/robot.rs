@@ -8,7 +8,7 @@ use crate::odometry::Encoder;
 use crate::sensor::{IrModel, SensorSpec};
 use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::{Deserialize, Serialize};
-use veer_assist::preset;
+use veer_assist::{Lookahead, SensorMount, preset};
 
 /// The robot's rectangular outline, used for collisions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -53,23 +53,110 @@ pub struct Robot {
 /// Names of the default sensors: left front, left rear, right front, right rear.
 pub const DEFAULT_SENSOR_NAMES: [&str; 4] = ["lf", "lr", "rf", "rr"];
 
+/// Names of the two forward-looking sensors of the `paper-forward` layout: forward left,
+/// forward right.
+pub const FORWARD_SENSOR_NAMES: [&str; 2] = ["fl", "fr"];
+
+/// The forward-looking sensors of the `paper-forward` layout: on the front edge (0.15 m
+/// ahead of the centre of gravity), 0.05 m either side of the centre line, each beam 15
+/// degrees out from straight ahead (so together they cover the body's width from about
+/// 0.1 m out), with the paper's 0.10-0.80 m range.
+pub fn forward_mounts() -> [SensorMount; 2] {
+    let out = 15f64.to_radians();
+    let left = SensorMount::left(0.15, 0.05).with_beam_angle_rad(out);
+    [left, left.mirrored()]
+}
+
+/// The sensor layouts a scenario can name in `robot.layout`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Layout {
+    /// The paper's four side sensors (veer's default positions).
+    #[default]
+    Paper,
+    /// The paper's four and two forward-looking ones ([`forward_mounts`]).
+    PaperForward,
+}
+
+impl Layout {
+    /// The layout's sensors, named, with the sensor model `model`.
+    pub fn sensors(self, model: IrModel) -> Vec<SensorSpec> {
+        let side = preset::paper_table1().sensors.map(|s| s.mount);
+        let mut out: Vec<SensorSpec> = side
+            .iter()
+            .zip(DEFAULT_SENSOR_NAMES)
+            .map(|(&mount, name)| SensorSpec {
+                name: name.to_string(),
+                mount,
+                model,
+            })
+            .collect();
+        if self == Layout::PaperForward {
+            out.extend(
+                forward_mounts()
+                    .iter()
+                    .zip(FORWARD_SENSOR_NAMES)
+                    .map(|(&mount, name)| SensorSpec {
+                        name: name.to_string(),
+                        mount,
+                        model,
+                    }),
+            );
+        }
+        out
+    }
+}
+
+impl Robot {
+    /// The `lookahead` law's parameters with this robot's body, wheelbase and rear axle
+    /// (the rest at their defaults).
+    pub fn lookahead(&self) -> Lookahead {
+        let fp = &self.footprint;
+        Lookahead {
+            front_m: fp.centre_offset_m + 0.5 * fp.length_m,
+            rear_m: 0.5 * fp.length_m - fp.centre_offset_m,
+            half_width_m: 0.5 * fp.width_m,
+            wheelbase_m: self.vehicle.wheelbase_m(),
+            rear_axle_m: self.vehicle.b_m,
+            ..Lookahead::default()
+        }
+    }
+}
+
 impl Default for Robot {
     fn default() -> Self {
-        let mounts = preset::paper_table1().sensors.map(|s| s.mount);
         Robot {
             vehicle: VehicleParams::default(),
             steering: SteeringActuator::default(),
             footprint: Footprint::default(),
-            sensors: mounts
-                .iter()
-                .zip(DEFAULT_SENSOR_NAMES)
-                .map(|(&mount, name)| SensorSpec {
-                    name: name.to_string(),
-                    mount,
-                    model: IrModel::default(),
-                })
-                .collect(),
+            sensors: Layout::Paper.sensors(IrModel::default()),
             odometry: Encoder::default(),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_lookahead_body_is_the_footprint_and_the_default_robot_matches_the_defaults() {
+        let r = Robot::default();
+        assert_eq!(r.lookahead(), Lookahead::default());
+        let mut wide = Robot::default();
+        wide.footprint.width_m = 0.5;
+        wide.footprint.centre_offset_m = 0.0;
+        let l = wide.lookahead();
+        assert_eq!((l.half_width_m, l.front_m, l.rear_m), (0.25, 0.13, 0.13));
+    }
+
+    #[test]
+    fn the_forward_layout_adds_two_valid_forward_sensors() {
+        let s = Layout::PaperForward.sensors(IrModel::default());
+        assert_eq!(s.len(), 6);
+        for (i, spec) in s.iter().enumerate() {
+            assert_eq!(spec.mount.validate(i), Ok(()));
+        }
+        assert!(s[4].mount.beam_angle_rad.cos() > 0.9);
     }
 }

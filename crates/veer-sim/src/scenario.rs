@@ -10,7 +10,7 @@ use crate::geometry::{Shape, Vec2, World};
 use crate::odometry::Encoder;
 use crate::operator::human::{self, Human, HumanParams};
 use crate::operator::{Constant, OnOff, Operator, Replay};
-use crate::robot::{DEFAULT_SENSOR_NAMES, Footprint, Robot};
+use crate::robot::{Footprint, Layout, Robot};
 use crate::sensor::{Faults, IrModel, NearBehaviour, SensorSpec};
 use crate::sim::{ContactMode, Goal, MAX_SENSORS, Pose, Setup, SimAssist, Timing};
 use crate::vehicle::{SteeringActuator, VehicleParams};
@@ -18,8 +18,8 @@ use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
 use veer_assist::{
-    DegradedMode, FaultPolicy, Limits, RangeGuard, SensorConfig, SensorMount, Settings, Shaping,
-    Side, preset,
+    DegradedMode, FaultPolicy, Law, Limits, Lookahead, RangeGuard, SensorConfig, SensorMount,
+    Settings, Shaping, Side, preset,
 };
 
 /// A scenario that failed to load: where, and why.
@@ -95,6 +95,7 @@ struct RobotFile {
     #[serde(default)]
     sensor_model: IrModelFile,
     sensors: Option<Vec<SensorFile>>,
+    layout: Option<Layout>,
     #[serde(default)]
     odometry: Encoder,
 }
@@ -244,6 +245,47 @@ struct AssistFile {
     reverse_gate_mps: f64,
     range_guard: RangeGuardFile,
     degraded: DegradedFile,
+    lookahead: Option<LookaheadFile>,
+}
+
+/// `[assist.lookahead]`: any field of [`Lookahead`]; the body fields default to the robot's.
+#[derive(Debug, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+struct LookaheadFile {
+    front_m: Option<f64>,
+    rear_m: Option<f64>,
+    half_width_m: Option<f64>,
+    wheelbase_m: Option<f64>,
+    rear_axle_m: Option<f64>,
+    comfort_m: Option<f64>,
+    margin_m: Option<f64>,
+    headway_s: Option<f64>,
+    stop_margin_m: Option<f64>,
+    memory_m: Option<f64>,
+    spacing_m: Option<f64>,
+    fit_m: Option<f64>,
+    extrapolate_m: Option<f64>,
+}
+
+impl LookaheadFile {
+    fn over(&self, base: Lookahead) -> Lookahead {
+        let pick = |v: Option<f64>, d: f64| v.unwrap_or(d);
+        Lookahead {
+            front_m: pick(self.front_m, base.front_m),
+            rear_m: pick(self.rear_m, base.rear_m),
+            half_width_m: pick(self.half_width_m, base.half_width_m),
+            wheelbase_m: pick(self.wheelbase_m, base.wheelbase_m),
+            rear_axle_m: pick(self.rear_axle_m, base.rear_axle_m),
+            comfort_m: pick(self.comfort_m, base.comfort_m),
+            margin_m: pick(self.margin_m, base.margin_m),
+            headway_s: pick(self.headway_s, base.headway_s),
+            stop_margin_m: pick(self.stop_margin_m, base.stop_margin_m),
+            memory_m: pick(self.memory_m, base.memory_m),
+            spacing_m: pick(self.spacing_m, base.spacing_m),
+            fit_m: pick(self.fit_m, base.fit_m),
+            extrapolate_m: pick(self.extrapolate_m, base.extrapolate_m),
+        }
+    }
 }
 
 #[derive(Debug, Deserialize)]
@@ -320,6 +362,7 @@ impl Default for AssistFile {
             reverse_gate_mps: s.reverse_gate_mps,
             range_guard: RangeGuardFile::default(),
             degraded: DegradedFile::default(),
+            lookahead: None,
         }
     }
 }
@@ -611,9 +654,10 @@ impl Scenario {
 }
 
 impl Scenario {
-    /// Replaces the assist's laws with those of preset `name` (scaled), keeping the
-    /// scenario's sensor mounts and settings. The robot must have as many sensors as the
-    /// preset has laws (4).
+    /// Replaces the assist's law with preset `name`'s (scaled), keeping the scenario's
+    /// sensor mounts and settings. A shaped preset's four laws go to the first four sensors,
+    /// and any further sensors get none; the robot needs at least four. The lookahead law
+    /// takes its body from the robot.
     ///
     /// # Errors
     /// An unknown preset or a sensor count that does not match, as text.
@@ -631,8 +675,25 @@ impl Scenario {
                 )
             })?
             .scaled(steer_scale, brake_scale);
-        let laws: Vec<(Shaping, Shaping)> = p.sensors.iter().map(|s| (s.steer, s.brake)).collect();
-        self.use_laws(&laws)
+        let mut settings = *self.assist.settings();
+        let laws: Vec<(Shaping, Shaping)> = match p.settings.law {
+            Law::Lookahead(_) => {
+                settings.law = Law::Lookahead(self.setup.robot.lookahead());
+                vec![(Shaping::Off, Shaping::Off); self.setup.robot.sensors.len()]
+            }
+            Law::Shaped => {
+                settings.law = Law::Shaped;
+                // The preset's laws are for the paper's four sensors; sensors beyond them
+                // (the forward ones of `paper-forward`) get none.
+                let extra = self.setup.robot.sensors.len().saturating_sub(p.sensors.len());
+                p.sensors
+                    .iter()
+                    .map(|s| (s.steer, s.brake))
+                    .chain(std::iter::repeat_n((Shaping::Off, Shaping::Off), extra))
+                    .collect()
+            }
+        };
+        self.use_laws_with(&laws, settings)
             .map_err(|e| format!("preset `{name}`: {e}"))
     }
 
@@ -642,6 +703,18 @@ impl Scenario {
     /// # Errors
     /// A count that does not match the robot's sensors, or an invalid law, as text.
     pub fn use_laws(&mut self, laws: &[(Shaping, Shaping)]) -> Result<(), String> {
+        let settings = Settings {
+            law: Law::Shaped,
+            ..*self.assist.settings()
+        };
+        self.use_laws_with(laws, settings)
+    }
+
+    fn use_laws_with(
+        &mut self,
+        laws: &[(Shaping, Shaping)],
+        settings: Settings,
+    ) -> Result<(), String> {
         let sensors = &self.setup.robot.sensors;
         if sensors.len() != laws.len() {
             return Err(format!(
@@ -659,8 +732,7 @@ impl Scenario {
                 brake,
             })
             .collect();
-        let assist =
-            SimAssist::new(&configs, *self.assist.settings()).map_err(|e| e.to_string())?;
+        let assist = SimAssist::new(&configs, settings).map_err(|e| e.to_string())?;
         if self.setup.assist.is_some() {
             self.setup.assist = Some(assist);
         }
@@ -823,17 +895,13 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         .validate()
         .map_err(|(k, why)| (format!("robot.odometry.{k}"), why.to_string()))?;
 
-    let table1 = preset::paper_table1();
+    check(
+        r.sensors.is_none() || r.layout.is_none(),
+        "robot.layout",
+        "give either robot.layout or robot.sensors, not both",
+    )?;
     let sensors: Vec<SensorSpec> = match &r.sensors {
-        None => DEFAULT_SENSOR_NAMES
-            .iter()
-            .zip(table1.sensors.iter())
-            .map(|(n, s)| SensorSpec {
-                name: n.to_string(),
-                mount: s.mount,
-                model: sensor_model,
-            })
-            .collect(),
+        None => r.layout.unwrap_or_default().sensors(sensor_model),
         Some(list) => {
             check(
                 !list.is_empty(),
@@ -928,7 +996,38 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         "must be a finite number >= 0",
     )?;
     let base = base.scaled(a.steer_scale, a.brake_scale);
+    let own = matches!(base.settings.law, Law::Lookahead(_));
+    check(
+        !own || a.laws.is_none(),
+        "assist.laws",
+        format!(
+            "preset `{}` uses the lookahead law, which has no per-sensor laws",
+            a.preset
+        ),
+    )?;
+    check(
+        own || a.lookahead.is_none(),
+        "assist.lookahead",
+        format!(
+            "applies only to a preset with the lookahead law (`lookahead`, `recommended`), not `{}`",
+            a.preset
+        ),
+    )?;
+    let law_setting = if own {
+        let body = Robot {
+            vehicle: r.vehicle,
+            steering,
+            footprint: fp,
+            sensors: Vec::new(),
+            odometry: r.odometry,
+        }
+        .lookahead();
+        Law::Lookahead(a.lookahead.as_ref().map_or(body, |l| l.over(body)))
+    } else {
+        Law::Shaped
+    };
     let laws: Vec<(Shaping, Shaping)> = match &a.laws {
+        _ if own => vec![(Shaping::Off, Shaping::Off); sensors.len()],
         Some(list) => {
             check(
                 list.len() == sensors.len(),
@@ -1005,6 +1104,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             frozen_after_s: a.degraded.frozen_after_s,
             flaky_holds: a.degraded.flaky_holds,
         },
+        law: law_setting,
     };
     let assist = SimAssist::new(&configs, settings).map_err(|e| match e {
         veer_assist::ConfigError::Sensor {
@@ -1020,7 +1120,8 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             (p, problem.to_string())
         }
         veer_assist::ConfigError::Setting { field, problem } => {
-            let p = if field.ends_with("_rad") || field.ends_with("_n") {
+            let p = if !field.contains('.') && (field.ends_with("_rad") || field.ends_with("_n"))
+            {
                 format!("assist.limits.{field}")
             } else {
                 format!("assist.{field}")

@@ -1,0 +1,826 @@
+//! veer's own law, `lookahead`: keep the operator's command unless the path it leads to
+//! comes too close to a wall the sensors have seen, and then change it as little as keeps the
+//! path clear; brake only as much as the free path ahead is short of the stopping distance.
+//!
+//! Where the paper's law (eq. 11-12) pushes away from every wall it sees, so that at a side
+//! opening the other wall's push is left unopposed, this law never acts on a wall that is not
+//! in the robot's way. It draws on:
+//! - the curvature-velocity method (Simmons 1996) and the dynamic window (Fox, Burgard and
+//!   Thrun 1997): the robot's motion over the next moments is an arc of constant curvature,
+//!   and the distance it can go along that arc before its body touches an obstacle is the
+//!   measure of danger;
+//! - shared-control minimal intervention (as in wheelchair assistance, and safety filters
+//!   generally): the command closest to the operator's that is still safe is the one sent;
+//! - occupancy from sparse range sensors by dead reckoning: each range reading is a point of
+//!   the wall in the body frame, kept and moved with the robot's odometry for a short
+//!   distance, so the walls beside and behind the sensors are known, and a wall the front
+//!   sensor of a side still sees is assumed to continue ahead in the direction its recent
+//!   points line up in.
+//!
+//! Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. The motion model
+//! is the kinematic bicycle, curvature `tan(delta) / wheelbase` about the rear axle; at the
+//! robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
+//! eq. 3-10 changes the arc little, and the margin covers the difference.
+
+use crate::error::{ConfigError, Problem};
+
+/// Parameters of the `lookahead` law (see the [module docs](self)). Lengths in metres,
+/// times in seconds, body extents measured from the centre of gravity.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Lookahead {
+    /// Body extent ahead of the centre of gravity, m (default 0.15, veer's robot).
+    pub front_m: f64,
+    /// Body extent behind the centre of gravity, m (default 0.11).
+    pub rear_m: f64,
+    /// Half the body's width, m (default 0.08).
+    pub half_width_m: f64,
+    /// Wheelbase `a + b`, m (default 0.16, Table 1).
+    pub wheelbase_m: f64,
+    /// Distance `b` of the rear axle behind the centre of gravity, m (default 0.07).
+    pub rear_axle_m: f64,
+    /// Clearance the steering keeps between the body and any seen wall point when it can,
+    /// m (default 0.12: the side sensors sit on the body's edge, and a Sharp GP2Y0A21 reads
+    /// nothing true below 0.10 m, where it folds back; 2 cm more for noise and the servo's
+    /// lag).
+    pub comfort_m: f64,
+    /// Clearance kept when the comfort clearance cannot be (a narrow corridor), and the one
+    /// braking works to, m (default 0.03: about eight times the IR noise at 0.3 m).
+    pub margin_m: f64,
+    /// Time headway: the free path wanted beyond the stopping distance, as time at the
+    /// current speed, s (default 0.5: two human reaction times of the fast kind, so a
+    /// steering change has room to act before braking is needed).
+    pub headway_s: f64,
+    /// Free path always wanted, even at rest, m (default 0.02).
+    pub stop_margin_m: f64,
+    /// Travel over which seen wall points are kept, m (default 0.5: twice the body length,
+    /// so the rear of the body knows the corner of an opening it turns past).
+    pub memory_m: f64,
+    /// Travel between two kept points of one sensor, m (default 0.02).
+    pub spacing_m: f64,
+    /// Travel over which a side's front sensor's points are fitted to find its wall's
+    /// direction, m
+    /// (default 0.12: about six points of each side sensor, so a bend shows within a body
+    /// length).
+    pub fit_m: f64,
+    /// How far a wall a side's front sensor still sees is assumed to continue ahead, m
+    /// (default 0.5).
+    pub extrapolate_m: f64,
+}
+
+impl Default for Lookahead {
+    fn default() -> Self {
+        Lookahead {
+            front_m: 0.15,
+            rear_m: 0.11,
+            half_width_m: 0.08,
+            wheelbase_m: 0.16,
+            rear_axle_m: 0.07,
+            comfort_m: 0.12,
+            margin_m: 0.03,
+            headway_s: 1.0,
+            stop_margin_m: 0.02,
+            memory_m: 0.5,
+            spacing_m: 0.02,
+            fit_m: 0.12,
+            extrapolate_m: 0.5,
+        }
+    }
+}
+
+impl Lookahead {
+    /// Checks every field: finite, lengths and times positive (the rear axle may be at the
+    /// centre of gravity).
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming the field as `lookahead.FIELD`.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        let positive = [
+            ("lookahead.front_m", self.front_m),
+            ("lookahead.rear_m", self.rear_m),
+            ("lookahead.half_width_m", self.half_width_m),
+            ("lookahead.wheelbase_m", self.wheelbase_m),
+            ("lookahead.comfort_m", self.comfort_m),
+            ("lookahead.margin_m", self.margin_m),
+            ("lookahead.headway_s", self.headway_s),
+            ("lookahead.stop_margin_m", self.stop_margin_m),
+            ("lookahead.memory_m", self.memory_m),
+            ("lookahead.spacing_m", self.spacing_m),
+            ("lookahead.fit_m", self.fit_m),
+            ("lookahead.extrapolate_m", self.extrapolate_m),
+        ];
+        let non_negative = [("lookahead.rear_axle_m", self.rear_axle_m)];
+        let err = |field, problem| Err(ConfigError::Setting { field, problem });
+        for (field, v) in positive.iter().chain(&non_negative) {
+            if !v.is_finite() {
+                return err(field, Problem::NonFinite);
+            }
+        }
+        for (field, v) in positive {
+            if v <= 0.0 {
+                return err(field, Problem::NotPositive);
+            }
+        }
+        for (field, v) in non_negative {
+            if v < 0.0 {
+                return err(field, Problem::Negative);
+            }
+        }
+        // Lengths a robot could have: no body, margin or memory beyond 10 m.
+        for (field, v) in [
+            ("lookahead.front_m", self.front_m),
+            ("lookahead.rear_m", self.rear_m),
+            ("lookahead.half_width_m", self.half_width_m),
+            ("lookahead.wheelbase_m", self.wheelbase_m),
+            ("lookahead.rear_axle_m", self.rear_axle_m),
+            ("lookahead.margin_m", self.margin_m),
+            ("lookahead.memory_m", self.memory_m),
+            ("lookahead.fit_m", self.fit_m),
+            ("lookahead.extrapolate_m", self.extrapolate_m),
+            ("lookahead.headway_s", self.headway_s),
+        ] {
+            if v > 10.0 {
+                return err(field, Problem::TooLarge);
+            }
+        }
+        if self.margin_m > self.comfort_m {
+            return err("lookahead.margin_m", Problem::TooLarge);
+        }
+        if self.rear_axle_m > self.rear_m {
+            return err("lookahead.rear_axle_m", Problem::TooLarge);
+        }
+        Ok(())
+    }
+}
+
+/// Points the law keeps: enough for six sensors over the default memory and spacing.
+pub const MEMORY_POINTS: usize = 128;
+/// Wall points assumed ahead per side.
+const AHEAD_POINTS: usize = 6;
+/// Steering candidates tried across the servo's travel.
+const CANDIDATES: usize = 15;
+/// Most points of one sensor's track used for a wall's direction.
+const TRACK_POINTS: usize = 16;
+/// A gap between neighbouring points of one sensor's track beyond which they are taken to
+/// lie on different surfaces, m.
+pub const TRACK_JUMP_M: f64 = 0.05;
+/// Halvings of the interval between the operator's steering and the nearest safe candidate.
+const REFINE: usize = 5;
+
+/// One seen wall point, in the rear-axle frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Point {
+    x: f64,
+    y: f64,
+    /// Travel since it was seen, m; `>= memory_m` marks a free slot.
+    age_m: f64,
+    /// The sensor that saw it.
+    sensor: u8,
+    /// Whether that sensor looks sideways (its points tell a wall's direction).
+    side_looking: bool,
+    /// +1 for a left wall, -1 for right, 0 for a forward sensor.
+    side: i8,
+}
+
+const FREE: Point = Point {
+    x: 0.0,
+    y: 0.0,
+    age_m: f64::INFINITY,
+    sensor: 0,
+    side_looking: false,
+    side: 0,
+};
+
+/// The law's memory: the kept points, the last step's time and steering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Memory {
+    points: [Point; MEMORY_POINTS],
+    next: usize,
+    last_s: f64,
+    last_steer_rad: f64,
+    /// Per sensor (up to 16), the travel since its last kept point.
+    since_kept_m: [f64; 16],
+}
+
+/// One sensor's use this step: where its beam hit, in the rear-axle frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Hit {
+    pub x: f64,
+    pub y: f64,
+    pub side_looking: bool,
+    pub side: i8,
+}
+
+/// What the law decided, before the authority cap and the brake limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PathCheck {
+    /// Free path along the operator's steering, m, capped at
+    /// `required_m` (a value equal to `required_m` means nothing in the way).
+    pub operator_free_m: f64,
+    /// Free path along the chosen steering, m, capped likewise.
+    pub free_m: f64,
+    /// Free path wanted: stopping distance plus headway plus the stop margin, m.
+    pub required_m: f64,
+    /// The sensor whose point limited the path, if any.
+    pub limiting_sensor: Option<usize>,
+}
+
+/// The outcome of one step of the law.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Decision {
+    /// Steering to command, rad (the operator's plus the correction, before the cap).
+    pub steer_rad: f64,
+    /// Braking wanted as a share of the brake limit, 0..=1.
+    pub brake_share: f64,
+    pub check: PathCheck,
+    /// The sensor the correction and braking are put down to: the one whose point limited
+    /// the path.
+    pub responsible: Option<usize>,
+}
+
+impl Memory {
+    /// Records the steering actually commanded this step (after the authority cap and
+    /// the servo limit), for moving the points at the next step.
+    pub(crate) fn applied(&mut self, steer_rad: f64) {
+        if steer_rad.is_finite() {
+            self.last_steer_rad = steer_rad;
+        }
+    }
+
+    pub(crate) const fn new() -> Memory {
+        Memory {
+            points: [FREE; MEMORY_POINTS],
+            next: 0,
+            last_s: f64::NAN,
+            last_steer_rad: 0.0,
+            since_kept_m: [f64::INFINITY; 16],
+        }
+    }
+
+    /// Moves the kept points by the robot's motion since the last step (kinematic bicycle
+    /// on the last commanded steering and `speed_mps`), ages them, and frees the old ones.
+    fn advance(&mut self, law: &Lookahead, now_s: f64, speed_mps: f64) {
+        let dt = now_s - self.last_s;
+        self.last_s = now_s;
+        // No motion on the first step, a clock going back, or a gap over 0.2 s (the points
+        // would have moved by an unknown amount: forget them).
+        if !(dt.is_finite() && dt >= 0.0) {
+            return;
+        }
+        if dt > 0.2 {
+            self.points = [FREE; MEMORY_POINTS];
+            return;
+        }
+        let ds = speed_mps * dt;
+        if ds == 0.0 {
+            return;
+        }
+        let kappa = libm::tan(self.last_steer_rad) / law.wheelbase_m;
+        let dpsi = ds * kappa;
+        // Rear-axle displacement along the arc, and the rotation of the frame.
+        let (dx, dy) = if dpsi.abs() < 1e-9 {
+            (ds, 0.0)
+        } else {
+            (libm::sin(dpsi) / kappa, (1.0 - libm::cos(dpsi)) / kappa)
+        };
+        let (s, c) = (libm::sin(dpsi), libm::cos(dpsi));
+        let travel = ds.abs();
+        for p in &mut self.points {
+            if p.age_m >= law.memory_m {
+                continue;
+            }
+            let (x, y) = (p.x - dx, p.y - dy);
+            p.x = c * x + s * y;
+            p.y = -s * x + c * y;
+            p.age_m += travel;
+        }
+        for t in &mut self.since_kept_m {
+            *t += travel;
+        }
+    }
+
+    /// Keeps sensor `i`'s hit if the robot has moved `spacing_m` since its last kept one;
+    /// otherwise its newest kept point is replaced by this one.
+    fn keep(&mut self, law: &Lookahead, i: usize, hit: &Hit) {
+        let point = Point {
+            x: hit.x,
+            y: hit.y,
+            age_m: 0.0,
+            sensor: i as u8,
+            side_looking: hit.side_looking,
+            side: hit.side,
+        };
+        let slot = i.min(15);
+        if self.since_kept_m[slot] < law.spacing_m {
+            // Replace this sensor's newest point (the one of age below the spacing).
+            if let Some(p) = self
+                .points
+                .iter_mut()
+                .find(|p| p.sensor as usize == i && p.age_m < law.spacing_m)
+            {
+                *p = point;
+                return;
+            }
+        }
+        self.points[self.next] = point;
+        self.next = (self.next + 1) % MEMORY_POINTS;
+        self.since_kept_m[slot] = 0.0;
+    }
+
+    /// One step of the law.
+    ///
+    /// - `hits`: this step's hit per sensor (`None`: no return); at most 16 are kept.
+    /// - `steer_op_rad`: the operator's steering, already within the servo's travel.
+    /// - `speed_mps`: the robot's (estimated) forward speed.
+    /// - `steer_max_rad`: the servo's travel; `decel_mps2`: what the brake limit gives.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn step(
+        &mut self,
+        law: &Lookahead,
+        now_s: f64,
+        hits: &[Option<Hit>],
+        steer_op_rad: f64,
+        speed_mps: f64,
+        steer_max_rad: f64,
+        decel_mps2: f64,
+    ) -> Decision {
+        let speed = if speed_mps.is_finite() { speed_mps } else { 0.0 };
+        self.advance(law, now_s, speed);
+        for (i, h) in hits.iter().enumerate().take(16) {
+            if let Some(h) = h {
+                self.keep(law, i, h);
+            }
+        }
+
+        // Walls assumed ahead: from each side's front-most sideways hit, along the direction
+        // that sensor's recent points line up in.
+        let mut ahead = [FREE; 2 * AHEAD_POINTS];
+
+        for (k, side) in [1i8, -1].into_iter().enumerate() {
+            let front = hits
+                .iter()
+                .enumerate()
+                .filter_map(|(i, h)| h.map(|h| (i, h)))
+                .filter(|(_, h)| h.side_looking && h.side == side)
+                .max_by(|a, b| a.1.x.total_cmp(&b.1.x));
+            let Some((i, anchor)) = front else { continue };
+            let (ux, uy) = self.direction(law, i);
+            let step = law.extrapolate_m / AHEAD_POINTS as f64;
+            for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
+                .iter_mut()
+                .enumerate()
+            {
+                let d = step * (j + 1) as f64;
+                *slot = Point {
+                    x: anchor.x + ux * d,
+                    y: anchor.y + uy * d,
+                    age_m: 0.0,
+                    sensor: i as u8,
+                    side_looking: true,
+                    side,
+                };
+            }
+        }
+
+
+        let u = speed.max(0.0);
+        let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
+        let preferred = steer_op_rad.clamp(-steer_max_rad, steer_max_rad);
+        // The steering: the operator's if its path keeps the comfort clearance, else the
+        // nearest that does; failing that, the same with the hard margin; failing that, the
+        // one with the longest free path. Reversing it is left alone (the arcs are forward).
+        let mut choice = None;
+        for margin in [law.comfort_m, law.margin_m] {
+            if speed < 0.0 {
+                break;
+            }
+            if let Some(steer) = self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad) {
+                choice = Some(steer);
+                break;
+            }
+        }
+        let steer = match choice {
+            Some(s) => s,
+            None if speed < 0.0 => preferred,
+            None => self.longest(law, &ahead, preferred, required, steer_max_rad),
+        };
+        let (op_free, _) = self.free_path(law, &ahead, preferred, required, law.margin_m);
+        let (free_m, limit) = self.free_path(law, &ahead, steer, required, law.margin_m);
+        let limit = if steer != preferred {
+            limit.or(self.free_path(law, &ahead, preferred, required, law.comfort_m).1)
+        } else {
+            limit
+        };
+        self.last_steer_rad = steer;
+        let responsible = limit;
+
+        // Braking: none while the free path covers the stopping distance, the headway and
+        // the stop margin; full once it is down to the stopping distance and the margin.
+        let band = (u * law.headway_s).max(law.stop_margin_m);
+        // Reversing, the forward arcs say nothing: no braking from them.
+        let brake_share = if speed < 0.0 {
+            0.0
+        } else {
+            ((required - free_m.max(0.0)) / band).clamp(0.0, 1.0)
+        };
+        Decision {
+            responsible,
+            steer_rad: steer,
+            brake_share,
+            check: PathCheck {
+                operator_free_m: op_free,
+                free_m,
+                required_m: required,
+                limiting_sensor: limit,
+            },
+        }
+    }
+
+    /// The steering nearest `preferred` whose path keeps `margin` for `required` metres:
+    /// `preferred` itself, or the boundary between it and the nearest such candidate across
+    /// the servo's travel (found by halving); `None` if no candidate does.
+    fn nearest_clear(
+        &self,
+        law: &Lookahead,
+        ahead: &[Point],
+        preferred: f64,
+        required: f64,
+        margin: f64,
+        steer_max_rad: f64,
+    ) -> Option<f64> {
+        let clear = |delta: f64| self.free_path(law, ahead, delta, required, margin).0 >= required;
+        if clear(preferred) {
+            return Some(preferred);
+        }
+        let mut best: Option<f64> = None;
+        for c in 0..CANDIDATES {
+            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
+            let nearer = best.is_none_or(|b| (delta - preferred).abs() < (b - preferred).abs());
+            if nearer && clear(delta) {
+                best = Some(delta);
+            }
+        }
+        let safe = best?;
+        let (mut lo, mut hi) = (preferred, safe);
+        for _ in 0..REFINE {
+            let mid = 0.5 * (lo + hi);
+            if clear(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        Some(hi)
+    }
+
+    /// The candidate steering with the longest free path under the hard margin (ties to
+    /// the one nearest `preferred`).
+    fn longest(
+        &self,
+        law: &Lookahead,
+        ahead: &[Point],
+        preferred: f64,
+        required: f64,
+        steer_max_rad: f64,
+    ) -> f64 {
+        let mut best = (preferred, self.free_path(law, ahead, preferred, required, law.margin_m).0);
+        for c in 0..CANDIDATES {
+            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
+            let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
+            let nearer = (delta - preferred).abs() < (best.0 - preferred).abs();
+            if f > best.1 || (f == best.1 && nearer) {
+                best = (delta, f);
+            }
+        }
+        best.0
+    }
+
+    /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
+    /// axis of its own kept points within `fit_m` of travel, newest first, up to the first
+    /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
+    /// an obstacle: what lies beyond it is another surface). Straight ahead if the track has
+    /// fewer than three points or spans under 5 cm.
+    fn direction(&self, law: &Lookahead, sensor: usize) -> (f64, f64) {
+        let mut track = [(0.0f64, 0.0f64, 0.0f64); TRACK_POINTS];
+        let mut n = 0;
+        for p in &self.points {
+            if p.sensor as usize == sensor && p.age_m <= law.fit_m && n < TRACK_POINTS {
+                track[n] = (p.age_m, p.x, p.y);
+                n += 1;
+            }
+        }
+        let track = &mut track[..n];
+        track.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut len = track.len().min(1);
+        for k in 1..track.len() {
+            let (dx, dy) = (track[k].1 - track[k - 1].1, track[k].2 - track[k - 1].2);
+            if dx * dx + dy * dy > TRACK_JUMP_M * TRACK_JUMP_M {
+                break;
+            }
+            len = k + 1;
+        }
+        let track = &track[..len];
+        if track.len() < 3 {
+            return (1.0, 0.0);
+        }
+        let n = track.len() as f64;
+        let mx = track.iter().map(|t| t.1).sum::<f64>() / n;
+        let my = track.iter().map(|t| t.2).sum::<f64>() / n;
+        let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
+        for &(_, x, y) in track {
+            let (dx, dy) = (x - mx, y - my);
+            cxx += dx * dx;
+            cxy += dx * dy;
+            cyy += dy * dy;
+        }
+        let angle = 0.5 * libm::atan2(2.0 * cxy, cxx - cyy);
+        let (ux, uy) = (libm::cos(angle), libm::sin(angle));
+        // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
+        let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
+        if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
+            return (1.0, 0.0);
+        }
+        if ux < 0.0 { (-ux, -uy) } else { (ux, uy) }
+    }
+
+    /// The free path along steering `delta` (m, capped at `cap`) and the sensor whose point
+    /// limits it.
+    fn free_path(
+        &self,
+        law: &Lookahead,
+        ahead: &[Point],
+        delta: f64,
+        cap: f64,
+        margin: f64,
+    ) -> (f64, Option<usize>) {
+        let body = Body::of(law);
+        let kappa = libm::tan(delta) / law.wheelbase_m;
+        let reach = cap + body.reach + margin;
+        let mut free = cap;
+        let mut limit = None;
+        for p in self
+            .points
+            .iter()
+            .filter(|p| p.age_m < law.memory_m)
+            .chain(ahead.iter().filter(|p| p.age_m == 0.0))
+        {
+            if p.x * p.x + p.y * p.y > reach * reach {
+                continue;
+            }
+            let s = body.contact(p.x, p.y, kappa, margin);
+            if s < free {
+                free = s;
+                limit = Some(p.sensor as usize);
+            }
+        }
+        (free, limit)
+    }
+}
+
+/// The body rectangle in the rear-axle frame.
+#[derive(Clone, Copy, Debug)]
+struct Body {
+    x_rear: f64,
+    x_front: f64,
+    half_width: f64,
+    /// Farthest body point from the rear axle, m.
+    reach: f64,
+}
+
+impl Body {
+    fn of(law: &Lookahead) -> Body {
+        let x_front = law.front_m + law.rear_axle_m;
+        let x_rear = law.rear_axle_m - law.rear_m;
+        let w = law.half_width_m;
+        let far = x_front.max(-x_rear);
+        let reach = libm::sqrt(far * far + w * w);
+        Body {
+            x_rear,
+            x_front,
+            half_width: w,
+            reach,
+        }
+    }
+
+    /// Arc length the rear axle travels at curvature `kappa` (1/m, left positive) before
+    /// the body grown by `margin` reaches the point `(x, y)`; if the point is already inside
+    /// the grown body, before the body itself does (0 if inside it). Infinite if never.
+    fn contact(&self, x: f64, y: f64, kappa: f64, margin: f64) -> f64 {
+        let grown = Rect {
+            x0: self.x_rear - margin,
+            x1: self.x_front + margin,
+            w: self.half_width + margin,
+        };
+        if !grown.contains(x, y) {
+            return grown.contact(x, y, kappa);
+        }
+        let own = Rect {
+            x0: self.x_rear,
+            x1: self.x_front,
+            w: self.half_width,
+        };
+        if own.contains(x, y) {
+            0.0
+        } else {
+            own.contact(x, y, kappa)
+        }
+    }
+}
+
+/// An axis-aligned rectangle `x0..x1` by `-w..w` in the rear-axle frame.
+#[derive(Clone, Copy, Debug)]
+struct Rect {
+    x0: f64,
+    x1: f64,
+    w: f64,
+}
+
+impl Rect {
+    fn contains(&self, x: f64, y: f64) -> bool {
+        x >= self.x0 && x <= self.x1 && y.abs() <= self.w
+    }
+
+    /// For a point outside: the arc length to first contact (infinite if none).
+    fn contact(&self, x: f64, y: f64, kappa: f64) -> f64 {
+        if kappa.abs() < 1e-6 {
+            // Straight ahead: the point comes back along x.
+            return if y.abs() <= self.w && x > self.x1 {
+                x - self.x1
+            } else {
+                f64::INFINITY
+            };
+        }
+        // Mirror a right turn into a left one (the rectangle is symmetric).
+        let (y, kappa) = if kappa < 0.0 { (-y, -kappa) } else { (y, kappa) };
+        let r = 1.0 / kappa;
+        // About the turning centre (0, r) the point turns clockwise relative to the body;
+        // in centre coordinates the rectangle spans x0..x1 by (-w - r)..(w - r).
+        let (qx, qy) = (x, y - r);
+        let rho2 = qx * qx + qy * qy;
+        let (y0, y1) = (-self.w - r, self.w - r);
+        let alpha = libm::atan2(qy, qx);
+        let mut first = f64::INFINITY;
+        let mut consider = |ex: f64, ey: f64| {
+            let theta = libm::atan2(ey, ex);
+            let tau = core::f64::consts::TAU;
+            let mut turn = alpha - theta;
+            while turn < 0.0 {
+                turn += tau;
+            }
+            while turn >= tau {
+                turn -= tau;
+            }
+            if turn < first {
+                first = turn;
+            }
+        };
+        for ex in [self.x0, self.x1] {
+            let h = rho2 - ex * ex;
+            if h >= 0.0 {
+                let ey = libm::sqrt(h);
+                for ey in [ey, -ey] {
+                    if ey >= y0 && ey <= y1 {
+                        consider(ex, ey);
+                    }
+                }
+            }
+        }
+        for ey in [y0, y1] {
+            let h = rho2 - ey * ey;
+            if h >= 0.0 {
+                let ex = libm::sqrt(h);
+                for ex in [ex, -ex] {
+                    if ex >= self.x0 && ex <= self.x1 {
+                        consider(ex, ey);
+                    }
+                }
+            }
+        }
+        first * r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn body() -> Body {
+        Body::of(&Lookahead::default())
+    }
+
+    #[test]
+    fn a_point_straight_ahead_is_reached_after_the_gap() {
+        let b = body();
+        // Front edge at 0.22 m from the rear axle; a point 0.5 m ahead on the centre line.
+        let s = b.contact(0.72, 0.0, 0.0, 0.0);
+        assert!((s - 0.5).abs() < 1e-12, "{s}");
+        // Beside the body's path: never.
+        assert_eq!(b.contact(0.72, 0.1, 0.0, 0.0), f64::INFINITY);
+        // Behind: never.
+        assert_eq!(b.contact(-0.3, 0.0, 0.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn turning_away_from_a_point_beside_never_touches_it_and_turning_toward_does() {
+        let b = body();
+        // A wall point 4 cm right of the body's side, ahead of the front axle. (One level
+        // with the front axle is never touched turning toward it: it lies inside the circle
+        // the body's inner side sweeps.)
+        let (x, y) = (0.35, -0.12);
+        assert_eq!(b.contact(0.16, -0.13, -2.0, 0.0), f64::INFINITY);
+        assert_eq!(b.contact(x, y, 2.0, 0.0), f64::INFINITY);
+        let s = b.contact(x, y, -2.0, 0.0);
+        assert!(s.is_finite() && s > 0.0 && s < 0.3, "{s}");
+        // Straight on passes it.
+        assert_eq!(b.contact(x, y, 0.0, 0.0), f64::INFINITY);
+    }
+
+    #[test]
+    fn the_arc_contact_agrees_with_stepping_the_body_along_the_arc() {
+        let b = body();
+        for &(x, y, kappa) in &[
+            (0.6, 0.2, 1.5),
+            (0.5, -0.3, -2.0),
+            (0.9, 0.05, 0.3),
+            (0.3, 0.3, 2.5),
+        ] {
+            let s = b.contact(x, y, kappa, 0.0);
+            // March the rear axle along the arc in 1 mm steps and test the point.
+            let mut marched = f64::INFINITY;
+            let mut t = 0.0;
+            while t < 3.0 {
+                let phi = t * kappa;
+                let (px, py) = (libm::sin(phi) / kappa, (1.0 - libm::cos(phi)) / kappa);
+                let (dx, dy) = (x - px, y - py);
+                let (c, sn) = (libm::cos(phi), libm::sin(phi));
+                let (bx, by) = (c * dx + sn * dy, -sn * dx + c * dy);
+                if bx >= b.x_rear && bx <= b.x_front && by.abs() <= b.half_width {
+                    marched = t;
+                    break;
+                }
+                t += 0.001;
+            }
+            assert!(
+                (s - marched).abs() < 0.002 || (s.is_infinite() && marched.is_infinite()),
+                "({x}, {y}, {kappa}): {s} vs {marched}"
+            );
+        }
+    }
+
+    fn side_hits(left_m: f64, right_m: f64) -> [Option<Hit>; 4] {
+        let law = Lookahead::default();
+        let at = |x: f64, y: f64, side| {
+            Some(Hit {
+                x: x + law.rear_axle_m,
+                y,
+                side_looking: true,
+                side,
+            })
+        };
+        [
+            at(0.10, 0.08 + left_m, 1),
+            at(0.02, 0.08 + left_m, 1),
+            at(0.10, -0.08 - right_m, -1),
+            at(0.02, -0.08 - right_m, -1),
+        ]
+    }
+
+    #[test]
+    fn parallel_walls_leave_the_operator_alone_and_a_lost_side_adds_no_push() {
+        let law = Lookahead::default();
+        let mut m = Memory::new();
+        let mut t = 0.0;
+        let mut last = None;
+        for _ in 0..100 {
+            last = Some(m.step(&law, t, &side_hits(0.27, 0.27), 0.0, 0.45, 0.61, 2.25));
+            t += 0.01;
+        }
+        let d = last.unwrap();
+        assert!(d.steer_rad.abs() < 1e-9 && d.brake_share == 0.0, "{d:?}");
+        // The left wall ends (an opening): nothing on the left, the right wall unchanged.
+        let mut hits = side_hits(0.27, 0.27);
+        hits[0] = None;
+        hits[1] = None;
+        for _ in 0..50 {
+            let d = m.step(&law, t, &hits, 0.0, 0.45, 0.61, 2.25);
+            assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
+            t += 0.01;
+        }
+    }
+
+    #[test]
+    fn heading_for_a_close_wall_is_turned_away_and_braked_only_when_short() {
+        let law = Lookahead::default();
+        let mut m = Memory::new();
+        let mut t = 0.0;
+        let mut d = None;
+        for _ in 0..60 {
+            // A right wall 4 cm from the body, and the operator steering into it.
+            d = Some(m.step(&law, t, &side_hits(0.5, 0.04), -0.3, 0.45, 0.61, 2.25));
+            t += 0.01;
+        }
+        let d = d.unwrap();
+        assert!(d.steer_rad > -0.3, "{d:?}");
+        assert!(d.check.free_m >= d.check.required_m - 1e-9, "{d:?}");
+        assert_eq!(d.brake_share, 0.0, "{d:?}");
+    }
+}
