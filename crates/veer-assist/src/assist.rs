@@ -555,6 +555,7 @@ impl<const N: usize> Assist<N> {
                 *hit = Some(Hit {
                     x: m.offset_m + d * cos_b + law.rear_axle_m,
                     y: m.lateral_m + d * sin_b,
+                    near_fold: d <= m.range_min_m + settings.range_guard.fold_band_m,
                     side_looking: sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2,
                     side: match m.side {
                         crate::mount::Side::Left => 1,

@@ -33,6 +33,7 @@ pub mod degraded;
 pub mod error;
 pub mod guard;
 pub mod hal;
+pub mod lane;
 pub mod latch;
 pub mod lookahead;
 pub mod mount;
@@ -47,9 +48,9 @@ pub use assist::{
     Active, Assist, AssistOutput, Contribution, Deadlock, SensorConfig, SensorStatus,
 };
 pub use error::{ConfigError, Problem};
+pub use lookahead::{Lookahead, PathCheck};
 pub use mount::{SensorMount, Side};
 pub use operator::{Joystick, OnOff, OperatorCommand, Stick};
 pub use reading::{FaultKind, Reading};
-pub use lookahead::{Lookahead, PathCheck};
 pub use settings::{DegradedMode, FaultPolicy, Law, Limits, RangeGuard, Settings};
 pub use shaping::Shaping;

@@ -23,6 +23,8 @@
 //! eq. 3-10 changes the arc little, and the margin covers the difference.
 
 use crate::error::{ConfigError, Problem};
+pub use crate::lane::SideWall;
+use crate::lane::{Lane, LaneParams};
 
 /// Parameters of the `lookahead` law (see the [module docs](self)). Lengths in metres,
 /// times in seconds, body extents measured from the centre of gravity.
@@ -65,6 +67,17 @@ pub struct Lookahead {
     /// How far a wall a side's front sensor still sees is assumed to continue ahead, m
     /// (default 0.5).
     pub extrapolate_m: f64,
+    /// Lane keeping: distance ahead of the point on the lane's centre line it aims at, m
+    /// (default 0.6: about 1.3 s at the robot's speed, a gentle return).
+    pub lane_preview_m: f64,
+    /// Largest lane-keeping steering either way, rad (default 0.25: enough to follow a 30
+    /// degree bend at the robot's speed with the operator's hand still).
+    pub lane_max_rad: f64,
+    /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
+    pub lane_hold_m: f64,
+    /// Operator steering at and beyond which the operator means it (a turn, a swerve) and
+    /// lane keeping is off, rad; it fades in linearly below (default 0.2).
+    pub intent_rad: f64,
 }
 
 impl Default for Lookahead {
@@ -83,6 +96,10 @@ impl Default for Lookahead {
             spacing_m: 0.02,
             fit_m: 0.12,
             extrapolate_m: 0.5,
+            lane_preview_m: 0.6,
+            lane_max_rad: 0.25,
+            lane_hold_m: 2.0,
+            intent_rad: 0.2,
         }
     }
 }
@@ -107,8 +124,14 @@ impl Lookahead {
             ("lookahead.spacing_m", self.spacing_m),
             ("lookahead.fit_m", self.fit_m),
             ("lookahead.extrapolate_m", self.extrapolate_m),
+            ("lookahead.lane_preview_m", self.lane_preview_m),
+            ("lookahead.lane_hold_m", self.lane_hold_m),
+            ("lookahead.intent_rad", self.intent_rad),
         ];
-        let non_negative = [("lookahead.rear_axle_m", self.rear_axle_m)];
+        let non_negative = [
+            ("lookahead.rear_axle_m", self.rear_axle_m),
+            ("lookahead.lane_max_rad", self.lane_max_rad),
+        ];
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
         for (field, v) in positive.iter().chain(&non_negative) {
             if !v.is_finite() {
@@ -156,6 +179,15 @@ impl Lookahead {
 pub const MEMORY_POINTS: usize = 128;
 /// Wall points assumed ahead per side.
 const AHEAD_POINTS: usize = 6;
+/// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
+const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
+/// Clearances tried, from the comfort clearance down to the hard margin.
+const TIERS: usize = 4;
+/// Points filled in between two forward-looking hits.
+const BRIDGE_POINTS: usize = 20;
+/// Two forward-looking hits at most this far apart are taken as one surface, m (a little
+/// more than twice the default robot's width: an obstacle the robot could not pass between).
+pub const BRIDGE_M: f64 = 0.4;
 /// Steering candidates tried across the servo's travel.
 const CANDIDATES: usize = 15;
 /// Most points of one sensor's track used for a wall's direction.
@@ -197,6 +229,11 @@ pub(crate) struct Memory {
     next: usize,
     last_s: f64,
     last_steer_rad: f64,
+    /// Heading in the odometry frame (integrated from the motion model), rad.
+    heading_rad: f64,
+    /// Travel over the last step, m.
+    step_m: f64,
+    lane: Lane,
     /// Per sensor (up to 16), the travel since its last kept point.
     since_kept_m: [f64; 16],
 }
@@ -206,6 +243,9 @@ pub(crate) struct Memory {
 pub(crate) struct Hit {
     pub x: f64,
     pub y: f64,
+    /// Whether the distance is near enough the sensor's minimum range that it may be
+    /// folded back (within 3 cm of it): too unsure to steer toward.
+    pub near_fold: bool,
     pub side_looking: bool,
     pub side: i8,
 }
@@ -222,6 +262,8 @@ pub struct PathCheck {
     pub required_m: f64,
     /// The sensor whose point limited the path, if any.
     pub limiting_sensor: Option<usize>,
+    /// The wall each side's front sensor follows, if its direction is known: left, right.
+    pub walls: [Option<SideWall>; 2],
 }
 
 /// The outcome of one step of the law.
@@ -253,6 +295,9 @@ impl Memory {
             last_s: f64::NAN,
             last_steer_rad: 0.0,
             since_kept_m: [f64::INFINITY; 16],
+            heading_rad: 0.0,
+            step_m: 0.0,
+            lane: Lane::new(),
         }
     }
 
@@ -261,6 +306,7 @@ impl Memory {
     fn advance(&mut self, law: &Lookahead, now_s: f64, speed_mps: f64) {
         let dt = now_s - self.last_s;
         self.last_s = now_s;
+        self.step_m = 0.0;
         // No motion on the first step, a clock going back, or a gap over 0.2 s (the points
         // would have moved by an unknown amount: forget them).
         if !(dt.is_finite() && dt >= 0.0) {
@@ -276,6 +322,8 @@ impl Memory {
         }
         let kappa = libm::tan(self.last_steer_rad) / law.wheelbase_m;
         let dpsi = ds * kappa;
+        self.heading_rad += dpsi;
+        self.step_m = ds;
         // Rear-axle displacement along the arc, and the rotation of the frame.
         let (dx, dy) = if dpsi.abs() < 1e-9 {
             (ds, 0.0)
@@ -343,7 +391,11 @@ impl Memory {
         steer_max_rad: f64,
         decel_mps2: f64,
     ) -> Decision {
-        let speed = if speed_mps.is_finite() { speed_mps } else { 0.0 };
+        let speed = if speed_mps.is_finite() {
+            speed_mps
+        } else {
+            0.0
+        };
         self.advance(law, now_s, speed);
         for (i, h) in hits.iter().enumerate().take(16) {
             if let Some(h) = h {
@@ -354,6 +406,8 @@ impl Memory {
         // Walls assumed ahead: from each side's front-most sideways hit, along the direction
         // that sensor's recent points line up in.
         let mut ahead = [FREE; 2 * AHEAD_POINTS];
+        let mut walls: [Option<SideWall>; 2] = [None; 2];
+        let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
 
         for (k, side) in [1i8, -1].into_iter().enumerate() {
             let front = hits
@@ -363,7 +417,22 @@ impl Memory {
                 .filter(|(_, h)| h.side_looking && h.side == side)
                 .max_by(|a, b| a.1.x.total_cmp(&b.1.x));
             let Some((i, anchor)) = front else { continue };
-            let (ux, uy) = self.direction(law, i);
+            let known = self.direction(law, i);
+            if let (Some((ux, uy)), false) = (known, anchor.near_fold) {
+                // Left normal of the wall line; its distance from the body's middle.
+                let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
+                walls[k] = Some(SideWall {
+                    gap_m: across * f64::from(side) - law.half_width_m,
+                    angle_rad: libm::atan2(uy, ux),
+                });
+            }
+            // A wall of unknown direction is assumed to run along the heading. One that runs
+            // across the heading (more than `STEEP_RAD` off it) is the face of something the
+            // robot is passing, seen edge-on: it is not extended ahead.
+            let (ux, uy) = known.unwrap_or((1.0, 0.0));
+            if libm::fabs(libm::atan2(uy, ux)) > STEEP_RAD {
+                continue;
+            }
             let step = law.extrapolate_m / AHEAD_POINTS as f64;
             for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
                 .iter_mut()
@@ -381,19 +450,74 @@ impl Memory {
             }
         }
 
+        // Forward-looking sensors sample a surface ahead at a few points only: two hits near
+        // each other are taken as one surface between them.
+        let mut bridge = [FREE; BRIDGE_POINTS];
+        let mut n = 0;
+        let forward = |h: &&Option<Hit>| h.is_some_and(|h| !h.side_looking);
+        for (i, a) in hits.iter().enumerate().filter(|(_, h)| forward(h)) {
+            for b in hits.iter().skip(i + 1).filter(forward) {
+                let (Some(a), Some(b)) = (a, b) else { continue };
+                let (dx, dy) = (b.x - a.x, b.y - a.y);
+                let gap = libm::sqrt(dx * dx + dy * dy);
+                if gap > BRIDGE_M {
+                    continue;
+                }
+                let parts = ((gap / 0.02) as usize).clamp(1, BRIDGE_POINTS);
+                for k in 1..parts {
+                    if n == BRIDGE_POINTS {
+                        break;
+                    }
+                    let t = k as f64 / parts as f64;
+                    bridge[n] = Point {
+                        x: a.x + t * dx,
+                        y: a.y + t * dy,
+                        age_m: 0.0,
+                        sensor: i as u8,
+                        side_looking: false,
+                        side: 0,
+                    };
+                    n += 1;
+                }
+            }
+        }
+        let mut seen = [FREE; 2 * AHEAD_POINTS + BRIDGE_POINTS];
+        seen[..2 * AHEAD_POINTS].copy_from_slice(&ahead);
+        seen[2 * AHEAD_POINTS..].copy_from_slice(&bridge);
+        let ahead = seen;
 
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
-        let preferred = steer_op_rad.clamp(-steer_max_rad, steer_max_rad);
+        let lane = self.lane.steer(
+            &LaneParams {
+                preview_m: law.lane_preview_m,
+                max_rad: law.lane_max_rad,
+                hold_m: law.lane_hold_m,
+                wheelbase_m: law.wheelbase_m,
+            },
+            walls[0],
+            walls[1],
+            self.heading_rad,
+            self.step_m,
+        );
+        // Lane keeping fades out as the operator's steering grows toward `intent_rad`.
+        let share = (1.0 - steer_op_rad.abs() / law.intent_rad).clamp(0.0, 1.0);
+        let lane = if speed > 0.0 { lane * share } else { 0.0 };
+        let preferred = (steer_op_rad + lane).clamp(-steer_max_rad, steer_max_rad);
         // The steering: the operator's if its path keeps the comfort clearance, else the
-        // nearest that does; failing that, the same with the hard margin; failing that, the
-        // one with the longest free path. Reversing it is left alone (the arcs are forward).
+        // nearest that does; failing that, the same with clearances stepped down to the hard
+        // margin (the most clearance that can be had, nearest the operator); failing that,
+        // the one with the longest free path. Reversing it is left alone (the arcs are forward).
         let mut choice = None;
-        for margin in [law.comfort_m, law.margin_m] {
+        for tier in 0..TIERS {
+            let margin =
+                law.comfort_m + (law.margin_m - law.comfort_m) * tier as f64 / (TIERS - 1) as f64;
             if speed < 0.0 {
                 break;
             }
-            if let Some(steer) = self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad) {
+            if let Some(steer) =
+                self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad)
+            {
                 choice = Some(steer);
                 break;
             }
@@ -406,7 +530,9 @@ impl Memory {
         let (op_free, _) = self.free_path(law, &ahead, preferred, required, law.margin_m);
         let (free_m, limit) = self.free_path(law, &ahead, steer, required, law.margin_m);
         let limit = if steer != preferred {
-            limit.or(self.free_path(law, &ahead, preferred, required, law.comfort_m).1)
+            limit.or(self
+                .free_path(law, &ahead, preferred, required, law.comfort_m)
+                .1)
         } else {
             limit
         };
@@ -431,6 +557,7 @@ impl Memory {
                 free_m,
                 required_m: required,
                 limiting_sensor: limit,
+                walls,
             },
         }
     }
@@ -482,7 +609,11 @@ impl Memory {
         required: f64,
         steer_max_rad: f64,
     ) -> f64 {
-        let mut best = (preferred, self.free_path(law, ahead, preferred, required, law.margin_m).0);
+        let mut best = (
+            preferred,
+            self.free_path(law, ahead, preferred, required, law.margin_m)
+                .0,
+        );
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
             let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
@@ -497,9 +628,9 @@ impl Memory {
     /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
     /// axis of its own kept points within `fit_m` of travel, newest first, up to the first
     /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
-    /// an obstacle: what lies beyond it is another surface). Straight ahead if the track has
-    /// fewer than three points or spans under 5 cm.
-    fn direction(&self, law: &Lookahead, sensor: usize) -> (f64, f64) {
+    /// an obstacle: what lies beyond it is another surface). `None` if the track has fewer
+    /// than three points or spans under 5 cm.
+    fn direction(&self, law: &Lookahead, sensor: usize) -> Option<(f64, f64)> {
         let mut track = [(0.0f64, 0.0f64, 0.0f64); TRACK_POINTS];
         let mut n = 0;
         for p in &self.points {
@@ -520,7 +651,7 @@ impl Memory {
         }
         let track = &track[..len];
         if track.len() < 3 {
-            return (1.0, 0.0);
+            return None;
         }
         let n = track.len() as f64;
         let mx = track.iter().map(|t| t.1).sum::<f64>() / n;
@@ -537,9 +668,15 @@ impl Memory {
         // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
         let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
         if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
-            return (1.0, 0.0);
+            return None;
         }
-        if ux < 0.0 { (-ux, -uy) } else { (ux, uy) }
+        // Across the axis the points must lie within the sensor's noise of a line (a
+        // standard deviation under 1 cm): a track round a corner is two surfaces.
+        let across = (cxx * uy * uy - 2.0 * cxy * ux * uy + cyy * ux * ux) / n;
+        if !(across < 0.01 * 0.01) {
+            return None;
+        }
+        Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
     }
 
     /// The free path along steering `delta` (m, capped at `cap`) and the sensor whose point
@@ -650,7 +787,11 @@ impl Rect {
             };
         }
         // Mirror a right turn into a left one (the rectangle is symmetric).
-        let (y, kappa) = if kappa < 0.0 { (-y, -kappa) } else { (y, kappa) };
+        let (y, kappa) = if kappa < 0.0 {
+            (-y, -kappa)
+        } else {
+            (y, kappa)
+        };
         let r = 1.0 / kappa;
         // About the turning centre (0, r) the point turns clockwise relative to the body;
         // in centre coordinates the rectangle spans x0..x1 by (-w - r)..(w - r).
@@ -772,6 +913,7 @@ mod tests {
             Some(Hit {
                 x: x + law.rear_axle_m,
                 y,
+                near_fold: false,
                 side_looking: true,
                 side,
             })

@@ -265,6 +265,10 @@ struct LookaheadFile {
     spacing_m: Option<f64>,
     fit_m: Option<f64>,
     extrapolate_m: Option<f64>,
+    lane_preview_m: Option<f64>,
+    lane_max_rad: Option<f64>,
+    lane_hold_m: Option<f64>,
+    intent_rad: Option<f64>,
 }
 
 impl LookaheadFile {
@@ -284,6 +288,10 @@ impl LookaheadFile {
             spacing_m: pick(self.spacing_m, base.spacing_m),
             fit_m: pick(self.fit_m, base.fit_m),
             extrapolate_m: pick(self.extrapolate_m, base.extrapolate_m),
+            lane_preview_m: pick(self.lane_preview_m, base.lane_preview_m),
+            lane_max_rad: pick(self.lane_max_rad, base.lane_max_rad),
+            lane_hold_m: pick(self.lane_hold_m, base.lane_hold_m),
+            intent_rad: pick(self.intent_rad, base.intent_rad),
         }
     }
 }
@@ -685,7 +693,12 @@ impl Scenario {
                 settings.law = Law::Shaped;
                 // The preset's laws are for the paper's four sensors; sensors beyond them
                 // (the forward ones of `paper-forward`) get none.
-                let extra = self.setup.robot.sensors.len().saturating_sub(p.sensors.len());
+                let extra = self
+                    .setup
+                    .robot
+                    .sensors
+                    .len()
+                    .saturating_sub(p.sensors.len());
                 p.sensors
                     .iter()
                     .map(|s| (s.steer, s.brake))
@@ -1120,8 +1133,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             (p, problem.to_string())
         }
         veer_assist::ConfigError::Setting { field, problem } => {
-            let p = if !field.contains('.') && (field.ends_with("_rad") || field.ends_with("_n"))
-            {
+            let p = if !field.contains('.') && (field.ends_with("_rad") || field.ends_with("_n")) {
                 format!("assist.limits.{field}")
             } else {
                 format!("assist.{field}")

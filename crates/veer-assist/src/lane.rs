@@ -1,0 +1,193 @@
+//! Lane keeping for the `lookahead` law: the steering that would bring the robot back to
+//! the middle of the corridor it is in, added to the operator's while the operator is not
+//! steering deliberately, so a drifting hand is corrected before the robot reaches what the
+//! side sensors cannot see ahead (a pillar's face, the wall after a doorway, a taper).
+//!
+//! - Both sides see walls that run the same way (a corridor): aim at the centre line.
+//! - One side sees a wall (an opening on the other): keep the distance to that wall that
+//!   the robot's lane had, so the seen wall's side never pushes unopposed toward the
+//!   opening.
+//! - Neither side (a hall): hold the heading the walls last had.
+//!
+//! The aim is pure pursuit (Coulter 1992) of a point `lane_preview_m` ahead on the lane's
+//! centre line: steering `atan(2 L sin(alpha) / l)`, `alpha` the angle to that point, `l`
+//! its distance. After `lane_hold_m` of travel without a wall, the lane is forgotten.
+
+/// A side's wall as the `lookahead` law sees it this step: a line through the side's front
+/// sensor's newest point, in the direction its recent points run.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SideWall {
+    /// Gap from the body's side to the wall line at the body's middle, m.
+    pub gap_m: f64,
+    /// Direction of the wall relative to the heading, rad, counter-clockwise.
+    pub angle_rad: f64,
+}
+
+/// Lane parameters, from [`Lookahead`](crate::Lookahead).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct LaneParams {
+    pub preview_m: f64,
+    pub max_rad: f64,
+    pub hold_m: f64,
+    pub wheelbase_m: f64,
+}
+
+/// Two sides' walls are a corridor if their directions differ by less than this, rad.
+const PARALLEL_RAD: f64 = 0.15;
+
+/// The lane's memory: the half-width of the corridor last seen and the heading its walls
+/// had, in the odometry frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Lane {
+    /// Gap to each side's wall at the lane's centre, m (NaN: no lane).
+    half_gap_m: f64,
+    /// Heading of the lane in the odometry frame, rad (NaN: no lane).
+    heading_rad: f64,
+    /// Travel since a wall was last seen, m.
+    unseen_m: f64,
+}
+
+impl Lane {
+    pub(crate) const fn new() -> Lane {
+        Lane {
+            half_gap_m: f64::NAN,
+            heading_rad: f64::NAN,
+            unseen_m: 0.0,
+        }
+    }
+
+    /// The lane-keeping steering, rad (left positive), given each side's wall (left, right),
+    /// the robot's heading in the odometry frame and the travel since the last step.
+    pub(crate) fn steer(
+        &mut self,
+        p: &LaneParams,
+        left: Option<SideWall>,
+        right: Option<SideWall>,
+        heading_rad: f64,
+        travel_m: f64,
+    ) -> f64 {
+        // Lateral offset of the lane's centre from the robot, m, left positive, and the
+        // lane's direction relative to the heading, rad.
+        let aim = match (left, right) {
+            (Some(l), Some(r)) if (l.angle_rad - r.angle_rad).abs() < PARALLEL_RAD => {
+                self.half_gap_m = 0.5 * (l.gap_m + r.gap_m);
+                Some((0.5 * (l.gap_m - r.gap_m), 0.5 * (l.angle_rad + r.angle_rad)))
+            }
+            (Some(w), None) | (None, Some(w)) if !self.half_gap_m.is_nan() => {
+                let toward = if left.is_some() { 1.0 } else { -1.0 };
+                Some((toward * (w.gap_m - self.half_gap_m), w.angle_rad))
+            }
+            // Walls that do not run together (an alcove, a corner) or one wall with no lane
+            // yet: no aim from them, but their direction keeps the heading.
+            (Some(w), _) | (_, Some(w)) => {
+                self.heading_rad = heading_rad + w.angle_rad;
+                self.unseen_m = 0.0;
+                return 0.0;
+            }
+            (None, None) => None,
+        };
+        let (offset_m, angle_rad) = match aim {
+            Some(a) => {
+                self.unseen_m = 0.0;
+                self.heading_rad = heading_rad + a.1;
+                a
+            }
+            None => {
+                self.unseen_m += travel_m.abs();
+                if self.heading_rad.is_nan() || self.unseen_m > p.hold_m {
+                    *self = Lane::new();
+                    return 0.0;
+                }
+                (0.0, wrap(self.heading_rad - heading_rad))
+            }
+        };
+        // Pure pursuit of the lane's centre `preview_m` ahead.
+        let (tx, ty) = (
+            p.preview_m * libm::cos(angle_rad) - offset_m * libm::sin(angle_rad),
+            p.preview_m * libm::sin(angle_rad) + offset_m * libm::cos(angle_rad),
+        );
+        let l2 = tx * tx + ty * ty;
+        if !(l2.is_finite() && l2 > 0.0) {
+            return 0.0;
+        }
+        // sin(alpha) / l = ty / l^2.
+        let delta = libm::atan(2.0 * p.wheelbase_m * ty / l2);
+        if delta.is_finite() {
+            delta.clamp(-p.max_rad, p.max_rad)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// `a` wrapped to (-pi, pi].
+fn wrap(a: f64) -> f64 {
+    let tau = core::f64::consts::TAU;
+    let mut a = a % tau;
+    if a > core::f64::consts::PI {
+        a -= tau;
+    } else if a <= -core::f64::consts::PI {
+        a += tau;
+    }
+    a
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const P: LaneParams = LaneParams {
+        preview_m: 0.6,
+        max_rad: 0.15,
+        hold_m: 2.0,
+        wheelbase_m: 0.16,
+    };
+
+    fn wall(gap_m: f64) -> Option<SideWall> {
+        Some(SideWall {
+            gap_m,
+            angle_rad: 0.0,
+        })
+    }
+
+    #[test]
+    fn off_centre_in_a_corridor_steers_back_to_the_middle() {
+        let mut lane = Lane::new();
+        // Nearer the right wall: steer left.
+        assert!(lane.steer(&P, wall(0.35), wall(0.19), 0.0, 0.01) > 0.0);
+        // Centred and aligned: nothing.
+        assert_eq!(lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01), 0.0);
+    }
+
+    #[test]
+    fn an_opening_does_not_pull_toward_it() {
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        // The left wall ends; the right wall is where it was: no steering either way.
+        let s = lane.steer(&P, None, wall(0.27), 0.0, 0.01);
+        assert!(s.abs() < 1e-12, "{s}");
+        // Drifting toward the opening, it steers back toward the right wall's lane.
+        assert!(lane.steer(&P, None, wall(0.32), 0.0, 0.01) < 0.0);
+    }
+
+    #[test]
+    fn a_hall_holds_the_heading_then_forgets() {
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        // No walls, heading turned 0.1 rad left: steer right, back to the lane's heading.
+        assert!(lane.steer(&P, None, None, 0.1, 0.01) < 0.0);
+        assert_eq!(lane.steer(&P, None, None, 0.1, 3.0), 0.0);
+        // Forgotten: a heading far off the old lane's gets no steering.
+        assert_eq!(lane.steer(&P, None, None, 0.5, 0.01), 0.0);
+    }
+
+    #[test]
+    fn walls_that_do_not_run_together_give_no_aim() {
+        let mut lane = Lane::new();
+        let alcove = Some(SideWall {
+            gap_m: 0.6,
+            angle_rad: 0.8,
+        });
+        assert_eq!(lane.steer(&P, wall(0.27), alcove, 0.0, 0.01), 0.0);
+    }
+}
