@@ -673,7 +673,7 @@ impl Memory {
         // Across the axis the points must lie within the sensor's noise of a line (a
         // standard deviation under 1 cm): a track round a corner is two surfaces.
         let across = (cxx * uy * uy - 2.0 * cxy * ux * uy + cyy * ux * ux) / n;
-        if !(across < 0.01 * 0.01) {
+        if across.is_nan() || across >= 0.01 * 0.01 {
             return None;
         }
         Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })

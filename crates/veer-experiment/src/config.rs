@@ -36,6 +36,9 @@ pub struct ExperimentConfig {
     pub bootstrap_resamples: u32,
     /// Seed of the bootstrap. Default 7.
     pub bootstrap_seed: u64,
+    /// Presets run on the same plan beside the main one (every mode), reported after it.
+    /// Default `["recommended"]`: the paper's law and, beside it, the recommended assist.
+    pub beside: Vec<String>,
 }
 
 impl Default for ExperimentConfig {
@@ -55,6 +58,7 @@ impl Default for ExperimentConfig {
             on_off_force_n: veer_assist::OnOff::default().force_on_n,
             bootstrap_resamples: 2000,
             bootstrap_seed: 7,
+            beside: vec![veer_assist::preset::RECOMMENDED.into()],
         }
     }
 }
@@ -122,7 +126,10 @@ impl ExperimentConfig {
                 ));
             }
         }
-        for p in std::iter::once(&self.preset).chain(&self.compare_presets) {
+        for p in std::iter::once(&self.preset)
+            .chain(&self.compare_presets)
+            .chain(&self.beside)
+        {
             if veer_assist::preset::by_name(p).is_none() {
                 return Err(format!(
                     "unknown preset `{p}`; known: {}",

@@ -11,6 +11,8 @@
 //! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours.
 //! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
 //! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
+//! - [`suite`]: the course suite's measures per course and operator, and the checks of an
+//!   assist that does no harm.
 //! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
 //!   same seeds without it.
 //!
@@ -24,4 +26,5 @@ pub mod plots;
 pub mod protocol;
 pub mod report;
 pub mod statistics;
+pub mod suite;
 pub mod tune;

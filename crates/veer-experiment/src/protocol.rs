@@ -208,10 +208,21 @@ pub struct Drive {
     pub mean_brake_n: f64,
     /// Smallest clearance between footprint and world, m (0 after a contact).
     pub min_clearance_m: Option<f64>,
+    /// Share of control steps in which the assist noticeably changed the command (a
+    /// correction over [`ACTIVE_CORRECTION_RAD`] or braking over [`ACTIVE_BRAKE_N`]).
+    pub active_share: f64,
+    /// Whether the run ended at rest (under 0.05 m/s) short of the goal, without a
+    /// collision: the robot stopped, or was stopped, and stayed.
+    pub stopped_short: bool,
     /// The centre of gravity every 0.1 s, world frame, m (for maps; not serialised).
     #[serde(skip)]
     pub track_m: Vec<[f64; 2]>,
 }
+
+/// A correction larger than this counts as the assist acting, rad (about half a degree).
+pub const ACTIVE_CORRECTION_RAD: f64 = 0.01;
+/// Braking larger than this counts as the assist acting, N.
+pub const ACTIVE_BRAKE_N: f64 = 0.01;
 
 /// Runs one trial on a fresh simulator.
 pub fn drive(setup: &Setup, operator: &mut dyn Operator, seed: u64) -> Drive {
@@ -226,7 +237,7 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
     sim.reset(seed);
     let dt = sim.setup().timing.control_dt_s;
     let every = ((0.1 / dt).round() as u64).max(1);
-    let (mut steps, mut corr, mut brake, mut dist) = (0u64, 0.0, 0.0, 0.0);
+    let (mut steps, mut corr, mut brake, mut dist, mut active) = (0u64, 0.0, 0.0, 0.0, 0u64);
     let s0 = sim.observation().state;
     let mut last = [s0.x_m, s0.y_m];
     let mut track = vec![last];
@@ -236,6 +247,9 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
         if let Some(a) = &o.assist {
             corr += a.correction_rad.abs();
             brake += a.brake_n;
+            if a.correction_rad.abs() > ACTIVE_CORRECTION_RAD || a.brake_n > ACTIVE_BRAKE_N {
+                active += 1;
+            }
         }
         let p = [o.state.x_m, o.state.y_m];
         dist += (p[0] - last[0]).hypot(p[1] - last[1]);
@@ -263,6 +277,10 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
         } else {
             o.min_clearance_m.is_finite().then_some(o.min_clearance_m)
         },
+        active_share: per(active as f64),
+        stopped_short: o.goal_time_s.is_none()
+            && o.contact.is_none()
+            && o.state.ux_mps.abs() < 0.05,
         track_m: track,
     }
 }

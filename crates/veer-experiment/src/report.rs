@@ -4,6 +4,7 @@
 
 use crate::protocol::{Cell, Drive, Plan};
 use crate::statistics::{Estimate, estimate, mean, ratio_of_means};
+use crate::suite::SuiteRow;
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -165,6 +166,68 @@ pub struct Results {
     pub comparisons: Vec<Comparison>,
     /// Checks of the paper's claim.
     pub checks: Vec<Check>,
+    /// The course suite's measures for the main preset, per course and per course and
+    /// operator (`docs/suite.md`); empty without the human-like operators assisted.
+    pub suite: Vec<SuiteRow>,
+    /// The suite's checks of an assist that does no harm, for the main preset.
+    pub suite_checks: Vec<Check>,
+    /// The same plan with each preset of `beside`.
+    pub beside: Vec<Beside>,
+}
+
+/// Another preset on the same plan (courses, operators, seeds), beside the main one.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Beside {
+    /// Preset name as given (`recommended` stays `recommended`).
+    pub preset: String,
+    /// The preset it stands for.
+    pub resolves_to: String,
+    /// On/off worst case: collisions over all runs, and runs.
+    pub on_off_collisions: usize,
+    /// On/off runs that reached the goal.
+    pub on_off_reached: usize,
+    /// Runs per mode.
+    pub runs: usize,
+    /// Human-like operators with the assist: collisions (against `manual_collisions` of
+    /// the same first trials).
+    pub assisted_collisions: usize,
+    /// Manual first trials that collided.
+    pub manual_collisions: usize,
+    /// Time ratio of the on/off worst case over manual (as the main comparison's).
+    pub time_ratio: Option<f64>,
+    /// Per course and per course and operator.
+    pub suite: Vec<SuiteRow>,
+    /// The suite's checks.
+    pub checks: Vec<Check>,
+}
+
+impl Beside {
+    /// Summarises a plan run with preset `name`.
+    pub fn of(name: &str, plan: &Plan, cells: &[Cell]) -> Beside {
+        let pairs: Vec<(f64, f64)> = cells
+            .iter()
+            .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
+            .collect();
+        let suite = crate::suite::rows(plan, cells, true);
+        let mut checks = crate::suite::checks(&suite);
+        checks.push(crate::suite::time_check(cells));
+        let firsts = cells.iter().filter_map(|c| c.manual.trials.first());
+        Beside {
+            preset: name.into(),
+            resolves_to: veer_assist::preset::by_name(name).map_or(name.into(), |p| p.name.into()),
+            on_off_collisions: cells.iter().filter(|c| c.assisted.collided).count(),
+            on_off_reached: cells.iter().filter(|c| c.assisted.reached_goal).count(),
+            runs: cells.len(),
+            assisted_collisions: cells
+                .iter()
+                .filter(|c| c.human_assisted.as_ref().is_some_and(|d| d.collided))
+                .count(),
+            manual_collisions: firsts.filter(|d| d.collided).count(),
+            time_ratio: ratio_of_means(&pairs, 0, 0).map(|r| r.0),
+            suite,
+            checks,
+        }
+    }
 }
 
 fn manual_agg<'a>(cells: impl Iterator<Item = &'a Cell>) -> ManualAgg {
@@ -281,6 +344,18 @@ pub fn results(
         })
     });
     let checks = checks(&operators, ratio.map(|r| r.0));
+    let suite = if plan.human_assisted {
+        crate::suite::rows(plan, cells, true)
+    } else {
+        Vec::new()
+    };
+    let suite_checks = if plan.human_assisted {
+        let mut v = crate::suite::checks(&suite);
+        v.push(crate::suite::time_check(cells));
+        v
+    } else {
+        Vec::new()
+    };
     Results {
         schema: "veer-experiment/1".into(),
         preset: preset.into(),
@@ -298,6 +373,9 @@ pub fn results(
         paper: PAPER,
         comparisons,
         checks,
+        suite,
+        suite_checks,
+        beside: Vec::new(),
     }
 }
 
@@ -345,13 +423,13 @@ pub fn runs_csv(plan: &Plan, cells: &[Cell]) -> String {
     let mut out = String::from(
         "course,operator,seed_index,mode,trial,seed,reached_goal,time_to_goal_s,collided,\
          collision_time_s,collision_x_m,collision_y_m,distance_m,mean_abs_correction_rad,\
-         mean_brake_n,min_clearance_m\n",
+         mean_brake_n,min_clearance_m,active_share,stopped_short\n",
     );
     let opt = |v: Option<f64>| v.map_or(String::new(), |x| format!("{x}"));
     let mut row = |c: &Cell, mode: &str, trial: usize, d: &Drive| {
         writeln!(
             out,
-            "{},{},{},{mode},{trial},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{mode},{trial},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             plan.courses[c.course].name,
             plan.drivers[c.driver].name,
             c.seed_index,
@@ -366,6 +444,8 @@ pub fn runs_csv(plan: &Plan, cells: &[Cell]) -> String {
             d.mean_abs_correction_rad,
             d.mean_brake_n,
             opt(d.min_clearance_m),
+            d.active_share,
+            d.stopped_short,
         )
         .expect("write to String");
     };
@@ -558,6 +638,54 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
             );
         }
     }
+    if !r.suite.is_empty() {
+        let _ = writeln!(
+            w,
+            "\n## Per course: `{}`\n\nManual: each series' first trial; assisted: the same \
+             operator and seed with the assist; on/off: the worst case. `straight line`: \
+             whether the footprint carried straight ahead from the start reaches the goal \
+             (only there can side sensors alone bring the on/off robot home). Time ratio over \
+             cells where both reached the goal; `active`: share of time the assist changed the \
+             command noticeably (`docs/suite.md`).\n\n{}",
+            r.preset,
+            crate::suite::markdown_table(&r.suite)
+        );
+        for c in &r.suite_checks {
+            let _ = writeln!(
+                w,
+                "- [{}] {}: {}",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.detail
+            );
+        }
+    }
+    for b in &r.beside {
+        let _ = writeln!(
+            w,
+            "\n## Beside: `{}` ({})\n\nThe same courses, operators and seeds. On/off worst \
+             case: {} collisions, {} of {} runs at the goal, time ratio {}. Human-like \
+             operators: {} collisions with the assist against {} manually (first trials).\n\n{}",
+            b.preset,
+            b.resolves_to,
+            b.on_off_collisions,
+            b.on_off_reached,
+            b.runs,
+            b.time_ratio.map_or("-".into(), |x| format!("{x:.3}")),
+            b.assisted_collisions,
+            b.manual_collisions,
+            crate::suite::markdown_table(&b.suite)
+        );
+        for c in &b.checks {
+            let _ = writeln!(
+                w,
+                "- [{}] {}: {}",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.detail
+            );
+        }
+    }
     let _ = writeln!(w, "\n## The preset used\n\n{}\n", notes.preset);
     let _ = writeln!(
         w,
@@ -624,13 +752,20 @@ pub fn run_experiment(
             });
         }
     }
-    let results = results(
+    let mut results = results(
         &plan,
         &cfg.preset,
         &cells,
         comparisons,
         (cfg.bootstrap_resamples, cfg.bootstrap_seed),
     );
+    for name in &cfg.beside {
+        let mut other = cfg.clone();
+        other.preset = name.clone();
+        let p = Plan::from_config(&other, scenarios.clone())?;
+        let c = crate::protocol::run(&p, &indicatif::ProgressBar::hidden());
+        results.beside.push(Beside::of(name, &p, &c));
+    }
     Ok(Experiment {
         plan,
         cells,

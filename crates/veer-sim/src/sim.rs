@@ -123,6 +123,37 @@ pub struct Setup {
     pub track_clearance: bool,
 }
 
+impl Setup {
+    /// Whether the robot's footprint, carried straight ahead from the start pose, reaches
+    /// the goal (or 20 m, with no goal) without touching the world: a course the on/off
+    /// operator can finish without any steering. Swept in 1 cm steps.
+    pub fn straight_line_clear(&self) -> bool {
+        let f = &self.robot.footprint;
+        let (x0, y0, h) = (self.start.x_m, self.start.y_m, self.start.heading_rad);
+        let (sin, cos) = h.sin_cos();
+        let mut d = 0.0;
+        while d <= 20.0 {
+            let (x, y) = (x0 + d * cos, y0 + d * sin);
+            if self.goal.is_some_and(|g| g.contains(x, y)) {
+                return true;
+            }
+            let rect = OrientedRect::from_pose(
+                x,
+                y,
+                h,
+                f.centre_offset_m,
+                f.length_m / 2.0,
+                f.width_m / 2.0,
+            );
+            if self.world.rect_contact(&rect).is_some() {
+                return false;
+            }
+            d += 0.01;
+        }
+        self.goal.is_none()
+    }
+}
+
 /// The first contact of a run.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Contact {

@@ -158,6 +158,15 @@ pub fn run(args: &Args) -> CliResult {
     let json = serde_json::to_string_pretty(r).map_err(|e| CliError::run(e.to_string()))?;
     out.add("results.json", format!("{json}\n"));
     out.add("runs.csv", report::runs_csv(plan, cells));
+    if !r.suite.is_empty() {
+        out.add("suite.csv", veer_experiment::suite::csv(&r.suite));
+    }
+    for b in &r.beside {
+        out.add(
+            format!("suite-{}.csv", b.preset),
+            veer_experiment::suite::csv(&b.suite),
+        );
+    }
     out.add("report.md", md);
     out.add(
         "config.toml",
@@ -165,8 +174,11 @@ pub fn run(args: &Args) -> CliResult {
     );
     let used = veer_assist::preset::by_name(&cfg.preset).expect("validated");
     let table1 = veer_assist::preset::paper_table1();
-    let mut fig5_presets: Vec<(&str, &[veer_assist::SensorConfig])> =
-        vec![(used.name, &used.sensors)];
+    // Fig. 5 plots shaping laws; a preset of the lookahead law has none.
+    let mut fig5_presets: Vec<(&str, &[veer_assist::SensorConfig])> = Vec::new();
+    if used.settings.law == veer_assist::Law::Shaped {
+        fig5_presets.push((used.name, &used.sensors));
+    }
     if cfg.preset != table1.name {
         fig5_presets.push((table1.name, &table1.sensors));
     }
@@ -232,13 +244,31 @@ pub fn run(args: &Args) -> CliResult {
         r.mean_time_assisted_s,
         r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
     );
-    for c in &r.checks {
+    let show = |checks: &[veer_experiment::report::Check]| {
+        for c in checks {
+            println!(
+                "[{}] {}: {}",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.detail
+            );
+        }
+    };
+    show(&r.checks);
+    show(&r.suite_checks);
+    for b in &r.beside {
         println!(
-            "[{}] {}: {}",
-            if c.pass { "pass" } else { "FAIL" },
-            c.name,
-            c.detail
+            "beside, {} ({}): on/off {} collisions, {}/{} at the goal; human-like operators {} \
+             collisions with the assist, {} manually",
+            b.preset,
+            b.resolves_to,
+            b.on_off_collisions,
+            b.on_off_reached,
+            b.runs,
+            b.assisted_collisions,
+            b.manual_collisions
         );
+        show(&b.checks);
     }
     println!("wrote {} files to {}", written.len(), args.out.display());
     Ok(())
