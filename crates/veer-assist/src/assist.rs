@@ -488,6 +488,8 @@ impl<const N: usize> Assist<N> {
             }
         }
         let moving = speed.abs() > 0.05;
+        // Sensors whose reading is frozen (stuck): the lookahead law leaves their hits out.
+        let mut frozen = [false; N];
         let mut degraded_signal = speed_fault;
         for (i, (((slot, c), guard), health)) in sensors
             .iter()
@@ -519,6 +521,7 @@ impl<const N: usize> Assist<N> {
                 _ => f64::NAN,
             };
             degraded_signal |= health.degraded(&settings.degraded, now_s, raw_m, status, moving);
+            frozen[i] = health.frozen(&settings.degraded, now_s);
             active.set(Active::FOLD_BACK, status == SensorStatus::FoldBack);
             correction += steer;
             brake += brake_n;
@@ -547,9 +550,17 @@ impl<const N: usize> Assist<N> {
         if let Law::Lookahead(law) = &settings.law {
             let smax = limits.steer_max_rad;
             let mut hits: [Option<Hit>; N] = [None; N];
-            for ((slot, c), hit) in sensors.iter().zip(contributions.iter()).zip(&mut hits) {
+            for (((slot, c), hit), &stuck) in sensors
+                .iter()
+                .zip(contributions.iter())
+                .zip(&mut hits)
+                .zip(&frozen)
+            {
                 let Some(p) = slot else { break };
                 let Some(d) = c.distance_m else { continue };
+                if stuck {
+                    continue;
+                }
                 let m = &p.config.mount;
                 let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
                 *hit = Some(Hit {

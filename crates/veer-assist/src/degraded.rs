@@ -71,6 +71,15 @@ impl SensorHealth {
     }
 }
 
+impl SensorHealth {
+    /// Whether the reading last given to [`SensorHealth::degraded`] is frozen at `now_s`
+    /// (the same bits for `frozen_after_s` while moving): a stuck sensor, whose distance
+    /// says nothing of where the wall is now.
+    pub(crate) fn frozen(&self, cfg: &DegradedMode, now_s: f64) -> bool {
+        self.raw_last_m.is_finite() && now_s - self.same_since_s >= cfg.frozen_after_s
+    }
+}
+
 /// The assist's degraded-mode state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Degraded {
@@ -110,6 +119,7 @@ mod tests {
         assert!(!h.degraded(&cfg, 0.0, 0.3, m, true));
         assert!(!h.degraded(&cfg, 0.19, 0.3, m, true));
         assert!(h.degraded(&cfg, 0.2, 0.3, m, true));
+        assert!(h.frozen(&cfg, 0.2) && !h.frozen(&cfg, 0.19));
         // At rest an unchanging reading is normal.
         let mut h = SensorHealth::new();
         assert!(!h.degraded(&cfg, 0.0, 0.3, m, false));
