@@ -181,6 +181,8 @@ pub const MEMORY_POINTS: usize = 128;
 const AHEAD_POINTS: usize = 6;
 /// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
 const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
+/// Below this speed a wall is extended ahead only in proportion, m/s.
+const CREEP_MPS: f64 = 0.1;
 /// Clearances tried, from the comfort clearance down to the hard margin.
 const TIERS: usize = 4;
 /// Points filled in between two forward-looking hits.
@@ -433,7 +435,11 @@ impl Memory {
             if libm::fabs(libm::atan2(uy, ux)) > STEEP_RAD {
                 continue;
             }
-            let step = law.extrapolate_m / AHEAD_POINTS as f64;
+            // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
+            // shrinks with the speed, so a wall extended across the path cannot hold a
+            // robot at rest for good.
+            let reach = law.extrapolate_m * (speed / CREEP_MPS).clamp(0.0, 1.0);
+            let step = reach / AHEAD_POINTS as f64;
             for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
                 .iter_mut()
                 .enumerate()
