@@ -181,6 +181,9 @@ pub const MEMORY_POINTS: usize = 128;
 const AHEAD_POINTS: usize = 6;
 /// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
 const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
+/// With no clear path, another steering is sent only if its free path is longer than the
+/// operator's by this, m.
+const LONGER_M: f64 = 0.05;
 /// Below this speed a wall is extended ahead only in proportion, m/s.
 const CREEP_MPS: f64 = 0.1;
 /// Clearances tried, from the comfort clearance down to the hard margin.
@@ -615,11 +618,8 @@ impl Memory {
         required: f64,
         steer_max_rad: f64,
     ) -> f64 {
-        let mut best = (
-            preferred,
-            self.free_path(law, ahead, preferred, required, law.margin_m)
-                .0,
-        );
+        let own = self.free_path(law, ahead, preferred, required, law.margin_m).0;
+        let mut best = (preferred, own);
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
             let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
@@ -628,7 +628,12 @@ impl Memory {
                 best = (delta, f);
             }
         }
-        best.0
+        // Only a clearly longer path is worth leaving the operator's for.
+        if best.1 >= own + LONGER_M {
+            best.0
+        } else {
+            preferred
+        }
     }
 
     /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
