@@ -618,7 +618,9 @@ impl Memory {
         required: f64,
         steer_max_rad: f64,
     ) -> f64 {
-        let own = self.free_path(law, ahead, preferred, required, law.margin_m).0;
+        let own = self
+            .free_path(law, ahead, preferred, required, law.margin_m)
+            .0;
         let mut best = (preferred, own);
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
