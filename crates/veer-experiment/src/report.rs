@@ -480,6 +480,19 @@ pub struct Notes {
     pub run: String,
 }
 
+/// Checks as a markdown list, `- [pass] name: detail`.
+fn check_lines(w: &mut String, checks: &[Check]) {
+    for c in checks {
+        let _ = writeln!(
+            w,
+            "- [{}] {}: {}",
+            if c.pass { "pass" } else { "FAIL" },
+            c.name,
+            c.detail
+        );
+    }
+}
+
 /// `report.md`.
 pub fn markdown(r: &Results, notes: &Notes) -> String {
     let mut s = String::new();
@@ -650,15 +663,7 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
             r.preset,
             crate::suite::markdown_table(&r.suite)
         );
-        for c in &r.suite_checks {
-            let _ = writeln!(
-                w,
-                "- [{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
-        }
+        check_lines(w, &r.suite_checks);
     }
     for b in &r.beside {
         let _ = writeln!(
@@ -676,15 +681,7 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
             b.manual_collisions,
             crate::suite::markdown_table(&b.suite)
         );
-        for c in &b.checks {
-            let _ = writeln!(
-                w,
-                "- [{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
-        }
+        check_lines(w, &b.checks);
     }
     let _ = writeln!(w, "\n## The preset used\n\n{}\n", notes.preset);
     let _ = writeln!(
