@@ -76,7 +76,7 @@ pub struct Lookahead {
     /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
     pub lane_hold_m: f64,
     /// Operator steering at and beyond which the operator means it (a turn, a swerve) and
-    /// lane keeping is off, rad; it fades in linearly below (default 0.2).
+    /// lane keeping is off, rad; it fades in linearly below (default 0.35, 20 degrees).
     pub intent_rad: f64,
 }
 
@@ -99,7 +99,7 @@ impl Default for Lookahead {
             lane_preview_m: 0.6,
             lane_max_rad: 0.25,
             lane_hold_m: 2.0,
-            intent_rad: 0.2,
+            intent_rad: 0.35,
         }
     }
 }
