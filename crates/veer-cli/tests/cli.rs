@@ -329,4 +329,8 @@ fn stability_json_has_the_documented_keys() {
     let o = veer(&["stability", "--speed-mps", "0.01"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--speed-mps"), "{}", stderr(&o));
+    // The lookahead law is not linearised: refused, not analysed as a law that does nothing.
+    let o = veer(&["stability", "--preset", "recommended"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("lookahead"), "{}", stderr(&o));
 }

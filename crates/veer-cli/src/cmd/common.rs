@@ -53,8 +53,8 @@ pub struct AssistArgs {
     /// Assist on or off (default: the scenario's switch).
     #[arg(long, value_enum)]
     pub assist: Option<OnOff>,
-    /// Use this assist preset's laws instead of the scenario's (`veer-calibrated`,
-    /// `paper-table1`).
+    /// Use this assist preset instead of the scenario's (`recommended`, `lookahead`,
+    /// `veer-calibrated`, `paper-table1`).
     #[arg(long)]
     pub assist_preset: Option<String>,
 }

@@ -109,6 +109,14 @@ fn setup(args: &Args) -> CliResult<Setup> {
             Setup::from_preset(&p, args.speed_mps, args.half_width_m)
         }
     };
+    if base.settings.law != veer_assist::Law::Shaped {
+        return Err(CliError::input(
+            "--preset: the lookahead law (`lookahead`, `recommended`) has no linearisation: \
+             it switches between candidate steerings; docs/stability.md gives the argument \
+             for its lane keeping instead"
+                .to_string(),
+        ));
+    }
     let s = base.with_steer_scale(args.steer_scale);
     s.validate().map_err(arg_error)?;
     Ok(s)
