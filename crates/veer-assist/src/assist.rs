@@ -455,6 +455,11 @@ impl<const N: usize> Assist<N> {
         // The operator's command through the watchdog, the speed through the odometry check.
         let gated = state.watchdog.gate(settings, now_s, operator, &mut active);
         let (speed, speed_fault) = state.odometry.update(settings, now_s, speed_mps);
+        // Without a measured speed the lookahead law's kept points cannot be moved with the
+        // robot: forget them (it then knows only what its sensors see now).
+        if speed_fault {
+            state.memory.forget();
+        }
         active.set(Active::SPEED_INVALID, speed_fault);
         let drive_max = limits.drive_force_max_n;
         active.set(Active::DRIVE_LIMIT, gated.force_n.abs() > drive_max);

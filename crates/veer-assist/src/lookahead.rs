@@ -293,6 +293,12 @@ impl Memory {
         }
     }
 
+    /// Forgets every kept point (the lane and the heading stay).
+    pub(crate) fn forget(&mut self) {
+        self.points = [FREE; MEMORY_POINTS];
+        self.since_kept_m = [f64::INFINITY; 16];
+    }
+
     pub(crate) const fn new() -> Memory {
         Memory {
             points: [FREE; MEMORY_POINTS],
@@ -960,6 +966,25 @@ mod tests {
             assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
             t += 0.01;
         }
+    }
+
+    #[test]
+    fn forgotten_points_no_longer_limit_the_path() {
+        let law = Lookahead::default();
+        let mut m = Memory::new();
+        // A wall point straight ahead, seen once by a forward-looking sensor.
+        let ahead = Hit {
+            x: 0.40,
+            y: 0.0,
+            near_fold: false,
+            side_looking: false,
+            side: 0,
+        };
+        let d = m.step(&law, 0.0, &[Some(ahead)], 0.0, 0.3, 0.61, 2.25);
+        assert!(d.check.operator_free_m < d.check.required_m, "{d:?}");
+        m.forget();
+        let d = m.step(&law, 0.01, &[None], 0.0, 0.3, 0.61, 2.25);
+        assert_eq!(d.check.operator_free_m, d.check.required_m, "{d:?}");
     }
 
     #[test]
