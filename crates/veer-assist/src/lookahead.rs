@@ -414,9 +414,9 @@ impl Memory {
             }
         }
 
-        // Walls assumed ahead: from each side's front-most sideways hit, along the direction
-        // that sensor's recent points line up in.
-        let mut ahead = [FREE; 2 * AHEAD_POINTS];
+        // Points assumed this step only: walls extended ahead (first `2 * AHEAD_POINTS`),
+        // then surfaces bridged between forward-looking hits.
+        let mut ahead = [FREE; 2 * AHEAD_POINTS + BRIDGE_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
         let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
 
@@ -467,7 +467,7 @@ impl Memory {
 
         // Forward-looking sensors sample a surface ahead at a few points only: two hits near
         // each other are taken as one surface between them.
-        let mut bridge = [FREE; BRIDGE_POINTS];
+        let bridge = &mut ahead[2 * AHEAD_POINTS..];
         let mut n = 0;
         let forward = |h: &&Option<Hit>| h.is_some_and(|h| !h.side_looking);
         for (i, a) in hits.iter().enumerate().filter(|(_, h)| forward(h)) {
@@ -496,10 +496,6 @@ impl Memory {
                 }
             }
         }
-        let mut seen = [FREE; 2 * AHEAD_POINTS + BRIDGE_POINTS];
-        seen[..2 * AHEAD_POINTS].copy_from_slice(&ahead);
-        seen[2 * AHEAD_POINTS..].copy_from_slice(&bridge);
-        let ahead = seen;
 
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
@@ -523,24 +519,16 @@ impl Memory {
         // nearest that does; failing that, the same with clearances stepped down to the hard
         // margin (the most clearance that can be had, nearest the operator); failing that,
         // the one with the longest free path. Reversing it is left alone (the arcs are forward).
-        let mut choice = None;
-        for tier in 0..TIERS {
-            let margin =
-                law.comfort_m + (law.margin_m - law.comfort_m) * tier as f64 / (TIERS - 1) as f64;
-            if speed < 0.0 {
-                break;
-            }
-            if let Some(steer) =
-                self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad)
-            {
-                choice = Some(steer);
-                break;
-            }
-        }
-        let steer = match choice {
-            Some(s) => s,
-            None if speed < 0.0 => preferred,
-            None => self.longest(law, &ahead, preferred, required, steer_max_rad),
+        let steer = if speed < 0.0 {
+            preferred
+        } else {
+            (0..TIERS)
+                .find_map(|tier| {
+                    let margin = law.comfort_m
+                        + (law.margin_m - law.comfort_m) * tier as f64 / (TIERS - 1) as f64;
+                    self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad)
+                })
+                .unwrap_or_else(|| self.longest(law, &ahead, preferred, required, steer_max_rad))
         };
         let (op_free, _) = self.free_path(law, &ahead, preferred, required, law.margin_m);
         let (free_m, limit) = self.free_path(law, &ahead, steer, required, law.margin_m);
@@ -552,7 +540,6 @@ impl Memory {
             limit
         };
         self.last_steer_rad = steer;
-        let responsible = limit;
 
         // Braking: none while the free path covers the stopping distance, the headway and
         // the stop margin; full once it is down to the stopping distance and the margin.
@@ -564,7 +551,7 @@ impl Memory {
             ((required - free_m.max(0.0)) / band).clamp(0.0, 1.0)
         };
         Decision {
-            responsible,
+            responsible: limit,
             steer_rad: steer,
             brake_share,
             check: PathCheck {

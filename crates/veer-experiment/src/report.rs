@@ -208,9 +208,7 @@ impl Beside {
             .iter()
             .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
             .collect();
-        let suite = crate::suite::rows(plan, cells, true);
-        let mut checks = crate::suite::checks(&suite);
-        checks.push(crate::suite::time_check(cells));
+        let (suite, checks) = crate::suite::measure(plan, cells);
         let firsts = cells.iter().filter_map(|c| c.manual.trials.first());
         Beside {
             preset: name.into(),
@@ -344,17 +342,10 @@ pub fn results(
         })
     });
     let checks = checks(&operators, ratio.map(|r| r.0));
-    let suite = if plan.human_assisted {
-        crate::suite::rows(plan, cells, true)
+    let (suite, suite_checks) = if plan.human_assisted {
+        crate::suite::measure(plan, cells)
     } else {
-        Vec::new()
-    };
-    let suite_checks = if plan.human_assisted {
-        let mut v = crate::suite::checks(&suite);
-        v.push(crate::suite::time_check(cells));
-        v
-    } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     Results {
         schema: "veer-experiment/1".into(),

@@ -57,7 +57,13 @@ pub struct SuiteRow {
 }
 
 impl SuiteRow {
-    fn of(plan: &Plan, course: usize, operator: Option<usize>, cells: &[&Cell]) -> SuiteRow {
+    fn of(
+        plan: &Plan,
+        course: usize,
+        straight_line_clear: bool,
+        operator: Option<usize>,
+        cells: &[&Cell],
+    ) -> SuiteRow {
         let firsts: Vec<&Drive> = cells
             .iter()
             .filter_map(|c| c.manual.trials.first())
@@ -84,7 +90,7 @@ impl SuiteRow {
         SuiteRow {
             course: plan.courses[course].name.clone(),
             operator: operator.map_or("all".into(), |d| plan.drivers[d].name.clone()),
-            straight_line_clear: plan.courses[course].setup(true).straight_line_clear(),
+            straight_line_clear,
             runs: cells.len(),
             on_off_collisions: count(&on_off, |d| d.collided),
             on_off_reached: count(&on_off, |d| d.reached_goal),
@@ -117,7 +123,9 @@ pub fn rows(plan: &Plan, cells: &[Cell], per_operator: bool) -> Vec<SuiteRow> {
     let mut out = Vec::new();
     for k in 0..plan.courses.len() {
         let of_course: Vec<&Cell> = cells.iter().filter(|c| c.course == k).collect();
-        out.push(SuiteRow::of(plan, k, None, &of_course));
+        // One sweep per course, shared by its rows.
+        let clear = plan.courses[k].setup(true).straight_line_clear();
+        out.push(SuiteRow::of(plan, k, clear, None, &of_course));
         if per_operator {
             for d in 0..plan.drivers.len() {
                 let of_op: Vec<&Cell> = of_course
@@ -125,7 +133,7 @@ pub fn rows(plan: &Plan, cells: &[Cell], per_operator: bool) -> Vec<SuiteRow> {
                     .copied()
                     .filter(|c| c.driver == d)
                     .collect();
-                out.push(SuiteRow::of(plan, k, Some(d), &of_op));
+                out.push(SuiteRow::of(plan, k, clear, Some(d), &of_op));
             }
         }
     }
@@ -216,6 +224,15 @@ pub fn time_check(cells: &[Cell]) -> Check {
         pass: r <= TIME_RATIO_MAX,
         detail: format!("{r:.3} over {n} paired runs (paper: {:.3})", 10.12 / 9.42),
     }
+}
+
+/// The suite's rows (per course and per course and operator) and all its checks, the time
+/// check last.
+pub fn measure(plan: &Plan, cells: &[Cell]) -> (Vec<SuiteRow>, Vec<Check>) {
+    let rows = rows(plan, cells, true);
+    let mut all = checks(&rows);
+    all.push(time_check(cells));
+    (rows, all)
 }
 
 /// The per-course rows as a markdown table.
