@@ -7,11 +7,12 @@
 //! nothing; it never panics and gives a finite, in-limit output for any input, NaN and
 //! infinities included.
 
+use crate::baseline::{Beam, Inputs, RangeRate, Verdict};
 use crate::degraded::{Degraded, SensorHealth};
 use crate::error::ConfigError;
 use crate::guard::{Guard, Guarded};
 use crate::latch::{OdometryCheck, StopLatch};
-use crate::lookahead::{Hit, Memory, PathCheck};
+use crate::lookahead::{Hit, Lookahead, Memory, PathCheck, SEEN_POINTS};
 use crate::mount::SensorMount;
 use crate::operator::OperatorCommand;
 use crate::reading::{FaultKind, Reading};
@@ -117,11 +118,11 @@ impl Active {
     /// The degraded mode limited the operator's force (a fault, silent, folded, frozen or
     /// flaky sensor, or invalid odometry, within the last `degraded.hold_s`).
     pub const DEGRADED: Active = Active(1 << 13);
-    /// The `lookahead` law changed the operator's steering: the path it led to came within
-    /// the margin of a seen wall.
+    /// A point-based law (`lookahead` or a baseline) changed the operator's steering; for
+    /// `lookahead`, the path it led to came within the margin of a seen wall.
     pub const PATH_STEER: Active = Active(1 << 14);
-    /// The `lookahead` law braked: the free path was shorter than the stopping distance
-    /// plus the headway.
+    /// A point-based law (`lookahead` or a baseline) braked; for `lookahead`, the free path
+    /// was shorter than the stopping distance plus the headway.
     pub const PATH_BRAKE: Active = Active(1 << 15);
 
     /// No flag set.
@@ -221,6 +222,7 @@ struct State<const N: usize> {
     degraded: Degraded,
     health: [SensorHealth; N],
     memory: Memory,
+    rates: [RangeRate; N],
 }
 
 impl<const N: usize> State<N> {
@@ -233,6 +235,7 @@ impl<const N: usize> State<N> {
             degraded: Degraded::new(),
             health: [SensorHealth::new(); N],
             memory: Memory::new(),
+            rates: [RangeRate::new(); N],
         }
     }
 }
@@ -550,26 +553,47 @@ impl<const N: usize> Assist<N> {
             force_op
         };
 
-        // veer's own law, if chosen: from the guarded distances, in place of the shaped sums.
+        // A point-based law, if chosen: from the guarded distances, in place of the shaped
+        // sums. Each sensor's guarded distance becomes a hit in the rear-axle frame.
         let mut path = None;
-        if let Law::Lookahead(law) = &settings.law {
+        if !settings.law.is_shaped() {
+            // The perception: `lookahead`'s own, or its defaults on the baseline's body.
+            let perception = match &settings.law {
+                Law::Lookahead(l) => Some(*l),
+                Law::Zones(z) => Some(Lookahead::default().with_footprint(z.body)),
+                Law::Barrier(b) => Some(Lookahead::default().with_footprint(b.body)),
+                Law::Window(w) => Some(Lookahead::default().with_footprint(w.body)),
+                Law::Shaped | Law::TtcBrake(_) => None,
+            };
+            let rear_axle_m = perception.map_or(0.0, |l| l.rear_axle_m);
+            let filter_s = match &settings.law {
+                Law::TtcBrake(t) => t.rate_filter_s,
+                _ => 0.1,
+            };
             let smax = limits.steer_max_rad;
             let mut hits: [Option<Hit>; N] = [None; N];
-            for (((slot, c), hit), &stuck) in sensors
+            let mut beams: [Option<Beam>; N] = [None; N];
+            for (((((slot, c), hit), beam), &stuck), rate) in sensors
                 .iter()
                 .zip(contributions.iter())
                 .zip(&mut hits)
+                .zip(&mut beams)
                 .zip(&frozen)
+                .zip(state.rates.iter_mut())
             {
                 let Some(p) = slot else { break };
-                let Some(d) = c.distance_m else { continue };
-                if stuck {
-                    continue;
-                }
+                let distance = c.distance_m.filter(|_| !stuck);
+                let range_rate_mps = rate.update(filter_s, now_s, distance);
+                let Some(d) = distance else { continue };
                 let m = &p.config.mount;
                 let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
+                *beam = Some(Beam {
+                    distance_m: d,
+                    cos_beam: cos_b,
+                    range_rate_mps,
+                });
                 *hit = Some(Hit {
-                    x: m.offset_m + d * cos_b + law.rear_axle_m,
+                    x: m.offset_m + d * cos_b + rear_axle_m,
                     y: m.lateral_m + d * sin_b,
                     near_fold: d <= m.range_min_m + settings.range_guard.fold_band_m,
                     side_looking: sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2,
@@ -579,29 +603,66 @@ impl<const N: usize> Assist<N> {
                     },
                 });
             }
+            let n = self_len.min(N);
             let steer_op = gated.steer_rad.clamp(-smax, smax);
-            let d = state.memory.step(
-                law,
-                now_s,
-                &hits[..self_len.min(N)],
-                steer_op,
-                speed,
-                smax,
-                settings.brake_decel_mps2,
-            );
-            correction = d.steer_rad - steer_op;
-            brake = d.brake_share * limits.brake_force_max_n;
+            let finite_speed = if speed.is_finite() { speed } else { 0.0 };
+            let mut points = [(0.0, 0.0, 0usize); SEEN_POINTS];
+            let mut seen_len = 0;
+            if let (Some(l), false) = (perception, matches!(settings.law, Law::Lookahead(_))) {
+                let seen = state.memory.perceive(&l, now_s, &hits[..n], finite_speed);
+                seen_len = state.memory.seen_points(&l, &seen, &mut points);
+            }
+            let inputs = Inputs {
+                points: &points[..seen_len],
+                beams: &beams[..n],
+                steer_op_rad: steer_op,
+                force_op_n: force_op,
+                speed_mps: finite_speed,
+                steer_max_rad: smax,
+                drive_max_n: drive_max,
+                brake_max_n: limits.brake_force_max_n,
+            };
+            let verdict = match &settings.law {
+                Law::Lookahead(law) => {
+                    let d = state.memory.step(
+                        law,
+                        now_s,
+                        &hits[..n],
+                        steer_op,
+                        speed,
+                        smax,
+                        settings.brake_decel_mps2,
+                    );
+                    path = Some(d.check);
+                    Verdict {
+                        steer_rad: d.steer_rad,
+                        brake_n: d.brake_share * limits.brake_force_max_n,
+                        responsible: d.responsible,
+                    }
+                }
+                Law::Zones(z) => z.decide(&inputs),
+                Law::TtcBrake(t) => t.decide(&inputs),
+                Law::Barrier(b) => b.decide(&inputs),
+                Law::Window(w) => w.decide(&inputs),
+                // Not reached (shaped laws are summed above); keeps the sums if it were.
+                Law::Shaped => Verdict {
+                    steer_rad: steer_op + correction,
+                    brake_n: brake,
+                    responsible: None,
+                },
+            };
+            correction = verdict.steer_rad - steer_op;
+            brake = verdict.brake_n;
             for c in contributions.iter_mut().take(self_len) {
                 c.steer_rad = 0.0;
                 c.brake_n = 0.0;
             }
-            if let Some(c) = d.responsible.and_then(|i| contributions.get_mut(i)) {
+            if let Some(c) = verdict.responsible.and_then(|i| contributions.get_mut(i)) {
                 c.steer_rad = correction;
                 c.brake_n = brake;
             }
             active.set(Active::PATH_STEER, correction.abs() > 1e-12);
             active.set(Active::PATH_BRAKE, brake > 0.0);
-            path = Some(d.check);
         }
 
         // Authority cap, then the steering limit. Only saturated laws on both sides

@@ -26,6 +26,8 @@ pub enum Problem {
     EmptyRange,
     /// Not a share in (0, 1].
     NotAShare,
+    /// A slowdown zone smaller than the stop zone it must contain.
+    BelowStopMargin,
 }
 
 impl fmt::Display for Problem {
@@ -45,6 +47,9 @@ impl fmt::Display for Problem {
             }
             Problem::EmptyRange => "the lowest value must be below the highest",
             Problem::NotAShare => "must be a share in (0, 1]",
+            Problem::BelowStopMargin => {
+                "must be at least stop_margin_m (the slowdown zone contains the stop zone)"
+            }
         })
     }
 }

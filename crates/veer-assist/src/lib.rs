@@ -16,6 +16,11 @@
 //! Frames and signs: body `x` forward, `y` left; steering positive to the left; force
 //! forward positive; distances in metres from each sensor along its beam.
 //!
+//! Besides the paper's law (`Law::Shaped`) and veer's own ([`lookahead`]), the
+//! [`baseline`] module holds the assists people use today (stop and slowdown zones, a
+//! time-to-collision brake, a control-barrier-function filter, a dynamic window), behind the
+//! same fail-safe layer, for comparison (`veer benchmark`).
+//!
 //! What it leaves out: reading the hardware (implement the [`hal`] traits) and filtering
 //! sensor noise.
 //!
@@ -29,6 +34,8 @@
 //! ```
 
 pub mod assist;
+pub mod baseline;
+pub mod body;
 pub mod degraded;
 pub mod error;
 pub mod guard;
@@ -47,6 +54,8 @@ pub mod watchdog;
 pub use assist::{
     Active, Assist, AssistOutput, Contribution, Deadlock, SensorConfig, SensorStatus,
 };
+pub use baseline::{Barrier, SpeedMapping, TtcBrake, Window, Zones};
+pub use body::Footprint;
 pub use error::{ConfigError, Problem};
 pub use lookahead::{Lookahead, PathCheck};
 pub use mount::{SensorMount, Side};

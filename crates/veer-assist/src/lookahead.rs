@@ -22,6 +22,7 @@
 //! robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
 //! eq. 3-10 changes the arc little, and the margin covers the difference.
 
+use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
 pub use crate::lane::SideWall;
 use crate::lane::{Lane, LaneParams};
@@ -49,8 +50,8 @@ pub struct Lookahead {
     /// braking works to, m (default 0.03: about eight times the IR noise at 0.3 m).
     pub margin_m: f64,
     /// Time headway: the free path wanted beyond the stopping distance, as time at the
-    /// current speed, s (default 0.5: two human reaction times of the fast kind, so a
-    /// steering change has room to act before braking is needed).
+    /// current speed, s (default 1.0: a steering change has room to act before braking is
+    /// needed).
     pub headway_s: f64,
     /// Free path always wanted, even at rest, m (default 0.02).
     pub stop_margin_m: f64,
@@ -111,50 +112,32 @@ impl Lookahead {
     /// # Errors
     /// [`ConfigError::Setting`] naming the field as `lookahead.FIELD`.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let positive = [
-            ("lookahead.front_m", self.front_m),
-            ("lookahead.rear_m", self.rear_m),
-            ("lookahead.half_width_m", self.half_width_m),
-            ("lookahead.wheelbase_m", self.wheelbase_m),
-            ("lookahead.comfort_m", self.comfort_m),
-            ("lookahead.margin_m", self.margin_m),
-            ("lookahead.headway_s", self.headway_s),
-            ("lookahead.stop_margin_m", self.stop_margin_m),
-            ("lookahead.memory_m", self.memory_m),
-            ("lookahead.spacing_m", self.spacing_m),
-            ("lookahead.fit_m", self.fit_m),
-            ("lookahead.extrapolate_m", self.extrapolate_m),
-            ("lookahead.lane_preview_m", self.lane_preview_m),
-            ("lookahead.lane_hold_m", self.lane_hold_m),
-            ("lookahead.intent_rad", self.intent_rad),
-        ];
-        let non_negative = [
-            ("lookahead.rear_axle_m", self.rear_axle_m),
-            ("lookahead.lane_max_rad", self.lane_max_rad),
-        ];
+        self.footprint().validate([
+            "lookahead.front_m",
+            "lookahead.rear_m",
+            "lookahead.half_width_m",
+            "lookahead.wheelbase_m",
+            "lookahead.rear_axle_m",
+        ])?;
+        check_fields(
+            &[
+                ("lookahead.comfort_m", self.comfort_m),
+                ("lookahead.margin_m", self.margin_m),
+                ("lookahead.headway_s", self.headway_s),
+                ("lookahead.stop_margin_m", self.stop_margin_m),
+                ("lookahead.memory_m", self.memory_m),
+                ("lookahead.spacing_m", self.spacing_m),
+                ("lookahead.fit_m", self.fit_m),
+                ("lookahead.extrapolate_m", self.extrapolate_m),
+                ("lookahead.lane_preview_m", self.lane_preview_m),
+                ("lookahead.lane_hold_m", self.lane_hold_m),
+                ("lookahead.intent_rad", self.intent_rad),
+            ],
+            &[("lookahead.lane_max_rad", self.lane_max_rad)],
+        )?;
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
-        for (field, v) in positive.iter().chain(&non_negative) {
-            if !v.is_finite() {
-                return err(field, Problem::NonFinite);
-            }
-        }
-        for (field, v) in positive {
-            if v <= 0.0 {
-                return err(field, Problem::NotPositive);
-            }
-        }
-        for (field, v) in non_negative {
-            if v < 0.0 {
-                return err(field, Problem::Negative);
-            }
-        }
-        // Lengths a robot could have: no body, margin or memory beyond 10 m.
+        // Lengths a robot could have: no margin or memory beyond 10 m.
         for (field, v) in [
-            ("lookahead.front_m", self.front_m),
-            ("lookahead.rear_m", self.rear_m),
-            ("lookahead.half_width_m", self.half_width_m),
-            ("lookahead.wheelbase_m", self.wheelbase_m),
-            ("lookahead.rear_axle_m", self.rear_axle_m),
             ("lookahead.margin_m", self.margin_m),
             ("lookahead.memory_m", self.memory_m),
             ("lookahead.fit_m", self.fit_m),
@@ -168,10 +151,30 @@ impl Lookahead {
         if self.margin_m > self.comfort_m {
             return err("lookahead.margin_m", Problem::TooLarge);
         }
-        if self.rear_axle_m > self.rear_m {
-            return err("lookahead.rear_axle_m", Problem::TooLarge);
-        }
         Ok(())
+    }
+
+    /// The body these parameters describe.
+    pub fn footprint(&self) -> Footprint {
+        Footprint {
+            front_m: self.front_m,
+            rear_m: self.rear_m,
+            half_width_m: self.half_width_m,
+            wheelbase_m: self.wheelbase_m,
+            rear_axle_m: self.rear_axle_m,
+        }
+    }
+
+    /// These parameters on the body `fp`.
+    pub fn with_footprint(self, fp: Footprint) -> Lookahead {
+        Lookahead {
+            front_m: fp.front_m,
+            rear_m: fp.rear_m,
+            half_width_m: fp.half_width_m,
+            wheelbase_m: fp.wheelbase_m,
+            rear_axle_m: fp.rear_axle_m,
+            ..self
+        }
     }
 }
 
@@ -253,6 +256,20 @@ pub(crate) struct Hit {
     pub near_fold: bool,
     pub side_looking: bool,
     pub side: i8,
+}
+
+/// Points assumed this step only: walls extended ahead, then surfaces bridged between
+/// forward-looking hits.
+const ASSUMED_POINTS: usize = 2 * AHEAD_POINTS + BRIDGE_POINTS;
+
+/// Most points [`Memory::seen_points`] gives.
+pub(crate) const SEEN_POINTS: usize = MEMORY_POINTS + ASSUMED_POINTS;
+
+/// What one step's perception saw besides the kept points.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Seen {
+    ahead: [Point; ASSUMED_POINTS],
+    walls: [Option<SideWall>; 2],
 }
 
 /// What the law decided, before the authority cap and the brake limit.
@@ -407,6 +424,41 @@ impl Memory {
         } else {
             0.0
         };
+        let seen = self.perceive(law, now_s, hits, speed);
+        self.decide(law, &seen, steer_op_rad, speed, steer_max_rad, decel_mps2)
+    }
+
+    /// The points the law sees this step, as `(x, y, sensor)` in the rear-axle frame: the
+    /// kept ones and those assumed ahead. Fills `out` from the start and returns how many.
+    pub(crate) fn seen_points(
+        &self,
+        law: &Lookahead,
+        seen: &Seen,
+        out: &mut [(f64, f64, usize)],
+    ) -> usize {
+        let mut n = 0;
+        for (p, slot) in self
+            .points
+            .iter()
+            .filter(|p| p.age_m < law.memory_m)
+            .chain(seen.ahead.iter().filter(|p| p.age_m == 0.0))
+            .zip(out.iter_mut())
+        {
+            *slot = (p.x, p.y, p.sensor as usize);
+            n += 1;
+        }
+        n
+    }
+
+    /// The perception half of a step: moves and keeps the points, then assumes the walls
+    /// ahead and the surfaces between forward hits. `speed` is finite.
+    pub(crate) fn perceive(
+        &mut self,
+        law: &Lookahead,
+        now_s: f64,
+        hits: &[Option<Hit>],
+        speed: f64,
+    ) -> Seen {
         self.advance(law, now_s, speed);
         for (i, h) in hits.iter().enumerate().take(16) {
             if let Some(h) = h {
@@ -416,7 +468,7 @@ impl Memory {
 
         // Points assumed this step only: walls extended ahead (first `2 * AHEAD_POINTS`),
         // then surfaces bridged between forward-looking hits.
-        let mut ahead = [FREE; 2 * AHEAD_POINTS + BRIDGE_POINTS];
+        let mut ahead = [FREE; ASSUMED_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
         let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
 
@@ -497,6 +549,21 @@ impl Memory {
             }
         }
 
+        Seen { ahead, walls }
+    }
+
+    /// The decision half of a step, on what [`Memory::perceive`] saw.
+    fn decide(
+        &mut self,
+        law: &Lookahead,
+        seen: &Seen,
+        steer_op_rad: f64,
+        speed: f64,
+        steer_max_rad: f64,
+        decel_mps2: f64,
+    ) -> Decision {
+        let Seen { ahead, walls } = seen;
+        let (ahead, walls) = (&ahead[..], *walls);
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
         let lane = self.lane.steer(
@@ -526,15 +593,15 @@ impl Memory {
                 .find_map(|tier| {
                     let margin = law.comfort_m
                         + (law.margin_m - law.comfort_m) * tier as f64 / (TIERS - 1) as f64;
-                    self.nearest_clear(law, &ahead, preferred, required, margin, steer_max_rad)
+                    self.nearest_clear(law, ahead, preferred, required, margin, steer_max_rad)
                 })
-                .unwrap_or_else(|| self.longest(law, &ahead, preferred, required, steer_max_rad))
+                .unwrap_or_else(|| self.longest(law, ahead, preferred, required, steer_max_rad))
         };
-        let (op_free, _) = self.free_path(law, &ahead, preferred, required, law.margin_m);
-        let (free_m, limit) = self.free_path(law, &ahead, steer, required, law.margin_m);
+        let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
+        let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
         let limit = if steer != preferred {
             limit.or(self
-                .free_path(law, &ahead, preferred, required, law.comfort_m)
+                .free_path(law, ahead, preferred, required, law.comfort_m)
                 .1)
         } else {
             limit
@@ -695,7 +762,7 @@ impl Memory {
         cap: f64,
         margin: f64,
     ) -> (f64, Option<usize>) {
-        let body = Body::of(law);
+        let body = Body::of(&law.footprint());
         let kappa = libm::tan(delta) / law.wheelbase_m;
         let reach = cap + body.reach + margin;
         let mut free = cap;
@@ -719,139 +786,12 @@ impl Memory {
     }
 }
 
-/// The body rectangle in the rear-axle frame.
-#[derive(Clone, Copy, Debug)]
-struct Body {
-    x_rear: f64,
-    x_front: f64,
-    half_width: f64,
-    /// Farthest body point from the rear axle, m.
-    reach: f64,
-}
-
-impl Body {
-    fn of(law: &Lookahead) -> Body {
-        let x_front = law.front_m + law.rear_axle_m;
-        let x_rear = law.rear_axle_m - law.rear_m;
-        let w = law.half_width_m;
-        let far = x_front.max(-x_rear);
-        let reach = libm::sqrt(far * far + w * w);
-        Body {
-            x_rear,
-            x_front,
-            half_width: w,
-            reach,
-        }
-    }
-
-    /// Arc length the rear axle travels at curvature `kappa` (1/m, left positive) before
-    /// the body grown by `margin` reaches the point `(x, y)`; if the point is already inside
-    /// the grown body, before the body itself does (0 if inside it). Infinite if never.
-    fn contact(&self, x: f64, y: f64, kappa: f64, margin: f64) -> f64 {
-        let grown = Rect {
-            x0: self.x_rear - margin,
-            x1: self.x_front + margin,
-            w: self.half_width + margin,
-        };
-        if !grown.contains(x, y) {
-            return grown.contact(x, y, kappa);
-        }
-        let own = Rect {
-            x0: self.x_rear,
-            x1: self.x_front,
-            w: self.half_width,
-        };
-        if own.contains(x, y) {
-            0.0
-        } else {
-            own.contact(x, y, kappa)
-        }
-    }
-}
-
-/// An axis-aligned rectangle `x0..x1` by `-w..w` in the rear-axle frame.
-#[derive(Clone, Copy, Debug)]
-struct Rect {
-    x0: f64,
-    x1: f64,
-    w: f64,
-}
-
-impl Rect {
-    fn contains(&self, x: f64, y: f64) -> bool {
-        x >= self.x0 && x <= self.x1 && y.abs() <= self.w
-    }
-
-    /// For a point outside: the arc length to first contact (infinite if none).
-    fn contact(&self, x: f64, y: f64, kappa: f64) -> f64 {
-        if kappa.abs() < 1e-6 {
-            // Straight ahead: the point comes back along x.
-            return if y.abs() <= self.w && x > self.x1 {
-                x - self.x1
-            } else {
-                f64::INFINITY
-            };
-        }
-        // Mirror a right turn into a left one (the rectangle is symmetric).
-        let (y, kappa) = if kappa < 0.0 {
-            (-y, -kappa)
-        } else {
-            (y, kappa)
-        };
-        let r = 1.0 / kappa;
-        // About the turning centre (0, r) the point turns clockwise relative to the body;
-        // in centre coordinates the rectangle spans x0..x1 by (-w - r)..(w - r).
-        let (qx, qy) = (x, y - r);
-        let rho2 = qx * qx + qy * qy;
-        let (y0, y1) = (-self.w - r, self.w - r);
-        let alpha = libm::atan2(qy, qx);
-        let mut first = f64::INFINITY;
-        let mut consider = |ex: f64, ey: f64| {
-            let theta = libm::atan2(ey, ex);
-            let tau = core::f64::consts::TAU;
-            let mut turn = alpha - theta;
-            while turn < 0.0 {
-                turn += tau;
-            }
-            while turn >= tau {
-                turn -= tau;
-            }
-            if turn < first {
-                first = turn;
-            }
-        };
-        for ex in [self.x0, self.x1] {
-            let h = rho2 - ex * ex;
-            if h >= 0.0 {
-                let ey = libm::sqrt(h);
-                for ey in [ey, -ey] {
-                    if ey >= y0 && ey <= y1 {
-                        consider(ex, ey);
-                    }
-                }
-            }
-        }
-        for ey in [y0, y1] {
-            let h = rho2 - ey * ey;
-            if h >= 0.0 {
-                let ex = libm::sqrt(h);
-                for ex in [ex, -ex] {
-                    if ex >= self.x0 && ex <= self.x1 {
-                        consider(ex, ey);
-                    }
-                }
-            }
-        }
-        first * r
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     fn body() -> Body {
-        Body::of(&Lookahead::default())
+        Body::of(&Lookahead::default().footprint())
     }
 
     #[test]

@@ -8,6 +8,7 @@
 //! sensors ahead of the centre of gravity).
 
 use crate::assist::{Assist, SensorConfig};
+use crate::baseline::{Barrier, TtcBrake, Window, Zones};
 use crate::error::ConfigError;
 use crate::lookahead::Lookahead;
 use crate::mount::SensorMount;
@@ -143,22 +144,57 @@ pub fn veer_calibrated() -> Preset {
 /// default robot) on veer's default layout; the sensors' shaping laws are off. On a robot
 /// of another size, set the body fields of [`Lookahead`] to that robot's.
 pub fn lookahead() -> Preset {
+    point_law("lookahead", Law::Lookahead(Lookahead::default()))
+}
+
+/// A point-based law (veer's own or a baseline, see [`baseline`](crate::baseline)) on
+/// veer's default layout, sized for veer's default robot; the sensors' shaping laws are off.
+fn point_law(name: &'static str, law: Law) -> Preset {
     let off = (Shaping::Off, Shaping::Off);
     Preset {
-        name: "lookahead",
+        name,
         sensors: default_layout(off, off),
         settings: Settings {
-            law: Law::Lookahead(Lookahead::default()),
+            law,
             ..Settings::default()
         },
     }
+}
+
+/// `zones`: stop and slowdown zones and the approach mode ([`Zones`]).
+pub fn zones() -> Preset {
+    point_law("zones", Law::Zones(Zones::default()))
+}
+
+/// `ttc-brake`: per-beam time to collision, full braking below a threshold ([`TtcBrake`]).
+pub fn ttc_brake() -> Preset {
+    point_law("ttc-brake", Law::TtcBrake(TtcBrake::default()))
+}
+
+/// `barrier`: a control-barrier-function safety filter ([`Barrier`]).
+pub fn barrier() -> Preset {
+    point_law("barrier", Law::Barrier(Barrier::default()))
+}
+
+/// `window`: a shared-control dynamic window ([`Window`]).
+pub fn window() -> Preset {
+    point_law("window", Law::Window(Window::default()))
 }
 
 /// The name that always means the project's recommended assist: today [`lookahead`].
 pub const RECOMMENDED: &str = "recommended";
 
 /// Names of the assist presets [`by_name`] knows; `recommended` is an alias.
-pub const NAMES: &[&str] = &["paper-table1", "veer-calibrated", "lookahead", RECOMMENDED];
+pub const NAMES: &[&str] = &[
+    "paper-table1",
+    "veer-calibrated",
+    "lookahead",
+    RECOMMENDED,
+    "zones",
+    "ttc-brake",
+    "barrier",
+    "window",
+];
 
 /// The assist preset called `name`, if there is one. `recommended` gives the recommended
 /// preset under its own name.
@@ -167,6 +203,10 @@ pub fn by_name(name: &str) -> Option<Preset> {
         "paper-table1" => Some(paper_table1()),
         "veer-calibrated" => Some(veer_calibrated()),
         "lookahead" | RECOMMENDED => Some(lookahead()),
+        "zones" => Some(zones()),
+        "ttc-brake" => Some(ttc_brake()),
+        "barrier" => Some(barrier()),
+        "window" => Some(window()),
         _ => None,
     }
 }

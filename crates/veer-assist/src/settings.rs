@@ -4,6 +4,8 @@
 //! Every field has a documented default; [`Settings::validate`] (called by
 //! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
 
+use crate::baseline::{Barrier, TtcBrake, Window, Zones};
+use crate::body::Footprint;
 use crate::error::{ConfigError, Problem};
 use crate::lookahead::Lookahead;
 
@@ -19,6 +21,47 @@ pub enum Law {
     /// path clear of the seen walls, and braking on the free path left
     /// ([`Lookahead`]); the sensors' shaping laws are not used.
     Lookahead(Lookahead),
+    /// Baseline: stop and slowdown zones and the approach mode ([`Zones`]).
+    Zones(Zones),
+    /// Baseline: per-beam time to collision, full braking below a threshold ([`TtcBrake`]).
+    TtcBrake(TtcBrake),
+    /// Baseline: a control-barrier-function safety filter ([`Barrier`]).
+    Barrier(Barrier),
+    /// Baseline: a shared-control dynamic window ([`Window`]).
+    Window(Window),
+}
+
+impl Law {
+    /// The law on the body `fp` (laws without a body are returned as they are).
+    pub fn with_footprint(self, fp: Footprint) -> Law {
+        match self {
+            Law::Lookahead(l) => Law::Lookahead(l.with_footprint(fp)),
+            Law::Zones(z) => Law::Zones(Zones { body: fp, ..z }),
+            Law::Barrier(b) => Law::Barrier(Barrier { body: fp, ..b }),
+            Law::Window(w) => Law::Window(Window { body: fp, ..w }),
+            other @ (Law::Shaped | Law::TtcBrake(_)) => other,
+        }
+    }
+
+    /// Whether the law uses the sensors' shaping laws (only [`Law::Shaped`] does).
+    pub fn is_shaped(&self) -> bool {
+        matches!(self, Law::Shaped)
+    }
+
+    /// Checks the law's own parameters.
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming the field.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        match self {
+            Law::Shaped => Ok(()),
+            Law::Lookahead(l) => l.validate(),
+            Law::Zones(z) => z.validate(),
+            Law::TtcBrake(t) => t.validate(),
+            Law::Barrier(b) => b.validate(),
+            Law::Window(w) => w.validate(),
+        }
+    }
 }
 
 /// What the assist does with a faulted range reading.
@@ -311,10 +354,7 @@ impl Settings {
         if self.fault_clear_cycles == 0 {
             return err("fault_clear_cycles", Problem::NotPositive);
         }
-        if let Law::Lookahead(l) = &self.law {
-            l.validate()?;
-        }
-        Ok(())
+        self.law.validate()
     }
 }
 

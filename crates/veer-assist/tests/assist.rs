@@ -735,12 +735,49 @@ mod totality {
             any::<u32>(),
             any::<bool>(),
             0u8..3,
-            (0u8..3, prop::array::uniform6(raw())),
+            (0u8..7, prop::array::uniform6(raw())),
         )
             .prop_map(|(v, clear, guard_on, policy, (law, w))| Settings {
                 law: match law {
                     0 => Law::Shaped,
                     1 => Law::Lookahead(Lookahead::default()),
+                    3 => Law::Zones(Zones {
+                        stop_margin_m: w[0],
+                        slowdown_margin_m: w[1],
+                        slowdown_ratio: w[2],
+                        time_before_collision_s: w[3],
+                        speed: SpeedMapping {
+                            top_speed_mps: w[4],
+                            gain_n_per_mps: w[5],
+                        },
+                        ..Zones::default()
+                    }),
+                    4 => Law::TtcBrake(TtcBrake {
+                        ttc_threshold_s: w[0],
+                        rate_filter_s: w[1],
+                    }),
+                    5 => Law::Barrier(Barrier {
+                        safe_distance_m: w[0],
+                        alpha_per_s: w[1],
+                        steer_weight: w[2],
+                        body: Footprint {
+                            half_width_m: w[3],
+                            ..Footprint::default()
+                        },
+                        speed: SpeedMapping {
+                            top_speed_mps: w[4],
+                            gain_n_per_mps: w[5],
+                        },
+                    }),
+                    6 => Law::Window(Window {
+                        margin_m: w[0],
+                        window_s: w[1],
+                        accel_mps2: w[2],
+                        decel_mps2: w[3],
+                        clearance_cap_m: w[4],
+                        speed_weight: w[5],
+                        ..Window::default()
+                    }),
                     _ => Law::Lookahead(Lookahead {
                         margin_m: w[0],
                         headway_s: w[1],

@@ -111,14 +111,18 @@ impl Robot {
     /// The `lookahead` law's parameters with this robot's body, wheelbase and rear axle
     /// (the rest at their defaults).
     pub fn lookahead(&self) -> Lookahead {
+        Lookahead::default().with_footprint(self.body())
+    }
+
+    /// This robot's body as the assist's point-based laws describe it.
+    pub fn body(&self) -> veer_assist::Footprint {
         let fp = &self.footprint;
-        Lookahead {
+        veer_assist::Footprint {
             front_m: fp.centre_offset_m + 0.5 * fp.length_m,
             rear_m: 0.5 * fp.length_m - fp.centre_offset_m,
             half_width_m: 0.5 * fp.width_m,
             wheelbase_m: self.vehicle.wheelbase_m(),
             rear_axle_m: self.vehicle.b_m,
-            ..Lookahead::default()
         }
     }
 }

@@ -685,10 +685,6 @@ impl Scenario {
             .scaled(steer_scale, brake_scale);
         let mut settings = *self.assist.settings();
         let laws: Vec<(Shaping, Shaping)> = match p.settings.law {
-            Law::Lookahead(_) => {
-                settings.law = Law::Lookahead(self.setup.robot.lookahead());
-                vec![(Shaping::Off, Shaping::Off); self.setup.robot.sensors.len()]
-            }
             Law::Shaped => {
                 settings.law = Law::Shaped;
                 // The preset's laws are for the paper's four sensors; sensors beyond them
@@ -705,9 +701,41 @@ impl Scenario {
                     .chain(std::iter::repeat_n((Shaping::Off, Shaping::Off), extra))
                     .collect()
             }
+            law => {
+                settings.law = law;
+                return self
+                    .use_point_law_with(settings)
+                    .map_err(|e| format!("preset `{name}`: {e}"));
+            }
         };
         self.use_laws_with(&laws, settings)
             .map_err(|e| format!("preset `{name}`: {e}"))
+    }
+
+    /// Replaces the assist's law with the point-based law `law` (`lookahead` or a
+    /// baseline) on this robot's body, keeping the scenario's sensor mounts and settings;
+    /// the sensors' shaping laws are switched off.
+    ///
+    /// # Errors
+    /// The shaped law (use [`Scenario::use_laws`]) or an invalid parameter, as text.
+    pub fn use_point_law(&mut self, law: Law) -> Result<(), String> {
+        if law.is_shaped() {
+            return Err("the shaped law is set per sensor: use `use_laws`".into());
+        }
+        let settings = Settings {
+            law,
+            ..*self.assist.settings()
+        };
+        self.use_point_law_with(settings)
+    }
+
+    fn use_point_law_with(&mut self, settings: Settings) -> Result<(), String> {
+        let settings = Settings {
+            law: settings.law.with_footprint(self.setup.robot.body()),
+            ..settings
+        };
+        let laws = vec![(Shaping::Off, Shaping::Off); self.setup.robot.sensors.len()];
+        self.use_laws_with(&laws, settings)
     }
 
     /// Replaces the assist's laws, `(steer, brake)` per sensor in order, keeping the
@@ -1009,24 +1037,24 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         "must be a finite number >= 0",
     )?;
     let base = base.scaled(a.steer_scale, a.brake_scale);
-    let own = matches!(base.settings.law, Law::Lookahead(_));
+    let own = !base.settings.law.is_shaped();
     check(
         !own || a.laws.is_none(),
         "assist.laws",
         format!(
-            "preset `{}` uses the lookahead law, which has no per-sensor laws",
+            "preset `{}` uses a point-based law, which has no per-sensor laws",
             a.preset
         ),
     )?;
     check(
-        own || a.lookahead.is_none(),
+        matches!(base.settings.law, Law::Lookahead(_)) || a.lookahead.is_none(),
         "assist.lookahead",
         format!(
             "applies only to a preset with the lookahead law (`lookahead`, `recommended`), not `{}`",
             a.preset
         ),
     )?;
-    let law_setting = if own {
+    let law_setting = {
         let body = Robot {
             vehicle: r.vehicle,
             steering,
@@ -1034,10 +1062,11 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             sensors: Vec::new(),
             odometry: r.odometry,
         }
-        .lookahead();
-        Law::Lookahead(a.lookahead.as_ref().map_or(body, |l| l.over(body)))
-    } else {
-        Law::Shaped
+        .body();
+        match base.settings.law.with_footprint(body) {
+            Law::Lookahead(l) => Law::Lookahead(a.lookahead.as_ref().map_or(l, |k| k.over(l))),
+            law => law,
+        }
     };
     let laws: Vec<(Shaping, Shaping)> = match &a.laws {
         _ if own => vec![(Shaping::Off, Shaping::Off); sensors.len()],

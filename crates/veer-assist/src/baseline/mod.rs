@@ -1,0 +1,253 @@
+//! The assists people use today, on veer's sensors and actuators, for comparison with the
+//! paper's law and veer's own (`veer benchmark`). Each is named after its family and keeps
+//! the parameter names its users know; DESIGN.md gives each one's source and how it was
+//! mapped onto a few IR ranges, a steering angle and a drive force.
+//!
+//! - [`Zones`]: stop and slowdown zones around the footprint and the approach mode, after
+//!   Nav2's `collision_monitor`; scales the drive force, never steers.
+//! - [`TtcBrake`]: per-beam time to collision, full braking below a threshold, after the
+//!   F1TENTH automatic emergency brake.
+//! - [`Barrier`]: a control-barrier-function safety filter, the least change of (speed,
+//!   yaw rate) that keeps one barrier per reading.
+//! - [`Window`]: a shared-control dynamic window: commands near the operator's, forward
+//!   simulated, the best by clearance and closeness to the operator's.
+//!
+//! All of them see the same guarded readings as the other laws, turned into points in the
+//! body frame, and sit behind the same fail-safe layer and limits.
+//!
+//! How a speed becomes a force ([`SpeedMapping`]): these families command a velocity; veer's
+//! robot takes a drive force. The operator's push stands for the speed it leads to
+//! (`top_speed_mps` at the full push); a law that allows only a lower speed takes off the
+//! push in proportion, and brakes in proportion to how much faster than that the robot goes.
+
+mod barrier;
+mod ttc;
+mod window;
+mod zones;
+
+pub use barrier::Barrier;
+pub(crate) use ttc::RangeRate;
+pub use ttc::TtcBrake;
+pub use window::Window;
+pub use zones::Zones;
+
+use crate::body::check_fields;
+use crate::error::ConfigError;
+
+/// How a baseline's allowed speed becomes braking (see the [module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpeedMapping {
+    /// The robot's steady speed at the operator's full push, m/s (default 0.49: veer's
+    /// robot at 0.6 N).
+    pub top_speed_mps: f64,
+    /// Braking per m/s the robot goes faster than allowed, N/(m/s) (default 30: the full
+    /// 3 N brake at 0.1 m/s too fast).
+    pub gain_n_per_mps: f64,
+}
+
+impl Default for SpeedMapping {
+    fn default() -> Self {
+        SpeedMapping {
+            top_speed_mps: 0.49,
+            gain_n_per_mps: 30.0,
+        }
+    }
+}
+
+impl SpeedMapping {
+    /// Checks both fields, naming them `fields` in errors.
+    ///
+    /// # Errors
+    /// [`ConfigError::Setting`] naming the field.
+    pub fn validate(&self, fields: [&'static str; 2]) -> Result<(), ConfigError> {
+        check_fields(
+            &[
+                (fields[0], self.top_speed_mps),
+                (fields[1], self.gain_n_per_mps),
+            ],
+            &[],
+        )
+    }
+
+    /// The speed the operator's force asks for, m/s: `top_speed_mps` at the full push
+    /// `drive_max_n`, in proportion below it, 0 for no push or a pull.
+    pub(crate) fn commanded_mps(&self, force_op_n: f64, drive_max_n: f64) -> f64 {
+        self.top_speed_mps * (force_op_n / drive_max_n).clamp(0.0, 1.0)
+    }
+
+    /// The speed a law filters, m/s: the commanded one, or the present forward speed if
+    /// higher (a robot the operator lets coast keeps its speed for the moment).
+    pub(crate) fn reference_mps(&self, force_op_n: f64, drive_max_n: f64, speed_mps: f64) -> f64 {
+        self.commanded_mps(force_op_n, drive_max_n)
+            .max(speed_mps.max(0.0))
+    }
+
+    /// Braking, N (at most `brake_max_n`), that holds the robot at `speed_mps` to
+    /// `allowed_mps` when the operator asks for `commanded_mps` with force `force_op_n`:
+    /// the push in the share the allowed speed falls short of the commanded one, plus
+    /// `gain_n_per_mps` per m/s of excess speed. Nothing when nothing is taken off; the full
+    /// brake for a NaN.
+    pub(crate) fn brake_n(
+        &self,
+        speed_mps: f64,
+        allowed_mps: f64,
+        commanded_mps: f64,
+        force_op_n: f64,
+        brake_max_n: f64,
+    ) -> f64 {
+        if allowed_mps.is_nan() {
+            return brake_max_n;
+        }
+        let allowed_mps = allowed_mps.max(0.0);
+        let push = force_op_n.max(0.0);
+        let share = if commanded_mps > allowed_mps {
+            1.0 - allowed_mps / commanded_mps
+        } else {
+            0.0
+        };
+        let excess = (speed_mps - allowed_mps).max(0.0);
+        (push * share + self.gain_n_per_mps * excess).min(brake_max_n)
+    }
+}
+
+/// What a baseline decided this step, before the authority cap and the limits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Verdict {
+    /// Steering to command, rad.
+    pub steer_rad: f64,
+    /// Braking, N (the first part cancels the operator's push).
+    pub brake_n: f64,
+    /// The sensor whose reading decided it, if one did.
+    pub responsible: Option<usize>,
+}
+
+/// One sensor's beam this step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Beam {
+    /// Guarded distance, m.
+    pub distance_m: f64,
+    /// Cosine of the beam's angle from the heading.
+    pub cos_beam: f64,
+    /// Measured range rate, m/s, positive opening.
+    pub range_rate_mps: f64,
+}
+
+/// One step's inputs common to the baselines.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Inputs<'a> {
+    /// The points seen, `(x, y, sensor)` in the rear-axle frame: the same perception as
+    /// `lookahead`'s (kept points and walls assumed ahead).
+    pub points: &'a [(f64, f64, usize)],
+    /// Each sensor's guarded distance and its rate (`None`: no return).
+    pub beams: &'a [Option<Beam>],
+    /// The operator's steering (within the servo's travel), rad.
+    pub steer_op_rad: f64,
+    /// The operator's force (within the drive limit), N.
+    pub force_op_n: f64,
+    /// Forward speed, m/s.
+    pub speed_mps: f64,
+    /// Limits in force.
+    pub steer_max_rad: f64,
+    pub drive_max_n: f64,
+    pub brake_max_n: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::Problem;
+    use crate::settings::Law;
+
+    #[test]
+    fn each_baseline_refuses_a_bad_field_by_name() {
+        let refused = |law: Law| match law.validate() {
+            Err(ConfigError::Setting { field, problem }) => (field, problem),
+            other => panic!("{other:?}"),
+        };
+        for law in [
+            Law::Zones(Zones::default()),
+            Law::TtcBrake(TtcBrake::default()),
+            Law::Barrier(Barrier::default()),
+            Law::Window(Window::default()),
+        ] {
+            assert_eq!(law.validate(), Ok(()));
+        }
+        let zones = Zones {
+            slowdown_margin_m: 0.01,
+            ..Zones::default()
+        };
+        assert_eq!(
+            refused(Law::Zones(zones)),
+            ("zones.slowdown_margin_m", Problem::BelowStopMargin)
+        );
+        let ttc = TtcBrake {
+            ttc_threshold_s: f64::NAN,
+            ..TtcBrake::default()
+        };
+        assert_eq!(
+            refused(Law::TtcBrake(ttc)),
+            ("ttc_brake.ttc_threshold_s", Problem::NonFinite)
+        );
+        let mut barrier = Barrier::default();
+        barrier.speed.gain_n_per_mps = 0.0;
+        assert_eq!(
+            refused(Law::Barrier(barrier)),
+            ("barrier.gain_n_per_mps", Problem::NotPositive)
+        );
+        let window = Window {
+            steer_samples: 0,
+            ..Window::default()
+        };
+        assert_eq!(
+            refused(Law::Window(window)),
+            ("window.steer_samples", Problem::NotPositive)
+        );
+        let mut window = Window::default();
+        window.body.rear_axle_m = 0.5;
+        assert_eq!(
+            refused(Law::Window(window)),
+            ("window.rear_axle_m", Problem::TooLarge)
+        );
+    }
+
+    #[test]
+    fn the_speed_mapping_takes_off_the_push_first_then_brakes_the_excess() {
+        let m = SpeedMapping::default();
+        // Allowed at or above the command: nothing.
+        assert_eq!(m.brake_n(0.3, 0.5, 0.49, 0.6, 3.0), 0.0);
+        // Half the commanded speed allowed, robot slower than that: half the push.
+        assert!((m.brake_n(0.2, 0.245, 0.49, 0.6, 3.0) - 0.3).abs() < 1e-12);
+        // And 0.05 m/s too fast: 1.5 N more.
+        assert!((m.brake_n(0.295, 0.245, 0.49, 0.6, 3.0) - 1.8).abs() < 1e-9);
+        // Nothing allowed: the push off and 9 N of braking, capped; at rest, no braking.
+        assert_eq!(m.brake_n(0.3, 0.0, 0.49, 0.6, 3.0), 3.0);
+        assert_eq!(m.brake_n(0.0, 0.0, 0.0, 0.0, 3.0), 0.0);
+        assert_eq!(
+            m.reference_mps(0.0, 0.6, 0.3),
+            0.3,
+            "coasting keeps its speed"
+        );
+        assert_eq!(m.brake_n(0.3, f64::NAN, 0.49, 0.6, 3.0), 3.0);
+        assert_eq!(m.commanded_mps(0.3, 0.6), 0.245);
+        assert_eq!(m.commanded_mps(-0.3, 0.6), 0.0);
+    }
+}
+
+#[cfg(test)]
+pub(crate) mod tests_support {
+    use super::Inputs;
+
+    /// Inputs with the default limits (0.61 rad, 0.6 N, 3 N) and no beams.
+    pub fn inputs(points: &[(f64, f64, usize)], steer: f64, force: f64, speed: f64) -> Inputs<'_> {
+        Inputs {
+            points,
+            beams: &[],
+            steer_op_rad: steer,
+            force_op_n: force,
+            speed_mps: speed,
+            steer_max_rad: 0.61,
+            drive_max_n: 0.6,
+            brake_max_n: 3.0,
+        }
+    }
+}
