@@ -29,6 +29,8 @@ enum Command {
     Experiment(cmd::experiment::Args),
     /// Fault-injection campaign: each fault against the same seeds without it.
     Faults(cmd::faults::Args),
+    /// Every assist (today's baselines, the paper's law, veer's own) on one benchmark.
+    Benchmark(cmd::benchmark::Args),
     /// Search the assist's parameters for the experiment's outcome.
     Tune(cmd::tune::Args),
     /// Drive the robot yourself in a browser, assist on or off.
@@ -46,6 +48,7 @@ fn main() -> ExitCode {
         Command::Bench(args) => cmd::bench::run(&args),
         Command::Experiment(args) => cmd::experiment::run(&args),
         Command::Faults(args) => cmd::faults::run(&args),
+        Command::Benchmark(args) => cmd::benchmark::run(&args),
         Command::Tune(args) => cmd::tune::run(&args),
         Command::Drive(args) => cmd::drive::run(&args),
         Command::Stability(args) => cmd::stability::run(&args),

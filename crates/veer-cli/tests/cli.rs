@@ -334,3 +334,49 @@ fn stability_json_has_the_documented_keys() {
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("lookahead"), "{}", stderr(&o));
 }
+
+#[test]
+fn benchmark_refuses_bad_configurations_and_assists_and_writes_nothing() {
+    let dir = tmp("benchmark");
+    let out = dir.join("o");
+    let cfg = dir.join("b.toml");
+    std::fs::write(&cfg, "seeds = 2\nassists = [\"zones\", \"barier\"]\n").unwrap();
+    let o = veer(&[
+        "benchmark",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("b.toml") && e.contains("barier") && e.contains("window"),
+        "{e}"
+    );
+    std::fs::write(&cfg, "seeds = 2\n\nseedz = 1\n").unwrap();
+    let o = veer(&["benchmark", "--config", cfg.to_str().unwrap()]);
+    let e = stderr(&o);
+    assert!(e.contains("b.toml:3") && e.contains("seedz"), "{e}");
+    // A tuning file that does not exist: named, relative to the configuration's folder.
+    std::fs::write(&cfg, "tuning = \"nowhere.json\"\n").unwrap();
+    let o = veer(&[
+        "benchmark",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains(&*dir.join("nowhere.json").to_string_lossy()));
+    let o = veer(&[
+        "benchmark",
+        "--assists",
+        "zones,nope",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("nope"));
+    assert!(!out.exists(), "nothing written");
+}

@@ -74,25 +74,7 @@ impl ExperimentConfig {
     /// # Errors
     /// A one-line message with the label, line and key, or a value out of range.
     pub fn parse(text: &str, label: &str) -> Result<ExperimentConfig, String> {
-        let de = toml::Deserializer::parse(text).map_err(|e| format!("{label}: {e}"))?;
-        let cfg: ExperimentConfig = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner();
-            let line = inner
-                .span()
-                .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-            let msg = inner
-                .message()
-                .trim()
-                .lines()
-                .next()
-                .unwrap_or("")
-                .to_string();
-            match line {
-                Some(l) => format!("{label}:{l}: field `{path}`: {msg}"),
-                None => format!("{label}: field `{path}`: {msg}"),
-            }
-        })?;
+        let cfg: ExperimentConfig = parse_toml(text, label)?;
         cfg.validate().map_err(|e| format!("{label}: {e}"))?;
         Ok(cfg)
     }
@@ -148,6 +130,32 @@ impl ExperimentConfig {
         }
         Ok(())
     }
+}
+
+/// Parses TOML text into `T`; `label` names it in errors, which give the line and the key.
+///
+/// # Errors
+/// A one-line message: `LABEL:LINE: field `KEY`: MESSAGE`.
+pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, label: &str) -> Result<T, String> {
+    let de = toml::Deserializer::parse(text).map_err(|e| format!("{label}: {e}"))?;
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        let line = inner
+            .span()
+            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
+        let msg = inner
+            .message()
+            .trim()
+            .lines()
+            .next()
+            .unwrap_or("")
+            .to_string();
+        match line {
+            Some(l) => format!("{label}:{l}: field `{path}`: {msg}"),
+            None => format!("{label}: field `{path}`: {msg}"),
+        }
+    })
 }
 
 #[cfg(test)]

@@ -15,13 +15,18 @@
 //!   assist that does no harm.
 //! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
 //!   same seeds without it.
+//! - [`benchmark`]: every assist (today's baselines, the paper's law, veer's own) on the
+//!   same courses, operators and seeds, each tuned the same way; [`knobs`]: each assist's
+//!   tunable parameters and their ranges.
 //!
 //! What it leaves out: command-line parsing and file locations (the `veer` binary does
 //! that), and any model of its own: operators, robot and assist come from `veer-sim` and
 //! `veer-assist`.
 
+pub mod benchmark;
 pub mod config;
 pub mod faults;
+pub mod knobs;
 pub mod plots;
 pub mod protocol;
 pub mod report;

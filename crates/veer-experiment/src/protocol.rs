@@ -214,6 +214,14 @@ pub struct Drive {
     /// Whether the run ended at rest (under 0.05 m/s) short of the goal, without a
     /// collision: the robot stopped, or was stopped, and stayed.
     pub stopped_short: bool,
+    /// Time from the assist's first braking (over [`ACTIVE_BRAKE_N`]) of the moving robot
+    /// (at [`MOVING_MPS`] or more) to its next rest (under [`REST_MPS`]), s; `None` if it
+    /// never braked while moving or never came to rest after.
+    pub brake_to_rest_s: Option<f64>,
+    /// Share of control steps in which the command sent agrees with the operator's: the
+    /// steering within [`AGREE_STEER_RAD`] and the force within [`AGREE_FORCE_N`] (1 with
+    /// the assist off).
+    pub agreement: f64,
     /// The centre of gravity every 0.1 s, world frame, m (for maps; not serialised).
     #[serde(skip)]
     pub track_m: Vec<[f64; 2]>,
@@ -223,6 +231,14 @@ pub struct Drive {
 pub const ACTIVE_CORRECTION_RAD: f64 = 0.01;
 /// Braking larger than this counts as the assist acting, N.
 pub const ACTIVE_BRAKE_N: f64 = 0.01;
+/// Below this speed the robot is at rest, m/s.
+pub const REST_MPS: f64 = 0.01;
+/// At this speed or more the robot is moving, m/s.
+pub const MOVING_MPS: f64 = 0.05;
+/// A sent steering within this of the operator's agrees with it, rad (about 3 degrees).
+pub const AGREE_STEER_RAD: f64 = 0.05;
+/// A sent force within this of the operator's agrees with it, N (a tenth of a full push).
+pub const AGREE_FORCE_N: f64 = 0.06;
 
 /// Runs one trial on a fresh simulator.
 pub fn drive(setup: &Setup, operator: &mut dyn Operator, seed: u64) -> Drive {
@@ -238,6 +254,8 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
     let dt = sim.setup().timing.control_dt_s;
     let every = ((0.1 / dt).round() as u64).max(1);
     let (mut steps, mut corr, mut brake, mut dist, mut active) = (0u64, 0.0, 0.0, 0.0, 0u64);
+    let mut agree = 0u64;
+    let (mut first_brake_s, mut brake_to_rest_s) = (None::<f64>, None::<f64>);
     let s0 = sim.observation().state;
     let mut last = [s0.x_m, s0.y_m];
     let mut track = vec![last];
@@ -249,6 +267,24 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
             brake += a.brake_n;
             if a.correction_rad.abs() > ACTIVE_CORRECTION_RAD || a.brake_n > ACTIVE_BRAKE_N {
                 active += 1;
+            }
+            if (a.steer_rad - cmd.steer_rad).abs() <= AGREE_STEER_RAD
+                && (a.force_n - cmd.force_n).abs() <= AGREE_FORCE_N
+            {
+                agree += 1;
+            }
+            if a.brake_n > ACTIVE_BRAKE_N
+                && o.state.ux_mps.abs() >= MOVING_MPS
+                && first_brake_s.is_none()
+            {
+                first_brake_s = Some(o.t_s);
+            }
+        } else {
+            agree += 1;
+        }
+        if let (Some(t0), None) = (first_brake_s, brake_to_rest_s) {
+            if o.state.ux_mps.abs() < REST_MPS {
+                brake_to_rest_s = Some(o.t_s - t0);
             }
         }
         let p = [o.state.x_m, o.state.y_m];
@@ -281,6 +317,8 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
         stopped_short: o.goal_time_s.is_none()
             && o.contact.is_none()
             && o.state.ux_mps.abs() < 0.05,
+        brake_to_rest_s,
+        agreement: per(agree as f64),
         track_m: track,
     }
 }

@@ -54,7 +54,8 @@ pub struct AssistArgs {
     #[arg(long, value_enum)]
     pub assist: Option<OnOff>,
     /// Use this assist preset instead of the scenario's (`recommended`, `lookahead`,
-    /// `veer-calibrated`, `paper-table1`).
+    /// `veer-calibrated`, `paper-table1`, or a baseline: `zones`, `ttc-brake`, `barrier`,
+    /// `window`).
     #[arg(long)]
     pub assist_preset: Option<String>,
 }

@@ -1,0 +1,317 @@
+//! `veer benchmark`: every assist (the baselines people use today, the paper's law and
+//! veer's own) on the same courses, operators and seeds, each with the parameters of its
+//! own tuning: `benchmark.json`, `benchmark.md`, `runs.csv` and two figures. Exit code 1
+//! (after writing every file) if a check fails. `--tune` runs the per-assist tuning instead
+//! and writes `benchmark-tuning.json`.
+
+use super::common::find_scenario;
+use super::experiment::{pool, progress};
+use crate::error::{CliError, CliResult};
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+use veer_experiment::benchmark::report::{self, Context};
+use veer_experiment::benchmark::{self, BenchmarkConfig, Contender, Field, Tuning};
+use veer_experiment::protocol::Driver;
+use veer_report::output::Outputs;
+use veer_report::plot;
+use veer_sim::scenario::Scenario;
+
+/// Arguments of `veer benchmark`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Benchmark configuration (default `experiments/benchmark.toml`); its course and
+    /// tuning paths are relative to its folder.
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Only these assists, comma-separated (default: the configuration's).
+    #[arg(long, value_delimiter = ',')]
+    pub assists: Vec<String>,
+    /// Output folder.
+    #[arg(long, default_value = "out/benchmark")]
+    pub out: PathBuf,
+    /// Seeds per course and operator (default: the configuration's; with `--tune`, the
+    /// tuning seeds).
+    #[arg(long)]
+    pub seeds: Option<u32>,
+    /// Run the per-assist tuning on the tuning courses and seeds and write
+    /// `benchmark-tuning.json` to the output folder, instead of the benchmark.
+    #[arg(long)]
+    pub tune: bool,
+    /// Print `benchmark.json` on standard output instead of the table.
+    #[arg(long)]
+    pub json: bool,
+    /// Worker threads (default: all cores). Results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+/// The configuration and the folder its paths are relative to.
+fn load(arg: Option<&Path>) -> CliResult<(BenchmarkConfig, String, PathBuf)> {
+    let path = match arg {
+        Some(p) => p.to_path_buf(),
+        None => [
+            PathBuf::from("experiments/benchmark.toml"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/benchmark.toml"),
+        ]
+        .into_iter()
+        .find(|p| p.is_file())
+        .ok_or_else(|| CliError::input("no experiments/benchmark.toml here; pass --config FILE"))?,
+    };
+    let label = path.display().to_string();
+    let text =
+        std::fs::read_to_string(&path).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    let cfg = BenchmarkConfig::parse(&text, &label).map_err(CliError::input)?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok((cfg, label, dir))
+}
+
+/// A course by shipped name, or by path relative to the configuration's folder.
+fn course(dir: &Path, label: &str, arg: &str) -> CliResult<Scenario> {
+    let path = if arg.contains('/') || arg.ends_with(".toml") {
+        dir.join(arg)
+    } else {
+        find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))?
+    };
+    Scenario::load(&path).map_err(|e| CliError::input(format!("{label}: {e}")))
+}
+
+/// Runs `veer benchmark`.
+pub fn run(args: &Args) -> CliResult {
+    let started = Instant::now();
+    let (mut cfg, label, dir) = load(args.config.as_deref())?;
+    if !args.assists.is_empty() {
+        cfg.assists = args.assists.clone();
+    }
+    if let Some(s) = args.seeds {
+        if args.tune {
+            cfg.tuning_seeds = s;
+        } else {
+            cfg.seeds = s;
+        }
+    }
+    cfg.validate()
+        .map_err(|e| CliError::input(format!("{label} with the command's options: {e}")))?;
+    let drivers: Vec<Driver> = cfg
+        .operators
+        .iter()
+        .map(|n| Driver {
+            name: n.clone(),
+            params: veer_sim::operator::human::named(n).expect("validated"),
+        })
+        .collect();
+    let pool = pool(args.threads)?;
+    if args.tune {
+        return tune(args, &cfg, &label, &dir, &drivers, &pool, started);
+    }
+    let scenarios = cfg
+        .courses
+        .iter()
+        .map(|c| course(&dir, &label, c))
+        .collect::<CliResult<Vec<_>>>()?;
+    let tuning_label = dir.join(&cfg.tuning).display().to_string();
+    let tuning_text = std::fs::read_to_string(dir.join(&cfg.tuning))
+        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
+    let tuning: Tuning = serde_json::from_str(&tuning_text)
+        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
+    let contenders = cfg
+        .assists
+        .iter()
+        .map(|name| {
+            let params = tuning
+                .params(name, &tuning_label)
+                .map_err(CliError::input)?;
+            Contender::new(name, &params, &scenarios).map_err(CliError::input)
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    let field = Field {
+        drivers: &drivers,
+        seeds: cfg.seeds,
+        master_seed: cfg.master_seed,
+        on_off_force_n: cfg.on_off_force_n,
+    };
+    let pb = progress("benchmark");
+    let per = scenarios.len() as u64 * cfg.seeds as u64;
+    pb.set_length(
+        per * ((drivers.len() as u64 + 1) * contenders.len() as u64 + drivers.len() as u64),
+    );
+    let tick = || pb.inc(1);
+    let runs = pool.install(|| benchmark::run(&contenders, &field, &tick));
+    pb.finish_and_clear();
+    let seen: Vec<bool> = scenarios
+        .iter()
+        .map(|s| tuning.courses.contains(&s.name))
+        .collect();
+    let summaries = benchmark::summaries(&contenders, &runs, &field, &seen);
+    let rows = benchmark::course_rows(&contenders, &runs, &field);
+    let checks = benchmark::checks(&summaries);
+    let manual = benchmark::manual_measures(&runs);
+    let elapsed = started.elapsed().as_secs_f64();
+    let ctx = Context {
+        courses: scenarios.iter().map(|s| s.name.clone()).collect(),
+        tuning_courses: tuning.courses.clone(),
+        operators: field.operator_names(),
+        seeds: cfg.seeds,
+        master_seed: cfg.master_seed,
+        tuning: format!(
+            "`{}`: {} candidates per assist on {} seeds (master seed {})",
+            cfg.tuning, tuning.budget, tuning.seeds, tuning.master_seed
+        ),
+        produced_by: format!(
+            "Configuration: {label}. Produced by `veer benchmark{}` in {elapsed:.0} s.",
+            args.seeds
+                .map_or(String::new(), |s| format!(" --seeds {s}"))
+        ),
+    };
+    let json = serde_json::json!({
+        "assists": summaries,
+        "manual": manual,
+        "courses": rows,
+        "checks": checks,
+        "course_names": ctx.courses,
+        "tuning_courses": ctx.tuning_courses,
+        "operators": ctx.operators,
+        "seeds": cfg.seeds,
+        "master_seed": cfg.master_seed,
+        "tuning": { "file": cfg.tuning, "budget": tuning.budget, "seeds": tuning.seeds,
+                    "master_seed": tuning.master_seed, "objective": tuning.objective },
+    });
+    let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::run(e.to_string()))?;
+    let mut out = Outputs::new(&args.out);
+    out.add("benchmark.json", format!("{json}\n"));
+    out.add(
+        "benchmark.md",
+        report::markdown(&ctx, &summaries, &manual, &rows, &checks),
+    );
+    out.add(
+        "runs.csv",
+        report::runs_csv(&contenders, &runs, &field).map_err(CliError::run)?,
+    );
+    for (name, fig) in [
+        ("pareto", report::pareto(&summaries)),
+        ("clearance", report::clearance(&contenders, &runs)),
+    ] {
+        out.add(
+            format!("{name}.svg"),
+            plot::svg(&fig, (900, 560)).map_err(CliError::run)?,
+        );
+        out.add(
+            format!("{name}.png"),
+            plot::png(&fig, (900, 560)).map_err(CliError::run)?,
+        );
+    }
+    let written = out.commit()?;
+    if args.json {
+        println!("{json}");
+    } else {
+        println!(
+            "assist            runs  collisions  goal rate  time ratio  false stops  clearance (m)"
+        );
+        for s in &summaries {
+            let m = &s.all;
+            println!(
+                "{:<16} {:>5} {:>11} {:>10.3} {:>11} {:>12} {:>14}",
+                s.name,
+                m.runs,
+                m.collisions,
+                m.goal_rate,
+                m.time_ratio.map_or("-".into(), |t| format!("{t:.3}")),
+                m.false_stops,
+                m.min_clearance_m.map_or("-".into(), |c| format!("{c:.3}")),
+            );
+        }
+        for c in &checks {
+            println!(
+                "[{}] {}: {}",
+                if c.pass { "pass" } else { "FAIL" },
+                c.name,
+                c.detail
+            );
+        }
+        println!(
+            "wrote {} files to {} ({elapsed:.1} s)",
+            written.len(),
+            args.out.display()
+        );
+    }
+    if checks.iter().all(|c| c.pass) {
+        Ok(())
+    } else {
+        Err(CliError::run(
+            "a benchmark check failed (every file was written; see benchmark.md)",
+        ))
+    }
+}
+
+fn tune(
+    args: &Args,
+    cfg: &BenchmarkConfig,
+    label: &str,
+    dir: &Path,
+    drivers: &[Driver],
+    pool: &rayon::ThreadPool,
+    started: Instant,
+) -> CliResult {
+    let scenarios = cfg
+        .tuning_courses
+        .iter()
+        .map(|c| course(dir, label, c))
+        .collect::<CliResult<Vec<_>>>()?;
+    let field = Field {
+        drivers,
+        seeds: cfg.tuning_seeds,
+        master_seed: cfg.tuning_master_seed,
+        on_off_force_n: cfg.on_off_force_n,
+    };
+    let pb = progress("tuning");
+    let per = scenarios.len() as u64 * cfg.tuning_seeds as u64;
+    let candidates: u64 = cfg
+        .assists
+        .iter()
+        .map(|a| {
+            benchmark::candidates(a, cfg.tuning_budget, cfg.tuning_master_seed)
+                .map_or(0, |c| c.len() as u64)
+        })
+        .sum();
+    pb.set_length(per * ((drivers.len() as u64 + 1) * candidates + drivers.len() as u64));
+    let tick = || pb.inc(1);
+    let tuning = pool
+        .install(|| benchmark::tune(&cfg.assists, &scenarios, &field, cfg.tuning_budget, &tick))
+        .map_err(CliError::input)?;
+    pb.finish_and_clear();
+    let json = serde_json::to_string_pretty(&tuning).map_err(|e| CliError::run(e.to_string()))?;
+    let mut out = Outputs::new(&args.out);
+    out.add("benchmark-tuning.json", format!("{json}\n"));
+    let written = out.commit()?;
+    if args.json {
+        println!("{json}");
+    } else {
+        println!("assist            objective  (preset's own)  parameters");
+        for t in &tuning.assists {
+            let own = t
+                .candidates
+                .first()
+                .and_then(|c| c.objective)
+                .unwrap_or(f64::NAN);
+            let p: Vec<String> = t
+                .params
+                .iter()
+                .map(|(k, v)| format!("{k}={v:.4}"))
+                .collect();
+            println!(
+                "{:<16} {:>10.4} {:>15.4}  {}",
+                t.name,
+                t.objective,
+                own,
+                p.join(" ")
+            );
+        }
+        println!(
+            "wrote {} to {} ({:.1} s); copy it over {} to use it",
+            written.len(),
+            args.out.display(),
+            started.elapsed().as_secs_f64(),
+            dir.join(&cfg.tuning).display()
+        );
+    }
+    Ok(())
+}
