@@ -71,6 +71,16 @@ pub struct Driver {
     pub params: HumanParams,
 }
 
+impl Driver {
+    /// The built-in human-like operator called `name` (`veer_sim::operator::human::NAMES`).
+    pub fn named(name: &str) -> Option<Driver> {
+        veer_sim::operator::human::named(name).map(|params| Driver {
+            name: name.to_string(),
+            params,
+        })
+    }
+}
+
 /// Everything [`run`] needs.
 #[derive(Clone, Debug)]
 pub struct Plan {
@@ -105,10 +115,7 @@ impl Plan {
         let drivers: Vec<Driver> = cfg
             .operators
             .iter()
-            .map(|n| Driver {
-                name: n.clone(),
-                params: veer_sim::operator::human::named(n).expect("validated"),
-            })
+            .map(|n| Driver::named(n).expect("validated"))
             .collect();
         for c in &courses {
             check_course(c, &drivers[0].params)?;

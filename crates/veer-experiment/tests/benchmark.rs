@@ -22,13 +22,7 @@ fn scenarios(names: &[&str]) -> Vec<Scenario> {
 }
 
 fn drivers(names: &[&str]) -> Vec<Driver> {
-    names
-        .iter()
-        .map(|n| Driver {
-            name: n.to_string(),
-            params: veer_sim::operator::human::named(n).unwrap(),
-        })
-        .collect()
+    names.iter().map(|n| Driver::named(n).unwrap()).collect()
 }
 
 fn pool(n: usize) -> rayon::ThreadPool {

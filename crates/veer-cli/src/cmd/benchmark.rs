@@ -5,7 +5,7 @@
 //! and writes `benchmark-tuning.json`.
 
 use super::common::find_scenario;
-use super::experiment::{pool, progress};
+use super::experiment::{checks_verdict, pool, progress};
 use crate::error::{CliError, CliResult};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -94,10 +94,7 @@ pub fn run(args: &Args) -> CliResult {
     let drivers: Vec<Driver> = cfg
         .operators
         .iter()
-        .map(|n| Driver {
-            name: n.clone(),
-            params: veer_sim::operator::human::named(n).expect("validated"),
-        })
+        .map(|n| Driver::named(n).expect("validated"))
         .collect();
     let pool = pool(args.threads)?;
     if args.tune {
@@ -233,13 +230,7 @@ pub fn run(args: &Args) -> CliResult {
             args.out.display()
         );
     }
-    if checks.iter().all(|c| c.pass) {
-        Ok(())
-    } else {
-        Err(CliError::run(
-            "a benchmark check failed (every file was written; see benchmark.md)",
-        ))
-    }
+    checks_verdict(checks.iter().all(|c| c.pass), "benchmark", "benchmark.md")
 }
 
 fn tune(

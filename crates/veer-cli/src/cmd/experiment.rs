@@ -62,6 +62,18 @@ pub fn pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
         .map_err(|e| CliError::run(e.to_string()))
 }
 
+/// The exit of a command whose checks ran after its files were written: success if they
+/// all passed, else exit code 1 naming the `what` check and the file that lists them.
+pub fn checks_verdict(all_pass: bool, what: &str, file: &str) -> CliResult {
+    if all_pass {
+        Ok(())
+    } else {
+        Err(CliError::run(format!(
+            "a {what} check failed (every file was written; see {file})"
+        )))
+    }
+}
+
 /// A progress bar on standard error (hidden when it is not a terminal).
 pub fn progress(what: &str) -> ProgressBar {
     let pb = ProgressBar::new(0);

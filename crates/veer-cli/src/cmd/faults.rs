@@ -4,7 +4,7 @@
 //! fails.
 
 use super::common::load_scenario;
-use super::experiment::{load_config, pool, progress};
+use super::experiment::{checks_verdict, load_config, pool, progress};
 use crate::error::{CliError, CliResult};
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -76,11 +76,7 @@ pub fn run(args: &Args) -> CliResult {
         .operators
         .iter()
         .map(|n| {
-            veer_sim::operator::human::named(n)
-                .map(|params| Driver {
-                    name: n.clone(),
-                    params,
-                })
+            Driver::named(n)
                 .ok_or_else(|| CliError::input(format!("{source}: unknown operator `{n}`")))
         })
         .collect::<CliResult<_>>()?;
@@ -162,13 +158,7 @@ pub fn run(args: &Args) -> CliResult {
             args.out.display()
         );
     }
-    if checks.iter().all(|c| c.pass) {
-        Ok(())
-    } else {
-        Err(CliError::run(
-            "a fault check failed (every file was written; see faults.md)",
-        ))
-    }
+    checks_verdict(checks.iter().all(|c| c.pass), "fault", "faults.md")
 }
 
 /// One fault's row, as the console table and `faults.md` both show it: name, runs,
