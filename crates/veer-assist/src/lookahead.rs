@@ -480,7 +480,17 @@ impl Memory {
                 .filter(|(_, h)| h.side_looking && h.side == side)
                 .max_by(|a, b| a.1.x.total_cmp(&b.1.x));
             let Some((i, anchor)) = front else { continue };
-            let known = self.direction(law, i);
+            // The wall's direction from the front sensor's own track; failing that (round a
+            // corner the track bends), from the line through this side's two nearest hits
+            // now (front and rear sensor), if they are on one surface.
+            let known = self.direction(law, i).or_else(|| {
+                let rear = hits
+                    .iter()
+                    .flatten()
+                    .filter(|h| h.side_looking && h.side == side && h.x < anchor.x - 0.02)
+                    .max_by(|a, b| a.x.total_cmp(&b.x))?;
+                pair_direction(rear, &anchor)
+            });
             if let (Some((ux, uy)), false) = (known, anchor.near_fold) {
                 // Left normal of the wall line; its distance from the body's middle.
                 let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
@@ -786,6 +796,21 @@ impl Memory {
     }
 }
 
+/// The direction (unit, forward) of the line from hit `rear` to hit `front` of one side,
+/// if neither is near the fold and the line runs within [`STEEP_RAD`] of the heading
+/// (steeper, the two hits are on two surfaces, as at the edge of an opening).
+fn pair_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
+    if rear.near_fold || front.near_fold {
+        return None;
+    }
+    let (dx, dy) = (front.x - rear.x, front.y - rear.y);
+    if dx.is_nan() || dx <= 0.0 || libm::fabs(libm::atan2(dy, dx)) > STEEP_RAD {
+        return None;
+    }
+    let d = libm::sqrt(dx * dx + dy * dy);
+    Some((dx / d, dy / d))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -893,6 +918,36 @@ mod tests {
             assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
             t += 0.01;
         }
+    }
+
+    #[test]
+    fn a_wall_closing_in_is_known_at_once_from_its_sides_two_sensors() {
+        let law = Lookahead::default();
+        // First step, no track yet: the left front sensor reads 0.14 m, the rear 0.20 m,
+        // 8 cm behind it: a wall closing in at 37 degrees, and the right side open.
+        let mut hits = side_hits(0.14, 0.3);
+        hits[1] = hits[1].map(|h| Hit {
+            y: 0.08 + 0.20,
+            ..h
+        });
+        hits[2] = None;
+        hits[3] = None;
+        let d = Memory::new().step(&law, 0.0, &hits, 0.0, 0.45, 0.61, 2.25);
+        let wall = d.check.walls[0].expect("the left wall's direction");
+        assert!(
+            (wall.angle_rad + libm::atan2(0.06, 0.08)).abs() < 1e-9,
+            "{wall:?}"
+        );
+        // Extended ahead it crosses the path: the law turns right, away from it.
+        assert!(d.steer_rad < -0.05, "{d:?}");
+        // The same two hits on two surfaces (the front one 0.3 m nearer: the face of
+        // something beside, steeper than 60 degrees) give no direction.
+        hits[1] = hits[1].map(|h| Hit {
+            y: 0.08 + 0.44,
+            ..h
+        });
+        let d = Memory::new().step(&law, 0.0, &hits, 0.0, 0.45, 0.61, 2.25);
+        assert!(d.check.walls[0].is_none(), "{d:?}");
     }
 
     #[test]
