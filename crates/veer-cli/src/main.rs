@@ -1,5 +1,23 @@
 //! `veer`: the command line of the veer toolkit. Each subcommand lives in `cmd/`.
 
+/// `println!` for the command's output: quiet when the reader has gone away
+/// ([`cmd::common::out_line`]).
+macro_rules! outln {
+    () => {
+        $crate::cmd::common::out_line(format_args!(""))
+    };
+    ($($arg:tt)*) => {
+        $crate::cmd::common::out_line(format_args!($($arg)*))
+    };
+}
+
+/// `print!` for the command's output, quiet like [`outln!`].
+macro_rules! out {
+    ($($arg:tt)*) => {
+        $crate::cmd::common::out_write(format_args!($($arg)*), false)
+    };
+}
+
 mod cmd;
 mod error;
 
@@ -56,7 +74,8 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Not `eprintln!`: a closed standard error must not turn an error into a panic.
+            let _ = std::io::Write::write_fmt(&mut std::io::stderr(), format_args!("error: {e}\n"));
             ExitCode::from(e.exit_code())
         }
     }

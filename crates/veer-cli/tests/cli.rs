@@ -380,3 +380,25 @@ fn benchmark_refuses_bad_configurations_and_assists_and_writes_nothing() {
     assert!(stderr(&o).contains("nope"));
     assert!(!out.exists(), "nothing written");
 }
+
+#[test]
+fn stability_takes_a_shipped_name_and_a_closed_pipe_ends_it_quietly() {
+    let o = veer(&["stability", "course-fig4", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // The reader goes away before anything is written (as `| head -c 1` may).
+    let mut child = Command::new(env!("CARGO_BIN_EXE_veer"))
+        .args(["stability", "--json"])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let e = stderr(&o);
+    assert!(
+        o.status.success() && !e.contains("panicked"),
+        "{:?} {e}",
+        o.status
+    );
+}

@@ -94,21 +94,21 @@ pub fn run(args: &Args) -> CliResult {
         "scenario": sc.name,
     });
     if args.json {
-        println!("{summary}");
+        outln!("{summary}");
     } else {
-        println!(
+        outln!(
             "{}: {} sensors, {} wall segments, dt {} s, assist, on/off operator, no logging",
             sc.name,
             sc.setup.robot.sensors.len(),
             sc.setup.world.segment_count(),
             sc.setup.timing.physics_dt_s
         );
-        println!(
+        outln!(
             "one core:      {:>12.0} steps/s ({episodes} episodes, {:.0} steps each)",
             single,
             steps as f64 / episodes.max(1) as f64
         );
-        println!(
+        outln!(
             "{threads} threads:     {batch:>12.0} steps/s ({:.2}x one core)",
             batch / single
         );

@@ -4,7 +4,7 @@
 //! (after writing every file) if a check fails. `--tune` runs the per-assist tuning instead
 //! and writes `benchmark-tuning.json`.
 
-use super::common::find_scenario;
+use super::common::load_course;
 use super::experiment::{checks_verdict, pool, progress};
 use crate::error::{CliError, CliResult};
 use std::path::{Path, PathBuf};
@@ -14,7 +14,6 @@ use veer_experiment::benchmark::{self, BenchmarkConfig, Contender, Field, Tuning
 use veer_experiment::protocol::Driver;
 use veer_report::output::Outputs;
 use veer_report::plot;
-use veer_sim::scenario::Scenario;
 
 /// Arguments of `veer benchmark`.
 #[derive(clap::Args, Debug)]
@@ -65,16 +64,6 @@ fn load(arg: Option<&Path>) -> CliResult<(BenchmarkConfig, String, PathBuf)> {
     Ok((cfg, label, dir))
 }
 
-/// A course by shipped name, or by path relative to the configuration's folder.
-fn course(dir: &Path, label: &str, arg: &str) -> CliResult<Scenario> {
-    let path = if arg.contains('/') || arg.ends_with(".toml") {
-        dir.join(arg)
-    } else {
-        find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))?
-    };
-    Scenario::load(&path).map_err(|e| CliError::input(format!("{label}: {e}")))
-}
-
 /// Runs `veer benchmark`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
@@ -103,7 +92,7 @@ pub fn run(args: &Args) -> CliResult {
     let scenarios = cfg
         .courses
         .iter()
-        .map(|c| course(&dir, &label, c))
+        .map(|c| load_course(&dir, &label, c))
         .collect::<CliResult<Vec<_>>>()?;
     let tuning_label = dir.join(&cfg.tuning).display().to_string();
     let tuning_text = std::fs::read_to_string(dir.join(&cfg.tuning))
@@ -198,14 +187,14 @@ pub fn run(args: &Args) -> CliResult {
     }
     let written = out.commit()?;
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
-        println!(
+        outln!(
             "assist            runs  collisions  goal rate  time ratio  false stops  clearance (m)"
         );
         for s in &summaries {
             let m = &s.all;
-            println!(
+            outln!(
                 "{:<16} {:>5} {:>11} {:>10.3} {:>11} {:>12} {:>14}",
                 s.name,
                 m.runs,
@@ -217,14 +206,14 @@ pub fn run(args: &Args) -> CliResult {
             );
         }
         for c in &checks {
-            println!(
+            outln!(
                 "[{}] {}: {}",
                 if c.pass { "pass" } else { "FAIL" },
                 c.name,
                 c.detail
             );
         }
-        println!(
+        outln!(
             "wrote {} files to {} ({elapsed:.1} s)",
             written.len(),
             args.out.display()
@@ -245,7 +234,7 @@ fn tune(
     let scenarios = cfg
         .tuning_courses
         .iter()
-        .map(|c| course(dir, label, c))
+        .map(|c| load_course(dir, label, c))
         .collect::<CliResult<Vec<_>>>()?;
     let field = Field {
         drivers,
@@ -274,9 +263,9 @@ fn tune(
     out.add("benchmark-tuning.json", format!("{json}\n"));
     let written = out.commit()?;
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
-        println!("assist            objective  (preset's own)  parameters");
+        outln!("assist            objective  (preset's own)  parameters");
         for t in &tuning.assists {
             let own = t
                 .candidates
@@ -288,7 +277,7 @@ fn tune(
                 .iter()
                 .map(|(k, v)| format!("{k}={v:.4}"))
                 .collect();
-            println!(
+            outln!(
                 "{:<16} {:>10.4} {:>15.4}  {}",
                 t.name,
                 t.objective,
@@ -296,7 +285,7 @@ fn tune(
                 p.join(" ")
             );
         }
-        println!(
+        outln!(
             "wrote {} to {} ({:.1} s); copy it over {} to use it",
             written.len(),
             args.out.display(),

@@ -20,7 +20,7 @@ pub fn run(args: &Args) -> CliResult {
             .and_then(|p| Scenario::load(&p).map_err(|e| CliError::input(e.to_string())));
         match result {
             Ok(s) => {
-                println!(
+                outln!(
                     "{f}: ok ({}, {} sensors, {} wall segments, {} circles, assist {})",
                     s.name,
                     s.setup.robot.sensors.len(),

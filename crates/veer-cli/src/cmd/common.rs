@@ -32,10 +32,53 @@ pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
     )))
 }
 
+/// Set once standard output's reader has gone away (a closed pipe, as with `| head`).
+static STDOUT_CLOSED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Writes a line to standard output, as `println!` does, except that a reader that has
+/// gone away ends the output quietly: the command goes on (its files are written) and
+/// exits as it would have, where `println!` would panic.
+pub fn out_line(args: std::fmt::Arguments) {
+    out_write(args, true);
+}
+
+/// [`out_line`] without the newline, as `print!`.
+pub fn out_write(args: std::fmt::Arguments, newline: bool) {
+    use std::io::Write as _;
+    use std::sync::atomic::Ordering;
+    if STDOUT_CLOSED.load(Ordering::Relaxed) {
+        return;
+    }
+    let mut out = std::io::stdout().lock();
+    let written = out
+        .write_fmt(args)
+        .and_then(|()| if newline { writeln!(out) } else { Ok(()) });
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            STDOUT_CLOSED.store(true, Ordering::Relaxed);
+        } else {
+            // Standard output itself failed (a full disk): nothing sensible is left to say.
+            std::process::exit(1);
+        }
+    }
+}
+
 /// Loads a scenario by path or name.
 pub fn load_scenario(arg: &str) -> CliResult<Scenario> {
     let path = find_scenario(arg)?;
     Scenario::load(&path).map_err(|e| CliError::input(e.to_string()))
+}
+
+/// A course named in a configuration file: a shipped scenario's name, or a path (anything
+/// with a `/` or ending in `.toml`) relative to `dir`, the configuration's folder; `label`
+/// names the configuration in errors.
+pub fn load_course(dir: &Path, label: &str, arg: &str) -> CliResult<Scenario> {
+    let path = if arg.contains('/') || arg.ends_with(".toml") {
+        dir.join(arg)
+    } else {
+        find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))?
+    };
+    Scenario::load(&path).map_err(|e| CliError::input(format!("{label}: {e}")))
 }
 
 /// Assist switch on the command line.

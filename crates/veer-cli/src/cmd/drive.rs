@@ -46,7 +46,7 @@ pub fn run(args: &Args) -> CliResult {
         ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
             .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
     }
-    println!(
+    outln!(
         "veer drive: {} with the assist {}; open {} (Ctrl-C to stop)",
         scenario.name,
         if assist_on { "on" } else { "off" },
@@ -59,9 +59,9 @@ pub fn run(args: &Args) -> CliResult {
         .map(|p| p.display().to_string())
         .collect();
     if files.is_empty() {
-        println!("veer drive: stopped after {} drive(s)", summary.drives);
+        outln!("veer drive: stopped after {} drive(s)", summary.drives);
     } else {
-        println!(
+        outln!(
             "veer drive: stopped after {} drive(s); recorded {}",
             summary.drives,
             files.join(", ")

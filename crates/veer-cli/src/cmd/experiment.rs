@@ -2,7 +2,7 @@
 //! assisted worst case, over seeds and courses): `results.json`, `runs.csv`, `report.md`
 //! and Fig. 5-8 and course maps as SVG and PNG.
 
-use super::common::load_scenario;
+use super::common::load_course;
 use crate::error::{CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -33,25 +33,30 @@ pub struct Args {
 }
 
 /// The configuration: `--config`, else `experiments/paper.toml` here or beside the
-/// sources, else the defaults. Returns it with a label saying where it came from.
-pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String)> {
-    if let Some(p) = arg {
-        return ExperimentConfig::load(p)
-            .map(|c| (c, p.display().to_string()))
-            .map_err(CliError::input);
-    }
-    let candidates = [
-        PathBuf::from("experiments/paper.toml"),
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
-    ];
-    for p in candidates {
-        if p.is_file() {
-            return ExperimentConfig::load(&p)
-                .map(|c| (c, p.display().to_string()))
-                .map_err(CliError::input);
+/// sources, else the defaults. Returns it with a label saying where it came from and the
+/// folder its course paths are relative to.
+pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String, PathBuf)> {
+    let found = match arg {
+        Some(p) => Some(p.to_path_buf()),
+        None => [
+            PathBuf::from("experiments/paper.toml"),
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+        ]
+        .into_iter()
+        .find(|p| p.is_file()),
+    };
+    match found {
+        Some(p) => {
+            let cfg = ExperimentConfig::load(&p).map_err(CliError::input)?;
+            let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+            Ok((cfg, p.display().to_string(), dir))
         }
+        None => Ok((
+            ExperimentConfig::default(),
+            "built-in defaults".into(),
+            PathBuf::new(),
+        )),
     }
-    Ok((ExperimentConfig::default(), "built-in defaults".into()))
 }
 
 /// A rayon pool of `threads` workers (all cores if `None`).
@@ -63,13 +68,13 @@ pub fn pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
 }
 
 /// The exit of a command whose checks ran after its files were written: success if they
-/// all passed, else exit code 1 naming the `what` check and the file that lists them.
+/// all passed, else exit code 1 naming what was checked and the file that lists the checks.
 pub fn checks_verdict(all_pass: bool, what: &str, file: &str) -> CliResult {
     if all_pass {
         Ok(())
     } else {
         Err(CliError::run(format!(
-            "a {what} check failed (every file was written; see {file})"
+            "a check of the {what} failed (every file was written; see {file})"
         )))
     }
 }
@@ -108,7 +113,7 @@ fn add_figure(
 /// Runs `veer experiment`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let (mut cfg, source) = load_config(args.config.as_deref())?;
+    let (mut cfg, source, dir) = load_config(args.config.as_deref())?;
     if let Some(s) = args.seeds {
         cfg.seeds = s;
     }
@@ -117,7 +122,7 @@ pub fn run(args: &Args) -> CliResult {
     let scenarios = cfg
         .courses
         .iter()
-        .map(|c| load_scenario(c))
+        .map(|c| load_course(&dir, &source, c))
         .collect::<CliResult<Vec<_>>>()?;
     let pool = pool(args.threads)?;
     let pb = progress("experiment");
@@ -224,18 +229,18 @@ pub fn run(args: &Args) -> CliResult {
     }
     let written = out.commit()?;
 
-    println!(
+    outln!(
         "{} operators x {} courses x {} seeds, preset {} ({elapsed:.1} s)",
         plan.drivers.len(),
         plan.courses.len(),
         plan.seeds,
         cfg.preset
     );
-    println!(
+    outln!(
         "operator     manual coll/series  trials  t_manual  | assisted coll  reached  t_assisted"
     );
     for o in &r.operators {
-        println!(
+        outln!(
             "{:<12} {:>18.2} {:>7.2} {:>9} | {:>13} {:>7.0}% {:>11}",
             o.name,
             o.manual.collisions,
@@ -250,7 +255,7 @@ pub fn run(args: &Args) -> CliResult {
                 .map_or("-".into(), |t| format!("{t:.2}")),
         );
     }
-    println!(
+    outln!(
         "mean time: manual {:.2} s, assisted {:.2} s, ratio {} (paper 9.42 s, 10.12 s, 1.074)",
         r.mean_time_manual_s,
         r.mean_time_assisted_s,
@@ -258,7 +263,7 @@ pub fn run(args: &Args) -> CliResult {
     );
     let show = |checks: &[veer_experiment::report::Check]| {
         for c in checks {
-            println!(
+            outln!(
                 "[{}] {}: {}",
                 if c.pass { "pass" } else { "FAIL" },
                 c.name,
@@ -269,7 +274,7 @@ pub fn run(args: &Args) -> CliResult {
     show(&r.checks);
     show(&r.suite_checks);
     for b in &r.beside {
-        println!(
+        outln!(
             "beside, {} ({}): on/off {} collisions, {}/{} at the goal; human-like operators {} \
              collisions with the assist, {} manually",
             b.preset,
@@ -282,6 +287,12 @@ pub fn run(args: &Args) -> CliResult {
         );
         show(&b.checks);
     }
-    println!("wrote {} files to {}", written.len(), args.out.display());
-    Ok(())
+    outln!("wrote {} files to {}", written.len(), args.out.display());
+    let all_pass = r
+        .checks
+        .iter()
+        .chain(&r.suite_checks)
+        .chain(r.beside.iter().flat_map(|b| &b.checks))
+        .all(|c| c.pass);
+    checks_verdict(all_pass, "experiment", "report.md")
 }

@@ -3,7 +3,7 @@
 //! `faults.json`, `faults.md` and a plot. Exit code 1 (after writing every file) if a check
 //! fails.
 
-use super::common::load_scenario;
+use super::common::load_course;
 use super::experiment::{checks_verdict, load_config, pool, progress};
 use crate::error::{CliError, CliResult};
 use std::fmt::Write as _;
@@ -44,7 +44,7 @@ pub struct Args {
 /// Runs `veer faults`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let (cfg, source) = load_config(args.config.as_deref())?;
+    let (cfg, source, dir) = load_config(args.config.as_deref())?;
     if args.seeds == 0 || args.seeds > 10_000 {
         return Err(CliError::input("--seeds: must be 1 to 10000"));
     }
@@ -68,7 +68,7 @@ pub fn run(args: &Args) -> CliResult {
     let scenarios = cfg
         .courses
         .iter()
-        .map(|c| load_scenario(c))
+        .map(|c| load_course(&dir, &source, c))
         .collect::<CliResult<Vec<_>>>()?;
     let courses = with_preset(scenarios, &preset, 1.0, 1.0)
         .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
@@ -140,25 +140,25 @@ pub fn run(args: &Args) -> CliResult {
     let written = out.commit()?;
 
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
-        println!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
+        outln!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
         for f in &summaries {
             let [name, runs, with, without, goal, stopped, stop] = cells(f);
-            println!(
+            outln!(
                 "{name:<16} {runs:>5} {with:>11} {without:>9} {goal:>8} {stopped:>8} {stop:>14}"
             );
         }
         for c in &checks {
-            println!("{c}");
+            outln!("{c}");
         }
-        println!(
+        outln!(
             "wrote {} files to {} ({elapsed:.1} s)",
             written.len(),
             args.out.display()
         );
     }
-    checks_verdict(checks.iter().all(|c| c.pass), "fault", "faults.md")
+    checks_verdict(checks.iter().all(|c| c.pass), "fault campaign", "faults.md")
 }
 
 /// One fault's row, as the console table and `faults.md` both show it: name, runs,

@@ -135,7 +135,7 @@ pub fn run(args: &Args) -> CliResult {
     out.add("profile.svg", svg);
     out.add("profile.png", png);
     for p in out.commit()? {
-        println!("wrote {}", p.display());
+        outln!("wrote {}", p.display());
     }
     Ok(())
 }

@@ -61,7 +61,7 @@ pub fn run(args: &Args) -> CliResult {
     out.add("summary.json", format!("{json}\n"));
     let written = out.commit()?;
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
         let outcome = match (summary.reached_goal, summary.collided) {
             (true, _) => format!(
@@ -74,13 +74,13 @@ pub fn run(args: &Args) -> CliResult {
             ),
             _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
         };
-        println!(
+        outln!(
             "{} (assist {}, seed {seed}): {outcome}",
             scenario.name,
             if summary.assist { "on" } else { "off" }
         );
         for p in written {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
     }
     Ok(())

@@ -18,9 +18,9 @@ use veer_report::plot::{self, Figure, Heatmap, Series, Style};
 /// Arguments of `veer stability`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Scenario TOML file: takes the robot (vehicle, sensor mounts) and the assist (laws,
+    /// Scenario TOML file, or the name of a shipped scenario (`course-fig4`): takes the robot (vehicle, sensor mounts) and the assist (laws,
     /// limits) from it. The corridor is still the straight one of `--half-width-m`.
-    pub scenario: Option<PathBuf>,
+    pub scenario: Option<String>,
     /// Assist preset whose laws to use (default `paper-table1`; with a scenario, replaces
     /// the scenario's laws).
     #[arg(long)]
@@ -87,9 +87,8 @@ fn setup(args: &Args) -> CliResult<Setup> {
         ))
     };
     let base = match &args.scenario {
-        Some(path) => {
-            let mut sc = veer_sim::scenario::Scenario::load(path)
-                .map_err(|e| CliError::input(e.to_string()))?;
+        Some(arg) => {
+            let mut sc = super::common::load_scenario(arg)?;
             if let Some(name) = &args.preset {
                 sc.use_preset(name, 1.0, 1.0)
                     .map_err(|m| CliError::input(format!("--preset: {m}")))?;
@@ -139,9 +138,9 @@ pub fn run(args: &Args) -> CliResult {
         }
     }
     if args.json {
-        println!("{json}");
+        outln!("{json}");
     } else {
-        print!("{}", table(&report, args));
+        out!("{}", table(&report, args));
     }
     Ok(())
 }
@@ -268,7 +267,7 @@ fn run_sweep(args: &Args, setup: &Setup, spec: &SweepSpec) -> CliResult {
     }
     let sw = sweep::run(setup, spec).map_err(arg_error)?;
     let Some(dir) = &args.out else {
-        print!("{}", sw.to_csv());
+        out!("{}", sw.to_csv());
         return Ok(());
     };
     let size = (900, 600);
@@ -306,12 +305,12 @@ fn run_sweep(args: &Args, setup: &Setup, spec: &SweepSpec) -> CliResult {
             "jacobian_max_abs_diff": sw.jacobian_max_abs_diff,
             "boundary": boundary,
         });
-        println!("{v:#}");
+        outln!("{v:#}");
     } else {
         for p in &written {
-            println!("wrote {}", p.display());
+            outln!("wrote {}", p.display());
         }
-        println!(
+        outln!(
             "max |A - A_numeric| over the grid: {:.3e}",
             sw.jacobian_max_abs_diff
         );

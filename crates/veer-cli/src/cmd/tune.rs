@@ -15,8 +15,9 @@ use veer_sim::operator::human;
 /// Arguments of `veer tune`. Every default is `TuneConfig`'s (see `docs/experiment.md`).
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Result file.
-    #[arg(long, default_value = "experiments/tune-result.json")]
+    /// Result file (the committed one is `experiments/tune-result.json`: compare, then copy
+    /// over it to change the calibrated preset).
+    #[arg(long, default_value = "out/tune/tune-result.json")]
     pub out: PathBuf,
     /// Random candidates in stage 1.
     #[arg(long)]
@@ -83,24 +84,29 @@ pub fn run(args: &Args) -> CliResult {
     write_atomic(&args.out, format!("{json}\n").as_bytes())?;
     let w = &result.winner;
     let c = &w.candidate;
-    println!(
+    outln!(
         "tune: {} candidates, top {} re-scored ({:.1} s)",
         cfg.budget,
         cfg.top,
         started.elapsed().as_secs_f64()
     );
-    println!(
+    outln!(
         "table 1 as printed: {} failures in {} runs ({} collisions, {} without the goal)",
         result.table1.score.failures,
         result.table1.score.runs,
         result.table1.score.collisions,
         result.table1.score.timeouts
     );
-    println!(
+    outln!(
         "winner: law {:?}, n = {}, alpha_1 = {:.6}, alpha_2 = {:.6}, beta_1 = {:.6}, beta_2 = {:.6}",
-        c.law, c.n, c.alpha_front, c.alpha_rear, c.beta_front, c.beta_rear
+        c.law,
+        c.n,
+        c.alpha_front,
+        c.alpha_rear,
+        c.beta_front,
+        c.beta_rear
     );
-    println!(
+    outln!(
         "  {} failures in {} runs, time lost {:.3} s (mean time {:.2} s), intervention {:.4}",
         w.score.failures,
         w.score.runs,
@@ -108,6 +114,6 @@ pub fn run(args: &Args) -> CliResult {
         w.score.mean_time_s,
         w.score.intervention
     );
-    println!("wrote {}", args.out.display());
+    outln!("wrote {}", args.out.display());
     Ok(())
 }
