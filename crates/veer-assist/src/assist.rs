@@ -488,10 +488,11 @@ impl<const N: usize> Assist<N> {
                 {
                     continue;
                 }
-                if let Some(&Reading::Distance(d)) = readings.get(j) {
-                    if d >= 0.0 && d <= o.config.mount.range_max_m {
-                        *pi = pi.min(d);
-                    }
+                if let Some(&Reading::Distance(d)) = readings.get(j)
+                    && d >= 0.0
+                    && d <= o.config.mount.range_max_m
+                {
+                    *pi = pi.min(d);
                 }
             }
         }

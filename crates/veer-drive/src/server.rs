@@ -245,13 +245,12 @@ fn simulate(
         let now = Instant::now();
         let mut n = 0;
         while next_step <= now && n < 20 {
-            if let Some(row) = session.step() {
-                if let Some(r) = recorder.as_mut() {
-                    if let Err(e) = r.row(&row) {
-                        log(format!("recording stopped: {e}"));
-                        recorder = None;
-                    }
-                }
+            if let Some(row) = session.step()
+                && let Some(r) = recorder.as_mut()
+                && let Err(e) = r.row(&row)
+            {
+                log(format!("recording stopped: {e}"));
+                recorder = None;
             }
             next_step += step;
             n += 1;
@@ -501,7 +500,7 @@ fn serve_ws(
         rejected += 1;
         // Log the first few and then every hundredth, so a misbehaving page cannot flood
         // the terminal.
-        if rejected <= 5 || rejected % 100 == 0 {
+        if rejected <= 5 || rejected.is_multiple_of(100) {
             log(format!("{peer}: rejected message #{rejected}: {r}"));
         }
         let msg = serde_json::to_string(&Rejected::new(&r)).unwrap_or_default();

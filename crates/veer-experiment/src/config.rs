@@ -63,6 +63,10 @@ impl Default for ExperimentConfig {
     }
 }
 
+/// Most bootstrap resamples a configuration may ask for: 10^5 gives the interval's ends to
+/// well under the sampling error of any plan veer runs, in a few MB.
+pub const BOOTSTRAP_RESAMPLES_MAX: u32 = 100_000;
+
 /// The default courses: the Fig. 4-like course, the straight corridor of Fig. 2, and the
 /// Fig. 4 course mirrored (jog to the right, obstacle on the left), so that parameters
 /// are not fitted to one layout or one side.
@@ -125,6 +129,12 @@ impl ExperimentConfig {
         if self.max_trials == 0 {
             return Err("field `max_trials`: must be at least 1".into());
         }
+        if !(1..=BOOTSTRAP_RESAMPLES_MAX).contains(&self.bootstrap_resamples) {
+            return Err(format!(
+                "field `bootstrap_resamples`: must be 1 to {BOOTSTRAP_RESAMPLES_MAX} (0 gives \
+                 no interval; each resample is kept in memory)"
+            ));
+        }
         if !(self.on_off_force_n.is_finite() && self.on_off_force_n > 0.0) {
             return Err("field `on_off_force_n`: must be a finite number > 0".into());
         }
@@ -172,5 +182,10 @@ mod tests {
         assert!(e.contains("f.toml") && e.contains("sedes"), "{e}");
         let e = ExperimentConfig::parse("seeds = 0\n", "f.toml").unwrap_err();
         assert!(e.contains("seeds"), "{e}");
+        for n in ["0", "4000000000"] {
+            let e = ExperimentConfig::parse(&format!("bootstrap_resamples = {n}\n"), "f.toml")
+                .unwrap_err();
+            assert!(e.contains("bootstrap_resamples"), "{e}");
+        }
     }
 }

@@ -289,10 +289,10 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
         } else {
             agree += 1;
         }
-        if let (Some(t0), None) = (first_brake_s, brake_to_rest_s) {
-            if o.state.ux_mps.abs() < REST_MPS {
-                brake_to_rest_s = Some(o.t_s - t0);
-            }
+        if let (Some(t0), None) = (first_brake_s, brake_to_rest_s)
+            && o.state.ux_mps.abs() < REST_MPS
+        {
+            brake_to_rest_s = Some(o.t_s - t0);
         }
         let p = [o.state.x_m, o.state.y_m];
         dist += (p[0] - last[0]).hypot(p[1] - last[1]);

@@ -289,11 +289,11 @@ impl SensorState {
         let model = &spec.model;
         // Publish samples whose latency has passed.
         for slot in &mut self.pending {
-            if let Some(p) = *slot {
-                if p.visible_at_s <= t_s + 1e-12 {
-                    self.held = p.reading;
-                    *slot = None;
-                }
+            if let Some(p) = *slot
+                && p.visible_at_s <= t_s + 1e-12
+            {
+                self.held = p.reading;
+                *slot = None;
             }
         }
         if t_s + 1e-12 < self.next_update_s {
