@@ -402,3 +402,28 @@ fn stability_takes_a_shipped_name_and_a_closed_pipe_ends_it_quietly() {
         o.status
     );
 }
+
+#[test]
+fn run_names_its_operator_takes_one_by_flag_and_suggests_a_misspelled_scenario() {
+    let out = tmp("run-operator");
+    let o = veer(&[
+        "run",
+        "course-fig4",
+        "--operator",
+        "operator-6",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("operator operator-6"));
+    let o = veer(&["run", "course-fig4", "--operator", "operator-9"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--operator") && stderr(&o).contains("on-off"));
+    let o = veer(&["run", "course-fig5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("Did you mean `course-fig4`?") && e.contains("corridor-straight"),
+        "{e}"
+    );
+}

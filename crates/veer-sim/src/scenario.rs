@@ -1363,6 +1363,9 @@ mod tests {
         assert_eq!(e.field.as_deref(), Some("robot.vehicle.mass_kg"), "{e}");
         assert_eq!(e.line, Some(2), "{e}");
         assert!(e.to_string().starts_with("t.toml:2:"), "{e}");
+        // Every [start] key is optional: only the heading given.
+        let s = Scenario::parse("[start]\nheading_rad = 0.1\n", "t.toml", "t").unwrap();
+        assert_eq!((s.setup.start.x_m, s.setup.start.heading_rad), (0.0, 0.1));
     }
 
     #[test]

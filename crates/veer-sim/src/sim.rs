@@ -25,9 +25,9 @@ pub const MAX_SENSORS: usize = 16;
 /// The assist as the simulator runs it.
 pub type SimAssist = Assist<MAX_SENSORS>;
 
-/// A pose in the world frame.
+/// A pose in the world frame. In a file every key is optional (0 if left out).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields)]
+#[serde(default, deny_unknown_fields)]
 pub struct Pose {
     /// Centre of gravity `x`, m.
     pub x_m: f64,

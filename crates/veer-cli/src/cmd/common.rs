@@ -27,9 +27,62 @@ pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
             }
         }
     }
+    let names = shipped_names();
+    let nearest = names
+        .iter()
+        .min_by_key(|n| (edit_distance(arg, n), n.len()))
+        .filter(|n| edit_distance(arg, n) <= n.len().max(arg.len()) / 3)
+        .map_or(String::new(), |n| format!(" Did you mean `{n}`?"));
     Err(CliError::input(format!(
-        "{arg}: no such scenario file (nor a shipped scenario of that name)"
+        "{arg}: no such scenario file (nor a shipped scenario of that name).{nearest} \
+         Shipped: {}",
+        names.join(", ")
     )))
+}
+
+/// The names of the shipped scenarios, sorted.
+fn shipped_names() -> Vec<String> {
+    let mut names: Vec<String> = scenario_dirs()
+        .iter()
+        .find_map(|d| std::fs::read_dir(d).ok())
+        .into_iter()
+        .flatten()
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            name.strip_suffix(".toml").map(str::to_string)
+        })
+        .collect();
+    names.sort();
+    names
+}
+
+/// Levenshtein distance between two names, in characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut diag = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let up = row[j + 1];
+            row[j + 1] = (up + 1).min(row[j] + 1).min(diag + usize::from(ca != cb));
+            diag = up;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::edit_distance;
+
+    #[test]
+    fn edit_distance_counts_insertions_deletions_and_substitutions() {
+        assert_eq!(edit_distance("course-fig5", "course-fig4"), 1);
+        assert_eq!(edit_distance("corridor", "corridor-straight"), 9);
+        assert_eq!(edit_distance("", "abc"), 3);
+        assert_eq!(edit_distance("abc", "abc"), 0);
+    }
 }
 
 /// Set once standard output's reader has gone away (a closed pipe, as with `| head`).

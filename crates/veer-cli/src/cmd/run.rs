@@ -22,6 +22,11 @@ pub struct Args {
     /// instead of the scenario's operator; relative to the working directory.
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
+    /// Drive with this operator instead of the scenario's: `on-off` (the paper's worst
+    /// case) or a human-like one (`operator-1` .. `operator-6`; needs the scenario's
+    /// `course.path`).
+    #[arg(long, value_name = "NAME", conflicts_with = "replay")]
+    pub operator: Option<String>,
     /// Output folder (default `out/run/NAME`).
     #[arg(long)]
     pub out: Option<PathBuf>,
@@ -43,10 +48,51 @@ pub fn run(args: &Args) -> CliResult {
             ..OperatorSpec::default()
         };
     }
-    let mut operator = scenario
-        .operator
-        .build(&scenario.path_m)
-        .map_err(|e| CliError::input(format!("{}: {e}", scenario.name)))?;
+    if let Some(name) = &args.operator {
+        scenario.operator = match name.as_str() {
+            "on-off" => OperatorSpec::default(),
+            n if veer_sim::operator::human::named(n).is_some() => OperatorSpec {
+                kind: OperatorKind::Human,
+                name: Some(n.to_string()),
+                ..OperatorSpec::default()
+            },
+            n => {
+                return Err(CliError::input(format!(
+                    "--operator: unknown operator `{n}`; known: on-off, {}",
+                    veer_sim::operator::human::NAMES.join(", ")
+                )));
+            }
+        };
+    }
+    let driver = match scenario.operator.kind {
+        OperatorKind::OnOff => "on-off".to_string(),
+        OperatorKind::Constant => "constant command".to_string(),
+        OperatorKind::Human => scenario
+            .operator
+            .name
+            .clone()
+            .unwrap_or_else(|| "operator-1".into()),
+        OperatorKind::Replay => format!(
+            "replay of {}",
+            scenario.operator.file.as_deref().unwrap_or("?")
+        ),
+    };
+    let flag = if args.replay.is_some() {
+        "--replay"
+    } else if args.operator.is_some() {
+        "--operator"
+    } else {
+        "operator"
+    };
+    let mut operator = scenario.operator.build(&scenario.path_m).map_err(|e| {
+        // With --replay the file is the flag's, not a key of the scenario.
+        let e = if args.replay.is_some() {
+            e.replace("field `operator.file`: ", "")
+        } else {
+            e
+        };
+        CliError::input(format!("{}: {flag}: {e}", scenario.name))
+    })?;
     let mut sim = Simulator::new(scenario.setup.clone());
     let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true);
     let traj = traj.expect("recording was asked for");
@@ -75,7 +121,7 @@ pub fn run(args: &Args) -> CliResult {
             _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
         };
         outln!(
-            "{} (assist {}, seed {seed}): {outcome}",
+            "{} (assist {}, operator {driver}, seed {seed}): {outcome}",
             scenario.name,
             if summary.assist { "on" } else { "off" }
         );

@@ -91,6 +91,8 @@ impl Replay {
     /// assert_eq!(r.len(), 2);
     /// let e = Replay::from_csv_text("t_s,steer_rad,force_n\n0,0.1,x\n").unwrap_err();
     /// assert_eq!(e.to_string(), "<csv>:2: column `force_n`: not a number (`x`)");
+    /// // A byte-order mark before the header is skipped.
+    /// assert!(Replay::from_csv_text("\u{feff}t_s,steer_rad,force_n\n0,0,0\n").is_ok());
     /// ```
     pub fn from_csv_text_named(text: &str, label: &str) -> Result<Replay, ReplayError> {
         let err = |line: Option<usize>, column: Option<&str>, message: String| ReplayError {
@@ -99,6 +101,8 @@ impl Replay {
             column: column.map(str::to_string),
             message,
         };
+        // A UTF-8 byte-order mark (spreadsheet exports write one) is not part of the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut lines = text
             .lines()
             .enumerate()
