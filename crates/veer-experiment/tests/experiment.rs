@@ -157,3 +157,33 @@ fn a_recorded_trial_reproduces_the_series_trial() {
     let end = last.track_m.last().unwrap();
     assert!((x.last().unwrap() - end[0]).abs() < 1e-12);
 }
+
+/// The shipped `veer-calibrated` gains are the committed tuning result's winner, rounded to
+/// six decimals: editing one without the other fails here.
+#[test]
+fn the_calibrated_preset_is_the_committed_tuning_winner() {
+    use veer_assist::preset;
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/tune-result.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let w = &doc["winner"]["candidate"];
+    assert_eq!(w["law"], "root-continuous");
+    assert_eq!(w["n"].as_u64(), Some(u64::from(preset::CALIBRATED_N)));
+    for (key, shipped) in [
+        ("alpha_front", preset::CALIBRATED_ALPHA_1),
+        ("alpha_rear", preset::CALIBRATED_ALPHA_2),
+        ("beta_front", preset::CALIBRATED_BETA_1),
+        ("beta_rear", preset::CALIBRATED_BETA_2),
+    ] {
+        let tuned = w[key].as_f64().unwrap();
+        assert!(
+            (tuned - shipped).abs() <= 5e-7,
+            "{key}: tuned {tuned}, shipped {shipped}"
+        );
+    }
+    let cal = preset::veer_calibrated();
+    assert!(matches!(
+        cal.sensors[0].steer,
+        veer_assist::Shaping::RootContinuous { gain, n } if gain == preset::CALIBRATED_ALPHA_1 && n == preset::CALIBRATED_N
+    ));
+}
