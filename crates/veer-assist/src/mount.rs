@@ -1,6 +1,6 @@
 //! Where a range sensor sits on the robot and where it looks.
 //!
-//! Body frame (paper eq. 15-16 and the reading notes): `x` forward from the centre of
+//! Body frame (paper eq. 15-16; README, Conventions): `x` forward from the centre of
 //! gravity, `y` to the left. This module only describes mounts; it does not measure anything.
 
 use crate::error::{ConfigError, Problem};

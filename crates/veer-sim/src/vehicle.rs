@@ -17,7 +17,7 @@
 //! angles are bounded by `atan`), load transfer, wheel spin or lock, drive motor dynamics,
 //! collisions, or heading wrapping (the heading is continuous, not reduced to `(-pi, pi]`).
 //!
-//! Frames and signs (paper eq. 3-10, see the project's reading notes):
+//! Frames and signs (paper eq. 3-10; README, Conventions):
 //! - world: `x_m`, `y_m` in m; `heading_rad` counter-clockwise from world `+x`;
 //! - body: `u_x` forward, `u_y` to the left (both at the centre of gravity), yaw rate
 //!   `omega` counter-clockwise;
