@@ -284,10 +284,13 @@ impl Sweep {
             write!(s, ",re_{k}_per_s,im_{k}_radps").unwrap();
         }
         s.push_str(",jacobian_max_abs_diff\n");
+        // Grid values as the spec meant them: `0.1 + 2 * 0.1` is written 0.3, not
+        // 0.30000000000000004 (12 significant digits are far below any step).
+        let tidy = |x: f64| format!("{}", format!("{x:.12e}").parse::<f64>().unwrap_or(x));
         for p in &self.points {
-            write!(s, "{}", p.speed_mps).unwrap();
+            write!(s, "{}", tidy(p.speed_mps)).unwrap();
             if let Some(v) = p.param {
-                write!(s, ",{v}").unwrap();
+                write!(s, ",{}", tidy(v)).unwrap();
             }
             write!(s, ",{:.9e},{}", p.max_real, u8::from(p.stable)).unwrap();
             for e in &p.eigenvalues {
@@ -365,6 +368,16 @@ mod tests {
         assert_eq!(sw.boundary.len(), 3);
         assert!(sw.jacobian_max_abs_diff < 1e-5);
         assert_eq!(sw.to_csv().lines().count(), 10);
+        // Grid values as written in the spec, not their binary sums.
+        let spec: SweepSpec = "speed=0.1:0.5:0.1".parse().unwrap();
+        let speeds: Vec<String> = run(&base, &spec)
+            .unwrap()
+            .to_csv()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect();
+        assert_eq!(speeds, ["0.1", "0.2", "0.3", "0.4", "0.5"]);
         assert!(
             sw.boundary_csv()
                 .starts_with("gain_scale,critical_speed_mps")

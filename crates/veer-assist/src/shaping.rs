@@ -47,6 +47,27 @@ pub enum Shaping {
     },
 }
 
+/// The law as a formula of the distance `d` (m), for reports.
+///
+/// ```
+/// use veer_assist::Shaping;
+/// let law = Shaping::RootContinuous { gain: 0.169139, n: 1 };
+/// assert_eq!(law.to_string(), "0.169139 (d^(-1/1) - d_max^(-1/1))");
+/// assert_eq!(Shaping::Root { gain: 0.5, n: 3 }.to_string(), "0.5 / d^(1/3)");
+/// ```
+impl core::fmt::Display for Shaping {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match *self {
+            Shaping::Off => f.write_str("off"),
+            Shaping::Linear { p, q } => write!(f, "max(0, {q} - {p} d)"),
+            Shaping::Root { gain, n } => write!(f, "{gain} / d^(1/{n})"),
+            Shaping::RootContinuous { gain, n } => {
+                write!(f, "{gain} (d^(-1/{n}) - d_max^(-1/{n}))")
+            }
+        }
+    }
+}
+
 /// `d^(-1/n)` for `d > 0`: exact for the common degrees, `pow` otherwise.
 #[inline]
 pub(crate) fn inv_root(d: f64, n: u32) -> f64 {

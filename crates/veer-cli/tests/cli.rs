@@ -427,3 +427,11 @@ fn run_names_its_operator_takes_one_by_flag_and_suggests_a_misspelled_scenario()
         "{e}"
     );
 }
+
+#[test]
+fn a_negative_seed_is_refused_by_name_without_a_misleading_tip() {
+    let o = veer(&["run", "course-fig4", "--seed", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("'--seed <SEED>'") && !e.contains("-- -1"), "{e}");
+}

@@ -815,7 +815,7 @@ pub fn preset_notes(name: &str) -> String {
         let r = c.mount.range_max_m;
         let _ = writeln!(
             s,
-            "| {} | {:.2} | {:?} | {:?} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
+            "| {} | {:.2} | {} | {} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} | {:.4} |",
             i + 1,
             c.mount.offset_m,
             c.steer,
@@ -845,7 +845,8 @@ pub fn differences(r: &Results) -> String {
         "- Times: ours are {:.2} s manual and {:.2} s assisted against the paper's 9.42 s and \
          10.12 s. The course geometry of Fig. 4 is not given; veer's courses are about 4.9 m \
          of centre line and the robot's top speed at full stick is veer's assumption \
-         (0.49 m/s), so absolute times are not comparable; the ratio is ({} ours, 1.074 paper).",
+         (0.49 m/s), so absolute times are not comparable; the time ratio, assisted over \
+         manual, is {} here and 1.074 in the paper.",
         r.mean_time_manual_s,
         r.mean_time_assisted_s,
         r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))

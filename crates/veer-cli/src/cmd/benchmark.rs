@@ -30,7 +30,7 @@ pub struct Args {
     pub out: PathBuf,
     /// Seeds per course and operator (default: the configuration's; with `--tune`, the
     /// tuning seeds).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seeds: Option<u32>,
     /// Run the per-assist tuning on the tuning courses and seeds and write
     /// `benchmark-tuning.json` to the output folder, instead of the benchmark.
@@ -40,7 +40,7 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 

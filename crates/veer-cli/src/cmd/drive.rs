@@ -28,7 +28,7 @@ pub struct Args {
     #[command(flatten)]
     pub assist: AssistArgs,
     /// Seed for sensor noise (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
 }
 

@@ -25,10 +25,10 @@ pub struct Args {
     #[arg(long, default_value = "out/experiment")]
     pub out: PathBuf,
     /// Seeds per course and operator (overrides the configuration).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seeds: Option<u32>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 

@@ -25,7 +25,7 @@ pub struct Args {
     #[arg(long, default_value = "out/faults")]
     pub out: PathBuf,
     /// Seeds per course and operator.
-    #[arg(long, default_value_t = 10)]
+    #[arg(long, default_value_t = 10, allow_hyphen_values = true)]
     pub seeds: u32,
     /// The assist to test (default: the configuration's preset).
     #[arg(long)]
@@ -37,7 +37,7 @@ pub struct Args {
     #[arg(long)]
     pub json: bool,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 

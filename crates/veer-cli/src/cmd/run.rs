@@ -16,7 +16,7 @@ pub struct Args {
     #[command(flatten)]
     pub assist: AssistArgs,
     /// Seed for sensor noise and the operator (default: the scenario's).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seed: Option<u64>,
     /// Drive with a replay of this CSV (`t_s` and `v_s_v,v_f_v` or `steer_rad,force_n`)
     /// instead of the scenario's operator; relative to the working directory.

@@ -23,7 +23,7 @@ pub struct Args {
     #[arg(long)]
     pub budget: Option<u32>,
     /// Seeds per course in stage 1.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub seeds: Option<u32>,
     /// Candidates carried into stage 2.
     #[arg(long)]
@@ -38,7 +38,7 @@ pub struct Args {
     #[arg(long)]
     pub search_seed: Option<u64>,
     /// Worker threads (default: all cores). Results do not depend on it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
 }
 
