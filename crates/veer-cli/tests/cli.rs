@@ -39,6 +39,16 @@ fn run_writes_the_documented_columns_and_keys() {
         "--json",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // The run's pictures: a map and the time series, as SVG (text) and PNG.
+    for name in ["map", "timeseries"] {
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("corridor-straight"),
+            "{name}"
+        );
+        let png = std::fs::read(out.join(format!("{name}.png"))).unwrap();
+        assert_eq!(&png[..4], b"\x89PNG", "{name}");
+    }
     let csv = std::fs::read_to_string(out.join("trajectory.csv")).unwrap();
     let header = csv.lines().next().unwrap();
     for col in [

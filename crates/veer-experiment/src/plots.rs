@@ -249,6 +249,62 @@ pub fn walls(shapes: &[Shape]) -> Vec<Series> {
         .collect()
 }
 
+/// The map of one run (`veer run`): walls, the goal box, the centre of gravity's track,
+/// the start, and the first contact if there was one.
+pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Vec<Figure> {
+    let mut f = Figure::new(
+        format!("{}: the run", scenario.name),
+        "world x (m)",
+        "world y (m)",
+    );
+    f.equal_aspect = true;
+    f.series = walls(&scenario.shapes);
+    if let Some(g) = &scenario.setup.goal {
+        let (a, b) = (g.min_m, g.max_m);
+        f.series.push(Series::new(
+            "goal",
+            vec![
+                (a[0], a[1]),
+                (b[0], a[1]),
+                (b[0], b[1]),
+                (a[0], b[1]),
+                (a[0], a[1]),
+            ],
+            Style::Line(2),
+        ));
+    }
+    let col = |n: &str| traj.column(n).unwrap_or_default();
+    let (x, y, contact) = (col("x_m"), col("y_m"), col("contact"));
+    f.series.push(Series::new(
+        "centre of gravity",
+        x.iter().zip(&y).map(|(&a, &b)| (a, b)).collect(),
+        Style::Line(0),
+    ));
+    let s = scenario.setup.start;
+    f.series
+        .push(Series::new("start", vec![(s.x_m, s.y_m)], Style::Points(3)));
+    if let Some(i) = contact.iter().position(|&c| c > 0.0) {
+        f.series.push(Series::new(
+            "first contact",
+            vec![(x[i], y[i])],
+            Style::Points(1),
+        ));
+    }
+    // Room above the world for the legend, so that it covers nothing.
+    let ys = f
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite());
+    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+        (a.min(v), b.max(v))
+    });
+    if lo.is_finite() && hi > lo {
+        f.y_range = Some((lo - 0.05 * (hi - lo), hi + 0.45 * (hi - lo)));
+    }
+    vec![f]
+}
+
 /// A map of course `k`: walls, every manual trial (faint), every assisted run (faint) and
 /// the manual collision points. Two panels: manual, assisted.
 pub fn map(plan: &Plan, cells: &[Cell], k: usize) -> Vec<Figure> {

@@ -1,4 +1,5 @@
-//! `veer run`: simulate a scenario once and write `trajectory.csv` and `summary.json`.
+//! `veer run`: simulate a scenario once and write `trajectory.csv`, `summary.json`, a map
+//! of the run and its time series (`map.svg`/`.png`, `timeseries.svg`/`.png`).
 
 use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
@@ -105,6 +106,29 @@ pub fn run(args: &Args) -> CliResult {
     let mut out = Outputs::new(&dir);
     out.add("trajectory.csv", traj.to_csv());
     out.add("summary.json", format!("{json}\n"));
+    let figures = [
+        (
+            "map",
+            veer_experiment::plots::run_map(&scenario, &traj),
+            420,
+        ),
+        (
+            "timeseries",
+            veer_experiment::plots::time_panels(&format!("{}:", scenario.name), &traj),
+            300,
+        ),
+    ];
+    for (name, panels, panel_h) in figures {
+        let size = (900, panel_h * panels.len() as u32);
+        out.add(
+            format!("{name}.svg"),
+            veer_report::plot::svg(&panels, size).map_err(CliError::run)?,
+        );
+        out.add(
+            format!("{name}.png"),
+            veer_report::plot::png(&panels, size).map_err(CliError::run)?,
+        );
+    }
     let written = out.commit()?;
     if args.json {
         outln!("{json}");
