@@ -76,6 +76,17 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
     m.lock().unwrap_or_else(PoisonError::into_inner)
 }
 
+/// Whether `e` is the peer going away (reset, aborted, a closed pipe).
+fn is_hang_up(e: &io::Error) -> bool {
+    matches!(
+        e.kind(),
+        io::ErrorKind::ConnectionReset
+            | io::ErrorKind::ConnectionAborted
+            | io::ErrorKind::BrokenPipe
+            | io::ErrorKind::UnexpectedEof
+    )
+}
+
 fn log(msg: impl std::fmt::Display) {
     eprintln!("veer drive: {msg}");
 }
@@ -162,8 +173,12 @@ impl Server {
                     let h = thread::Builder::new()
                         .name(format!("veer-drive-conn-{id}"))
                         .spawn(move || {
-                            if let Err(e) = connection(stream, id, &shared, &tx) {
-                                log(format!("{peer}: {e}"));
+                            match connection(stream, id, &shared, &tx) {
+                                // A browser tab closed or reloaded: an ordinary end of a
+                                // connection, not something to report.
+                                Err(e) if is_hang_up(&e) => {}
+                                Err(e) => log(format!("{peer}: {e}")),
+                                Ok(()) => {}
                             }
                         })?;
                     conns.push(h);
@@ -489,7 +504,11 @@ fn serve_ws(
     shared: &Shared,
     tx: &Sender<Event>,
 ) -> io::Result<()> {
-    let to_io = |e: tungstenite::Error| io::Error::other(e.to_string());
+    // The socket's own errors keep their kind (a reset is a hang-up, not a failure).
+    let to_io = |e: tungstenite::Error| match e {
+        tungstenite::Error::Io(e) => e,
+        e => io::Error::other(e.to_string()),
+    };
     let hello = serde_json::to_string(&Hello::new(*role)).unwrap_or_default();
     ws.send(Message::text(hello)).map_err(to_io)?;
     ws.send(Message::text(shared.world.to_string()))
@@ -556,5 +575,25 @@ fn serve_ws(
             sent_seq = seq;
             ws.send(Message::text(frame.to_string())).map_err(to_io)?;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_closed_tab_is_a_hang_up_and_a_real_failure_is_not() {
+        for kind in [
+            io::ErrorKind::ConnectionReset,
+            io::ErrorKind::BrokenPipe,
+            io::ErrorKind::ConnectionAborted,
+        ] {
+            assert!(is_hang_up(&io::Error::from(kind)), "{kind:?}");
+        }
+        assert!(!is_hang_up(&io::Error::other("bad frame")));
+        assert!(!is_hang_up(&io::Error::from(
+            io::ErrorKind::PermissionDenied
+        )));
     }
 }
