@@ -567,9 +567,10 @@ impl<const N: usize> Assist<N> {
                 Law::Shaped | Law::TtcBrake(_) => None,
             };
             let rear_axle_m = perception.map_or(0.0, |l| l.rear_axle_m);
-            let filter_s = match &settings.law {
-                Law::TtcBrake(t) => t.rate_filter_s,
-                _ => 0.1,
+            // Only `ttc-brake` uses the measured range rate: the others skip its update.
+            let rate_filter_s = match &settings.law {
+                Law::TtcBrake(t) => Some(t.rate_filter_s),
+                _ => None,
             };
             let smax = limits.steer_max_rad;
             let mut hits: [Option<Hit>; N] = [None; N];
@@ -584,7 +585,7 @@ impl<const N: usize> Assist<N> {
             {
                 let Some(p) = slot else { break };
                 let distance = c.distance_m.filter(|_| !stuck);
-                let range_rate_mps = rate.update(filter_s, now_s, distance);
+                let range_rate_mps = rate_filter_s.map_or(0.0, |f| rate.update(f, now_s, distance));
                 let Some(d) = distance else { continue };
                 let m = &p.config.mount;
                 let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
@@ -607,22 +608,6 @@ impl<const N: usize> Assist<N> {
             let n = self_len.min(N);
             let steer_op = gated.steer_rad.clamp(-smax, smax);
             let finite_speed = if speed.is_finite() { speed } else { 0.0 };
-            let mut points = [(0.0, 0.0, 0usize); SEEN_POINTS];
-            let mut seen_len = 0;
-            if let (Some(l), false) = (perception, matches!(settings.law, Law::Lookahead(_))) {
-                let seen = state.memory.perceive(&l, now_s, &hits[..n], finite_speed);
-                seen_len = state.memory.seen_points(&l, &seen, &mut points);
-            }
-            let inputs = Inputs {
-                points: &points[..seen_len],
-                beams: &beams[..n],
-                steer_op_rad: steer_op,
-                force_op_n: force_op,
-                speed_mps: finite_speed,
-                steer_max_rad: smax,
-                drive_max_n: drive_max,
-                brake_max_n: limits.brake_force_max_n,
-            };
             let verdict = match &settings.law {
                 Law::Lookahead(law) => {
                     let d = state.memory.step(
@@ -641,16 +626,38 @@ impl<const N: usize> Assist<N> {
                         responsible: d.responsible,
                     }
                 }
-                Law::Zones(z) => z.decide(&inputs),
-                Law::TtcBrake(t) => t.decide(&inputs),
-                Law::Barrier(b) => b.decide(&inputs),
-                Law::Window(w) => w.decide(&inputs),
-                // Not reached (shaped laws are summed above); keeps the sums if it were.
-                Law::Shaped => Verdict {
-                    steer_rad: steer_op + correction,
-                    brake_n: brake,
-                    responsible: None,
-                },
+                baseline => {
+                    // The baselines see what `lookahead`'s perception sees (`ttc-brake`
+                    // needs only the beams).
+                    let mut points = [(0.0, 0.0, 0usize); SEEN_POINTS];
+                    let seen_len = perception.map_or(0, |l| {
+                        let seen = state.memory.perceive(&l, now_s, &hits[..n], finite_speed);
+                        state.memory.seen_points(&l, &seen, &mut points)
+                    });
+                    let inputs = Inputs {
+                        points: &points[..seen_len],
+                        beams: &beams[..n],
+                        steer_op_rad: steer_op,
+                        force_op_n: force_op,
+                        speed_mps: finite_speed,
+                        steer_max_rad: smax,
+                        drive_max_n: drive_max,
+                        brake_max_n: limits.brake_force_max_n,
+                    };
+                    match baseline {
+                        Law::Zones(z) => z.decide(&inputs),
+                        Law::TtcBrake(t) => t.decide(&inputs),
+                        Law::Barrier(b) => b.decide(&inputs),
+                        Law::Window(w) => w.decide(&inputs),
+                        // Not reached (shaped laws are summed above, lookahead is the arm
+                        // before); keeps the sums if it were.
+                        Law::Shaped | Law::Lookahead(_) => Verdict {
+                            steer_rad: steer_op + correction,
+                            brake_n: brake,
+                            responsible: None,
+                        },
+                    }
+                }
             };
             correction = verdict.steer_rad - steer_op;
             brake = verdict.brake_n;

@@ -19,6 +19,7 @@
 use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
+use crate::lookahead::SEEN_POINTS;
 
 /// Parameters of the `barrier` assist (see the [module docs](self)).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -165,11 +166,16 @@ impl Barrier {
             let b = -self.alpha_per_s * (d - self.safe_distance_m);
             (g[0].is_finite() && g[1].is_finite() && b.is_finite()).then_some((g, b))
         };
+        // Every point's barrier, once (the working-set loop reads them again each round).
+        let mut all = [(([0.0; 2], 0.0), 0usize); SEEN_POINTS];
+        let count = inputs.points.len().min(SEEN_POINTS);
+        for (slot, &(x, y, i)) in all.iter_mut().zip(inputs.points) {
+            *slot = (barrier(x, y)?, i);
+        }
         loop {
             let z = solve(z_ref, &set[..n])?;
             let mut worst: Option<(f64, Constraint, usize)> = None;
-            for &(x, y, i) in inputs.points {
-                let (g, b) = barrier(x, y)?;
+            for &((g, b), i) in &all[..count] {
                 let violation = b - (g[0] * z[0] + g[1] * z[1]);
                 if violation > FEASIBLE_TOL && worst.is_none_or(|(v, _, _)| violation > v) {
                     worst = Some((violation, (g, b), i));

@@ -144,7 +144,10 @@ impl Zones {
         let reference =
             self.speed
                 .reference_mps(inputs.force_op_n, inputs.drive_max_n, inputs.speed_mps);
-        let brake_n = if scale < 1.0 {
+        // A stop stops even a robot the operator no longer pushes.
+        let brake_n = if scale <= 0.0 {
+            inputs.brake_max_n
+        } else if scale < 1.0 {
             self.speed.brake_n(
                 inputs.speed_mps,
                 scale * reference,
@@ -154,12 +157,6 @@ impl Zones {
             )
         } else {
             0.0
-        };
-        // A stop stops even a robot the operator no longer pushes.
-        let brake_n = if scale <= 0.0 {
-            inputs.brake_max_n
-        } else {
-            brake_n
         };
         Verdict {
             steer_rad: inputs.steer_op_rad,
