@@ -10,6 +10,7 @@
 use crate::baseline::{Beam, Inputs, RangeRate, Verdict};
 use crate::degraded::{Degraded, SensorHealth};
 use crate::error::ConfigError;
+use crate::fold::Ray;
 use crate::guard::{Guard, Guarded};
 use crate::latch::{OdometryCheck, StopLatch};
 use crate::lookahead::{Hit, Lookahead, Memory, PathCheck, SEEN_POINTS};
@@ -575,20 +576,38 @@ impl<const N: usize> Assist<N> {
             let smax = limits.steer_max_rad;
             let mut hits: [Option<Hit>; N] = [None; N];
             let mut beams: [Option<Beam>; N] = [None; N];
-            for (((((slot, c), hit), beam), &stuck), rate) in sensors
+            let mut rays = [Ray::NONE; N];
+            for ((((((slot, c), hit), beam), &stuck), rate), ray) in sensors
                 .iter()
                 .zip(contributions.iter())
                 .zip(&mut hits)
                 .zip(&mut beams)
                 .zip(&frozen)
                 .zip(state.rates.iter_mut())
+                .zip(&mut rays)
             {
                 let Some(p) = slot else { break };
+                let m = &p.config.mount;
+                let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
+                let side = match m.side {
+                    crate::mount::Side::Left => 1,
+                    crate::mount::Side::Right => -1,
+                };
+                let side_looking = sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2;
+                *ray = Ray {
+                    x: m.offset_m + rear_axle_m,
+                    y: m.lateral_m,
+                    ux: cos_b,
+                    uy: sin_b,
+                    fold_m: m.range_min_m + settings.range_guard.fold_band_m,
+                    rate_mps: settings.range_guard.max_range_rate_mps,
+                    noise_m: settings.range_guard.noise_margin_m,
+                    side_looking,
+                    side,
+                };
                 let distance = c.distance_m.filter(|_| !stuck);
                 let range_rate_mps = rate_filter_s.map_or(0.0, |f| rate.update(f, now_s, distance));
                 let Some(d) = distance else { continue };
-                let m = &p.config.mount;
-                let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
                 *beam = Some(Beam {
                     distance_m: d,
                     cos_beam: cos_b,
@@ -597,15 +616,18 @@ impl<const N: usize> Assist<N> {
                 *hit = Some(Hit {
                     x: m.offset_m + d * cos_b + rear_axle_m,
                     y: m.lateral_m + d * sin_b,
-                    near_fold: d <= m.range_min_m + settings.range_guard.fold_band_m,
-                    side_looking: sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2,
-                    side: match m.side {
-                        crate::mount::Side::Left => 1,
-                        crate::mount::Side::Right => -1,
-                    },
+                    near_fold: d <= ray.fold_m,
+                    side_looking,
+                    side,
                 });
             }
             let n = self_len.min(N);
+            // Walls are carried through fold-back only while the range guard acts.
+            let rays = if settings.range_guard.enabled {
+                &rays[..n]
+            } else {
+                &[]
+            };
             let steer_op = gated.steer_rad.clamp(-smax, smax);
             let finite_speed = if speed.is_finite() { speed } else { 0.0 };
             let verdict = match &settings.law {
@@ -614,6 +636,7 @@ impl<const N: usize> Assist<N> {
                         law,
                         now_s,
                         &hits[..n],
+                        rays,
                         steer_op,
                         speed,
                         smax,
@@ -631,7 +654,9 @@ impl<const N: usize> Assist<N> {
                     // needs only the beams).
                     let mut points = [(0.0, 0.0, 0usize); SEEN_POINTS];
                     let seen_len = perception.map_or(0, |l| {
-                        let seen = state.memory.perceive(&l, now_s, &hits[..n], finite_speed);
+                        let seen = state
+                            .memory
+                            .perceive(&l, now_s, &hits[..n], rays, finite_speed);
                         state.memory.seen_points(&l, &seen, &mut points)
                     });
                     let inputs = Inputs {

@@ -38,6 +38,7 @@ pub mod baseline;
 pub mod body;
 pub mod degraded;
 pub mod error;
+pub mod fold;
 pub mod guard;
 pub mod hal;
 pub mod lane;

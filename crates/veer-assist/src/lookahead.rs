@@ -24,6 +24,7 @@
 
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
+use crate::fold::{Carried, Ray};
 pub use crate::lane::SideWall;
 use crate::lane::{Lane, LaneParams};
 
@@ -244,6 +245,8 @@ pub(crate) struct Memory {
     lane: Lane,
     /// Per sensor (up to 16), the travel since its last kept point.
     since_kept_m: [f64; 16],
+    /// Per sensor (up to 16), the wall carried through fold-back (see [`crate::fold`]).
+    carried: [Carried; 16],
 }
 
 /// One sensor's use this step: where its beam hit, in the rear-axle frame.
@@ -314,6 +317,7 @@ impl Memory {
     pub(crate) fn forget(&mut self) {
         self.points = [FREE; MEMORY_POINTS];
         self.since_kept_m = [f64::INFINITY; 16];
+        self.carried = [Carried::NONE; 16];
     }
 
     pub(crate) const fn new() -> Memory {
@@ -323,6 +327,7 @@ impl Memory {
             last_s: f64::NAN,
             last_steer_rad: 0.0,
             since_kept_m: [f64::INFINITY; 16],
+            carried: [Carried::NONE; 16],
             heading_rad: 0.0,
             step_m: 0.0,
             lane: Lane::new(),
@@ -342,6 +347,7 @@ impl Memory {
         }
         if dt > 0.2 {
             self.points = [FREE; MEMORY_POINTS];
+            self.carried = [Carried::NONE; 16];
             return;
         }
         let ds = speed_mps * dt;
@@ -371,6 +377,9 @@ impl Memory {
         }
         for t in &mut self.since_kept_m {
             *t += travel;
+        }
+        for w in &mut self.carried {
+            w.moved(dx, dy, c, s, travel);
         }
     }
 
@@ -405,6 +414,7 @@ impl Memory {
     /// One step of the law.
     ///
     /// - `hits`: this step's hit per sensor (`None`: no return); at most 16 are kept.
+    /// - `rays`: each sensor's beam, for carrying walls through fold-back (empty: none).
     /// - `steer_op_rad`: the operator's steering, already within the servo's travel.
     /// - `speed_mps`: the robot's (estimated) forward speed.
     /// - `steer_max_rad`: the servo's travel; `decel_mps2`: what the brake limit gives.
@@ -414,6 +424,7 @@ impl Memory {
         law: &Lookahead,
         now_s: f64,
         hits: &[Option<Hit>],
+        rays: &[Ray],
         steer_op_rad: f64,
         speed_mps: f64,
         steer_max_rad: f64,
@@ -424,7 +435,7 @@ impl Memory {
         } else {
             0.0
         };
-        let seen = self.perceive(law, now_s, hits, speed);
+        let seen = self.perceive(law, now_s, hits, rays, speed);
         self.decide(law, &seen, steer_op_rad, speed, steer_max_rad, decel_mps2)
     }
 
@@ -451,16 +462,47 @@ impl Memory {
     }
 
     /// The perception half of a step: moves and keeps the points, then assumes the walls
-    /// ahead and the surfaces between forward hits. `speed` is finite.
+    /// ahead and the surfaces between forward hits. `speed` is finite; `rays`, if not
+    /// empty, holds each sensor's beam, and a sensor's hit then goes through fold-back
+    /// carrying ([`crate::fold`]) before it is used.
     pub(crate) fn perceive(
         &mut self,
         law: &Lookahead,
         now_s: f64,
-        hits: &[Option<Hit>],
+        measured: &[Option<Hit>],
+        rays: &[Ray],
         speed: f64,
     ) -> Seen {
         self.advance(law, now_s, speed);
-        for (i, h) in hits.iter().enumerate().take(16) {
+        let mut carried = [None; 16];
+        let n = measured.len().min(16);
+        for (i, slot) in carried.iter_mut().enumerate().take(n) {
+            *slot = match rays.get(i) {
+                Some(ray) => {
+                    // The wall's direction if the sensor's hit enters the fold band now: its
+                    // own track, or the line to the side's other sensor (near the fold or
+                    // not: a reading coming down into the band is still true).
+                    let wall = self.direction(law, i).or_else(|| {
+                        let h = measured[i]?;
+                        let other = measured
+                            .iter()
+                            .flatten()
+                            .filter(|o| o.side_looking && o.side == h.side)
+                            .find(|o| libm::fabs(o.x - h.x) > 0.02)?;
+                        let (rear, front) = if other.x < h.x {
+                            (other, &h)
+                        } else {
+                            (&h, other)
+                        };
+                        line_direction(rear, front)
+                    });
+                    self.carried[i].apply(ray, now_s, measured[i], wall)
+                }
+                None => measured[i],
+            };
+        }
+        let hits = &carried[..n];
+        for (i, h) in hits.iter().enumerate() {
             if let Some(h) = h {
                 self.keep(law, i, h);
             }
@@ -803,6 +845,12 @@ fn pair_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
     if rear.near_fold || front.near_fold {
         return None;
     }
+    line_direction(rear, front)
+}
+
+/// The direction (unit, forward) of the line from hit `rear` to hit `front`, if it runs
+/// within [`STEEP_RAD`] of the heading.
+fn line_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
     let (dx, dy) = (front.x - rear.x, front.y - rear.y);
     if dx.is_nan() || dx <= 0.0 || libm::fabs(libm::atan2(dy, dx)) > STEEP_RAD {
         return None;
@@ -904,7 +952,7 @@ mod tests {
         let mut t = 0.0;
         let mut last = None;
         for _ in 0..100 {
-            last = Some(m.step(&law, t, &side_hits(0.27, 0.27), 0.0, 0.45, 0.61, 2.25));
+            last = Some(m.step(&law, t, &side_hits(0.27, 0.27), &[], 0.0, 0.45, 0.61, 2.25));
             t += 0.01;
         }
         let d = last.unwrap();
@@ -914,7 +962,7 @@ mod tests {
         hits[0] = None;
         hits[1] = None;
         for _ in 0..50 {
-            let d = m.step(&law, t, &hits, 0.0, 0.45, 0.61, 2.25);
+            let d = m.step(&law, t, &hits, &[], 0.0, 0.45, 0.61, 2.25);
             assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
             t += 0.01;
         }
@@ -932,7 +980,7 @@ mod tests {
         });
         hits[2] = None;
         hits[3] = None;
-        let d = Memory::new().step(&law, 0.0, &hits, 0.0, 0.45, 0.61, 2.25);
+        let d = Memory::new().step(&law, 0.0, &hits, &[], 0.0, 0.45, 0.61, 2.25);
         let wall = d.check.walls[0].expect("the left wall's direction");
         assert!(
             (wall.angle_rad + libm::atan2(0.06, 0.08)).abs() < 1e-9,
@@ -946,7 +994,7 @@ mod tests {
             y: 0.08 + 0.44,
             ..h
         });
-        let d = Memory::new().step(&law, 0.0, &hits, 0.0, 0.45, 0.61, 2.25);
+        let d = Memory::new().step(&law, 0.0, &hits, &[], 0.0, 0.45, 0.61, 2.25);
         assert!(d.check.walls[0].is_none(), "{d:?}");
     }
 
@@ -962,10 +1010,10 @@ mod tests {
             side_looking: false,
             side: 0,
         };
-        let d = m.step(&law, 0.0, &[Some(ahead)], 0.0, 0.3, 0.61, 2.25);
+        let d = m.step(&law, 0.0, &[Some(ahead)], &[], 0.0, 0.3, 0.61, 2.25);
         assert!(d.check.operator_free_m < d.check.required_m, "{d:?}");
         m.forget();
-        let d = m.step(&law, 0.01, &[None], 0.0, 0.3, 0.61, 2.25);
+        let d = m.step(&law, 0.01, &[None], &[], 0.0, 0.3, 0.61, 2.25);
         assert_eq!(d.check.operator_free_m, d.check.required_m, "{d:?}");
     }
 
@@ -977,7 +1025,7 @@ mod tests {
         let mut d = None;
         for _ in 0..60 {
             // A right wall 4 cm from the body, and the operator steering into it.
-            d = Some(m.step(&law, t, &side_hits(0.5, 0.04), -0.3, 0.45, 0.61, 2.25));
+            d = Some(m.step(&law, t, &side_hits(0.5, 0.04), &[], -0.3, 0.45, 0.61, 2.25));
             t += 0.01;
         }
         let d = d.unwrap();

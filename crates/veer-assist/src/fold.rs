@@ -1,0 +1,386 @@
+//! Fold-back by dead reckoning: a wall a sensor saw near its minimum range is carried along
+//! by odometry, and while it is still that near, a farther reading is not believed.
+//!
+//! Below its minimum range a Sharp IR sensor folds back: its output falls again, so a wall
+//! that keeps coming nearer reads *farther*, smoothly, at about the rate the robot closes
+//! on it (veer's model reads `min^2 / d`). The range guard ([`guard`](crate::guard)) catches
+//! the jumps; a smooth rise it cannot tell from a wall falling away. What can tell them
+//! apart is the robot's own motion: a wall seen at the edge of the fold, moved with the
+//! robot, says where that wall should be now. While that place is within the fold band, a
+//! reading beyond it is taken as folded, and the sensor reads the carried wall instead.
+//!
+//! The carried wall is a line through the hit that entered the fold band: along the wall
+//! direction the sensor's own track gave (side sensors; along the heading if none), or
+//! across the beam (forward sensors, which see a face). It is dropped when odometry says
+//! the robot has moved back out of the band, when the beam runs along it, or after
+//! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
+//!
+//! Frame: the rear-axle frame of [`lookahead`](crate::lookahead), `x` forward, `y` left, m.
+
+use crate::lookahead::Hit;
+
+/// Travel over which a carried wall overrides farther readings, m (0.3: about two body
+/// lengths; at the robot's 0.5 m/s, 0.6 s).
+pub const FOLD_HOLD_M: f64 = 0.3;
+/// Longest time a carried wall overrides farther readings, s (0.6: twice the range guard's
+/// hold for a fold-back jump). Slow or at rest the robot cannot close much on a wall in that
+/// time, and a wall that was not straight (a pillar) stops holding it.
+pub const FOLD_HOLD_S: f64 = 0.6;
+/// Below this sine of the angle between beam and carried wall the beam runs along the wall
+/// and says nothing of it (about 10 degrees).
+const GRAZING_SIN: f64 = 0.17;
+
+/// One sensor's beam in the rear-axle frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Ray {
+    /// Where the beam starts, m.
+    pub x: f64,
+    pub y: f64,
+    /// The beam's direction (unit).
+    pub ux: f64,
+    pub uy: f64,
+    /// A distance at or below this is in the fold band: the minimum range plus the band, m.
+    pub fold_m: f64,
+    /// Fastest change of the reading that is not a jump, m/s, and the noise allowed on top
+    /// of it, m (the range guard's `max_range_rate_mps` and `noise_margin_m`).
+    pub rate_mps: f64,
+    pub noise_m: f64,
+    pub side_looking: bool,
+    pub side: i8,
+}
+
+impl Ray {
+    /// A placeholder for an empty sensor slot.
+    pub(crate) const NONE: Ray = Ray {
+        x: 0.0,
+        y: 0.0,
+        ux: 1.0,
+        uy: 0.0,
+        fold_m: 0.0,
+        rate_mps: 0.0,
+        noise_m: 0.0,
+        side_looking: false,
+        side: 0,
+    };
+}
+
+/// One sensor's carried wall: a point of it and its direction, in the rear-axle frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Carried {
+    x: f64,
+    y: f64,
+    ux: f64,
+    uy: f64,
+    /// Travel since the wall entered the fold band, m; infinite: none carried.
+    travel_m: f64,
+    /// When the wall entered the fold band, s.
+    since_s: f64,
+    /// The last distance measured, m (`+inf`: no return), and when it was first read, s
+    /// (a sensor slower than the control loop repeats its reading).
+    last_m: f64,
+    last_s: f64,
+}
+
+impl Carried {
+    pub(crate) const NONE: Carried = Carried {
+        x: 0.0,
+        y: 0.0,
+        ux: 1.0,
+        uy: 0.0,
+        travel_m: f64::INFINITY,
+        since_s: f64::NAN,
+        last_m: f64::INFINITY,
+        last_s: f64::NAN,
+    };
+
+    /// Moves the wall by the robot's motion: the rear axle moved `(dx, dy)` and the frame
+    /// turned by the angle whose cosine and sine are `(c, s)`, over `travel_m` of travel.
+    pub(crate) fn moved(&mut self, dx: f64, dy: f64, c: f64, s: f64, travel_m: f64) {
+        if self.travel_m.is_infinite() {
+            return;
+        }
+        let (x, y) = (self.x - dx, self.y - dy);
+        self.x = c * x + s * y;
+        self.y = -s * x + c * y;
+        let (ux, uy) = (self.ux, self.uy);
+        self.ux = c * ux + s * uy;
+        self.uy = -s * ux + c * uy;
+        self.travel_m += travel_m;
+    }
+
+    /// Distance along `ray` to the carried wall at `now_s`, m (`None` if none is carried,
+    /// it is held no longer, the beam runs along it, or the wall would be at or behind the
+    /// beam's start: the robot would be touching it, so the carried line is wrong, as for a
+    /// curved surface extended along its tangent).
+    fn along(&self, ray: &Ray, now_s: f64) -> Option<f64> {
+        if !(self.travel_m <= FOLD_HOLD_M && now_s - self.since_s <= FOLD_HOLD_S) {
+            return None;
+        }
+        let cross = ray.ux * self.uy - ray.uy * self.ux;
+        if cross.is_nan() || libm::fabs(cross) < GRAZING_SIN {
+            return None;
+        }
+        let (px, py) = (self.x - ray.x, self.y - ray.y);
+        Some((px * self.uy - py * self.ux) / cross).filter(|&r| r > 0.0)
+    }
+
+    /// This step's hit at `now_s` for the sensor of `ray`, given what it measured (`None`:
+    /// no return) and the direction its wall runs in, if known (unit, forward).
+    ///
+    /// While the carried wall is within the fold band, a reading nearer than it moves it
+    /// there, and a farther one that rose smoothly (since the last new reading, no faster
+    /// than `ray.rate_mps`, plus `ray.noise_m`) is taken as folded: the carried wall's hit
+    /// is used. A jump (or a lost return) drops the carried wall: jumps are the range
+    /// guard's to judge.
+    pub(crate) fn apply(
+        &mut self,
+        ray: &Ray,
+        now_s: f64,
+        hit: Option<Hit>,
+        wall: Option<(f64, f64)>,
+    ) -> Option<Hit> {
+        let measured = hit.map_or(f64::INFINITY, |h| {
+            (h.x - ray.x) * ray.ux + (h.y - ray.y) * ray.uy
+        });
+        // The rise since the last new reading, and the rise a wall could make in that time.
+        let (rise, allowed) = if measured == self.last_m {
+            (0.0, ray.noise_m)
+        } else {
+            let rise = measured - self.last_m;
+            let allowed = ray.rate_mps * (now_s - self.last_s) + ray.noise_m;
+            self.last_m = measured;
+            self.last_s = now_s;
+            (rise, allowed)
+        };
+        if let Some(r) = self.along(ray, now_s).filter(|&r| r <= ray.fold_m) {
+            if let Some(h) = hit
+                && measured <= r
+            {
+                // Nearer than carried: the wall is where the sensor says.
+                self.x = h.x;
+                self.y = h.y;
+                return hit;
+            }
+            if rise <= allowed {
+                return Some(Hit {
+                    x: ray.x + r * ray.ux,
+                    y: ray.y + r * ray.uy,
+                    near_fold: true,
+                    side_looking: ray.side_looking,
+                    side: ray.side,
+                });
+            }
+        }
+        self.travel_m = f64::INFINITY;
+        if let Some(h) = hit
+            && measured <= ray.fold_m
+        {
+            let (ux, uy) = if ray.side_looking {
+                wall.unwrap_or((1.0, 0.0))
+            } else {
+                (-ray.uy, ray.ux)
+            };
+            (self.x, self.y, self.ux, self.uy) = (h.x, h.y, ux, uy);
+            self.travel_m = 0.0;
+            self.since_s = now_s;
+        }
+        hit
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A left sensor at the origin looking left, minimum range 0.10 m, band 0.03 m.
+    const LEFT: Ray = Ray {
+        x: 0.0,
+        y: 0.0,
+        ux: 0.0,
+        uy: 1.0,
+        fold_m: 0.13,
+        rate_mps: 1.5,
+        noise_m: 0.03,
+        side_looking: true,
+        side: 1,
+    };
+    /// Control period, s.
+    const DT: f64 = 0.02;
+
+    fn hit(d: f64) -> Option<Hit> {
+        Some(Hit {
+            x: 0.0,
+            y: d,
+            near_fold: d <= 0.13,
+            side_looking: true,
+            side: 1,
+        })
+    }
+
+    /// Steps a robot driving at `closing_rad` toward a straight left wall first `d0` away,
+    /// 1 cm of travel per step, with the sensor folding back below 0.10 m; returns the
+    /// distance used at each step and the true one.
+    fn closing(d0: f64, closing_rad: f64, steps: usize) -> ([f64; 64], [f64; 64]) {
+        let (mut used, mut truth) = ([0.0; 64], [0.0; 64]);
+        let mut c = Carried::NONE;
+        let mut d = d0;
+        // The wall's direction in the body frame: turned toward the robot.
+        let wall = (libm::cos(closing_rad), -libm::sin(closing_rad));
+        for k in 0..steps.min(64) {
+            let read = if d < 0.10 { 0.01 / d.max(1e-6) } else { d };
+            let seen = if read > 0.8 { None } else { hit(read) };
+            let got = c.apply(&LEFT, k as f64 * DT, seen, Some(wall));
+            used[k] = got.map_or(f64::INFINITY, |h| h.y);
+            truth[k] = d;
+            // Straight on, 1 cm forward: along the beam the wall comes nearer by
+            // tan(angle) cm.
+            c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
+            d -= 0.01 * libm::tan(closing_rad);
+        }
+        (used, truth)
+    }
+
+    #[test]
+    fn a_wall_closing_past_the_fold_reads_where_odometry_carries_it() {
+        // 15 degrees toward the wall from 0.16 m: below 0.10 m after 22 cm, where the
+        // sensor's reading rises again (0.11 m at 9 cm true).
+        let (used, truth) = closing(0.16, 0.26, 30);
+        for k in 0..30 {
+            assert!(
+                (used[k] - truth[k]).abs() < 1e-9,
+                "step {k}: used {} for true {}",
+                used[k],
+                truth[k]
+            );
+        }
+        assert!(
+            truth[29] < 0.09,
+            "the run must reach the fold: {}",
+            truth[29]
+        );
+    }
+
+    #[test]
+    fn a_wall_falling_away_is_believed() {
+        // Leaving a wall first at 0.12 m: the reading grows, and odometry agrees.
+        let (used, truth) = closing(0.12, -0.3, 30);
+        for k in 0..30 {
+            assert!(
+                (used[k] - truth[k]).abs() < 1e-9,
+                "step {k}: {} vs {}",
+                used[k],
+                truth[k]
+            );
+        }
+    }
+
+    #[test]
+    fn a_smooth_rise_is_taken_as_folded_for_the_hold_and_a_jump_at_once_is_not() {
+        let along = Some((1.0, 0.0));
+        let mut c = Carried::NONE;
+        let mut t = 0.0;
+        assert_eq!(c.apply(&LEFT, t, hit(0.11), along), hit(0.11));
+        // The reading rises 1 cm per step beside a wall odometry says is still 0.11 m
+        // away: folded, for FOLD_HOLD_M of travel; then believed.
+        let mut read = 0.11;
+        let mut travelled = 0.0;
+        while travelled < FOLD_HOLD_M - 0.011 {
+            c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
+            (travelled, read, t) = (travelled + 0.01, read + 0.01, t + DT);
+            let got = c.apply(&LEFT, t, hit(read), along).expect("carried");
+            assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
+        }
+        c.moved(0.02, 0.0, 1.0, 0.0, 0.02);
+        assert_eq!(
+            c.apply(&LEFT, t + DT, hit(read + 0.01), along),
+            hit(read + 0.01)
+        );
+        // A jump from the band (the end of a wall, or a lost return) is left to the range
+        // guard: believed here at once.
+        let mut c = Carried::NONE;
+        c.apply(&LEFT, 0.0, hit(0.11), along);
+        c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
+        assert_eq!(c.apply(&LEFT, DT, hit(0.30), along), hit(0.30));
+        c.apply(&LEFT, 2.0 * DT, hit(0.11), along);
+        c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
+        assert_eq!(c.apply(&LEFT, 3.0 * DT, None, along), None);
+    }
+
+    #[test]
+    fn at_rest_the_carried_wall_holds_for_its_time_only() {
+        let along = Some((1.0, 0.0));
+        let mut c = Carried::NONE;
+        c.apply(&LEFT, 0.0, hit(0.12), along);
+        // Not moving, the reading creeps up (a pillar's curve, or noise): carried at first,
+        // believed once FOLD_HOLD_S has passed.
+        let got = c.apply(&LEFT, 0.1, hit(0.15), along).expect("carried");
+        assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
+        assert_eq!(
+            c.apply(&LEFT, FOLD_HOLD_S + 0.01, hit(0.15), along),
+            hit(0.15)
+        );
+    }
+
+    #[test]
+    fn a_slow_sensor_repeating_its_reading_is_judged_on_its_new_readings() {
+        // The sensor updates every 40 ms, the loop runs every 10 ms: the rise arrives in one
+        // step, but over 40 ms it is smooth (1.5 m/s * 0.04 s + 0.03 m = 0.09 m).
+        let along = Some((1.0, 0.0));
+        let mut c = Carried::NONE;
+        c.apply(&LEFT, 0.0, hit(0.12), along);
+        for k in 1..4 {
+            assert!(c.apply(&LEFT, 0.01 * k as f64, hit(0.12), along).is_some());
+        }
+        let got = c.apply(&LEFT, 0.04, hit(0.19), along).expect("carried");
+        assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
+    }
+
+    #[test]
+    fn a_carried_wall_that_reaches_the_sensor_is_dropped() {
+        // A line closing at 45 degrees from 0.12 m: after 12 cm of travel it would meet
+        // the sensor, which means the robot would be touching a wall it has not hit: the
+        // line was wrong (a pillar's tangent), and the reading is believed again.
+        let wall = Some((libm::sqrt(0.5), -libm::sqrt(0.5)));
+        let mut c = Carried::NONE;
+        c.apply(&LEFT, 0.0, hit(0.12), wall);
+        c.moved(0.06, 0.0, 1.0, 0.0, 0.06);
+        let got = c.apply(&LEFT, DT, hit(0.14), wall).expect("carried");
+        assert!((got.y - 0.06).abs() < 1e-9, "{got:?}");
+        c.moved(0.07, 0.0, 1.0, 0.0, 0.07);
+        assert_eq!(c.apply(&LEFT, 2.0 * DT, hit(0.16), wall), hit(0.16));
+    }
+
+    #[test]
+    fn a_forward_sensor_carries_the_face_it_sees() {
+        let ahead = Ray {
+            ux: 1.0,
+            uy: 0.0,
+            side_looking: false,
+            side: 0,
+            ..LEFT
+        };
+        let at = |d: f64| {
+            Some(Hit {
+                x: d,
+                y: 0.0,
+                near_fold: d <= 0.13,
+                side_looking: false,
+                side: 0,
+            })
+        };
+        let mut c = Carried::NONE;
+        assert_eq!(c.apply(&ahead, 0.0, at(0.12), None), at(0.12));
+        // 4 cm closer the face is at 0.08 m and the sensor reads 0.125 m.
+        c.moved(0.04, 0.0, 1.0, 0.0, 0.04);
+        let got = c.apply(&ahead, DT, at(0.125), None).expect("carried");
+        assert!((got.x - 0.08).abs() < 1e-9, "{got:?}");
+        // Backing off 5 cm per odometry: 0.13 m, the band's edge, then out of it.
+        c.moved(-0.05, 0.0, 1.0, 0.0, 0.05);
+        let got = c
+            .apply(&ahead, 2.0 * DT, at(0.13), None)
+            .expect("at the edge");
+        assert!((got.x - 0.13).abs() < 1e-9, "{got:?}");
+        c.moved(-0.01, 0.0, 1.0, 0.0, 0.01);
+        assert_eq!(c.apply(&ahead, 3.0 * DT, at(0.14), None), at(0.14));
+    }
+}
