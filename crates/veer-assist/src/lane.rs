@@ -34,6 +34,13 @@ pub(crate) struct LaneParams {
 
 /// Two sides' walls are a corridor if their directions differ by less than this, rad.
 const PARALLEL_RAD: f64 = 0.15;
+/// A wall turning off the lane's direction by this or more is a bend (or an opening), not
+/// the sensors' noise, rad (about 14 degrees: three times the spread of a wall's fitted
+/// direction at the default robot's speed).
+const BEND_RAD: f64 = 0.25;
+/// A wall turning off the lane's direction by this or more is an opening's edge or the face
+/// of something beside, not a bend to follow, rad (60 degrees).
+const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
 
 /// The lane's memory: the half-width of the corridor last seen and the heading its walls
 /// had, in the odometry frame.
@@ -66,19 +73,57 @@ impl Lane {
         heading_rad: f64,
         travel_m: f64,
     ) -> f64 {
-        // Lateral offset of the lane's centre from the robot, m, left positive, and the
-        // lane's direction relative to the heading, rad.
+        // Lateral offset of the lane's centre from the robot, m, left positive, the lane's
+        // direction relative to the heading, rad, and whether that direction is the lane's
+        // from now on (not while a bend is being followed: the walls' directions are
+        // judged against the lane's before the bend until they agree again).
+        let known = !self.half_gap_m.is_nan() && !self.heading_rad.is_nan();
+        // How far a wall turns off the lane's last direction, rad, positive away from the
+        // robot (`side` +1 for the left wall).
+        let turn =
+            |w: SideWall, side: f64| side * wrap(heading_rad + w.angle_rad - self.heading_rad);
+        let centre = |l: SideWall, r: SideWall| {
+            (
+                0.5 * (l.gap_m - r.gap_m),
+                0.5 * (l.angle_rad + r.angle_rad),
+                true,
+            )
+        };
+        // Keep the lane's half gap from one wall (`toward` +1: the left one).
+        let beside = |w: SideWall, toward: f64, half_gap_m: f64| {
+            (toward * (w.gap_m - half_gap_m), w.angle_rad, true)
+        };
         let aim = match (left, right) {
             (Some(l), Some(r)) if (l.angle_rad - r.angle_rad).abs() < PARALLEL_RAD => {
                 self.half_gap_m = 0.5 * (l.gap_m + r.gap_m);
-                Some((0.5 * (l.gap_m - r.gap_m), 0.5 * (l.angle_rad + r.angle_rad)))
+                Some(centre(l, r))
             }
-            (Some(w), None) | (None, Some(w)) if !self.half_gap_m.is_nan() => {
+            // Two walls that do not run together, in a known lane. One turning away from the
+            // robot by a bend's angle while the other runs on is where the corridor goes
+            // (the inner wall of a bend turns first, the outer one is seen only once the
+            // robot is in the bend): keep the lane's half gap from it. One turning away
+            // steeper is the edge of an opening or the face of something beside: keep to
+            // the other. A wall turning toward the robot is the path check's; both near the
+            // lane's direction (the sensors' noise), or both turned (well into a bend, or a
+            // corridor that widens or narrows): the middle.
+            (Some(l), Some(r)) if known => {
+                let (tl, tr) = (turn(l, 1.0), turn(r, -1.0));
+                let (bend, other, toward) = if tl >= tr { (l, r, 1.0) } else { (r, l, -1.0) };
+                let (most, least) = (tl.max(tr), tl.min(tr));
+                Some(if most >= STEEP_RAD && least.abs() < STEEP_RAD {
+                    beside(other, -toward, self.half_gap_m)
+                } else if most >= BEND_RAD && least.abs() < BEND_RAD {
+                    let (offset, angle, _) = beside(bend, toward, self.half_gap_m);
+                    (offset, angle, false)
+                } else {
+                    centre(l, r)
+                })
+            }
+            (Some(w), None) | (None, Some(w)) if known => {
                 let toward = if left.is_some() { 1.0 } else { -1.0 };
-                Some((toward * (w.gap_m - self.half_gap_m), w.angle_rad))
+                Some(beside(w, toward, self.half_gap_m))
             }
-            // Walls that do not run together (an alcove, a corner) or one wall with no lane
-            // yet: no aim from them, but their direction keeps the heading.
+            // No lane yet: the walls' direction keeps the heading, but gives no aim.
             (Some(w), _) | (_, Some(w)) => {
                 self.heading_rad = heading_rad + w.angle_rad;
                 self.unseen_m = 0.0;
@@ -87,10 +132,12 @@ impl Lane {
             (None, None) => None,
         };
         let (offset_m, angle_rad) = match aim {
-            Some(a) => {
+            Some((offset, angle, settled)) => {
                 self.unseen_m = 0.0;
-                self.heading_rad = heading_rad + a.1;
-                a
+                if settled {
+                    self.heading_rad = heading_rad + angle;
+                }
+                (offset, angle)
             }
             None => {
                 self.unseen_m += travel_m.abs();
@@ -179,6 +226,43 @@ mod tests {
         assert_eq!(lane.steer(&P, None, None, 0.1, 3.0), 0.0);
         // Forgotten: a heading far off the old lane's gets no steering.
         assert_eq!(lane.steer(&P, None, None, 0.5, 0.01), 0.0);
+    }
+
+    fn at(gap_m: f64, angle_rad: f64) -> Option<SideWall> {
+        Some(SideWall { gap_m, angle_rad })
+    }
+
+    #[test]
+    fn the_inner_wall_of_a_bend_is_followed_until_the_walls_agree_again() {
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        // A bend to the right: the right wall turns away by 30 degrees, the left runs on.
+        // The lane follows the right wall (steer right), and keeps doing so while the robot
+        // turns (its heading in the odometry frame going right, the walls' angles with it).
+        let bend = -0.52;
+        let mut heading = 0.0;
+        for _ in 0..5 {
+            let s = lane.steer(
+                &P,
+                at(0.27, -heading),
+                at(0.27, bend - heading),
+                heading,
+                0.01,
+            );
+            assert!(s < -0.05, "{s} at heading {heading}");
+            heading -= 0.05;
+        }
+        // The same turn toward the robot (the right wall closing in, a narrowing) is the
+        // path check's, not a bend to follow: the middle, which lies to the left.
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        assert!(lane.steer(&P, at(0.27, 0.0), at(0.20, 0.52), 0.0, 0.01) > 0.0);
+        // Both walls turning away (a corridor widening on both sides): the middle, straight
+        // on.
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        let s = lane.steer(&P, at(0.27, 0.6), at(0.27, -0.6), 0.0, 0.01);
+        assert!(s.abs() < 1e-9, "{s}");
     }
 
     #[test]

@@ -163,3 +163,36 @@ fn straight_line_clear_tells_courses_apart() {
     assert!(!shipped("suite-swerve").setup.straight_line_clear());
     assert!(!shipped("course-fig4").setup.straight_line_clear());
 }
+
+#[test]
+fn the_on_off_robot_is_steered_round_bends_even_with_a_biased_outer_side() {
+    // The paper's course (two 30 degree bends) and a 45 degree corner, with an operator who
+    // never steers: the lane follows each bend's inner wall from where it turns. With the
+    // outer side's sensors reading 5 cm long (`veer faults`' sensor-bias), the margin the
+    // bends leave must still hold. Sensors fold back below 0.10 m (the default).
+    for name in [
+        "course-fig4",
+        "course-fig4-mirrored",
+        "suite-corner-45-left",
+    ] {
+        for bias_side in [
+            None,
+            Some(veer_assist::Side::Left),
+            Some(veer_assist::Side::Right),
+        ] {
+            let mut sc = shipped(name);
+            for s in &mut sc.setup.robot.sensors {
+                if Some(s.mount.side) == bias_side {
+                    s.model.faults.bias_m = 0.05;
+                }
+            }
+            for seed in 1..4 {
+                let (_, collided, reached) = on_off(&sc, "recommended", seed, 0.0, 0.0);
+                assert!(
+                    !collided && reached,
+                    "{name}, bias on {bias_side:?}, seed {seed}: collided {collided}, at the goal {reached}"
+                );
+            }
+        }
+    }
+}
