@@ -256,6 +256,20 @@ pub struct FaultSummary {
     /// Runs with the fault per operator (`on-off` first) and course: `[operator, course,
     /// runs, collisions, baseline collisions]`.
     pub cells: Vec<(String, String, usize, usize, usize)>,
+    /// The runs counted in `caused_collisions`, to rerun one: `veer run COURSE --operator
+    /// OPERATOR --seed SEED` with the fault's setting gives the same run.
+    pub caused_runs: Vec<RunId>,
+}
+
+/// One run of the campaign: operator, course and the seed it ran on.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RunId {
+    /// The operator's name (`on-off`, `operator-1` ..).
+    pub operator: String,
+    /// The course's name.
+    pub course: String,
+    /// The seed of the run (for the simulator and the operator).
+    pub seed: u64,
 }
 
 /// What the campaign runs: courses (with the assist configured), operators, seeds.
@@ -342,9 +356,23 @@ impl Campaign<'_> {
                         .filter_map(|(_, (a, _))| a.stop_time_s)
                         .reduce(f64::max),
                     cells,
+                    caused_runs: mine
+                        .iter()
+                        .filter(|(_, (a, b))| a.collided && !b.collided)
+                        .map(|((_, c, o, s), _)| RunId {
+                            operator: self.operator_name(*o).to_string(),
+                            course: self.courses[*c].name.clone(),
+                            seed: self.seed(&self.courses[*c], *o, *s),
+                        })
+                        .collect(),
                 }
             })
             .collect()
+    }
+
+    /// The seed of run `s` of operator `o` on `course`.
+    fn seed(&self, course: &Course, o: usize, s: u32) -> u64 {
+        trial_seed(self.master_seed, &course.name, self.operator_name(o), s, 0)
     }
 
     fn operator_name(&self, o: usize) -> &str {
@@ -358,7 +386,7 @@ impl Campaign<'_> {
     /// One seed of one fault on one course with operator `o` (0: on/off): the run with the
     /// fault and the run without it, on the same seed.
     fn job(&self, fault: Fault, course: &Course, o: usize, s: u32) -> (FaultRun, FaultRun) {
-        let seed = trial_seed(self.master_seed, &course.name, self.operator_name(o), s, 0);
+        let seed = self.seed(course, o, s);
         let assisted = course.setup(true);
         let run = |setup: Setup, lose_link: bool| {
             let mut on_off = OnOff {

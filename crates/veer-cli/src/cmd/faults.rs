@@ -224,6 +224,27 @@ fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&st
             .collect();
         let _ = writeln!(md, "| `{}` | {} |", f.name, cells.join(" | "));
     }
+    let caused: Vec<&FaultSummary> = summaries
+        .iter()
+        .filter(|f| !f.caused_runs.is_empty())
+        .collect();
+    if !caused.is_empty() {
+        md.push_str(
+            "\n## Collisions the fault caused\n\nRuns that collided with the fault and not \
+             without it. `veer run COURSE --operator OPERATOR --seed SEED` reruns one without \
+             the fault; the fault's setting is in docs/faults.md.\n\n",
+        );
+        md.push_str("| fault | operator | course | seed |\n|---|---|---|---:|\n");
+        for f in caused {
+            for r in &f.caused_runs {
+                let _ = writeln!(
+                    md,
+                    "| `{}` | {} | `{}` | {} |",
+                    f.name, r.operator, r.course, r.seed
+                );
+            }
+        }
+    }
     md
 }
 
