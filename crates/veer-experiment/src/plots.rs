@@ -79,6 +79,8 @@ pub fn fig6(r: &Results, plan: &Plan, cells: &[Cell]) -> Vec<Figure> {
         "time to goal (s)",
     );
     let n = r.operators.len() as f64;
+    f.x_names = r.operators.iter().map(|o| o.name.clone()).collect();
+    f.x_range = Some((0.5, n + 0.5));
     for (mode, off, colour) in [
         ("manual (last trial)", -0.18, 0usize),
         ("assisted, on/off operator", 0.18, 1),
@@ -289,18 +291,6 @@ pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Ve
             vec![(x[i], y[i])],
             Style::Points(1),
         ));
-    }
-    // Room above the world for the legend, so that it covers nothing.
-    let ys = f
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .filter(|v| v.is_finite());
-    let (lo, hi) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
-        (a.min(v), b.max(v))
-    });
-    if lo.is_finite() && hi > lo {
-        f.y_range = Some((lo - 0.05 * (hi - lo), hi + 0.45 * (hi - lo)));
     }
     vec![f]
 }

@@ -96,6 +96,8 @@ pub struct Figure {
     pub y_range: Option<(f64, f64)>,
     /// Same scale on both axes (maps).
     pub equal_aspect: bool,
+    /// Names for the x values 1, 2, .. (a categorical axis); empty for numbers.
+    pub x_names: Vec<String>,
 }
 
 impl Figure {
@@ -164,9 +166,40 @@ impl Figure {
 
 type DrawResult<T> = Result<T, String>;
 
+/// Height of the legend box for `n` entries, px (13 px text).
+fn legend_px(n: usize) -> f64 {
+    20.0 * n as f64 + 16.0
+}
+
+/// A tick label for `v` on an axis spanning `span`: as many decimals as ticks about a
+/// twentieth of the span apart need, and never "-0".
+fn tick(v: f64, span: f64) -> String {
+    let step = (span / 20.0).abs();
+    let decimals = if step > 0.0 && step.is_finite() {
+        (-step.log10()).ceil().clamp(0.0, 4.0) as usize
+    } else {
+        1
+    };
+    let text = format!("{v:.decimals$}");
+    if text.starts_with('-') && text[1..].chars().all(|c| c == '0' || c == '.') {
+        text[1..].to_string()
+    } else {
+        text
+    }
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<()> {
     let ((mut x0, mut x1), (mut y0, mut y1)) = fig.data_range();
     let (w, h) = area.dim_in_pixel();
+    // Room for the legend above all the data, so that it covers none: the top `legend`
+    // pixels of the plot area hold no data (with equal scales the centring below only adds
+    // room, as long as the legend is under half the plot's height).
+    let labels = fig.series.iter().filter(|s| !s.label.is_empty()).count();
+    let plot_h = (h as f64 - 90.0).max(20.0);
+    let legend = legend_px(labels).min(0.45 * plot_h);
+    if labels > 0 && y1 > y0 {
+        y1 += (y1 - y0) * legend / (plot_h - legend);
+    }
     if fig.equal_aspect {
         // plot area is roughly the panel less the label margins
         let (pw, ph) = ((w as f64 - 90.0).max(10.0), (h as f64 - 80.0).max(10.0));
@@ -184,14 +217,30 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|e| e.to_string())?;
-    chart
-        .configure_mesh()
-        .x_desc(&fig.x_label)
+    let (x_span, y_span) = (x1 - x0, y1 - y0);
+    let x_tick = |v: &f64| {
+        if fig.x_names.is_empty() {
+            return tick(*v, x_span);
+        }
+        let k = v.round();
+        match fig.x_names.get((k as usize).wrapping_sub(1)) {
+            Some(name) if (v - k).abs() < 1e-6 && k >= 1.0 => name.clone(),
+            _ => String::new(),
+        }
+    };
+    let y_tick = |v: &f64| tick(*v, y_span);
+    let mut mesh = chart.configure_mesh();
+    mesh.x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
         .label_style(("sans-serif", 13))
         .light_line_style(RGBColor(235, 235, 235))
-        .draw()
-        .map_err(|e| e.to_string())?;
+        .x_label_formatter(&x_tick)
+        .y_label_formatter(&y_tick);
+    if !fig.x_names.is_empty() {
+        // One tick per category: the range is cut into unit steps.
+        mesh.x_labels(((x1 - x0).round() as usize).max(2) + 1);
+    }
+    mesh.draw().map_err(|e| e.to_string())?;
     let mut any_label = false;
     for s in &fig.series {
         let pieces = s.points.split(|(x, y)| !x.is_finite() || !y.is_finite());
@@ -453,6 +502,16 @@ pub fn heatmap_png(h: &Heatmap, size: (u32, u32)) -> DrawResult<Vec<u8>> {
 
 #[cfg(test)]
 mod tests {
+
+    #[test]
+    fn tick_labels_have_the_decimals_their_spacing_needs_and_no_minus_zero() {
+        assert_eq!(tick(-0.0001, 1.0), "0.00");
+        assert_eq!(tick(-1e-17, 10.0), "0.0");
+        assert_eq!(tick(-0.25, 1.0), "-0.25");
+        assert_eq!(tick(120.0, 400.0), "120");
+        assert_eq!(tick(0.0035, 0.01), "0.0035");
+    }
+
     use super::*;
 
     fn sample() -> Figure {
