@@ -180,10 +180,10 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
     .with(Series::new("V_s (steering)", vs, Style::Line(0)))
     .with(Series::new("V_f (force)", vf, Style::Line(1)));
     a.y_range = Some((0.0, 5.2));
-    let b = Figure::new(format!("{title} (b) position"), "time (s)", "position (m)")
+    let mut b = Figure::new(format!("{title} (b) position"), "time (s)", "position (m)")
         .with(Series::new("x", zip(&col("x_m"), 1.0), Style::Line(0)))
         .with(Series::new("y", zip(&col("y_m"), 1.0), Style::Line(1)));
-    let c = Figure::new(
+    let mut c = Figure::new(
         format!("{title} (c) orientation"),
         "time (s)",
         "heading (deg)",
@@ -196,8 +196,31 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
     .with(Series::new(
         "steering command (deg)",
         zip(&col("steer_rad"), 180.0 / std::f64::consts::PI),
-        Style::Faint(3),
+        Style::Line(3),
     ));
+    // The first contact, if any, as a vertical line across each panel.
+    let contact = col("contact");
+    if let Some(i) = contact.iter().position(|&c| c > 0.0) {
+        let tc = t[i];
+        for f in [&mut a, &mut b, &mut c] {
+            let ys = f.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
+            let (lo, hi) = match f.y_range {
+                Some(r) => r,
+                None => ys
+                    .filter(|v| v.is_finite())
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+                        (l.min(v), h.max(v))
+                    }),
+            };
+            if lo.is_finite() && hi.is_finite() {
+                f.series.push(Series::new(
+                    format!("collision at {tc:.2} s"),
+                    vec![(tc, lo), (tc, hi)],
+                    Style::Line(6),
+                ));
+            }
+        }
+    }
     vec![a, b, c]
 }
 
@@ -251,6 +274,29 @@ pub fn walls(shapes: &[Shape]) -> Vec<Series> {
         .collect()
 }
 
+/// A scenario's goal box (if it has one) and start point, labelled, for a map.
+fn goal_and_start(scenario: &veer_sim::scenario::Scenario) -> Vec<Series> {
+    let mut out = Vec::new();
+    if let Some(g) = &scenario.setup.goal {
+        let (a, b) = (g.min_m, g.max_m);
+        out.push(Series::new(
+            "goal",
+            vec![
+                (a[0], a[1]),
+                (b[0], a[1]),
+                (b[0], b[1]),
+                (a[0], b[1]),
+                (a[0], a[1]),
+            ],
+            // grey: the maps' tracks use the colours
+            Style::Line(6),
+        ));
+    }
+    let s = scenario.setup.start;
+    out.push(Series::new("start", vec![(s.x_m, s.y_m)], Style::Points(3)));
+    out
+}
+
 /// The map of one run (`veer run`): walls, the goal box, the centre of gravity's track,
 /// the start, and the first contact if there was one.
 pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Vec<Figure> {
@@ -261,20 +307,6 @@ pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Ve
     );
     f.equal_aspect = true;
     f.series = walls(&scenario.shapes);
-    if let Some(g) = &scenario.setup.goal {
-        let (a, b) = (g.min_m, g.max_m);
-        f.series.push(Series::new(
-            "goal",
-            vec![
-                (a[0], a[1]),
-                (b[0], a[1]),
-                (b[0], b[1]),
-                (a[0], b[1]),
-                (a[0], a[1]),
-            ],
-            Style::Line(2),
-        ));
-    }
     let col = |n: &str| traj.column(n).unwrap_or_default();
     let (x, y, contact) = (col("x_m"), col("y_m"), col("contact"));
     f.series.push(Series::new(
@@ -282,9 +314,7 @@ pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Ve
         x.iter().zip(&y).map(|(&a, &b)| (a, b)).collect(),
         Style::Line(0),
     ));
-    let s = scenario.setup.start;
-    f.series
-        .push(Series::new("start", vec![(s.x_m, s.y_m)], Style::Points(3)));
+    f.series.extend(goal_and_start(scenario));
     if let Some(i) = contact.iter().position(|&c| c > 0.0) {
         f.series.push(Series::new(
             "first contact",
@@ -304,6 +334,7 @@ pub fn map(plan: &Plan, cells: &[Cell], k: usize) -> Vec<Figure> {
         let mut f = Figure::new(title, "world x (m)", "world y (m)");
         f.equal_aspect = true;
         f.series = walls(&course.scenario.shapes);
+        f.series.extend(goal_and_start(&course.scenario));
         f
     };
     let track = |t: &[[f64; 2]]| t.iter().map(|p| (p[0], p[1])).collect::<Vec<_>>();
