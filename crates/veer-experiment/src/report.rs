@@ -334,6 +334,22 @@ pub fn results(
         .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
         .collect();
     let ratio = ratio_of_means(&pairs, bootstrap.0, bootstrap.1);
+    // The cells the ratio leaves out (one side never at the goal), per course.
+    let left_out: Vec<(String, usize, usize)> = plan
+        .courses
+        .iter()
+        .enumerate()
+        .map(|(k, course)| {
+            let mine = cells.iter().filter(|c| c.course == k);
+            let (n, out) = mine.fold((0, 0), |(n, out), c| {
+                let paired =
+                    c.assisted.time_to_goal_s.is_some() && c.manual.time_to_goal_s().is_some();
+                (n + 1, out + usize::from(!paired))
+            });
+            (course.name.clone(), out, n)
+        })
+        .filter(|(_, out, _)| *out > 0)
+        .collect();
     let mean_time_manual_s = mean_of(&operators, |o| o.manual.time_to_goal_s);
     let mean_time_assisted_s = mean_of(&operators, |o| o.assisted.time_to_goal_s);
     let mean_time_human_assisted_s = plan.human_assisted.then(|| {
@@ -341,7 +357,7 @@ pub fn results(
             o.human_assisted.as_ref().and_then(|h| h.time_to_goal_s)
         })
     });
-    let checks = checks(&operators, ratio.map(|r| r.0));
+    let checks = checks(&operators, ratio.map(|r| r.0), pairs.len(), &left_out);
     let (suite, suite_checks) = if plan.human_assisted {
         crate::suite::measure(plan, cells)
     } else {
@@ -370,7 +386,15 @@ pub fn results(
     }
 }
 
-fn checks(ops: &[OperatorAgg], ratio: Option<f64>) -> Vec<Check> {
+/// The experiment's checks. `pairs` is the number of cells the time ratio is over, and
+/// `left_out` lists per course the cells it leaves out (the assisted or the manual run
+/// never reached the goal) and the course's cells.
+fn checks(
+    ops: &[OperatorAgg],
+    ratio: Option<f64>,
+    pairs: usize,
+    left_out: &[(String, usize, usize)],
+) -> Vec<Check> {
     let coll: u32 = ops.iter().map(|o| o.assisted.collisions_total).sum();
     let runs: usize = ops.iter().map(|o| o.assisted.runs).sum();
     let all_goal = ops.iter().all(|o| o.assisted.all_reached_goal);
@@ -404,7 +428,20 @@ fn checks(ops: &[OperatorAgg], ratio: Option<f64>) -> Vec<Check> {
         Check {
             name: "time ratio assisted / manual in [0.9, 1.3]".into(),
             pass: (0.9..=1.3).contains(&r),
-            detail: format!("{r:.3} (paper: {:.3})", 10.12 / 9.42),
+            detail: format!(
+                "{r:.3} over {pairs} cells where both reached the goal (paper: {:.3}); left \
+                 out, one of the two never at the goal: {}",
+                10.12 / 9.42,
+                if left_out.is_empty() {
+                    "none".to_string()
+                } else {
+                    left_out
+                        .iter()
+                        .map(|(c, out, n)| format!("{c} {out} of {n}"))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                }
+            ),
         },
     ]
 }
