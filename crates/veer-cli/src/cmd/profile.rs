@@ -1,5 +1,6 @@
-//! `veer profile`: the shaping laws of a preset over distance, as `profile.csv` and
-//! `profile.svg` (the paper's Fig. 5 for `paper-fig5`).
+//! `veer profile`: the shaping laws of a preset over distance, as `profile.csv` (0.02-1.00
+//! m) and `profile.svg`/`.png` (the sensor's range, 0.10-0.80 m; the paper's Fig. 5 for
+//! `paper-fig5`).
 
 use crate::error::{CliError, CliResult};
 use std::fmt::Write as _;
@@ -94,32 +95,33 @@ pub fn run(args: &Args) -> CliResult {
         csv.push('\n');
     }
 
+    // The plot shows the sensor's window, where the laws act: below it a 1/d law climbs to
+    // 25 rad at 0.02 m and flattens every other curve (the CSV keeps the whole range).
+    let (lo, hi) = PAPER_RANGE_M;
+    let window: Vec<f64> = distances
+        .iter()
+        .copied()
+        .filter(|&d| d >= lo - 1e-9 && d <= hi + 1e-9)
+        .collect();
     let panel = |braking: bool| {
         let (title, unit) = if braking {
             ("braking h(d)", "h (N)")
         } else {
             ("steering g(d)", "g (rad)")
         };
-        let mut fig = Figure::new(format!("{}: {title}", args.preset), "distance d (m)", unit);
-        let mut top = 0.0f64;
+        let mut fig = Figure::new(
+            format!("{}: {title}", args.preset),
+            format!("distance d (m), the sensor's range {lo:.2}-{hi:.2} m"),
+            unit,
+        );
         for (k, c) in curves.iter().filter(|c| c.braking == braking).enumerate() {
-            let pts: Vec<(f64, f64)> = distances
+            let pts: Vec<(f64, f64)> = window
                 .iter()
                 .map(|&d| (d, c.law.value(d, range_max)))
                 .collect();
-            top = pts.iter().map(|p| p.1).fold(top, f64::max);
             fig = fig.with(Series::new(c.label.clone(), pts, Style::Line(k)));
         }
-        for (edge, label) in [
-            (PAPER_RANGE_M.0, "sensor range 0.10-0.80 m"),
-            (PAPER_RANGE_M.1, ""),
-        ] {
-            fig = fig.with(Series::new(
-                label,
-                vec![(edge, 0.0), (edge, top)],
-                Style::Line(6),
-            ));
-        }
+        fig.x_range = Some((lo - 0.01, hi + 0.02));
         fig
     };
     let mut panels = vec![panel(false)];
