@@ -393,6 +393,8 @@ pub struct Heatmap {
     pub boundary: Vec<(f64, f64)>,
     /// Legend text for the boundary.
     pub boundary_label: String,
+    /// What the colours stand for, with unit (the colour bar's label).
+    pub value_label: String,
 }
 
 /// Diverging colour: blue for negative, white at zero, red for positive.
@@ -426,6 +428,39 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, h: &Heatmap) -
         return Err("empty heat map".into());
     }
     let (xe, ye) = (edges(&h.xs), edges(&h.ys));
+    let clip = if h.clip > 0.0 { h.clip } else { 1.0 };
+    // The colour bar: a strip at the right from -clip to +clip (values beyond are drawn in
+    // the end colours).
+    let (w, _) = root.dim_in_pixel();
+    let (root, bar) = root.split_horizontally(w.saturating_sub(120));
+    let mut scale = ChartBuilder::on(&bar)
+        .margin_top(40)
+        .margin_bottom(50)
+        .margin_right(10)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..1.0, -clip..clip)
+        .map_err(|e| e.to_string())?;
+    scale
+        .configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_desc(&h.value_label)
+        .y_labels(5)
+        .y_label_formatter(&|v| tick(*v, 2.0 * clip))
+        .label_style(("sans-serif", 12))
+        .draw()
+        .map_err(|e| e.to_string())?;
+    let steps = 64;
+    scale
+        .draw_series((0..steps).map(|k| {
+            let a = -clip + 2.0 * clip * k as f64 / steps as f64;
+            let b = -clip + 2.0 * clip * (k + 1) as f64 / steps as f64;
+            Rectangle::new(
+                [(0.0, a), (1.0, b)],
+                diverging(0.5 * (a + b), clip).filled(),
+            )
+        }))
+        .map_err(|e| e.to_string())?;
     let mut chart = ChartBuilder::on(&root)
         .caption(&h.title, ("sans-serif", 18))
         .margin(10)
@@ -433,15 +468,19 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, h: &Heatmap) -
         .y_label_area_size(60)
         .build_cartesian_2d(xe[0]..xe[xe.len() - 1], ye[0]..ye[ye.len() - 1])
         .map_err(|e| e.to_string())?;
+    let x_desc = if h.boundary.is_empty() || h.boundary_label.is_empty() {
+        h.x_label.clone()
+    } else {
+        format!("{}; black line: {}", h.x_label, h.boundary_label)
+    };
     chart
         .configure_mesh()
         .disable_mesh()
-        .x_desc(&h.x_label)
+        .x_desc(&x_desc)
         .y_desc(&h.y_label)
         .label_style(("sans-serif", 13))
         .draw()
         .map_err(|e| e.to_string())?;
-    let clip = if h.clip > 0.0 { h.clip } else { 1.0 };
     chart
         .draw_series(h.values.iter().enumerate().flat_map(|(j, row)| {
             let (xe, ye) = (&xe, &ye);
@@ -454,19 +493,12 @@ fn draw_heatmap<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, h: &Heatmap) -
         }))
         .map_err(|e| e.to_string())?;
     if !h.boundary.is_empty() {
+        // Named under the axis rather than in a legend, which would cover cells.
         chart
             .draw_series(LineSeries::new(
                 h.boundary.iter().copied(),
                 BLACK.stroke_width(3),
             ))
-            .map_err(|e| e.to_string())?
-            .label(&h.boundary_label)
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(3)));
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .label_font(("sans-serif", 13))
-            .draw()
             .map_err(|e| e.to_string())?;
     }
     root.present().map_err(|e| e.to_string())
@@ -564,9 +596,14 @@ mod tests {
             clip: 1.0,
             boundary: vec![(0.5, 0.0), (0.5, 2.0)],
             boundary_label: "edge".into(),
+            value_label: "growth (1/s)".into(),
             ..Heatmap::default()
         };
-        assert!(heatmap_svg(&h, (300, 300)).unwrap().contains("edge"));
+        let svg = heatmap_svg(&h, (400, 300)).unwrap();
+        assert!(
+            svg.contains("edge") && svg.contains("growth (1/s)"),
+            "{svg}"
+        );
         assert!(heatmap_png(&h, (300, 300)).is_ok());
         assert_eq!(diverging(-1.0, 1.0), RGBColor(33, 102, 172));
         assert_eq!(diverging(0.0, 1.0), RGBColor(255, 255, 255));

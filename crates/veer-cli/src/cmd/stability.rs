@@ -356,6 +356,7 @@ fn heatmap(sw: &Sweep, axis: Axis, args: &Args) -> Heatmap {
         clip,
         boundary,
         boundary_label: "stability boundary (root-found per row)".into(),
+        value_label: "largest real part (1/s)".into(),
     }
 }
 
