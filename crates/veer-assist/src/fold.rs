@@ -125,7 +125,8 @@ impl Carried {
     }
 
     /// This step's hit at `now_s` for the sensor of `ray`, given what it measured (`None`:
-    /// no return) and the direction its wall runs in, if known (unit, forward).
+    /// no return) and, asked only when a wall enters the fold band, the direction that wall
+    /// runs in, if known (unit, forward).
     ///
     /// While the carried wall is within the fold band, a reading nearer than it moves it
     /// there, and a farther one that rose smoothly (since the last new reading, no faster
@@ -137,7 +138,7 @@ impl Carried {
         ray: &Ray,
         now_s: f64,
         hit: Option<Hit>,
-        wall: Option<(f64, f64)>,
+        wall: impl FnOnce() -> Option<(f64, f64)>,
     ) -> Option<Hit> {
         let measured = hit.map_or(f64::INFINITY, |h| {
             (h.x - ray.x) * ray.ux + (h.y - ray.y) * ray.uy
@@ -176,7 +177,7 @@ impl Carried {
             && measured <= ray.fold_m
         {
             let (ux, uy) = if ray.side_looking {
-                wall.unwrap_or((1.0, 0.0))
+                wall().unwrap_or((1.0, 0.0))
             } else {
                 (-ray.uy, ray.ux)
             };
@@ -229,7 +230,7 @@ mod tests {
         for k in 0..steps.min(64) {
             let read = if d < 0.10 { 0.01 / d.max(1e-6) } else { d };
             let seen = if read > 0.8 { None } else { hit(read) };
-            let got = c.apply(&LEFT, k as f64 * DT, seen, Some(wall));
+            let got = c.apply(&LEFT, k as f64 * DT, seen, || Some(wall));
             used[k] = got.map_or(f64::INFINITY, |h| h.y);
             truth[k] = d;
             // Straight on, 1 cm forward: along the beam the wall comes nearer by
@@ -279,7 +280,7 @@ mod tests {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
         let mut t = 0.0;
-        assert_eq!(c.apply(&LEFT, t, hit(0.11), along), hit(0.11));
+        assert_eq!(c.apply(&LEFT, t, hit(0.11), || along), hit(0.11));
         // The reading rises 1 cm per step beside a wall odometry says is still 0.11 m
         // away: folded, for FOLD_HOLD_M of travel; then believed.
         let mut read = 0.11;
@@ -287,36 +288,36 @@ mod tests {
         while travelled < FOLD_HOLD_M - 0.011 {
             c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
             (travelled, read, t) = (travelled + 0.01, read + 0.01, t + DT);
-            let got = c.apply(&LEFT, t, hit(read), along).expect("carried");
+            let got = c.apply(&LEFT, t, hit(read), || along).expect("carried");
             assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
         }
         c.moved(0.02, 0.0, 1.0, 0.0, 0.02);
         assert_eq!(
-            c.apply(&LEFT, t + DT, hit(read + 0.01), along),
+            c.apply(&LEFT, t + DT, hit(read + 0.01), || along),
             hit(read + 0.01)
         );
         // A jump from the band (the end of a wall, or a lost return) is left to the range
         // guard: believed here at once.
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.11), along);
+        c.apply(&LEFT, 0.0, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, DT, hit(0.30), along), hit(0.30));
-        c.apply(&LEFT, 2.0 * DT, hit(0.11), along);
+        assert_eq!(c.apply(&LEFT, DT, hit(0.30), || along), hit(0.30));
+        c.apply(&LEFT, 2.0 * DT, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, 3.0 * DT, None, along), None);
+        assert_eq!(c.apply(&LEFT, 3.0 * DT, None, || along), None);
     }
 
     #[test]
     fn at_rest_the_carried_wall_holds_for_its_time_only() {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), along);
+        c.apply(&LEFT, 0.0, hit(0.12), || along);
         // Not moving, the reading creeps up (a pillar's curve, or noise): carried at first,
         // believed once FOLD_HOLD_S has passed.
-        let got = c.apply(&LEFT, 0.1, hit(0.15), along).expect("carried");
+        let got = c.apply(&LEFT, 0.1, hit(0.15), || along).expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
         assert_eq!(
-            c.apply(&LEFT, FOLD_HOLD_S + 0.01, hit(0.15), along),
+            c.apply(&LEFT, FOLD_HOLD_S + 0.01, hit(0.15), || along),
             hit(0.15)
         );
     }
@@ -327,11 +328,14 @@ mod tests {
         // step, but over 40 ms it is smooth (1.5 m/s * 0.04 s + 0.03 m = 0.09 m).
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), along);
+        c.apply(&LEFT, 0.0, hit(0.12), || along);
         for k in 1..4 {
-            assert!(c.apply(&LEFT, 0.01 * k as f64, hit(0.12), along).is_some());
+            assert!(
+                c.apply(&LEFT, 0.01 * k as f64, hit(0.12), || along)
+                    .is_some()
+            );
         }
-        let got = c.apply(&LEFT, 0.04, hit(0.19), along).expect("carried");
+        let got = c.apply(&LEFT, 0.04, hit(0.19), || along).expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
     }
 
@@ -342,12 +346,12 @@ mod tests {
         // line was wrong (a pillar's tangent), and the reading is believed again.
         let wall = Some((libm::sqrt(0.5), -libm::sqrt(0.5)));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), wall);
+        c.apply(&LEFT, 0.0, hit(0.12), || wall);
         c.moved(0.06, 0.0, 1.0, 0.0, 0.06);
-        let got = c.apply(&LEFT, DT, hit(0.14), wall).expect("carried");
+        let got = c.apply(&LEFT, DT, hit(0.14), || wall).expect("carried");
         assert!((got.y - 0.06).abs() < 1e-9, "{got:?}");
         c.moved(0.07, 0.0, 1.0, 0.0, 0.07);
-        assert_eq!(c.apply(&LEFT, 2.0 * DT, hit(0.16), wall), hit(0.16));
+        assert_eq!(c.apply(&LEFT, 2.0 * DT, hit(0.16), || wall), hit(0.16));
     }
 
     #[test]
@@ -369,18 +373,18 @@ mod tests {
             })
         };
         let mut c = Carried::NONE;
-        assert_eq!(c.apply(&ahead, 0.0, at(0.12), None), at(0.12));
+        assert_eq!(c.apply(&ahead, 0.0, at(0.12), || None), at(0.12));
         // 4 cm closer the face is at 0.08 m and the sensor reads 0.125 m.
         c.moved(0.04, 0.0, 1.0, 0.0, 0.04);
-        let got = c.apply(&ahead, DT, at(0.125), None).expect("carried");
+        let got = c.apply(&ahead, DT, at(0.125), || None).expect("carried");
         assert!((got.x - 0.08).abs() < 1e-9, "{got:?}");
         // Backing off 5 cm per odometry: 0.13 m, the band's edge, then out of it.
         c.moved(-0.05, 0.0, 1.0, 0.0, 0.05);
         let got = c
-            .apply(&ahead, 2.0 * DT, at(0.13), None)
+            .apply(&ahead, 2.0 * DT, at(0.13), || None)
             .expect("at the edge");
         assert!((got.x - 0.13).abs() < 1e-9, "{got:?}");
         c.moved(-0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&ahead, 3.0 * DT, at(0.14), None), at(0.14));
+        assert_eq!(c.apply(&ahead, 3.0 * DT, at(0.14), || None), at(0.14));
     }
 }

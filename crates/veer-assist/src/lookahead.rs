@@ -479,24 +479,31 @@ impl Memory {
         for (i, slot) in carried.iter_mut().enumerate().take(n) {
             *slot = match rays.get(i) {
                 Some(ray) => {
-                    // The wall's direction if the sensor's hit enters the fold band now: its
-                    // own track, or the line to the side's other sensor (near the fold or
-                    // not: a reading coming down into the band is still true).
-                    let wall = self.direction(law, i).or_else(|| {
-                        let h = measured[i]?;
-                        let other = measured
-                            .iter()
-                            .flatten()
-                            .filter(|o| o.side_looking && o.side == h.side)
-                            .find(|o| libm::fabs(o.x - h.x) > 0.02)?;
-                        let (rear, front) = if other.x < h.x {
-                            (other, &h)
-                        } else {
-                            (&h, other)
-                        };
-                        line_direction(rear, front)
-                    });
-                    self.carried[i].apply(ray, now_s, measured[i], wall)
+                    // The wall's direction if the sensor's hit enters the fold band now (only
+                    // then worked out): its own track, or the line to the side's other
+                    // sensor (near the fold or not: a reading coming down into the band is
+                    // still true).
+                    let wall = || {
+                        self.direction(law, i).or_else(|| {
+                            let h = measured[i]?;
+                            let other = measured
+                                .iter()
+                                .flatten()
+                                .filter(|o| o.side_looking && o.side == h.side)
+                                .find(|o| libm::fabs(o.x - h.x) > 0.02)?;
+                            let (rear, front) = if other.x < h.x {
+                                (other, &h)
+                            } else {
+                                (&h, other)
+                            };
+                            line_direction(rear, front)
+                        })
+                    };
+                    // A copy: the closure reads the kept points while the carry changes.
+                    let mut carry = self.carried[i];
+                    let hit = carry.apply(ray, now_s, measured[i], wall);
+                    self.carried[i] = carry;
+                    hit
                 }
                 None => measured[i],
             };
