@@ -203,22 +203,12 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
     if let Some(i) = contact.iter().position(|&c| c > 0.0) {
         let tc = t[i];
         for f in [&mut a, &mut b, &mut c] {
-            let ys = f.series.iter().flat_map(|s| s.points.iter().map(|p| p.1));
-            let (lo, hi) = match f.y_range {
-                Some(r) => r,
-                None => ys
-                    .filter(|v| v.is_finite())
-                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
-                        (l.min(v), h.max(v))
-                    }),
-            };
-            if lo.is_finite() && hi.is_finite() {
-                f.series.push(Series::new(
-                    format!("collision at {tc:.2} s"),
-                    vec![(tc, lo), (tc, hi)],
-                    Style::Line(6),
-                ));
-            }
+            let (_, (lo, hi)) = f.data_range();
+            f.series.push(Series::new(
+                format!("collision at {tc:.2} s"),
+                vec![(tc, lo), (tc, hi)],
+                Style::Line(6),
+            ));
         }
     }
     vec![a, b, c]

@@ -121,7 +121,9 @@ impl Figure {
         self
     }
 
-    fn data_range(&self) -> ((f64, f64), (f64, f64)) {
+    /// The x and y ranges the panel is drawn over before the legend's room is added: the
+    /// fixed ones, or the data's with a 4 % margin.
+    pub fn data_range(&self) -> ((f64, f64), (f64, f64)) {
         let (mut x0, mut x1, mut y0, mut y1) = (
             f64::INFINITY,
             f64::NEG_INFINITY,
