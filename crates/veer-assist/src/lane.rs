@@ -252,11 +252,14 @@ mod tests {
             assert!(s < -0.05, "{s} at heading {heading}");
             heading -= 0.05;
         }
-        // The same turn toward the robot (the right wall closing in, a narrowing) is the
-        // path check's, not a bend to follow: the middle, which lies to the left.
+        // A turn toward the robot (the right wall closing in by 0.3 rad, a narrowing) is the
+        // path check's, not a bend to follow: the lane aims at the middle, along the walls'
+        // mean direction (0.15 rad), which steers about 0.08 rad; following the closing wall
+        // (0.3 rad) would steer twice that, to the 0.15 rad limit, and no aim would be 0.
         let mut lane = Lane::new();
         lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
-        assert!(lane.steer(&P, at(0.27, 0.0), at(0.20, 0.52), 0.0, 0.01) > 0.0);
+        let s = lane.steer(&P, at(0.27, 0.0), at(0.27, 0.3), 0.0, 0.01);
+        assert!(s > 0.05 && s < 0.12, "{s}");
         // Both walls turning away (a corridor widening on both sides): the middle, straight
         // on.
         let mut lane = Lane::new();
