@@ -116,6 +116,9 @@ pub struct Report {
     pub max_real: f64,
     /// Every real part below `-1e-9` 1/s.
     pub stable: bool,
+    /// `stable`, `marginal` (largest real part within 1e-9 1/s of zero) or `unstable`
+    /// ([`modes::verdict`]).
+    pub verdict: &'static str,
     /// 2 % settling time of the slowest mode, `ln(50)/|max_real|`, s; `null` unless stable.
     pub settling_time_s: Option<f64>,
     /// Critical speed, m/s, in the scan 0.05-6 m/s; `null` if none was found (see
@@ -219,6 +222,7 @@ pub fn analyse(setup: &Setup) -> Result<Report, AnalysisError> {
         modes: eigs.iter().copied().map(Mode::of).collect(),
         max_real,
         stable: modes::is_stable(&eigs),
+        verdict: modes::verdict(&eigs),
         settling_time_s: modes::settling_time_2pct_s(&eigs),
         eigenvalues: eigs,
         critical_speed_mps: crit.speed_mps(),

@@ -84,6 +84,20 @@ pub fn is_stable(eigs: &[Eigenvalue]) -> bool {
     max_real(eigs) < -MARGINAL_RE
 }
 
+/// The verdict on a set of eigenvalues: `"stable"` (every real part below
+/// `-MARGINAL_RE`), `"unstable"` (some real part above `+MARGINAL_RE`), else `"marginal"`
+/// (the largest real part is zero within `MARGINAL_RE`: nothing restores that mode, as
+/// when the walls are out of the sensors' reach, but nothing makes it grow either).
+pub fn verdict(eigs: &[Eigenvalue]) -> &'static str {
+    if is_stable(eigs) {
+        "stable"
+    } else if is_growing(eigs) {
+        "unstable"
+    } else {
+        "marginal"
+    }
+}
+
 /// Growing iff some real part exceeds `+MARGINAL_RE` (the test the critical speed uses:
 /// marginal modes, such as the two zero eigenvalues without assist, do not count).
 pub fn is_growing(eigs: &[Eigenvalue]) -> bool {

@@ -11,6 +11,12 @@ use veer_sim::vehicle::VehicleParams;
 /// begins below it).
 pub const MIN_SPEED_MPS: f64 = 0.05;
 
+/// Largest `|u|` analysed, m/s: beyond any robot the assist is for.
+pub const MAX_SPEED_MPS: f64 = 20.0;
+
+/// Widest corridor analysed, half-width in m: far beyond any range sensor's reach.
+pub const MAX_HALF_WIDTH_M: f64 = 10.0;
+
 /// Most sensors an analysis takes (the capacity of the [`veer_assist::Assist`] it builds).
 pub const MAX_SENSORS: usize = 16;
 
@@ -96,19 +102,24 @@ impl Setup {
             .map_err(|e| AnalysisError::input("vehicle", e.to_string()))?;
         // Reverse (negative) speeds are analysed too; near zero the slip angles, and so the
         // dynamic model, are undefined.
-        if !(self.speed_mps.is_finite() && self.speed_mps.abs() >= MIN_SPEED_MPS) {
+        if !(self.speed_mps.is_finite()
+            && (MIN_SPEED_MPS..=MAX_SPEED_MPS).contains(&self.speed_mps.abs()))
+        {
             return Err(AnalysisError::input(
                 "speed_mps",
                 format!(
-                    "{} must be finite with |u| >= {MIN_SPEED_MPS} m/s (negative: reverse)",
+                    "{} must have {MIN_SPEED_MPS} <= |u| <= {MAX_SPEED_MPS} m/s (negative: reverse)",
                     self.speed_mps
                 ),
             ));
         }
-        if !self.half_width_m.is_finite() {
+        if !(self.half_width_m.is_finite() && self.half_width_m <= MAX_HALF_WIDTH_M) {
             return Err(AnalysisError::input(
                 "half_width_m",
-                format!("{} must be finite", self.half_width_m),
+                format!(
+                    "{} must be finite and at most {MAX_HALF_WIDTH_M} m",
+                    self.half_width_m
+                ),
             ));
         }
         let b = self.body_half_width_m();

@@ -223,6 +223,82 @@ fn value_out_of_range() {
 }
 
 #[test]
+fn names_and_replays_are_checked_before_anything_runs() {
+    bad_input("name", "name = \"../../../../x\"\n", 1, "`name`");
+    bad_input("abs", "name = \"/tmp/x\"\n", 1, "`name`");
+    bad_input(
+        "replay",
+        "[operator]\nkind = \"replay\"\nfile = \"nope.csv\"\n",
+        3,
+        "operator.file",
+    );
+    bad_input(
+        "replay-dir",
+        "[operator]\nkind = \"replay\"\nfile = \".\"\n",
+        3,
+        "operator.file",
+    );
+    bad_input(
+        "bounds",
+        "[timing]\nduration_s = 1e12\n",
+        2,
+        "timing.duration_s",
+    );
+}
+
+/// A scenario named like a path, run without `--out` from a folder two levels down,
+/// writes nothing anywhere: not up the tree, not in the working folder.
+#[test]
+fn a_scenario_name_never_writes_outside_the_output_folder() {
+    let dir = tmp("escape");
+    let cwd = dir.join("a/b");
+    std::fs::create_dir_all(&cwd).unwrap();
+    std::fs::write(cwd.join("s.toml"), "name = \"../../escaped\"\n").unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_veer"))
+        .args(["run", "s.toml"])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!dir.join("escaped").exists() && !cwd.join("out").exists());
+    // An experiment whose course has such a name stops before it runs.
+    std::fs::write(cwd.join("e.toml"), "courses = [\"s.toml\"]\nseeds = 1\n").unwrap();
+    let out = dir.join("out");
+    let o = Command::new(env!("CARGO_BIN_EXE_veer"))
+        .args([
+            "experiment",
+            "--config",
+            "e.toml",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .current_dir(&cwd)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("s.toml:1:"), "{}", stderr(&o));
+    assert!(!out.exists() && !dir.join("escaped").exists());
+}
+
+/// When one file of a run's set cannot be written (a folder stands where
+/// `summary.json` goes), none of the set is: no trajectory without its summary.
+#[test]
+fn an_output_set_is_written_whole_or_not_at_all() {
+    let dir = tmp("partial");
+    let out = dir.join("o");
+    std::fs::create_dir_all(out.join("summary.json/x")).unwrap();
+    let o = veer(&["run", "corridor-straight", "--out", out.to_str().unwrap()]);
+    assert_ne!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("summary.json"), "{}", stderr(&o));
+    assert!(!out.join("trajectory.csv").exists());
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .collect();
+    assert_eq!(left.len(), 1, "staging left behind: {left:?}");
+}
+
+#[test]
 fn missing_file() {
     let dir = tmp("missing");
     let out = dir.join("out");

@@ -67,6 +67,13 @@ impl Default for ExperimentConfig {
 /// well under the sampling error of any plan veer runs, in a few MB.
 pub const BOOTSTRAP_RESAMPLES_MAX: u32 = 100_000;
 
+/// The most seeds per course and operator (`seeds`, `--seeds`): 10,000 seeds of the
+/// paper's experiment take about a day on two cores.
+pub const SEEDS_MAX: u32 = 10_000;
+
+/// The most manual trials per series (`max_trials`).
+pub const MAX_TRIALS_MAX: u32 = 1000;
+
 /// The default courses: the Fig. 4-like course, the straight corridor of Fig. 2, and the
 /// Fig. 4 course mirrored (jog to the right, obstacle on the left), so that parameters
 /// are not fitted to one layout or one side.
@@ -123,11 +130,11 @@ impl ExperimentConfig {
                 ));
             }
         }
-        if self.seeds == 0 {
-            return Err("field `seeds`: must be at least 1".into());
+        if !(1..=SEEDS_MAX).contains(&self.seeds) {
+            return Err(format!("field `seeds`: must be 1 to {SEEDS_MAX}"));
         }
-        if self.max_trials == 0 {
-            return Err("field `max_trials`: must be at least 1".into());
+        if !(1..=MAX_TRIALS_MAX).contains(&self.max_trials) {
+            return Err(format!("field `max_trials`: must be 1 to {MAX_TRIALS_MAX}"));
         }
         if !(1..=BOOTSTRAP_RESAMPLES_MAX).contains(&self.bootstrap_resamples) {
             return Err(format!(

@@ -177,7 +177,7 @@ impl Operator for LinkLoss<'_> {
 }
 
 /// One run of the campaign.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct FaultRun {
     /// Whether the footprint touched the world.
     pub collided: bool,
@@ -189,6 +189,9 @@ pub struct FaultRun {
     pub stopped: bool,
     /// From the onset to the final rest, s, if stopped.
     pub stop_time_s: Option<f64>,
+    /// Why the simulator could not compute the run, if it could not (then the run has no
+    /// result and [`Campaign::run`] refuses to summarise).
+    pub failure: Option<String>,
 }
 
 /// Runs one trial on `setup` with `operator` from `reset(seed)`; `onset_s` is the fault's.
@@ -227,6 +230,7 @@ pub fn fault_run(setup: &Setup, operator: &mut dyn Operator, seed: u64, onset_s:
         stop_time_s: rest_since
             .filter(|_| stopped)
             .map(|t| (t - onset_s).max(0.0)),
+        failure: sim.failure().map(ToString::to_string),
     }
 }
 
@@ -294,7 +298,10 @@ pub const ON_OFF: &str = "on-off";
 impl Campaign<'_> {
     /// Runs every fault's cells in parallel (rayon's current pool) and summarises; the
     /// result is identical for any number of threads. `tick` is called once per job.
-    pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Vec<FaultSummary> {
+    ///
+    /// # Errors
+    /// A run the simulator could not compute, named by fault, course, operator and seed.
+    pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<Vec<FaultSummary>, String> {
         let n_ops = self.drivers.len() + 1;
         let mut jobs = Vec::new();
         for (f, _) in self.faults.iter().enumerate() {
@@ -314,7 +321,18 @@ impl Campaign<'_> {
                 out
             })
             .collect();
-        self.faults
+        for (&(f, c, o, s), (a, b)) in jobs.iter().zip(&results) {
+            if let Some(why) = a.failure.as_ref().or(b.failure.as_ref()) {
+                return Err(format!(
+                    "fault {}, course {}, {}, seed index {s}: {why}",
+                    self.faults[f].name(),
+                    self.courses[c].name,
+                    self.operator_name(o)
+                ));
+            }
+        }
+        Ok(self
+            .faults
             .iter()
             .enumerate()
             .map(|(f, fault)| {
@@ -367,7 +385,7 @@ impl Campaign<'_> {
                         .collect(),
                 }
             })
-            .collect()
+            .collect())
     }
 
     /// The seed of run `s` of operator `o` on `course`.

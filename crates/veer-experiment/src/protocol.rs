@@ -232,6 +232,27 @@ pub struct Drive {
     /// The centre of gravity every 0.1 s, world frame, m (for maps; not serialised).
     #[serde(skip)]
     pub track_m: Vec<[f64; 2]>,
+    /// Why the simulator could not compute this trial ([`veer_sim::sim::SimFailure`]), if it
+    /// could not: such a trial has no result, and the commands refuse to report one
+    /// ([`first_failure`]). Not serialised.
+    #[serde(skip)]
+    pub failure: Option<String>,
+}
+
+/// The first trial among `drives` that the simulator could not compute, as an error
+/// message naming `what` (course, operator, seed) and the failure.
+///
+/// # Errors
+/// That message.
+pub fn first_failure<'a>(
+    drives: impl IntoIterator<Item = (String, &'a Drive)>,
+) -> Result<(), String> {
+    for (what, d) in drives {
+        if let Some(f) = &d.failure {
+            return Err(format!("{what}, seed {}: {f}", d.seed));
+        }
+    }
+    Ok(())
 }
 
 /// A correction larger than this counts as the assist acting, rad (about half a degree).
@@ -327,6 +348,7 @@ pub fn drive_on(sim: &mut Simulator, operator: &mut dyn Operator, seed: u64) -> 
         brake_to_rest_s,
         agreement: per(agree as f64),
         track_m: track,
+        failure: sim.failure().map(ToString::to_string),
     }
 }
 
@@ -492,15 +514,23 @@ pub fn run_on_off(
 
 /// A recorded trial (one row per control step), for Fig. 7-8: `assist` on or off, the
 /// on/off operator if `driver` is `None`.
-pub fn record(course: &Course, driver: Option<&Driver>, assist: bool, seed: u64) -> Trajectory {
+///
+/// # Errors
+/// The simulator's failure, if it could not compute the trial.
+pub fn record(
+    course: &Course,
+    driver: Option<&Driver>,
+    assist: bool,
+    seed: u64,
+) -> Result<Trajectory, veer_sim::sim::SimFailure> {
     let mut sim = Simulator::new(course.setup(assist).clone());
     let mut op: Box<dyn Operator> = match driver {
         Some(d) => Box::new(human(&d.params, course)),
         None => Box::new(OnOff::default()),
     };
-    episode::run(&mut sim, op.as_mut(), seed, true)
+    Ok(episode::run(&mut sim, op.as_mut(), seed, true)?
         .1
-        .expect("recording was asked for")
+        .expect("recording was asked for"))
 }
 
 #[cfg(test)]

@@ -747,6 +747,7 @@ pub fn run_experiment(
 ) -> Result<Experiment, String> {
     let plan = Plan::from_config(cfg, scenarios.clone())?;
     let cells = crate::protocol::run(&plan, progress);
+    computed(&plan, &cells)?;
     let mut comparisons = Vec::new();
     for p in &cfg.compare_presets {
         for (steer_scale, brake_scale) in [(1.0, 1.0), (1.0, 0.0)] {
@@ -760,6 +761,12 @@ pub fn run_experiment(
                 cfg.on_off_force_n,
             );
             let per = cfg.operators.len() * cfg.seeds as usize;
+            crate::protocol::first_failure(drives.iter().enumerate().map(|(k, d)| {
+                (
+                    format!("preset {p}, course {}", courses[k / per.max(1)].name),
+                    d,
+                )
+            }))?;
             comparisons.push(Comparison {
                 preset: p.clone(),
                 steer_scale,
@@ -789,6 +796,7 @@ pub fn run_experiment(
         other.preset = name.clone();
         let p = Plan::from_config(&other, scenarios.clone())?;
         let c = crate::protocol::run(&p, &indicatif::ProgressBar::hidden());
+        computed(&p, &c)?;
         results.beside.push(Beside::of(name, &p, &c));
     }
     Ok(Experiment {
@@ -796,6 +804,26 @@ pub fn run_experiment(
         cells,
         results,
     })
+}
+
+/// Every trial of `cells` computed, or the first that was not, as an error.
+fn computed(plan: &Plan, cells: &[Cell]) -> Result<(), String> {
+    let mut drives = Vec::new();
+    for c in cells {
+        let course = &plan.courses[c.course].name;
+        let driver = &plan.drivers[c.driver].name;
+        for d in &c.manual.trials {
+            drives.push((format!("course {course}, {driver}, manual"), d));
+        }
+        drives.push((
+            format!("course {course}, on/off with the assist"),
+            &c.assisted,
+        ));
+        if let Some(d) = &c.human_assisted {
+            drives.push((format!("course {course}, {driver} with the assist"), d));
+        }
+    }
+    crate::protocol::first_failure(drives)
 }
 
 /// Table 1's gains by hand, in SI units: the numbers the report's Table 1 section quotes.

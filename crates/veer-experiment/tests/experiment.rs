@@ -152,7 +152,8 @@ fn a_recorded_trial_reproduces_the_series_trial() {
             series.trials.len() as u32 - 1
         )
     );
-    let traj = protocol::record(&plan.courses[0], Some(&plan.drivers[0]), false, last.seed);
+    let traj =
+        protocol::record(&plan.courses[0], Some(&plan.drivers[0]), false, last.seed).unwrap();
     let x = traj.column("x_m").unwrap();
     let end = last.track_m.last().unwrap();
     assert!((x.last().unwrap() - end[0]).abs() < 1e-12);

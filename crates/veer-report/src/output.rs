@@ -1,9 +1,11 @@
-//! Atomic output: each file is written to a temporary name in its final folder and renamed
-//! into place, so a reader sees the old file or the new one, never a part.
+//! Atomic output. A single file is written to a temporary name in its final folder and
+//! renamed into place, so a reader sees the old file or the new one, never a part. A set of
+//! files ([`Outputs`]) is staged whole in a temporary folder beside the target and moved in
+//! only once every file of it is on disk.
 
 use std::fs;
 use std::io::{self, Write};
-use std::path::{Path, PathBuf};
+use std::path::{Component, Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced, then
 /// renamed over `path`. Creates the parent folder if needed.
@@ -11,31 +13,70 @@ use std::path::{Path, PathBuf};
 /// # Errors
 /// Any I/O error, with the path in the message. The temporary file is removed on failure.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> io::Result<()> {
-    let dir = match path.parent() {
+    let dir = parent_of(path);
+    fs::create_dir_all(&dir).map_err(|e| with_path(e, &dir))?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(&format!(".{}.", file_name(path)))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map_err(|e| with_path(e, &dir))?;
+    tmp.write_all(bytes)
+        .and_then(|()| tmp.as_file().sync_all())
+        .map_err(|e| with_path(e, path))?;
+    tmp.persist(path).map_err(|e| with_path(e.error, path))?;
+    Ok(())
+}
+
+fn parent_of(path: &Path) -> PathBuf {
+    match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
-    };
-    fs::create_dir_all(&dir).map_err(|e| with_path(e, &dir))?;
-    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("out");
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
     }
-    result.map_err(|e| with_path(e, path))
+}
+
+fn file_name(path: &Path) -> String {
+    path.file_name()
+        .and_then(|n| n.to_str())
+        .unwrap_or("out")
+        .to_string()
 }
 
 fn with_path(e: io::Error, path: &Path) -> io::Error {
     io::Error::new(e.kind(), format!("{}: {e}", path.display()))
 }
 
+/// Checks that `name` is a path that stays inside the folder it is joined to: relative,
+/// made of plain names only (no `..`, no root, no drive), none of them hidden (a leading
+/// `.`), and not empty.
+///
+/// # Errors
+/// A message saying what is wrong with `name`.
+pub fn check_relative(name: &str) -> Result<(), String> {
+    if name.is_empty() {
+        return Err("an output file name is empty".into());
+    }
+    let plain = |part: &str| {
+        !part.is_empty()
+            && !part.starts_with('.')
+            && !part.contains('\\')
+            && matches!(
+                Path::new(part).components().next(),
+                Some(Component::Normal(_))
+            )
+    };
+    if name.split('/').all(plain) {
+        Ok(())
+    } else {
+        Err(format!(
+            "output file name `{name}` would leave the output folder (only plain names, \
+             joined by `/`, are allowed)"
+        ))
+    }
+}
+
 /// A set of files built in memory and written together by [`Outputs::commit`]: nothing is
-/// written until everything has been computed.
+/// written until everything has been computed, and nothing lands in the folder until every
+/// file is on disk.
 #[derive(Debug, Default)]
 pub struct Outputs {
     dir: PathBuf,
@@ -51,7 +92,8 @@ impl Outputs {
         }
     }
 
-    /// Adds a file `name` (relative to the folder) with its content.
+    /// Adds a file `name` (relative to the folder, see [`check_relative`]) with its content.
+    /// A name that would leave the folder is refused by [`Outputs::commit`].
     pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
         self.files.push((name.into(), bytes.into()));
     }
@@ -66,16 +108,67 @@ impl Outputs {
         &self.dir
     }
 
-    /// Writes every file atomically; returns their paths.
+    /// Writes the set and returns the files' final paths.
+    ///
+    /// Every name is checked first. The files are then written and synced in a temporary
+    /// folder beside the target (`.NAME.staging-*`). If the target folder did not exist, the
+    /// staging folder is renamed to it, one atomic step; otherwise each file is renamed into
+    /// it (each rename atomic), and files of the folder that are not in the set are left as
+    /// they were. On any error the staging folder is removed and the target is untouched.
     ///
     /// # Errors
-    /// The first I/O error, naming the file.
+    /// A name that would leave the folder, or the first I/O error, naming the file.
     pub fn commit(self) -> io::Result<Vec<PathBuf>> {
-        let mut written = Vec::with_capacity(self.files.len());
+        for (name, _) in &self.files {
+            check_relative(name).map_err(|m| io::Error::new(io::ErrorKind::InvalidInput, m))?;
+        }
+        let parent = parent_of(&self.dir);
+        fs::create_dir_all(&parent).map_err(|e| with_path(e, &parent))?;
+        let staging = tempfile::Builder::new()
+            .prefix(&format!(".{}.staging-", file_name(&self.dir)))
+            .tempdir_in(&parent)
+            .map_err(|e| with_path(e, &parent))?;
         for (name, bytes) in &self.files {
-            let path = self.dir.join(name);
-            write_atomic(&path, bytes)?;
-            written.push(path);
+            let path = staging.path().join(name);
+            let result = (|| {
+                if let Some(d) = path.parent() {
+                    fs::create_dir_all(d)?;
+                }
+                let mut f = fs::File::create(&path)?;
+                f.write_all(bytes)?;
+                f.sync_all()
+            })();
+            result.map_err(|e| with_path(e, &self.dir.join(name)))?;
+        }
+        let written: Vec<PathBuf> = self.files.iter().map(|(n, _)| self.dir.join(n)).collect();
+        if !self.dir.exists() {
+            let kept = staging.keep();
+            if let Err(e) = fs::rename(&kept, &self.dir) {
+                let _ = fs::remove_dir_all(&kept);
+                return Err(with_path(e, &self.dir));
+            }
+            return Ok(written);
+        }
+        if !self.dir.is_dir() {
+            return Err(with_path(
+                io::Error::new(io::ErrorKind::AlreadyExists, "exists and is not a folder"),
+                &self.dir,
+            ));
+        }
+        // Everything that could stop a rename is checked before the first one.
+        for to in &written {
+            if to.is_dir() {
+                return Err(with_path(
+                    io::Error::new(io::ErrorKind::AlreadyExists, "is a folder, not a file"),
+                    to,
+                ));
+            }
+        }
+        for ((name, _), to) in self.files.iter().zip(&written) {
+            if let Some(d) = to.parent() {
+                fs::create_dir_all(d).map_err(|e| with_path(e, d))?;
+            }
+            fs::rename(staging.path().join(name), to).map_err(|e| with_path(e, to))?;
         }
         Ok(written)
     }
@@ -85,10 +178,19 @@ impl Outputs {
 mod tests {
     use super::*;
 
+    fn leftovers(dir: &Path) -> Vec<String> {
+        fs::read_dir(dir)
+            .unwrap()
+            .filter_map(|e| e.ok())
+            .map(|e| e.file_name().to_string_lossy().into_owned())
+            .filter(|n| n.contains(".tmp") || n.contains(".staging-"))
+            .collect()
+    }
+
     #[test]
     fn writes_whole_files_and_leaves_no_temporaries() {
-        let dir = std::env::temp_dir().join(format!("veer-report-test-{}", std::process::id()));
-        let _ = fs::remove_dir_all(&dir);
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
         let mut out = Outputs::new(&dir);
         out.add("a.txt", "alpha");
         out.add("sub/b.txt", "beta");
@@ -96,15 +198,70 @@ mod tests {
         assert_eq!(paths.len(), 2);
         assert_eq!(fs::read_to_string(dir.join("a.txt")).unwrap(), "alpha");
         assert_eq!(fs::read_to_string(dir.join("sub/b.txt")).unwrap(), "beta");
-        let leftovers: Vec<_> = fs::read_dir(&dir)
-            .unwrap()
-            .filter_map(|e| e.ok())
-            .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
-            .collect();
-        assert!(leftovers.is_empty());
+        assert!(leftovers(&dir).is_empty());
+        assert!(leftovers(root.path()).is_empty());
+        // Into an existing folder: the set's files replace their old versions, others stay.
+        fs::write(dir.join("mine.txt"), "user's").unwrap();
+        let mut again = Outputs::new(&dir);
+        again.add("a.txt", "alpha 2");
+        again.commit().unwrap();
+        assert_eq!(fs::read_to_string(dir.join("a.txt")).unwrap(), "alpha 2");
+        assert_eq!(fs::read_to_string(dir.join("mine.txt")).unwrap(), "user's");
+        assert!(leftovers(root.path()).is_empty());
         // A path that cannot be a file fails and names it.
         let err = write_atomic(&dir.join("sub"), b"x").unwrap_err();
         assert!(err.to_string().contains("sub"));
-        fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn names_that_leave_the_folder_are_refused_and_nothing_is_written() {
+        for bad in [
+            "../x",
+            "a/../../x",
+            "/etc/x",
+            "",
+            ".hidden",
+            "a/./b",
+            "sub/..",
+        ] {
+            assert!(check_relative(bad).is_err(), "{bad:?} accepted");
+            let root = tempfile::tempdir().unwrap();
+            let dir = root.path().join("set");
+            let mut out = Outputs::new(&dir);
+            out.add("good.txt", "g");
+            out.add(bad, "b");
+            let err = out.commit().unwrap_err();
+            assert_eq!(err.kind(), io::ErrorKind::InvalidInput, "{bad:?}");
+            assert!(!dir.exists(), "{bad:?}: the set was half-written");
+            assert!(leftovers(root.path()).is_empty());
+        }
+        assert!(check_relative("map-course-fig4.svg").is_ok());
+        assert!(check_relative("maps/a.png").is_ok());
+    }
+
+    #[test]
+    fn a_failing_file_leaves_the_target_untouched() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
+        fs::create_dir(&dir).unwrap();
+        fs::write(dir.join("a.txt"), "old").unwrap();
+        let mut out = Outputs::new(&dir);
+        out.add("a.txt", "new");
+        // A file and a folder of the same name: the second cannot be staged.
+        out.add("b", "file");
+        out.add("b/c.txt", "under a file");
+        assert!(out.commit().is_err());
+        assert_eq!(fs::read_to_string(dir.join("a.txt")).unwrap(), "old");
+        assert!(!dir.join("b").exists());
+        assert!(leftovers(root.path()).is_empty());
+        // A folder where a file of the set goes: refused before any file moves.
+        fs::create_dir_all(dir.join("z.json/inner")).unwrap();
+        let mut out = Outputs::new(&dir);
+        out.add("a.txt", "new");
+        out.add("z.json", "{}");
+        let err = out.commit().unwrap_err();
+        assert!(err.to_string().contains("z.json"), "{err}");
+        assert_eq!(fs::read_to_string(dir.join("a.txt")).unwrap(), "old");
+        assert!(leftovers(root.path()).is_empty());
     }
 }

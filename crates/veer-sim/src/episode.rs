@@ -2,7 +2,7 @@
 //! summarised (and, if asked, recorded one row per control step).
 
 use crate::operator::Operator;
-use crate::sim::Simulator;
+use crate::sim::{SimFailure, Simulator};
 use serde::Serialize;
 use std::fmt::Write as _;
 use veer_assist::Reading;
@@ -193,12 +193,15 @@ pub fn describe(sim: &Simulator) -> (Vec<SensorInfo>, RobotInfo) {
 
 /// Runs `operator` on `sim` from `reset(seed)` until the run is done. Records a
 /// trajectory if `record` is set.
+///
+/// # Errors
+/// The [`SimFailure`] of a run the simulator could not compute: no summary is made.
 pub fn run(
     sim: &mut Simulator,
     operator: &mut dyn Operator,
     seed: u64,
     record: bool,
-) -> (Summary, Option<Trajectory>) {
+) -> Result<(Summary, Option<Trajectory>), SimFailure> {
     operator.reset(seed);
     sim.reset(seed);
     let mut traj = record.then(|| {
@@ -247,6 +250,9 @@ pub fn run(
             }
         }
     }
+    if let Some(f) = sim.failure() {
+        return Err(f.clone());
+    }
     let o = sim.observation();
     let (sensors, robot) = describe(sim);
     let summary = Summary {
@@ -268,5 +274,5 @@ pub fn run(
         sensors,
         robot,
     };
-    (summary, traj)
+    Ok((summary, traj))
 }

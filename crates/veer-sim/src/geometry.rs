@@ -827,8 +827,116 @@ fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
     p.distance(a.add(d.scale(t)))
 }
 
+/// Whether segments `a-b` and `c-d` share a point (touching counts).
+pub fn segments_touch(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> bool {
+    let orient = |p: Vec2, q: Vec2, r: Vec2| q.sub(p).cross(r.sub(p));
+    let on = |p: Vec2, q: Vec2, r: Vec2| {
+        r.x >= p.x.min(q.x) && r.x <= p.x.max(q.x) && r.y >= p.y.min(q.y) && r.y <= p.y.max(q.y)
+    };
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    (d1 == 0.0 && on(c, d, a))
+        || (d2 == 0.0 && on(c, d, b))
+        || (d3 == 0.0 && on(a, b, c))
+        || (d4 == 0.0 && on(a, b, d))
+}
+
+/// Whether the closed polygon through `points` is simple: at least three vertices, no
+/// repeated consecutive vertex, and no two edges meeting except neighbours at their shared
+/// vertex. `O(n^2)` in the number of vertices.
+pub fn polygon_is_simple(points: &[Vec2]) -> bool {
+    let n = points.len();
+    if n < 3 {
+        return false;
+    }
+    let edge = |i: usize| (points[i], points[(i + 1) % n]);
+    if (0..n).any(|i| edge(i).0 == edge(i).1) {
+        return false;
+    }
+    for i in 0..n {
+        for j in i + 1..n {
+            let (a, b) = edge(i);
+            let (c, d) = edge(j);
+            let neighbours = j == i + 1 || (i == 0 && j == n - 1);
+            if neighbours {
+                // Neighbours share one vertex; they must not fold back over each other.
+                let (p, q, r) = if j == i + 1 { (a, b, d) } else { (c, a, b) };
+                let folded = q.sub(p).cross(r.sub(q)) == 0.0 && q.sub(p).dot(r.sub(q)) < 0.0;
+                if folded {
+                    return false;
+                }
+            } else if segments_touch(a, b, c, d) {
+                return false;
+            }
+        }
+    }
+    true
+}
+
 #[cfg(test)]
 mod tests {
+    use super::{Vec2, polygon_is_simple};
+
+    #[test]
+    fn simple_polygons_are_told_from_crossed_and_degenerate_ones() {
+        let v = |p: &[(f64, f64)]| p.iter().map(|&(x, y)| Vec2::new(x, y)).collect::<Vec<_>>();
+        assert!(polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (0.0, 1.0)
+        ])));
+        assert!(polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (0.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 0.0)
+        ])));
+        // A concave L is simple.
+        assert!(polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 1.0),
+            (1.0, 1.0),
+            (1.0, 2.0),
+            (0.0, 2.0)
+        ])));
+        // A bow tie crosses itself.
+        assert!(!polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (1.0, 1.0),
+            (1.0, 0.0),
+            (0.0, 1.0)
+        ])));
+        // A repeated vertex, a spike folding back on its edge, too few points.
+        assert!(!polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 0.0),
+            (0.0, 1.0)
+        ])));
+        assert!(!polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (1.0, 0.0),
+            (0.0, 1.0)
+        ])));
+        assert!(!polygon_is_simple(&v(&[(0.0, 0.0), (1.0, 0.0)])));
+        // A vertex touching a far edge.
+        assert!(!polygon_is_simple(&v(&[
+            (0.0, 0.0),
+            (2.0, 0.0),
+            (2.0, 2.0),
+            (1.0, 0.0),
+            (0.0, 2.0)
+        ])));
+    }
+
     use super::*;
 
     const X: Vec2 = Vec2::new(1.0, 0.0);

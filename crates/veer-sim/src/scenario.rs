@@ -17,6 +17,8 @@ use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
+pub mod bounds;
+
 use veer_assist::{
     DegradedMode, FaultPolicy, Law, Limits, Lookahead, RangeGuard, SensorConfig, SensorMount,
     Settings, Shaping, Side, preset,
@@ -624,6 +626,22 @@ impl Scenario {
             .unwrap_or("scenario");
         let mut scenario = Scenario::parse(&text, &label, stem)?;
         scenario.operator.base_dir = path.parent().map(Path::to_path_buf);
+        // What `veer run` would refuse is refused here, so `veer check` says it first.
+        if scenario.operator.kind == OperatorKind::Replay
+            && let Err(message) = scenario.operator.build(&scenario.path_m)
+        {
+            let (line, column) = span_of(&text, "operator.file").map_or((None, None), |s| {
+                let (l, c) = line_col(&text, s.start);
+                (Some(l), Some(c))
+            });
+            return Err(ScenarioError {
+                file: label,
+                line,
+                column,
+                field: Some("operator.file".into()),
+                message: message.replace("field `operator.file`: ", ""),
+            });
+        }
         Ok(scenario)
     }
 
@@ -654,10 +672,14 @@ impl Scenario {
             let inner = e.into_inner();
             at(inner.span(), field, first_line(inner.message()))
         })?;
-        build(file, default_name).map_err(|(path, message)| {
-            let span = span_of(text, &path);
-            at(span, Some(path), message)
-        })
+        let doc: toml::Table =
+            toml::from_str(text).map_err(|e| at(e.span(), None, first_line(e.message())))?;
+        bounds::check(&doc)
+            .and_then(|()| build(file, default_name))
+            .map_err(|(path, message)| {
+                let span = span_of(text, &path);
+                at(span, Some(path), message)
+            })
     }
 }
 
@@ -807,10 +829,10 @@ fn span_of(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
     let mut span = None;
     let mut table: Option<&DeTable<'_>> = Some(root.get_ref());
     let mut value: Option<&DeValue<'_>> = None;
-    for part in path.split('.') {
-        let (key, index) = match part.split_once('[') {
-            Some((k, rest)) => (k, rest.trim_end_matches(']').parse::<usize>().ok()),
-            None => (part, None),
+    'parts: for part in path.split('.') {
+        let (key, indices) = match part.split_once('[') {
+            Some((k, rest)) => (k, rest),
+            None => (part, ""),
         };
         let t = match (table, value) {
             (Some(t), _) => t,
@@ -820,8 +842,13 @@ fn span_of(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
         let Some(v) = t.get(key) else { break };
         span = Some(v.span());
         let mut v = v.get_ref();
-        if let (Some(i), DeValue::Array(a)) = (index, v) {
-            let Some(item) = a.get(i) else { break };
+        // `points[1][0]`: one index per bracket.
+        for index in indices.split('[') {
+            let Ok(i) = index.trim_end_matches(']').parse::<usize>() else {
+                continue;
+            };
+            let DeValue::Array(a) = v else { break 'parts };
+            let Some(item) = a.get(i) else { break 'parts };
             span = Some(item.span());
             v = item.get_ref();
         }
@@ -832,6 +859,34 @@ fn span_of(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
 }
 
 type Invalid = (String, String);
+
+/// The shortest wall piece or polygon edge, m.
+pub const MIN_EDGE_M: f64 = 1.0e-4;
+
+/// The longest scenario name, in characters.
+pub const NAME_MAX_CHARS: usize = 64;
+
+/// Checks that `name` can name a scenario and the folder its output goes to: 1 to
+/// [`NAME_MAX_CHARS`] ASCII letters, digits, `-`, `_` and `.`, not starting with `.`. A name is
+/// never a path.
+///
+/// # Errors
+/// What is wrong with `name`.
+pub fn check_name(name: &str) -> Result<(), String> {
+    let allowed = |c: char| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.');
+    if name.is_empty() || name.chars().count() > NAME_MAX_CHARS {
+        Err(format!(
+            "a name has 1 to {NAME_MAX_CHARS} characters (got {})",
+            name.chars().count()
+        ))
+    } else if name.starts_with('.') || !name.chars().all(allowed) {
+        Err(format!(
+            "`{name}` is not a name: use letters, digits, `-`, `_` and `.` (not first)"
+        ))
+    } else {
+        Ok(())
+    }
+}
 
 fn check(ok: bool, path: impl Into<String>, message: impl Into<String>) -> Result<(), Invalid> {
     if ok {
@@ -861,6 +916,23 @@ fn law(l: &LawFile, path: &str) -> Result<Shaping, Invalid> {
     let n = || {
         l.n.ok_or_else(|| (format!("{path}.n"), "is required for root laws".to_string()))
     };
+    let given = [
+        ("gain", l.gain.is_some()),
+        ("n", l.n.is_some()),
+        ("p", l.p.is_some()),
+        ("q", l.q.is_some()),
+    ];
+    let takes: &[&str] = match l.law {
+        LawKind::Off => &[],
+        LawKind::Linear => &["p", "q"],
+        LawKind::Root | LawKind::RootContinuous => &["gain", "n"],
+    };
+    if let Some((k, _)) = given.iter().find(|(k, g)| *g && !takes.contains(k)) {
+        return Err((
+            format!("{path}.{k}"),
+            format!("law `{:?}` takes no `{k}`", l.law).to_lowercase(),
+        ));
+    }
     Ok(match l.law {
         LawKind::Off => Shaping::Off,
         LawKind::Linear => Shaping::Linear {
@@ -882,11 +954,6 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
     // Timing
     let t = f.timing;
     finite_pos(t.physics_dt_s, "timing.physics_dt_s")?;
-    check(
-        t.physics_dt_s <= 0.01,
-        "timing.physics_dt_s",
-        "must be at most 0.01 s (RK4 on this model is unstable beyond about 6 ms)",
-    )?;
     finite_pos(t.control_dt_s, "timing.control_dt_s")?;
     let ratio = t.control_dt_s / t.physics_dt_s;
     check(
@@ -909,6 +976,23 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             format!("must be {} (got {})", e.requirement, e.value),
         )
     })?;
+    // The simulator sub-steps the integration to the vehicle's stable step; refuse a
+    // vehicle whose stable step is too short to be simulated at all.
+    let stable_s = r.vehicle.stable_step_s();
+    check(
+        t.physics_dt_s / stable_s <= crate::sim::MAX_INTEGRATION_STEPS as f64,
+        "timing.physics_dt_s",
+        format!(
+            "this vehicle's fastest mode ({:.3e} 1/s, from the cornering stiffnesses, mass, \
+             inertia and kinematic_below_mps of robot.vehicle) needs integration steps of at \
+             most {stable_s:.3e} s, more than {} per physics step of {} s; make \
+             timing.physics_dt_s at most {:.3e} s, or the vehicle less stiff",
+            r.vehicle.fastest_rate_per_s(),
+            crate::sim::MAX_INTEGRATION_STEPS,
+            t.physics_dt_s,
+            stable_s * crate::sim::MAX_INTEGRATION_STEPS as f64,
+        ),
+    )?;
     let steering = SteeringActuator::new(
         r.steering.max_angle_rad,
         r.steering.max_rate_radps,
@@ -924,9 +1008,13 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
     finite_pos(fp.length_m, "robot.footprint.length_m")?;
     finite_pos(fp.width_m, "robot.footprint.width_m")?;
     check(
-        fp.centre_offset_m.is_finite(),
+        fp.centre_offset_m.is_finite() && fp.centre_offset_m.abs() < 0.5 * fp.length_m,
         "robot.footprint.centre_offset_m",
-        "must be finite",
+        format!(
+            "must put the centre of gravity inside the footprint: |offset| < length_m / 2 = {} m (got {})",
+            0.5 * fp.length_m,
+            fp.centre_offset_m
+        ),
     )?;
     let sensor_model = r.sensor_model.over(IrModel::default());
     sensor_model
@@ -1190,6 +1278,17 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             .iter()
             .map(|q| pt(q, p.clone()))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(k) = points
+            .windows(2)
+            .position(|w| w[0].distance(w[1]) < MIN_EDGE_M)
+        {
+            return Err((
+                format!("world.walls[{i}].points[{}]", k + 1),
+                format!(
+                    "repeats the point before it: a wall piece needs a length of at least {MIN_EDGE_M} m"
+                ),
+            ));
+        }
         shapes.push(Shape::Polyline { points });
     }
     for (i, w) in f.world.polygons.iter().enumerate() {
@@ -1204,6 +1303,21 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             .iter()
             .map(|q| pt(q, p.clone()))
             .collect::<Result<Vec<_>, _>>()?;
+        if let Some(k) = (0..points.len())
+            .find(|&k| points[k].distance(points[(k + 1) % points.len()]) < MIN_EDGE_M)
+        {
+            return Err((
+                format!("world.polygons[{i}].points[{}]", (k + 1) % points.len()),
+                format!(
+                    "repeats the point before it: an edge needs a length of at least {MIN_EDGE_M} m"
+                ),
+            ));
+        }
+        check(
+            crate::geometry::polygon_is_simple(&points),
+            &p,
+            "the polygon crosses or touches itself (a solid polygon must be simple)",
+        )?;
         shapes.push(Shape::Polygon { points });
     }
     for (i, r) in f.world.rects.iter().enumerate() {
@@ -1268,12 +1382,8 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
     }
     match o.kind {
         OperatorKind::Human => {
-            o.human_params()?;
-            check(
-                f.course.path.len() >= 2,
-                "course.path",
-                "a human operator needs a course path of at least two points",
-            )?;
+            Human::new(o.human_params()?, &f.course.path)
+                .map_err(|why| ("course.path".to_string(), why))?;
         }
         OperatorKind::Replay => {
             check(
@@ -1285,6 +1395,24 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         _ => {}
     }
 
+    let world = World::new(&shapes);
+    let at_start = crate::geometry::OrientedRect::from_pose(
+        s.x_m,
+        s.y_m,
+        s.heading_rad,
+        fp.centre_offset_m,
+        0.5 * fp.length_m,
+        0.5 * fp.width_m,
+    );
+    if let Some(p) = world.rect_contact(&at_start) {
+        return Err((
+            "start".to_string(),
+            format!(
+                "the robot's footprint at the start pose touches or lies inside the world (at x = {:.3}, y = {:.3} m)",
+                p.x, p.y
+            ),
+        ));
+    }
     let robot = Robot {
         vehicle: r.vehicle,
         steering,
@@ -1294,7 +1422,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
     };
     let setup = Setup {
         robot,
-        world: World::new(&shapes),
+        world,
         assist: a.enabled.then_some(assist),
         start: s,
         goal: f.goal,
@@ -1302,8 +1430,23 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         contact: f.contact,
         track_clearance: true,
     };
+    let name = match f.name {
+        Some(n) => {
+            check_name(&n).map_err(|why| ("name".to_string(), why))?;
+            n
+        }
+        None => {
+            check_name(default_name).map_err(|why| {
+                (
+                    "name".to_string(),
+                    format!("the file's name is used, and {why}; give the scenario a `name`"),
+                )
+            })?;
+            default_name.to_string()
+        }
+    };
     Ok(Scenario {
-        name: f.name.unwrap_or_else(|| default_name.to_string()),
+        name,
         description: f.description.unwrap_or_default(),
         seed: f.seed.unwrap_or(1),
         setup,
@@ -1320,6 +1463,221 @@ mod tests {
 
     fn err(text: &str) -> ScenarioError {
         Scenario::parse(text, "t.toml", "t").unwrap_err()
+    }
+
+    /// The error of `text`, which must name `field` on `line`.
+    fn refused(text: &str, field: &str, line: usize) -> ScenarioError {
+        let e = err(text);
+        assert_eq!(e.field.as_deref(), Some(field), "{text:?}: {e}");
+        assert_eq!(e.line, Some(line), "{text:?}: {e}");
+        assert!(e.to_string().starts_with(&format!("t.toml:{line}:")), "{e}");
+        e
+    }
+
+    #[test]
+    fn names_are_never_paths() {
+        for bad in [
+            "../../../../x",
+            "/tmp/x",
+            "x/../../y",
+            "",
+            ".hidden",
+            "a b",
+            "a\\b",
+        ] {
+            refused(&format!("name = {bad:?}\n"), "name", 1);
+        }
+        let long = "n".repeat(NAME_MAX_CHARS + 1);
+        refused(&format!("name = {long:?}\n"), "name", 1);
+        assert!(Scenario::parse("name = \"fig-4_v2.1\"\n", "t.toml", "t").is_ok());
+        // A file whose own name cannot be a name must give one.
+        let e = Scenario::parse("", "t.toml", "my course").unwrap_err();
+        assert_eq!(e.field.as_deref(), Some("name"), "{e}");
+    }
+
+    /// Each absurd value of the issue is refused with its key and line.
+    #[test]
+    fn every_number_has_a_plausible_range() {
+        for (text, field, line) in [
+            (
+                "[timing]\nphysics_dt_s = 1e-300\n",
+                "timing.physics_dt_s",
+                2,
+            ),
+            ("[timing]\nduration_s = 1e12\n", "timing.duration_s", 2),
+            ("[timing]\ncontrol_dt_s = 1e6\n", "timing.control_dt_s", 2),
+            (
+                "[robot.vehicle]\nmass_kg = 1e-12\n",
+                "robot.vehicle.mass_kg",
+                2,
+            ),
+            ("[robot.vehicle]\na_m = 1e6\n", "robot.vehicle.a_m", 2),
+            (
+                "[robot.vehicle]\ncf_n_per_rad = 1e12\n",
+                "robot.vehicle.cf_n_per_rad",
+                2,
+            ),
+            (
+                "[robot.vehicle]\nviscous_drag_n_per_mps = 5000\n",
+                "robot.vehicle.viscous_drag_n_per_mps",
+                2,
+            ),
+            (
+                "[robot.steering]\nmax_angle_rad = 10\n",
+                "robot.steering.max_angle_rad",
+                2,
+            ),
+            (
+                "[robot.sensor_model]\nbeam_rays = 100\n",
+                "robot.sensor_model.beam_rays",
+                2,
+            ),
+            (
+                "[robot.sensor_model]\nlatency_s = 1e12\n",
+                "robot.sensor_model.latency_s",
+                2,
+            ),
+            (
+                "[robot.sensor_model.faults]\nbias_m = 1e300\n",
+                "robot.sensor_model.faults.bias_m",
+                2,
+            ),
+            (
+                "[[robot.sensors]]\nname = \"a\"\nside = \"left\"\noffset_m = 0.1\nangle_rad = 1e300\n",
+                "robot.sensors[0].angle_rad",
+                5,
+            ),
+            (
+                "[[robot.sensors]]\nname = \"a\"\nside = \"left\"\noffset_m = 0.1\nlateral_m = 1e9\n",
+                "robot.sensors[0].lateral_m",
+                5,
+            ),
+            (
+                "[[robot.sensors]]\nname = \"a\"\nside = \"left\"\noffset_m = 0.1\nmodel = { noise_sd_m = 0.01, latency_s = 9.0 }\n",
+                "robot.sensors[0].model.latency_s",
+                5,
+            ),
+            (
+                "[[robot.sensors]]\nname = \"a\"\nside = \"left\"\noffset_m = 0.1\nrange_max_m = 1e300\n",
+                "robot.sensors[0].range_max_m",
+                5,
+            ),
+            (
+                "[assist]\npreset = \"lookahead\"\n[assist.lookahead]\nheadway_s = 1e300\n",
+                "assist.lookahead.headway_s",
+                4,
+            ),
+            ("[operator]\nforce_on_n = 1e300\n", "operator.force_on_n", 2),
+            (
+                "[operator]\nkind = \"human\"\nhuman = { delay_s = 1e9 }\n",
+                "operator.human.delay_s",
+                3,
+            ),
+            ("[start]\nheading_rad = 1e300\n", "start.heading_rad", 2),
+            (
+                "[[world.circles]]\ncentre = [1e300, 0]\nradius_m = 1\n",
+                "world.circles[0].centre[0]",
+                2,
+            ),
+        ] {
+            let e = refused(text, field, line);
+            assert!(e.message.contains("must be in ["), "{e}");
+        }
+        // Integers count as numbers: a root degree of 1000, a gain of 1e300.
+        let laws = "[[assist.laws]]\nsteer = { law = \"root\", gain = 1e300, n = 3 }\nbrake = { law = \"off\" }\n";
+        let four = laws.repeat(4);
+        refused(&four, "assist.laws[0].steer.gain", 2);
+        let four = four.replace("gain = 1e300, n = 3", "gain = 0.1, n = 1000");
+        refused(&four, "assist.laws[0].steer.n", 2);
+    }
+
+    #[test]
+    fn arrays_have_exactly_their_length_and_laws_only_their_parameters() {
+        refused(
+            "[goal]\nmin_m = [0, 0, 7]\nmax_m = [1, 1]\n",
+            "goal.min_m",
+            2,
+        );
+        refused("[goal]\nmin_m = [0, 0]\nmax_m = [1]\n", "goal.max_m", 3);
+        refused(
+            "[[world.walls]]\npoints = [[0, 1], [1, 1, 5, 5, 5]]\n",
+            "world.walls[0].points[1]",
+            2,
+        );
+        refused("[course]\npath = [[0, 0], [1]]\n", "course.path[1]", 2);
+        let laws =
+            "[[assist.laws]]\nsteer = { law = \"off\", gain = 1 }\nbrake = { law = \"off\" }\n";
+        let e = refused(&laws.repeat(4), "assist.laws[0].steer.gain", 2);
+        assert!(e.message.contains("takes no"), "{e}");
+        let laws = "[[assist.laws]]\nsteer = { law = \"linear\", p = 1, q = 1, n = 2 }\nbrake = { law = \"off\" }\n";
+        refused(&laws.repeat(4), "assist.laws[0].steer.n", 2);
+    }
+
+    #[test]
+    fn geometry_is_checked() {
+        // A bow-tie polygon, a wall repeating a point, a start inside a box and across a
+        // wall, a footprint that leaves the centre of gravity outside.
+        refused(
+            "[[world.polygons]]\npoints = [[1, 0], [2, 1], [2, 0], [1, 1]]\n",
+            "world.polygons[0].points",
+            2,
+        );
+        refused(
+            "[[world.walls]]\npoints = [[0, 1], [1, 1], [1, 1]]\n",
+            "world.walls[0].points[2]",
+            2,
+        );
+        let e = err("[[world.rects]]\ncentre = [0, 0]\nsize = [4, 4]\n");
+        assert_eq!(e.field.as_deref(), Some("start"), "{e}");
+        let e = err("[[world.walls]]\npoints = [[0.05, -1], [0.05, 1]]\n");
+        assert_eq!(e.field.as_deref(), Some("start"), "{e}");
+        refused(
+            "[robot.footprint]\ncentre_offset_m = 0.2\n",
+            "robot.footprint.centre_offset_m",
+            2,
+        );
+        // The same start, clear of the wall, is fine.
+        assert!(
+            Scenario::parse(
+                "[[world.walls]]\npoints = [[0.5, -1], [0.5, 1]]\n",
+                "t.toml",
+                "t"
+            )
+            .is_ok()
+        );
+    }
+
+    #[test]
+    fn a_vehicle_too_stiff_to_integrate_is_refused_with_the_step_that_would_work() {
+        // At 1e5 N/rad, 0.05 kg and 5 mm/s the lateral mode is far beyond 1000 RK4 steps per
+        // physics step of 10 ms.
+        let text = "[timing]\nphysics_dt_s = 0.01\ncontrol_dt_s = 0.01\n[robot.vehicle]\nmass_kg = 0.05\ncf_n_per_rad = 1e5\ncr_n_per_rad = 1e5\nkinematic_below_mps = 0.005\n";
+        let e = refused(text, "timing.physics_dt_s", 2);
+        assert!(
+            e.message.contains("make timing.physics_dt_s at most"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn a_human_operator_needs_a_path_it_can_follow() {
+        let e = err("[operator]\nkind = \"human\"\n[course]\npath = [[1, 1], [1, 1]]\n");
+        assert_eq!(e.field.as_deref(), Some("course.path"), "{e}");
+    }
+
+    /// `docs/scenarios.md` prints the table of bounds the code checks.
+    #[test]
+    fn the_documented_bounds_are_the_checked_ones() {
+        let doc = std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../docs/scenarios.md"
+        ))
+        .unwrap();
+        let table = bounds::markdown_table();
+        assert!(
+            doc.contains(&table),
+            "docs/scenarios.md lacks the current bounds table:\n{table}"
+        );
     }
 
     #[test]

@@ -220,6 +220,10 @@ pub struct Simulator {
     state: VehicleState,
     step_count: u64,
     physics_steps: u64,
+    /// RK4 steps per physics step ([`integration_steps`]).
+    integration_steps: usize,
+    /// Why the current run has no result, once it has none.
+    failure: Option<SimFailure>,
     obs: Observation,
 }
 
@@ -256,10 +260,89 @@ impl Actuators for Drive {
     }
 }
 
+/// A run the simulator could not compute: the state became non-finite or left what the
+/// vehicle can physically do. A run with a failure has no result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SimFailure {
+    /// Simulated time at which it was found, s.
+    pub t_s: f64,
+    /// What went wrong and the parameters that likely caused it.
+    pub message: String,
+}
+
+impl std::fmt::Display for SimFailure {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the simulation failed at t = {:.3} s: {}",
+            self.t_s, self.message
+        )
+    }
+}
+
+impl std::error::Error for SimFailure {}
+
+/// Physics sub-steps per physics step beyond which the integration would be too slow to
+/// be useful; [`integration_steps`] never goes beyond it.
+pub const MAX_INTEGRATION_STEPS: usize = 1000;
+
+/// RK4 steps per physics step of `dt_s` that keep the integration stable for `vehicle`:
+/// `ceil(dt_s / stable_step_s)`, at least 1, at most [`MAX_INTEGRATION_STEPS`]. The sensors,
+/// contacts and the steering servo still run once per physics step.
+pub fn integration_steps(vehicle: &crate::vehicle::VehicleParams, dt_s: f64) -> usize {
+    let k = (dt_s / vehicle.stable_step_s()).ceil();
+    if k.is_finite() && k >= 1.0 {
+        (k as usize).min(MAX_INTEGRATION_STEPS)
+    } else {
+        1
+    }
+}
+
 impl Simulator {
+    /// Why the state at time `t_s` is not a result, if it is not: a non-finite field, or a
+    /// speed beyond what the motor can give (1.5 times the top speed at the motor's largest
+    /// force plus 1 m/s; without drag, that force's acceleration over the time so far).
+    fn diverged(&self, t_s: f64) -> Option<SimFailure> {
+        let s = &self.state;
+        let v = &self.setup.robot.vehicle;
+        let likely = "the integration is unstable or the parameters are not physical \
+                      (robot.vehicle.cf_n_per_rad, cr_n_per_rad, mass_kg, yaw_inertia_kgm2, \
+                      viscous_drag_n_per_mps, or timing.physics_dt_s)";
+        if !s.is_finite() {
+            return Some(SimFailure {
+                t_s,
+                message: format!("the robot's state is not finite; {likely}"),
+            });
+        }
+        let reach = match v.top_speed_mps(v.force_max_n) {
+            Some(top) => 1.5 * top.abs(),
+            None => v.force_max_n / v.mass_kg * t_s,
+        } + 1.0;
+        let speed = s.speed_mps();
+        (speed > reach).then(|| SimFailure {
+            t_s,
+            message: format!(
+                "the robot moves at {speed:.3} m/s, beyond the {reach:.3} m/s its motor can \
+                 reach; {likely}"
+            ),
+        })
+    }
+
+    /// Why the run has no result, if it has none ([`SimFailure`]); `None` for a run that was
+    /// computed correctly (so far).
+    pub fn failure(&self) -> Option<&SimFailure> {
+        self.failure.as_ref()
+    }
+
+    /// RK4 steps per physics step ([`integration_steps`]).
+    pub fn integration_steps(&self) -> usize {
+        self.integration_steps
+    }
+
     /// A simulator for `setup`, reset with seed 0.
     pub fn new(setup: Setup) -> Simulator {
         let model = VehicleModel::new(setup.robot.vehicle);
+        let integration_steps = integration_steps(&setup.robot.vehicle, setup.timing.physics_dt_s);
         let actuator = setup.robot.steering;
         let n = setup.robot.sensors.len().min(MAX_SENSORS);
         let mut sim = Simulator {
@@ -271,6 +354,8 @@ impl Simulator {
             state: VehicleState::default(),
             step_count: 0,
             physics_steps: 0,
+            integration_steps,
+            failure: None,
             obs: Observation {
                 t_s: 0.0,
                 state: VehicleState::default(),
@@ -341,6 +426,7 @@ impl Simulator {
         }
         self.step_count = 0;
         self.physics_steps = 0;
+        self.failure = None;
         let o = &mut self.obs;
         o.t_s = 0.0;
         o.operator = OperatorCommand::idle(0.0);
@@ -463,6 +549,13 @@ impl Simulator {
                 self.obs.assist = None;
             }
         }
+        // The motor saturates, assist or not.
+        let force_max_n = self.setup.robot.vehicle.force_max_n;
+        drive.force_n = if drive.force_n.is_finite() {
+            drive.force_n.clamp(-force_max_n, force_max_n)
+        } else {
+            0.0
+        };
         self.obs.operator = command;
         self.obs.steer_rad = drive.steer_rad;
         self.obs.force_n = drive.force_n;
@@ -476,13 +569,17 @@ impl Simulator {
         }
         let mut touching = false;
         let mut t = t0;
+        let (k, h) = (self.integration_steps, dt / self.integration_steps as f64);
         for _ in 0..substeps {
             let wheel = self.actuator.step(drive.steer_rad, dt);
             let input = VehicleInput {
                 wheel_angle_rad: wheel,
                 drive_force_n: drive.force_n,
             };
-            let next = self.model.rk4_step(&self.state, &input, dt);
+            let mut next = self.model.rk4_step(&self.state, &input, h);
+            for _ in 1..k {
+                next = self.model.rk4_step(&next, &input, h);
+            }
             self.odometry
                 .advance(0.5 * (self.state.ux_mps + next.ux_mps) * dt);
             self.physics_steps += 1;
@@ -533,8 +630,10 @@ impl Simulator {
         }
         self.step_count += 1;
         self.obs.t_s = t;
-        if !self.state.is_finite() {
-            // Cannot happen with validated parameters; end the run rather than go on with NaN.
+        if self.failure.is_none() {
+            self.failure = self.diverged(t);
+        }
+        if self.failure.is_some() {
             self.obs.done = true;
         }
         if t >= timing.duration_s - 1e-9 {

@@ -148,6 +148,11 @@ pub struct VehicleParams {
     pub kinematic_below_mps: f64,
     /// Above this `|u_x|`, m/s, only the dynamic model (eq. 3-10) acts. Default 0.10.
     pub dynamic_above_mps: f64,
+    /// Largest drive force the motor can give either way, N (`> 0`): the simulator
+    /// saturates every command to it, whether the assist is on or off. Default 3.0: the
+    /// assist's braking limit (`limits.brake_force_max_n`), which the motor must be able to
+    /// give; 5.6 times the operator's full push of eq. 31.
+    pub force_max_n: f64,
 }
 
 impl Default for VehicleParams {
@@ -163,6 +168,7 @@ impl Default for VehicleParams {
             viscous_drag_n_per_mps: 1.0,
             kinematic_below_mps: 0.05,
             dynamic_above_mps: 0.10,
+            force_max_n: 3.0,
         }
     }
 }
@@ -223,6 +229,43 @@ impl VehicleParams {
         }
     }
 
+    /// The fastest rate of the model's own dynamics, 1/s: the largest eigenvalue magnitude
+    /// among the lateral modes of eq. 3-10 linearised at `kinematic_below_mps` (the lowest
+    /// speed at which the dynamic model acts; its rates grow as `1 / u`), the drag mode
+    /// `c_v / m`, the kinematic relaxation and the stiction decay. An explicit integrator
+    /// needs `dt * rate` within its stability region; [`VehicleParams::stable_step_s`] keeps
+    /// it at 2 (RK4's region reaches 2.78 on the real axis and 2.83 on the imaginary one).
+    ///
+    /// With `(u_y, omega)` as state, `A = [[-(c_f + c_r) / (m u), -(a c_f - b c_r) / (m u) - u],
+    /// [-(a c_f - b c_r) / (I u), -(a^2 c_f + b^2 c_r) / (I u)]]`; its eigenvalues follow from
+    /// the trace and determinant. Default robot: 451 1/s (the first entry), so RK4 is stable
+    /// up to about 6 ms.
+    pub fn fastest_rate_per_s(&self) -> f64 {
+        let (m, i, a, b) = (self.mass_kg, self.yaw_inertia_kgm2, self.a_m, self.b_m);
+        let (cf, cr) = (self.cf_n_per_rad, self.cr_n_per_rad);
+        let u = self.kinematic_below_mps;
+        let a11 = -(cf + cr) / (m * u);
+        let a12 = -(a * cf - b * cr) / (m * u) - u;
+        let a21 = -(a * cf - b * cr) / (i * u);
+        let a22 = -(a * a * cf + b * b * cr) / (i * u);
+        let (tr, det) = (a11 + a22, a11 * a22 - a12 * a21);
+        let disc = 0.25 * tr * tr - det;
+        let lateral = if disc >= 0.0 {
+            (0.5 * tr).abs() + disc.sqrt()
+        } else {
+            det.abs().sqrt()
+        };
+        lateral
+            .max(self.viscous_drag_n_per_mps / m)
+            .max(1.0 / KINEMATIC_RELAXATION_TIME_S)
+            .max(1.0 / STICTION_TIME_S)
+    }
+
+    /// The longest RK4 step that is stable for this vehicle, s: `2 / fastest_rate_per_s`.
+    pub fn stable_step_s(&self) -> f64 {
+        2.0 / self.fastest_rate_per_s()
+    }
+
     /// Checks that every field is finite and physical: mass, inertia, `a`, `b`, `c_f`, `c_r`
     /// `> 0`; resistances `>= 0`; `0 < kinematic_below_mps < dynamic_above_mps`.
     pub fn validate(&self) -> Result<(), ParamError> {
@@ -234,6 +277,7 @@ impl VehicleParams {
             ("cf_n_per_rad", self.cf_n_per_rad),
             ("cr_n_per_rad", self.cr_n_per_rad),
             ("kinematic_below_mps", self.kinematic_below_mps),
+            ("force_max_n", self.force_max_n),
         ];
         for (field, value) in positive {
             if !value.is_finite() || value <= 0.0 {

@@ -20,7 +20,7 @@ fn on_off(scenario: &Scenario, preset: &str, seed: u64, x0: f64, x1: f64) -> (f6
     s.use_preset(preset, 1.0, 1.0).unwrap();
     let mut op = OnOff::default();
     let mut sim = Simulator::new(s.setup.clone());
-    let (summary, traj) = episode::run(&mut sim, &mut op, seed, true);
+    let (summary, traj) = episode::run(&mut sim, &mut op, seed, true).expect("the run is computed");
     let traj = traj.unwrap();
     let (x, y) = (traj.column("x_m").unwrap(), traj.column("y_m").unwrap());
     let off = x
@@ -62,7 +62,7 @@ fn a_free_corridor_leaves_the_operator_alone() {
     sc.use_preset("recommended", 1.0, 1.0).unwrap();
     let mut op = OnOff::default();
     let mut sim = Simulator::new(sc.setup.clone());
-    let (summary, traj) = episode::run(&mut sim, &mut op, 2, true);
+    let (summary, traj) = episode::run(&mut sim, &mut op, 2, true).expect("the run is computed");
     let traj = traj.unwrap();
     assert!(summary.reached_goal && !summary.collided);
     let brake: f64 = ["lf", "lr", "rf", "rr"]

@@ -251,7 +251,7 @@ fn replay_reproduces_a_recorded_drive() {
         rows: Vec::new(),
     };
     let mut sim = Simulator::new(sc.setup.clone());
-    let (summary, _) = episode::run(&mut sim, &mut rec, 4, false);
+    let (summary, _) = episode::run(&mut sim, &mut rec, 4, false).expect("the run is computed");
     let rows = rec.rows;
     assert!(rows.len() > 100);
 
@@ -265,7 +265,7 @@ fn replay_reproduces_a_recorded_drive() {
         let replay = Replay::from_csv_text(text).unwrap();
         let mut log = Logger(replay, Vec::new());
         let mut sim = Simulator::new(sc.setup.clone());
-        let (again, _) = episode::run(&mut sim, &mut log, 4, false);
+        let (again, _) = episode::run(&mut sim, &mut log, 4, false).expect("the run is computed");
         assert_eq!(log.1.len(), rows.len());
         for (a, (b, _)) in log.1.iter().zip(&rows) {
             assert_eq!(a, b, "replayed command differs");
@@ -312,10 +312,10 @@ fn same_seed_same_commands() {
         let h = Human::new(human::named("operator-5").unwrap(), &sc.path_m).unwrap();
         let mut log = Logger(h, Vec::new());
         let mut sim = Simulator::new(sc.setup.clone());
-        episode::run(&mut sim, &mut log, seed, false);
+        episode::run(&mut sim, &mut log, seed, false).expect("the run is computed");
         // And again with the same operator object: reset must restore everything.
         let first = std::mem::take(&mut log.1);
-        episode::run(&mut sim, &mut log, seed, false);
+        episode::run(&mut sim, &mut log, seed, false).expect("the run is computed");
         assert_eq!(first, log.1, "a reset operator repeats itself");
         first
     };
@@ -381,7 +381,7 @@ fn manual_outcomes(p: HumanParams, seeds: std::ops::Range<u64>) -> (usize, usize
     let mut sim = Simulator::new(sc.setup.clone());
     let (mut coll, mut n, mut times) = (0, 0, Vec::new());
     for seed in seeds {
-        let (s, _) = episode::run(&mut sim, &mut h, seed, false);
+        let (s, _) = episode::run(&mut sim, &mut h, seed, false).expect("the run is computed");
         n += 1;
         if s.collided {
             coll += 1;

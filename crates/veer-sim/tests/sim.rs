@@ -63,7 +63,8 @@ fn same_seed_same_bytes_whatever_the_thread_count() {
                 .map(|seed| {
                     let mut sim = Simulator::new(sc.setup.clone());
                     let mut op = OnOff::default();
-                    let (_, t) = episode::run(&mut sim, &mut op, seed, true);
+                    let (_, t) =
+                        episode::run(&mut sim, &mut op, seed, true).expect("the run is computed");
                     t.unwrap().to_csv()
                 })
                 .collect()
@@ -87,7 +88,7 @@ fn driving_into_a_wall_ends_the_run_at_the_contact() {
         steer_rad: 0.0,
         force_n: 0.5,
     };
-    let (s, t) = episode::run(&mut sim, &mut op, 1, true);
+    let (s, t) = episode::run(&mut sim, &mut op, 1, true).expect("the run is computed");
     assert!(s.collided && !s.reached_goal);
     let p = s.collision_point_m.unwrap();
     assert!((p[0] - 1.0).abs() < 1e-9, "{p:?}");
@@ -116,7 +117,8 @@ fn corner_hit_and_grazing() {
         },
         1,
         false,
-    );
+    )
+    .expect("the run is computed");
     assert!(s.collided);
     // A wall parallel to the path 1 mm beside the footprint's side: no contact.
     let side = 0.08 + 0.001;
@@ -129,7 +131,8 @@ fn corner_hit_and_grazing() {
         },
         1,
         false,
-    );
+    )
+    .expect("the run is computed");
     assert!(!s.collided, "{s:?}");
     assert!(
         (s.min_clearance_m.unwrap() - 0.001).abs() < 1e-9,
@@ -152,7 +155,8 @@ fn contact_mode_stop_holds_the_robot_at_the_wall() {
         },
         1,
         true,
-    );
+    )
+    .expect("the run is computed");
     assert!(s.collided);
     assert!(
         (s.sim_time_s - 5.0).abs() < 1e-9,
@@ -175,7 +179,8 @@ fn reaching_the_goal_ends_the_run() {
         max_m: [1.5, 0.5],
     });
     let mut sim = Simulator::new(setup);
-    let (s, _) = episode::run(&mut sim, &mut OnOff::default(), 1, false);
+    let (s, _) =
+        episode::run(&mut sim, &mut OnOff::default(), 1, false).expect("the run is computed");
     assert!(s.reached_goal && !s.collided);
     let t = s.time_to_goal_s.unwrap();
     assert!(t > 2.0 && t < 4.0, "{t}"); // about 1 m at up to 0.49 m/s from rest
@@ -240,8 +245,10 @@ fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
             }
         }
     }
-    let (_, a) = episode::run(&mut Simulator::new(setup), &mut Weave, 3, true);
-    let (_, b) = episode::run(&mut Simulator::new(mirrored), &mut MirrorWeave, 3, true);
+    let (_, a) =
+        episode::run(&mut Simulator::new(setup), &mut Weave, 3, true).expect("the run is computed");
+    let (_, b) = episode::run(&mut Simulator::new(mirrored), &mut MirrorWeave, 3, true)
+        .expect("the run is computed");
     let (a, b) = (a.unwrap(), b.unwrap());
     assert_eq!(a.len(), b.len());
     assert!(a.len() > 100);
@@ -273,7 +280,8 @@ fn the_shipped_courses_are_driven_to_the_goal_by_the_assist_alone() {
         let sc = shipped(name);
         for seed in 0..3 {
             let mut sim = Simulator::new(sc.setup.clone());
-            let (s, _) = episode::run(&mut sim, &mut OnOff::default(), seed, false);
+            let (s, _) = episode::run(&mut sim, &mut OnOff::default(), seed, false)
+                .expect("the run is computed");
             assert!(s.reached_goal && !s.collided, "{name} seed {seed}: {s:?}");
         }
     }
@@ -284,7 +292,7 @@ fn open_loop_turn_settles_on_the_single_track_circle() {
     let sc = shipped("open-loop-turn");
     let mut sim = Simulator::new(sc.setup.clone());
     let mut op = sc.operator.build(&sc.path_m).unwrap();
-    let (s, t) = episode::run(&mut sim, op.as_mut(), 1, true);
+    let (s, t) = episode::run(&mut sim, op.as_mut(), 1, true).expect("the run is computed");
     assert!(!s.collided && (s.sim_time_s - 20.0).abs() < 1e-9);
     let t = t.unwrap();
     let (u, r) = (
@@ -309,8 +317,65 @@ fn table1_gains_in_si_units_brake_the_robot_to_a_standstill_in_the_corridor() {
     let mut sc = shipped("corridor-straight");
     sc.use_preset("paper-table1", 1.0, 1.0).unwrap();
     let mut sim = Simulator::new(sc.setup.clone());
-    let (s, t) = episode::run(&mut sim, &mut OnOff::default(), 1, true);
+    let (s, t) =
+        episode::run(&mut sim, &mut OnOff::default(), 1, true).expect("the run is computed");
     assert!(!s.reached_goal && !s.collided);
     let x = t.unwrap().column("x_m").unwrap();
     assert!((x.last().unwrap() - sc.setup.start.x_m).abs() < 1e-3);
+}
+
+/// A stiff vehicle (cornering stiffness 3000 N/rad, 200 times the paper's) runs correctly at
+/// the default 1 ms step: the simulator sub-steps the integration (here 46 RK4 steps per
+/// physics step), and the run agrees with one at a 0.1 ms step. Without sub-stepping the
+/// 1 ms run went unstable (it once reached the goal at 2.3 times the top speed).
+#[test]
+fn a_stiff_vehicle_is_integrated_stably_at_the_default_step() {
+    let run = |dt_s: f64| {
+        let mut sc = shipped("corridor-straight");
+        sc.setup.robot.vehicle.cf_n_per_rad = 3000.0;
+        sc.setup.robot.vehicle.cr_n_per_rad = 3000.0;
+        sc.setup.timing.physics_dt_s = dt_s;
+        let mut sim = Simulator::new(sc.setup.clone());
+        let k = sim.integration_steps();
+        let (s, t) =
+            episode::run(&mut sim, &mut OnOff::default(), 1, true).expect("the run is computed");
+        let t = t.unwrap();
+        let top = t
+            .column("ux_mps")
+            .unwrap()
+            .iter()
+            .fold(0.0f64, |m, v| m.max(v.abs()));
+        (s.time_to_goal_s.expect("reaches the goal"), top, k)
+    };
+    let (coarse, top, k) = run(0.001);
+    let (fine, _, k_fine) = run(0.0001);
+    assert!(k > 1 && k_fine >= 1, "{k} {k_fine}");
+    assert!(
+        (coarse - fine).abs() <= 0.02 * fine,
+        "{coarse} s vs {fine} s"
+    );
+    let top_speed = shipped("corridor-straight")
+        .setup
+        .robot
+        .vehicle
+        .top_speed_mps(0.5405)
+        .unwrap();
+    assert!(
+        top <= top_speed + 1e-3,
+        "{top} m/s beyond the top speed {top_speed}"
+    );
+}
+
+/// A run the simulator cannot compute has no summary: a start pose that is not finite
+/// (possible only for a setup built in code; scenario files refuse it) ends the run with
+/// a failure that names the likely parameters.
+#[test]
+fn a_state_that_is_not_finite_is_an_error_not_a_result() {
+    let mut setup = open_ground(&[], Pose::default());
+    setup.start.x_m = f64::NAN;
+    let mut sim = Simulator::new(setup);
+    let err = episode::run(&mut sim, &mut OnOff::default(), 1, false).unwrap_err();
+    assert!(err.message.contains("not finite"), "{err}");
+    assert!(err.to_string().contains("robot.vehicle"), "{err}");
+    assert!(sim.observation().done);
 }

@@ -36,8 +36,9 @@ fn measure(sim: &mut Simulator, seconds: f64, first_seed: u64) -> (u64, f64, u64
     let (mut steps, mut episodes) = (0u64, 0u64);
     let mut op = OnOff::default();
     while start.elapsed().as_secs_f64() < seconds {
-        let (s, _) = episode::run(sim, &mut op, first_seed + episodes, false);
-        steps += s.physics_steps;
+        // A failed run still cost its steps; bench measures speed, not results.
+        let _ = episode::run(sim, &mut op, first_seed + episodes, false);
+        steps += sim.physics_steps();
         episodes += 1;
     }
     (steps, start.elapsed().as_secs_f64(), episodes)

@@ -123,6 +123,19 @@ pub fn run(args: &Args) -> CliResult {
     let tick = || pb.inc(1);
     let runs = pool.install(|| benchmark::run(&contenders, &field, &tick));
     pb.finish_and_clear();
+    let named = |c: usize, d| (format!("course {}", scenarios[c].name), d);
+    veer_experiment::protocol::first_failure(
+        runs.assisted
+            .iter()
+            .flatten()
+            .map(|r| named(r.course, &r.drive))
+            .chain(
+                runs.manual
+                    .iter()
+                    .map(|d| ("a manual reference run".to_string(), d)),
+            ),
+    )
+    .map_err(CliError::run)?;
     let seen: Vec<bool> = scenarios
         .iter()
         .map(|s| tuning.courses.contains(&s.name))

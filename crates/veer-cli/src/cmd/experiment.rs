@@ -61,11 +61,21 @@ pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String, P
 
 /// A rayon pool of `threads` workers (all cores if `None`).
 pub fn pool(threads: Option<usize>) -> CliResult<rayon::ThreadPool> {
+    if let Some(t) = threads
+        && !(1..=THREADS_MAX).contains(&t)
+    {
+        return Err(CliError::input(format!(
+            "--threads: must be 1 to {THREADS_MAX} (got {t}); leave it out for one per core"
+        )));
+    }
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads.unwrap_or(0))
         .build()
         .map_err(|e| CliError::run(e.to_string()))
 }
+
+/// The most worker threads `--threads` may ask for.
+pub const THREADS_MAX: usize = 256;
 
 /// The exit of a command whose checks ran after its files were written: success if they
 /// all passed, else exit code 1 naming what was checked and the file that lists the checks.
@@ -79,16 +89,94 @@ pub fn checks_verdict(all_pass: bool, what: &str, file: &str) -> CliResult {
     }
 }
 
-/// A progress bar on standard error (hidden when it is not a terminal).
+/// A progress bar on standard error. On a terminal it redraws in place; otherwise (a log
+/// file, CI) it prints a plain line at most every [`PROGRESS_LOG_EVERY_S`] seconds, so a
+/// long command shows it is alive wherever its output goes.
 pub fn progress(what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(0);
-    if let Ok(style) =
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})")
-    {
+    use std::io::IsTerminal as _;
+    let on_terminal = std::io::stderr().is_terminal();
+    let pb = if on_terminal {
+        ProgressBar::new(0)
+    } else {
+        ProgressBar::with_draw_target(
+            Some(0),
+            indicatif::ProgressDrawTarget::term_like_with_hz(Box::new(LineLog::default()), 1),
+        )
+    };
+    let template = if on_terminal {
+        "{msg} [{bar:40}] {pos}/{len} ({elapsed}, eta {eta})"
+    } else {
+        "{msg}: {pos}/{len} done ({elapsed}, eta {eta})"
+    };
+    if let Ok(style) = ProgressStyle::with_template(template) {
         pb.set_style(style.progress_chars("=> "));
     }
     pb.set_message(what.to_string());
     pb
+}
+
+/// How often progress is logged when standard error is not a terminal, s.
+pub const PROGRESS_LOG_EVERY_S: f64 = 5.0;
+
+/// A "terminal" that writes the progress line to standard error as a plain line, at most
+/// every [`PROGRESS_LOG_EVERY_S`] seconds (the first after that long: a short command
+/// prints none), and ignores cursor movement.
+#[derive(Debug)]
+struct LineLog {
+    last: std::sync::Mutex<Option<Instant>>,
+}
+
+impl Default for LineLog {
+    fn default() -> Self {
+        LineLog {
+            last: std::sync::Mutex::new(Some(Instant::now())),
+        }
+    }
+}
+
+impl LineLog {
+    fn log(&self, s: &str) -> std::io::Result<()> {
+        let line = s.trim();
+        if line.is_empty() {
+            return Ok(());
+        }
+        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+        if last.is_none_or(|t| t.elapsed().as_secs_f64() >= PROGRESS_LOG_EVERY_S) {
+            *last = Some(Instant::now());
+            eprintln!("{line}");
+        }
+        Ok(())
+    }
+}
+
+impl indicatif::TermLike for LineLog {
+    fn width(&self) -> u16 {
+        100
+    }
+    fn move_cursor_up(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_down(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_right(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn move_cursor_left(&self, _: usize) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn write_line(&self, s: &str) -> std::io::Result<()> {
+        self.log(s)
+    }
+    fn write_str(&self, s: &str) -> std::io::Result<()> {
+        self.log(s)
+    }
+    fn clear_line(&self) -> std::io::Result<()> {
+        Ok(())
+    }
+    fn flush(&self) -> std::io::Result<()> {
+        Ok(())
+    }
 }
 
 fn add_figure(
@@ -137,7 +225,7 @@ pub fn run(args: &Args) -> CliResult {
     // skilled operator that has one.
     let c0 = &plan.courses[0];
     let seed7 = trial_seed(plan.master_seed, &c0.name, &plan.drivers[0].name, 0, 0);
-    let fig7 = protocol::record(c0, None, true, seed7);
+    let fig7 = protocol::record(c0, None, true, seed7).map_err(|f| CliError::run(f.to_string()))?;
     let crash = cells
         .iter()
         .filter(|c| c.course == 0)
@@ -150,7 +238,8 @@ pub fn run(args: &Args) -> CliResult {
                 .map(|d| (c.driver, d.seed))
         })
         .unwrap_or((plan.drivers.len() - 1, seed7));
-    let fig8 = protocol::record(c0, Some(&plan.drivers[crash.0]), false, crash.1);
+    let fig8 = protocol::record(c0, Some(&plan.drivers[crash.0]), false, crash.1)
+        .map_err(|f| CliError::run(f.to_string()))?;
 
     let elapsed = started.elapsed().as_secs_f64();
     let notes = Notes {

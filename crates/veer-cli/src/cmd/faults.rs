@@ -92,7 +92,9 @@ pub fn run(args: &Args) -> CliResult {
     let pb = progress("faults");
     pb.set_length((list.len() * courses.len() * (drivers.len() + 1)) as u64 * args.seeds as u64);
     let tick = || pb.inc(1);
-    let summaries = pool.install(|| campaign.run(&tick));
+    let summaries = pool
+        .install(|| campaign.run(&tick))
+        .map_err(CliError::run)?;
     pb.finish_and_clear();
     let checks = faults::checks(&summaries);
     let elapsed = started.elapsed().as_secs_f64();

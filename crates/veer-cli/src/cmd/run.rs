@@ -95,7 +95,8 @@ pub fn run(args: &Args) -> CliResult {
         CliError::input(format!("{}: {flag}: {e}", scenario.name))
     })?;
     let mut sim = Simulator::new(scenario.setup.clone());
-    let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true);
+    let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true)
+        .map_err(|f| CliError::run(format!("{}: {f}", scenario.name)))?;
     let traj = traj.expect("recording was asked for");
     let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
 

@@ -230,7 +230,11 @@ fn table(r: &Report, args: &Args) -> String {
         w,
         "\nmax real part {:.5e} 1/s: {}",
         r.max_real,
-        if r.stable { "STABLE" } else { "NOT STABLE" }
+        match r.verdict {
+            "stable" => "STABLE",
+            "unstable" => "UNSTABLE (a mode grows)",
+            _ => "MARGINAL (a mode with |re| < 1e-9 1/s: nothing restores it, nothing makes it grow)",
+        }
     )
     .unwrap();
     writeln!(
