@@ -53,7 +53,7 @@ async function waitFor(cond, ms, what) {
 let context, page;
 const userDir = mkdtempSync(join(tmpdir(), "veer-chromium-"));
 try {
-  const url = await waitFor(() => (stdout.match(/open (http:\/\/127\.0\.0\.1:\d+\/)/) || [])[1], 60000, "the URL");
+  const url = await waitFor(() => (stdout.match(/open (http:\/\/127\.0\.0\.1:\d+\/\?token=[0-9a-f]{32})/) || [])[1], 60000, "the URL with its token");
   console.log("# veer drive at " + url);
 
   context = await chromium.launchPersistentContext(userDir, {

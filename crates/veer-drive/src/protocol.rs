@@ -91,6 +91,8 @@ pub enum Rejection {
     },
     /// Control from a view-only connection.
     ViewOnly,
+    /// The simulation has more messages waiting than it takes.
+    Busy,
 }
 
 impl fmt::Display for Rejection {
@@ -108,6 +110,7 @@ impl fmt::Display for Rejection {
             Rejection::ViewOnly => {
                 f.write_str("this connection is view-only: another page is driving")
             }
+            Rejection::Busy => f.write_str("too many messages waiting; this one was dropped"),
         }
     }
 }

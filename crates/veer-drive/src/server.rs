@@ -14,6 +14,18 @@
 //!
 //! The first WebSocket connection drives; others while it is open are view-only, and the
 //! first of them takes over when it closes.
+//!
+//! Limits, against a page or a program that misbehaves (docs/drive.md lists them):
+//! - the whole request head must arrive within [`HEAD_DEADLINE`] and fit [`MAX_HEAD_BYTES`];
+//! - at most [`MAX_CONNECTIONS`] connections at once, of which at most [`MAX_WEBSOCKETS`]
+//!   WebSockets; a refused request or handshake ends its connection at once, freeing the
+//!   slot;
+//! - the WebSocket needs the token printed in the page's address (`?token=...`), drawn at
+//!   start from the operating system's randomness, so a page from anywhere else cannot
+//!   drive even if it reaches the port; the page refuses to be framed;
+//! - at most [`MAX_QUEUED`] messages wait for the simulation; more are rejected;
+//! - restarts at most one per [`RESTART_MIN_INTERVAL`]; at most [`MAX_RECORDINGS`]
+//!   recordings per server run and [`MAX_RECORDING_ROWS`] rows in one (an hour at 100 Hz).
 
 use crate::protocol::{self, Hello, Rejected, Rejection, Role};
 use crate::recorder::{Recorder, drive_path};
@@ -22,7 +34,7 @@ use std::io::{self, Read, Write};
 use std::net::{Ipv4Addr, SocketAddr, SocketAddrV4, TcpListener, TcpStream};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::mpsc::{Receiver, Sender, channel};
+use std::sync::mpsc::{Receiver, SyncSender, TrySendError, sync_channel};
 use std::sync::{Arc, Mutex, PoisonError};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
@@ -42,8 +54,27 @@ const MAX_HEAD_BYTES: usize = 8 * 1024;
 /// beyond this the connection is closed, since the frame cannot be skipped cheaply.
 const MAX_WS_BYTES: usize = 64 * 1024;
 
-/// Most connections open at once; more get `503`.
-const MAX_CONNECTIONS: usize = 16;
+/// Most connections open at once (page requests, handshakes and WebSockets); more get
+/// `503`.
+pub const MAX_CONNECTIONS: usize = 32;
+
+/// Most WebSockets open at once; more get `503` and their slot back at once.
+pub const MAX_WEBSOCKETS: usize = 8;
+
+/// The whole request head must arrive within this.
+pub const HEAD_DEADLINE: Duration = Duration::from_secs(2);
+
+/// Most messages from the driver waiting for the simulation thread.
+pub const MAX_QUEUED: usize = 64;
+
+/// Shortest time between two restarts.
+pub const RESTART_MIN_INTERVAL: Duration = Duration::from_secs(1);
+
+/// Most recordings one server run writes; later drives are not recorded.
+pub const MAX_RECORDINGS: u32 = 100;
+
+/// Most rows in one recording (one hour at 100 Hz); the recording ends there.
+pub const MAX_RECORDING_ROWS: u64 = 360_000;
 
 /// The page, embedded in the binary.
 pub const PAGE: &str = include_str!("../web/index.html");
@@ -69,6 +100,26 @@ struct Shared {
     driver: Mutex<Option<u64>>,
     stop: AtomicBool,
     port: u16,
+    token: String,
+    websockets: std::sync::atomic::AtomicUsize,
+}
+
+/// A fresh token of 128 random bits as 32 hex digits. The randomness is the operating
+/// system's, through the standard library's per-process hash keys.
+fn new_token() -> String {
+    use std::hash::{BuildHasher, Hasher};
+    let mut out = String::new();
+    for i in 0..2u64 {
+        let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+        h.write_u64(i);
+        h.write_u128(
+            std::time::SystemTime::now()
+                .duration_since(std::time::UNIX_EPOCH)
+                .map_or(0, |d| d.as_nanos()),
+        );
+        out.push_str(&format!("{:016x}", h.finish()));
+    }
+    out
 }
 
 fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
@@ -98,6 +149,7 @@ pub struct Server {
     addr: SocketAddr,
     session: Session,
     record: Option<PathBuf>,
+    token: String,
 }
 
 impl Server {
@@ -114,7 +166,14 @@ impl Server {
             addr,
             session,
             record,
+            token: new_token(),
         })
+    }
+
+    /// The token the WebSocket must present (`/ws?token=...`); the page passes on the one
+    /// in its own address.
+    pub fn token(&self) -> &str {
+        &self.token
     }
 
     /// The bound address.
@@ -122,9 +181,9 @@ impl Server {
         self.addr
     }
 
-    /// The page's address.
+    /// The page's address, with the token.
     pub fn url(&self) -> String {
-        format!("http://{}/", self.addr)
+        format!("http://{}/?token={}", self.addr, self.token)
     }
 
     /// Serves until `shutdown` is set, then stops the simulation, writes the last recording
@@ -138,6 +197,7 @@ impl Server {
             addr,
             session,
             record,
+            token,
         } = self;
         listener.set_nonblocking(true)?;
         let shared = Arc::new(Shared {
@@ -146,8 +206,10 @@ impl Server {
             driver: Mutex::new(None),
             stop: AtomicBool::new(false),
             port: addr.port(),
+            token,
+            websockets: std::sync::atomic::AtomicUsize::new(0),
         });
-        let (tx, rx) = channel();
+        let (tx, rx) = sync_channel(MAX_QUEUED);
         let sim = {
             let shared = Arc::clone(&shared);
             thread::Builder::new()
@@ -221,6 +283,14 @@ fn simulate(
     };
     let open = |n: u32| -> Option<Recorder> {
         let base = record.as_ref()?;
+        if n > MAX_RECORDINGS {
+            if n == MAX_RECORDINGS + 1 {
+                log(format!(
+                    "{MAX_RECORDINGS} drives recorded: later drives are not"
+                ));
+            }
+            return None;
+        }
         let path = drive_path(base, n);
         Recorder::create(&path)
             .map_err(|e| log(format!("cannot record to {}: {e}", path.display())))
@@ -243,10 +313,20 @@ fn simulate(
     let mut next_step = Instant::now();
     let mut next_frame = Instant::now();
     let mut seq = 0u64;
+    let mut last_restart: Option<Instant> = None;
     while !shared.stop.load(Ordering::Relaxed) {
         while let Ok(ev) = rx.try_recv() {
             match ev {
+                Event::Msg(protocol::ClientMsg::Restart { .. })
+                    if last_restart.is_some_and(|t| t.elapsed() < RESTART_MIN_INTERVAL) =>
+                {
+                    log("a restart came too soon after the last one: ignored");
+                }
                 Event::Msg(m) => {
+                    let restart = matches!(m, protocol::ClientMsg::Restart { .. });
+                    if restart {
+                        last_restart = Some(Instant::now());
+                    }
                     if session.apply(m) == Applied::Restarted {
                         close(recorder.take(), &mut summary);
                         summary.drives = session.drive();
@@ -262,10 +342,16 @@ fn simulate(
         while next_step <= now && n < 20 {
             if let Some(row) = session.step()
                 && let Some(r) = recorder.as_mut()
-                && let Err(e) = r.row(&row)
             {
-                log(format!("recording stopped: {e}"));
-                recorder = None;
+                if let Err(e) = r.row(&row) {
+                    log(format!("recording stopped: {e}"));
+                    recorder = None;
+                } else if r.rows() >= MAX_RECORDING_ROWS {
+                    log(format!(
+                        "the recording reached {MAX_RECORDING_ROWS} steps: it ends here"
+                    ));
+                    close(recorder.take(), &mut summary);
+                }
             }
             next_step += step;
             n += 1;
@@ -295,7 +381,8 @@ fn respond(stream: &mut TcpStream, status: &str, kind: &str, body: &[u8]) -> io:
         "HTTP/1.1 {status}\r\nContent-Type: {kind}\r\nContent-Length: {}\r\n\
          Cache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n\
          Content-Security-Policy: default-src 'none'; script-src 'unsafe-inline'; \
-         style-src 'unsafe-inline'; connect-src 'self'; img-src data:\r\n\
+         style-src 'unsafe-inline'; connect-src 'self'; img-src data:; \
+         frame-ancestors 'none'\r\nX-Frame-Options: DENY\r\n\
          Connection: close\r\n\r\n",
         body.len()
     );
@@ -328,8 +415,27 @@ impl Head {
 fn read_head(stream: &mut TcpStream) -> io::Result<Result<(Head, Vec<u8>), &'static str>> {
     let mut buf = Vec::with_capacity(1024);
     let mut chunk = [0u8; 1024];
+    let deadline = Instant::now() + HEAD_DEADLINE;
     let end = loop {
-        let n = stream.read(&mut chunk)?;
+        // The deadline is for the whole head: a client sending a byte at a time cannot
+        // hold its slot longer.
+        let left = deadline.saturating_duration_since(Instant::now());
+        if left.is_zero() {
+            return Ok(Err("408 Request Timeout"));
+        }
+        stream.set_read_timeout(Some(left))?;
+        let n = match stream.read(&mut chunk) {
+            Ok(n) => n,
+            Err(e)
+                if matches!(
+                    e.kind(),
+                    io::ErrorKind::WouldBlock | io::ErrorKind::TimedOut
+                ) =>
+            {
+                return Ok(Err("408 Request Timeout"));
+            }
+            Err(e) => return Err(e),
+        };
         if n == 0 {
             return Err(io::Error::new(
                 io::ErrorKind::UnexpectedEof,
@@ -337,11 +443,12 @@ fn read_head(stream: &mut TcpStream) -> io::Result<Result<(Head, Vec<u8>), &'sta
             ));
         }
         buf.extend_from_slice(&chunk[..n]);
-        if let Some(i) = buf.windows(4).position(|w| w == b"\r\n\r\n") {
-            break i;
-        }
-        if buf.len() > MAX_HEAD_BYTES {
+        let found = buf.windows(4).position(|w| w == b"\r\n\r\n");
+        if found.map_or(buf.len(), |i| i + 4) > MAX_HEAD_BYTES {
             return Ok(Err("431 Request Header Fields Too Large"));
+        }
+        if let Some(i) = found {
+            break i;
         }
     };
     let rest = buf[end + 4..].to_vec();
@@ -379,19 +486,17 @@ fn connection(
     mut stream: TcpStream,
     id: u64,
     shared: &Shared,
-    tx: &Sender<Event>,
+    tx: &SyncSender<Event>,
 ) -> io::Result<()> {
     stream.set_nonblocking(false)?;
-    stream.set_read_timeout(Some(Duration::from_secs(5)))?;
     stream.set_write_timeout(Some(Duration::from_secs(2)))?;
     let (head, rest) = match read_head(&mut stream)? {
         Ok(h) => h,
         Err(status) => return respond(&mut stream, status, "text/plain", status.as_bytes()),
     };
-    let port = shared.port;
     let host_ok = head
         .header("host")
-        .is_some_and(|h| h == format!("127.0.0.1:{port}") || h == format!("localhost:{port}"));
+        .is_some_and(|h| is_loopback_authority(h, shared.port));
     if !host_ok {
         log(format!(
             "refused a request for host {:?}",
@@ -421,13 +526,33 @@ fn connection(
     }
 }
 
+/// Whether `authority` (a `Host` header, or an `Origin` without its scheme) names this
+/// server: `127.0.0.1` or `localhost` with its port, or without one when the port is 80,
+/// which browsers leave out.
+fn is_loopback_authority(authority: &str, port: u16) -> bool {
+    let (host, p) = match authority.rsplit_once(':') {
+        Some((h, p)) => (h, p.parse::<u16>().ok()),
+        None => (authority, Some(80)),
+    };
+    (host == "127.0.0.1" || host.eq_ignore_ascii_case("localhost")) && p == Some(port)
+}
+
+/// Gives a WebSocket slot back when dropped.
+struct Slot<'a>(&'a std::sync::atomic::AtomicUsize);
+
+impl Drop for Slot<'_> {
+    fn drop(&mut self) {
+        self.0.fetch_sub(1, Ordering::SeqCst);
+    }
+}
+
 fn websocket(
     mut stream: TcpStream,
     head: &Head,
     rest: Vec<u8>,
     id: u64,
     shared: &Shared,
-    tx: &Sender<Event>,
+    tx: &SyncSender<Event>,
 ) -> io::Result<()> {
     let key = head.header("sec-websocket-key");
     let upgrade = head.header_has("upgrade", "websocket")
@@ -442,13 +567,32 @@ fn websocket(
         );
     };
     if let Some(origin) = head.header("origin") {
-        let port = shared.port;
-        if origin != format!("http://127.0.0.1:{port}")
-            && origin != format!("http://localhost:{port}")
-        {
+        let own = origin
+            .strip_prefix("http://")
+            .is_some_and(|a| is_loopback_authority(a, shared.port));
+        if !own {
             log(format!("refused a WebSocket from origin {origin:?}"));
             return respond(&mut stream, "403 Forbidden", "text/plain", b"wrong origin");
         }
+    }
+    let token = head
+        .path
+        .split_once('?')
+        .and_then(|(_, q)| q.split('&').find_map(|kv| kv.strip_prefix("token=")));
+    if token != Some(shared.token.as_str()) {
+        log("refused a WebSocket without the right token");
+        return respond(&mut stream, "403 Forbidden", "text/plain", b"wrong token");
+    }
+    // The slot is taken before the handshake is answered and given back when it ends.
+    let open = shared.websockets.fetch_add(1, Ordering::SeqCst);
+    let _slot = Slot(&shared.websockets);
+    if open >= MAX_WEBSOCKETS {
+        return respond(
+            &mut stream,
+            "503 Service Unavailable",
+            "text/plain",
+            b"too many pages",
+        );
     }
     let accept = tungstenite::handshake::derive_accept_key(key.as_bytes());
     write!(
@@ -459,8 +603,9 @@ fn websocket(
     stream.flush()?;
     let peer = stream.peer_addr()?;
     stream.set_nodelay(true)?;
-    // Short reads so one thread can both read the page's messages and send frames.
-    stream.set_read_timeout(Some(Duration::from_millis(5)))?;
+    // One thread reads the page's messages and sends the frames: a read blocks until a
+    // message arrives or the next frame is due, so the thread wakes at the frame rate.
+    stream.set_read_timeout(Some(FRAME_PERIOD))?;
     let config = WebSocketConfig::default()
         .max_message_size(Some(MAX_WS_BYTES))
         .max_frame_size(Some(MAX_WS_BYTES));
@@ -502,7 +647,7 @@ fn serve_ws(
     id: u64,
     peer: SocketAddr,
     shared: &Shared,
-    tx: &Sender<Event>,
+    tx: &SyncSender<Event>,
 ) -> io::Result<()> {
     // The socket's own errors keep their kind (a reset is a hang-up, not a failure).
     let to_io = |e: tungstenite::Error| match e {
@@ -548,11 +693,11 @@ fn serve_ws(
         match ws.read() {
             Ok(Message::Text(text)) => match protocol::parse_client(text.as_str()) {
                 Ok(_) if *role == Role::Viewer => reject(ws, Rejection::ViewOnly)?,
-                Ok(m) => {
-                    if tx.send(Event::Msg(m)).is_err() {
-                        return Ok(());
-                    }
-                }
+                Ok(m) => match tx.try_send(Event::Msg(m)) {
+                    Ok(()) => {}
+                    Err(TrySendError::Full(_)) => reject(ws, Rejection::Busy)?,
+                    Err(TrySendError::Disconnected(_)) => return Ok(()),
+                },
                 Err(r) => reject(ws, r)?,
             },
             Ok(Message::Binary(_)) => reject(ws, Rejection::Binary)?,
@@ -581,6 +726,27 @@ fn serve_ws(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_default_port_may_be_left_out_of_host_and_origin() {
+        assert!(is_loopback_authority("127.0.0.1:8080", 8080));
+        assert!(is_loopback_authority("localhost:8080", 8080));
+        assert!(!is_loopback_authority("127.0.0.1", 8080));
+        assert!(is_loopback_authority("127.0.0.1", 80));
+        assert!(is_loopback_authority("LOCALHOST", 80));
+        assert!(is_loopback_authority("127.0.0.1:80", 80));
+        assert!(!is_loopback_authority("evil.example:80", 80));
+        assert!(!is_loopback_authority("127.0.0.1:8081", 8080));
+        assert!(!is_loopback_authority("127.0.0.1:x", 80));
+    }
+
+    #[test]
+    fn tokens_are_long_and_fresh() {
+        let (a, b) = (new_token(), new_token());
+        assert_eq!(a.len(), 32);
+        assert!(a.chars().all(|c| c.is_ascii_hexdigit()));
+        assert_ne!(a, b);
+    }
 
     #[test]
     fn a_closed_tab_is_a_hang_up_and_a_real_failure_is_not() {

@@ -248,6 +248,7 @@ fn a_recording_has_the_replay_columns_and_is_renamed_into_place() {
 
 struct Running {
     addr: SocketAddr,
+    token: String,
     stop: Arc<AtomicBool>,
     handle: std::thread::JoinHandle<std::io::Result<veer_drive::Summary>>,
 }
@@ -256,19 +257,32 @@ fn start(record: Option<PathBuf>) -> Running {
     let server = Server::bind(0, Session::new(&scenario(), true, 1), record).unwrap();
     let addr = server.local_addr();
     assert!(addr.ip().is_loopback() && addr.port() != 0);
+    let token = server.token().to_string();
+    assert_eq!(token.len(), 32);
+    assert!(server.url().ends_with(&format!("/?token={token}")));
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
     let handle = std::thread::spawn(move || server.run(flag));
-    Running { addr, stop, handle }
+    Running {
+        addr,
+        token,
+        stop,
+        handle,
+    }
 }
 
 type Client = WebSocket<TcpStream>;
 
-fn connect(addr: SocketAddr) -> Client {
-    let tcp = TcpStream::connect(addr).unwrap();
+fn connect(srv: &Running) -> Client {
+    try_connect(srv, &srv.token).expect("the handshake succeeds")
+}
+
+fn try_connect(srv: &Running, token: &str) -> Result<Client, String> {
+    let tcp = TcpStream::connect(srv.addr).unwrap();
     tcp.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
-    let (ws, _) = tungstenite::client(format!("ws://{addr}/ws"), tcp).unwrap();
-    ws
+    tungstenite::client(format!("ws://{}/ws?token={token}", srv.addr), tcp)
+        .map(|(ws, _)| ws)
+        .map_err(|e| e.to_string())
 }
 
 fn next_json(ws: &mut Client) -> serde_json::Value {
@@ -324,7 +338,7 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     assert!(rebinding.starts_with("HTTP/1.1 403"));
 
     // The first WebSocket drives.
-    let mut a = connect(srv.addr);
+    let mut a = connect(&srv);
     let hello = next_json(&mut a);
     assert_eq!(
         (hello["type"].as_str(), hello["role"].as_str()),
@@ -375,7 +389,7 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     assert!(r["reason"].as_str().unwrap().contains("binary"));
 
     // A second connection only watches.
-    let mut b = connect(srv.addr);
+    let mut b = connect(&srv);
     let hello = next_json(&mut b);
     assert_eq!(hello["role"], "viewer");
     wait_for(&mut b, "state", |_| true);
@@ -424,4 +438,91 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     }
     assert!(closed);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Raw bytes to the server; what it answers before closing (empty on a timeout).
+fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration) -> String {
+    let mut s = TcpStream::connect(addr).unwrap();
+    s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    for b in bytes {
+        if s.write_all(std::slice::from_ref(b)).is_err() {
+            break;
+        }
+        if !pause.is_zero() {
+            std::thread::sleep(pause);
+        }
+    }
+    let mut out = String::new();
+    let _ = s.read_to_string(&mut out);
+    out
+}
+
+#[test]
+fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
+    let srv = start(None);
+    let host = srv.addr.to_string();
+    // The page may not be framed.
+    let page = http_get(srv.addr, &host, "/");
+    assert!(page.contains("X-Frame-Options: DENY"), "{page}");
+    assert!(page.contains("frame-ancestors 'none'"), "{page}");
+    // A WebSocket without the token, or with another, is refused.
+    for bad in ["", "0123", &"f".repeat(32)] {
+        let e = try_connect(&srv, bad).unwrap_err();
+        assert!(e.contains("403"), "{bad:?}: {e}");
+    }
+    // A head over 8 KB is refused even when it ends.
+    let big = format!(
+        "GET / HTTP/1.1\r\nHost: {host}\r\nX: {}\r\n\r\n",
+        "a".repeat(9000)
+    );
+    assert!(raw(srv.addr, big.as_bytes(), Duration::ZERO).starts_with("HTTP/1.1 431"));
+    // A head dribbled a byte at a time runs out of time (2 s for the whole head), even
+    // though every byte comes well within any per-read timeout.
+    let t0 = Instant::now();
+    let slow = raw(
+        srv.addr,
+        b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n",
+        Duration::from_millis(150),
+    );
+    assert!(
+        slow.starts_with("HTTP/1.1 408") || slow.is_empty(),
+        "{slow}"
+    );
+    assert!(t0.elapsed() < Duration::from_secs(8));
+    // At most 8 WebSockets; the ninth is refused and its slot is free at once.
+    let mut open: Vec<Client> = (0..veer_drive::server::MAX_WEBSOCKETS)
+        .map(|_| connect(&srv))
+        .collect();
+    for ws in &mut open {
+        next_json(ws);
+    }
+    let e = try_connect(&srv, &srv.token).unwrap_err();
+    assert!(e.contains("503"), "{e}");
+    // Pages are still served while the WebSockets are full.
+    assert!(http_get(srv.addr, &host, "/").starts_with("HTTP/1.1 200"));
+    let mut gone = open.pop().unwrap();
+    gone.close(None).unwrap();
+    while gone.read().is_ok() {}
+    let mut again = None;
+    for _ in 0..100 {
+        if let Ok(ws) = try_connect(&srv, &srv.token) {
+            again = Some(ws);
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(again.is_some(), "a closed WebSocket's slot was not freed");
+    // A burst of restarts from the driver makes one new drive, not twenty.
+    let driver = &mut open[0];
+    for _ in 0..20 {
+        send(driver, r#"{"type":"restart"}"#);
+    }
+    wait_for(driver, "state", |m| m["drive"] == 2);
+    for _ in 0..20 {
+        let m = wait_for(driver, "state", |_| true);
+        assert_eq!(m["drive"], 2);
+    }
+    srv.stop.store(true, Ordering::Relaxed);
+    let summary = srv.handle.join().unwrap().unwrap();
+    assert_eq!(summary.drives, 2);
 }
