@@ -119,8 +119,9 @@ fn run_writes_the_documented_columns_and_keys() {
     // --json prints the same summary
     let printed: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(printed, summary);
+    // One row per control cycle, and one for the final state.
     assert_eq!(
-        summary["steps"].as_u64().unwrap() as usize,
+        summary["steps"].as_u64().unwrap() as usize + 1,
         csv.lines().count() - 1
     );
 }

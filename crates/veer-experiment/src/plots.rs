@@ -163,6 +163,9 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
     let j = Joystick::default();
     let (mut vs, mut vf) = (Vec::new(), Vec::new());
     for i in 0..t.len() {
+        if !(steer[i].is_finite() && force[i].is_finite()) {
+            continue; // the final row: nothing commanded
+        }
         let (a, b) = j.voltages(&OperatorCommand {
             steer_rad: steer[i],
             force_n: force[i],

@@ -80,7 +80,40 @@ pub fn check_relative(name: &str) -> Result<(), String> {
 #[derive(Debug, Default)]
 pub struct Outputs {
     dir: PathBuf,
-    files: Vec<(String, Vec<u8>)>,
+    files: Vec<(String, Option<Vec<u8>>)>,
+    staging: Option<tempfile::TempDir>,
+}
+
+/// A file of an [`Outputs`] set written as it is made (a long trajectory), straight into
+/// the set's staging folder. Call [`Streamed::finish`] before [`Outputs::commit`].
+#[derive(Debug)]
+pub struct Streamed {
+    out: io::BufWriter<fs::File>,
+    path: PathBuf,
+}
+
+impl Write for Streamed {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        self.out.write(buf)
+    }
+    fn flush(&mut self) -> io::Result<()> {
+        self.out.flush()
+    }
+}
+
+impl Streamed {
+    /// Flushes and syncs the file.
+    ///
+    /// # Errors
+    /// Any I/O error, naming the file.
+    pub fn finish(self) -> io::Result<()> {
+        let path = self.path;
+        let file = self
+            .out
+            .into_inner()
+            .map_err(|e| with_path(e.into_error(), &path))?;
+        file.sync_all().map_err(|e| with_path(e, &path))
+    }
 }
 
 impl Outputs {
@@ -89,13 +122,51 @@ impl Outputs {
         Outputs {
             dir: dir.into(),
             files: Vec::new(),
+            staging: None,
         }
+    }
+
+    /// The staging folder beside the target, made on first use.
+    fn staging(&mut self) -> io::Result<PathBuf> {
+        if let Some(t) = &self.staging {
+            return Ok(t.path().to_path_buf());
+        }
+        let parent = parent_of(&self.dir);
+        fs::create_dir_all(&parent).map_err(|e| with_path(e, &parent))?;
+        let t = tempfile::Builder::new()
+            .prefix(&format!(".{}.staging-", file_name(&self.dir)))
+            .tempdir_in(&parent)
+            .map_err(|e| with_path(e, &parent))?;
+        let path = t.path().to_path_buf();
+        self.staging = Some(t);
+        Ok(path)
+    }
+
+    /// Adds a file `name` that is written as it is made: the returned writer goes straight
+    /// to the staging folder, so a long trajectory never sits in memory. If the set is
+    /// dropped without [`Outputs::commit`], the file goes with the staging folder.
+    ///
+    /// # Errors
+    /// A name that would leave the folder, or the file cannot be created.
+    pub fn stream(&mut self, name: impl Into<String>) -> io::Result<Streamed> {
+        let name = name.into();
+        check_relative(&name).map_err(|m| io::Error::new(io::ErrorKind::InvalidInput, m))?;
+        let path = self.staging()?.join(&name);
+        if let Some(d) = path.parent() {
+            fs::create_dir_all(d).map_err(|e| with_path(e, d))?;
+        }
+        let file = fs::File::create(&path).map_err(|e| with_path(e, &self.dir.join(&name)))?;
+        self.files.push((name.clone(), None));
+        Ok(Streamed {
+            out: io::BufWriter::new(file),
+            path: self.dir.join(name),
+        })
     }
 
     /// Adds a file `name` (relative to the folder, see [`check_relative`]) with its content.
     /// A name that would leave the folder is refused by [`Outputs::commit`].
     pub fn add(&mut self, name: impl Into<String>, bytes: impl Into<Vec<u8>>) {
-        self.files.push((name.into(), bytes.into()));
+        self.files.push((name.into(), Some(bytes.into())));
     }
 
     /// Names of the files added so far.
@@ -118,17 +189,14 @@ impl Outputs {
     ///
     /// # Errors
     /// A name that would leave the folder, or the first I/O error, naming the file.
-    pub fn commit(self) -> io::Result<Vec<PathBuf>> {
+    pub fn commit(mut self) -> io::Result<Vec<PathBuf>> {
         for (name, _) in &self.files {
             check_relative(name).map_err(|m| io::Error::new(io::ErrorKind::InvalidInput, m))?;
         }
-        let parent = parent_of(&self.dir);
-        fs::create_dir_all(&parent).map_err(|e| with_path(e, &parent))?;
-        let staging = tempfile::Builder::new()
-            .prefix(&format!(".{}.staging-", file_name(&self.dir)))
-            .tempdir_in(&parent)
-            .map_err(|e| with_path(e, &parent))?;
+        self.staging()?;
+        let staging = self.staging.take().expect("made above");
         for (name, bytes) in &self.files {
+            let Some(bytes) = bytes else { continue };
             let path = staging.path().join(name);
             let result = (|| {
                 if let Some(d) = path.parent() {

@@ -119,18 +119,23 @@ impl Trajectory {
         out.push_str(&self.columns.join(","));
         out.push('\n');
         for i in 0..self.len() {
-            for (j, v) in self.row(i).iter().enumerate() {
-                if j > 0 {
-                    out.push(',');
-                }
-                if v.is_finite() {
-                    write!(out, "{v}").expect("write to String");
-                }
-            }
-            out.push('\n');
+            push_csv_row(&mut out, self.row(i));
         }
         out
     }
+}
+
+/// Appends one trajectory row to `out` as a CSV line, as [`Trajectory::to_csv`] writes it.
+pub fn push_csv_row(out: &mut String, row: &[f64]) {
+    for (j, v) in row.iter().enumerate() {
+        if j > 0 {
+            out.push(',');
+        }
+        if v.is_finite() {
+            write!(out, "{v}").expect("write to String");
+        }
+    }
+    out.push('\n');
 }
 
 /// Column names of a trajectory for these sensor names.
@@ -192,7 +197,7 @@ pub fn describe(sim: &Simulator) -> (Vec<SensorInfo>, RobotInfo) {
 }
 
 /// Runs `operator` on `sim` from `reset(seed)` until the run is done. Records a
-/// trajectory if `record` is set.
+/// trajectory in memory if `record` is set (for long runs, [`run_with`] streams the rows).
 ///
 /// # Errors
 /// The [`SimFailure`] of a run the simulator could not compute: no summary is made.
@@ -202,53 +207,106 @@ pub fn run(
     seed: u64,
     record: bool,
 ) -> Result<(Summary, Option<Trajectory>), SimFailure> {
+    if !record {
+        return Ok((run_with(sim, operator, seed, None)?, None));
+    }
+    let mut t = Trajectory {
+        columns: columns(&sensor_names(sim)),
+        values: Vec::new(),
+    };
+    let summary = run_with(
+        sim,
+        operator,
+        seed,
+        Some(&mut |row: &[f64]| t.values.extend_from_slice(row)),
+    )?;
+    Ok((summary, Some(t)))
+}
+
+/// Where [`run_with`] hands each trajectory row.
+pub type RowSink<'a> = &'a mut dyn FnMut(&[f64]);
+
+/// The names of `sim`'s sensors, in order.
+pub fn sensor_names(sim: &Simulator) -> Vec<String> {
+    sim.setup()
+        .robot
+        .sensors
+        .iter()
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// As [`run`], handing each trajectory row (in [`columns`] order) to `row` as it is made,
+/// if given.
+///
+/// A row is one control cycle at its start time `t_s`: the state, the wheel angle and
+/// whether the robot touched the world then; the readings the assist read in that cycle;
+/// the operator's command, what the assist made of it (each sensor's steering and braking
+/// contribution) and the command sent, which is applied from `t_s` for one control
+/// period. A last row holds the final state and readings with the command columns empty
+/// (`NaN`): nothing is commanded after it.
+///
+/// # Errors
+/// As [`run`].
+pub fn run_with(
+    sim: &mut Simulator,
+    operator: &mut dyn Operator,
+    seed: u64,
+    mut row: Option<RowSink<'_>>,
+) -> Result<Summary, SimFailure> {
     operator.reset(seed);
     sim.reset(seed);
-    let mut traj = record.then(|| {
-        let names: Vec<String> = sim
-            .setup()
-            .robot
-            .sensors
-            .iter()
-            .map(|s| s.name.clone())
-            .collect();
-        Trajectory {
-            columns: columns(&names),
-            values: Vec::new(),
-        }
-    });
+    let mut buf: Vec<f64> = Vec::new();
     while !sim.observation().done {
         let cmd = operator.command(sim.observation());
+        let Some(sink) = row.as_mut() else {
+            sim.step(cmd);
+            continue;
+        };
+        let before = sim.observation();
+        let (t_s, state, wheel, touching) = (
+            before.t_s,
+            before.state,
+            before.wheel_angle_rad,
+            before.touching,
+        );
+        let readings = before.readings;
         let o = sim.step(cmd);
-        if let Some(t) = traj.as_mut() {
-            let s = &o.state;
-            t.values.extend_from_slice(&[
-                o.t_s,
-                s.x_m,
-                s.y_m,
-                s.heading_rad,
-                s.ux_mps,
-                s.uy_mps,
-                s.yaw_rate_radps,
-                o.operator.steer_rad,
-                o.operator.force_n,
-                o.steer_rad,
-                o.force_n,
-                o.wheel_angle_rad,
-                if o.touching { 1.0 } else { 0.0 },
-            ]);
-            for i in 0..o.n_sensors {
-                let range = match o.readings[i] {
-                    Reading::Distance(d) => d,
-                    _ => f64::NAN,
-                };
-                let (steer, brake) = o.assist.as_ref().map_or((0.0, 0.0), |a| {
-                    let c = &a.contributions[i];
-                    (c.steer_rad, c.brake_n)
-                });
-                t.values.extend_from_slice(&[range, steer, brake]);
-            }
+        buf.clear();
+        push_state(&mut buf, t_s, &state);
+        buf.extend_from_slice(&[
+            o.operator.steer_rad,
+            o.operator.force_n,
+            o.steer_rad,
+            o.force_n,
+            wheel,
+            if touching { 1.0 } else { 0.0 },
+        ]);
+        for (i, r) in readings.iter().enumerate().take(o.n_sensors) {
+            let (steer, brake) = o.assist.as_ref().map_or((0.0, 0.0), |a| {
+                let c = &a.contributions[i];
+                (c.steer_rad, c.brake_n)
+            });
+            buf.extend_from_slice(&[distance(r), steer, brake]);
         }
+        sink(&buf);
+    }
+    if let Some(sink) = row.as_mut() {
+        let o = sim.observation();
+        buf.clear();
+        push_state(&mut buf, o.t_s, &o.state);
+        buf.extend_from_slice(&[
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+            f64::NAN,
+            o.wheel_angle_rad,
+            if o.touching { 1.0 } else { 0.0 },
+        ]);
+        for r in o.readings() {
+            buf.extend_from_slice(&[distance(r), f64::NAN, f64::NAN]);
+        }
+        sink(&buf);
     }
     if let Some(f) = sim.failure() {
         return Err(f.clone());
@@ -274,5 +332,24 @@ pub fn run(
         sensors,
         robot,
     };
-    Ok((summary, traj))
+    Ok(summary)
+}
+
+fn push_state(buf: &mut Vec<f64>, t_s: f64, s: &crate::vehicle::VehicleState) {
+    buf.extend_from_slice(&[
+        t_s,
+        s.x_m,
+        s.y_m,
+        s.heading_rad,
+        s.ux_mps,
+        s.uy_mps,
+        s.yaw_rate_radps,
+    ]);
+}
+
+fn distance(r: &Reading) -> f64 {
+    match r {
+        Reading::Distance(d) => *d,
+        _ => f64::NAN,
+    }
 }

@@ -860,6 +860,13 @@ fn span_of(text: &str, path: &str) -> Option<std::ops::Range<usize>> {
 
 type Invalid = (String, String);
 
+/// The most control cycles in one run (and so trajectory rows): an hour at 100 Hz is
+/// 360,000.
+pub const MAX_CONTROL_CYCLES: f64 = 1.0e6;
+
+/// The most RK4 steps in one run: at about 2 M steps/s, some 20 minutes of one core.
+pub const MAX_INTEGRATION_STEPS_PER_RUN: f64 = 2.0e9;
+
 /// The shortest wall piece or polygon edge, m.
 pub const MIN_EDGE_M: f64 = 1.0e-4;
 
@@ -991,6 +998,27 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             crate::sim::MAX_INTEGRATION_STEPS,
             t.physics_dt_s,
             stable_s * crate::sim::MAX_INTEGRATION_STEPS as f64,
+        ),
+    )?;
+    let cycles = t.duration_s / t.control_dt_s;
+    check(
+        cycles <= MAX_CONTROL_CYCLES,
+        "timing.duration_s",
+        format!(
+            "a run may have at most {MAX_CONTROL_CYCLES:e} control cycles (each is a trajectory \
+             row); this one would have {cycles:.3e}: shorten timing.duration_s or lengthen \
+             timing.control_dt_s"
+        ),
+    )?;
+    let rk4 = t.duration_s / t.physics_dt_s
+        * crate::sim::integration_steps(&r.vehicle, t.physics_dt_s) as f64;
+    check(
+        rk4 <= MAX_INTEGRATION_STEPS_PER_RUN,
+        "timing.duration_s",
+        format!(
+            "a run may take at most {MAX_INTEGRATION_STEPS_PER_RUN:e} integration steps (about \
+             half an hour of one core); this one would take {rk4:.3e}: shorten \
+             timing.duration_s or lengthen timing.physics_dt_s"
         ),
     )?;
     let steering = SteeringActuator::new(

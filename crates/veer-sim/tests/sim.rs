@@ -266,7 +266,12 @@ fn mirrored_world_and_inputs_give_the_mirrored_trajectory() {
             ya[i],
             yb[i]
         );
-        assert!((sa[i] + sb[i]).abs() < 1e-9, "row {i}");
+        if i == a.len() - 1 {
+            // The final row commands nothing: its steering is empty in both.
+            assert!(sa[i].is_nan() && sb[i].is_nan());
+        } else {
+            assert!((sa[i] + sb[i]).abs() < 1e-9, "row {i}");
+        }
     }
     // the assist did steer on its own in this run
     let corr = a.column("steer_lf_rad").unwrap();
@@ -378,4 +383,70 @@ fn a_state_that_is_not_finite_is_an_error_not_a_result() {
     assert!(err.message.contains("not finite"), "{err}");
     assert!(err.to_string().contains("robot.vehicle"), "{err}");
     assert!(sim.observation().done);
+}
+
+/// A trajectory row holds what the assist read and what it made of it in the same cycle:
+/// on every row of a run on Fig. 4 with the calibrated preset (ideal sensors, no range
+/// guard, so the law sees the reading itself), each sensor's steering contribution is eq.
+/// 28 of that row's reading, signed by eq. 11 (left sensors steer right), and its braking
+/// contribution is eq. 29 of it; the applied steering is the operator's plus the capped sum
+/// (eq. 11). Rows that paired a reading with the previous cycle's corrections failed this.
+#[test]
+fn each_trajectory_row_obeys_the_law_on_its_own_readings() {
+    let path = format!(
+        "{}/../../scenarios/course-fig4.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let text = std::fs::read_to_string(&path).unwrap()
+        + "\n[robot.sensor_model]\nbase = \"idealised\"\n[assist.range_guard]\nenabled = false\n";
+    let sc = Scenario::parse(&text, "fig4", "fig4").unwrap();
+    let preset = veer_assist::preset::by_name("veer-calibrated").unwrap();
+    let mut sim = Simulator::new(sc.setup.clone());
+    let (_, t) =
+        episode::run(&mut sim, &mut OnOff::default(), 5, true).expect("the run is computed");
+    let t = t.unwrap();
+    let col = |name: &str| t.columns.iter().position(|c| c == name).unwrap();
+    let (steer_op, steer) = (col("steer_operator_rad"), col("steer_rad"));
+    let mut checked = 0;
+    for i in 0..t.len() - 1 {
+        let row = t.row(i);
+        let mut sum = 0.0;
+        for (k, s) in sc.setup.robot.sensors.iter().enumerate() {
+            let d = row[col(&format!("range_{}_m", s.name))];
+            let g = row[col(&format!("steer_{}_rad", s.name))];
+            let h = row[col(&format!("brake_{}_n", s.name))];
+            sum += g;
+            let law = preset.sensors[k];
+            if d.is_finite() && d >= s.mount.range_min_m && d <= s.mount.range_max_m {
+                let sign = if s.mount.side == veer_assist::Side::Left {
+                    -1.0
+                } else {
+                    1.0
+                };
+                let want_g = sign * law.steer.value(d, s.mount.range_max_m);
+                let want_h = law.brake.value(d, s.mount.range_max_m);
+                assert!(
+                    (g - want_g).abs() <= 1e-12,
+                    "row {i} {}: {g} vs eq. 28 {want_g}",
+                    s.name
+                );
+                assert!(
+                    (h - want_h).abs() <= 1e-12,
+                    "row {i} {}: {h} vs eq. 29 {want_h}",
+                    s.name
+                );
+                checked += 1;
+            }
+        }
+        let cap = preset.settings.limits.correction_max_rad;
+        let want = row[steer_op] + sum.clamp(-cap, cap);
+        let lim = preset.settings.limits.steer_max_rad;
+        assert!(
+            (row[steer] - want.clamp(-lim, lim)).abs() <= 1e-12,
+            "row {i}: steering"
+        );
+    }
+    assert!(checked > 1000, "only {checked} readings in range");
+    // The last row is the final state: nothing is commanded after it.
+    assert!(t.row(t.len() - 1)[steer].is_nan());
 }

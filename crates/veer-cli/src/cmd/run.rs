@@ -3,11 +3,15 @@
 
 use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
+use std::io::Write as _;
 use std::path::PathBuf;
 use veer_report::output::Outputs;
-use veer_sim::episode;
+use veer_sim::episode::{self, Trajectory};
 use veer_sim::scenario::{OperatorKind, OperatorSpec};
 use veer_sim::sim::Simulator;
+
+/// The most trajectory rows the plots of a run draw.
+const PLOT_ROWS: usize = 20_000;
 
 /// Arguments of `veer run`.
 #[derive(clap::Args, Debug)]
@@ -95,17 +99,50 @@ pub fn run(args: &Args) -> CliResult {
         CliError::input(format!("{}: {flag}: {e}", scenario.name))
     })?;
     let mut sim = Simulator::new(scenario.setup.clone());
-    let (summary, traj) = episode::run(&mut sim, operator.as_mut(), seed, true)
-        .map_err(|f| CliError::run(format!("{}: {f}", scenario.name)))?;
-    let traj = traj.expect("recording was asked for");
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
-
     let dir = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/run").join(&scenario.name));
     let mut out = Outputs::new(&dir);
-    out.add("trajectory.csv", traj.to_csv());
+    // The trajectory streams to its file as it is made; the plots take every k-th row (at
+    // most PLOT_ROWS of them) and the last.
+    let columns = episode::columns(&episode::sensor_names(&sim));
+    let mut csv = out.stream("trajectory.csv")?;
+    let mut line = columns.join(",");
+    line.push('\n');
+    let mut written = csv.write_all(line.as_bytes());
+    let timing = scenario.setup.timing;
+    let rows = (timing.duration_s / timing.control_dt_s).ceil() + 2.0;
+    let every = ((rows / PLOT_ROWS as f64).ceil() as usize).max(1);
+    let mut traj = Trajectory {
+        columns,
+        values: Vec::new(),
+    };
+    let (mut n, mut last) = (0usize, Vec::new());
+    let summary = episode::run_with(
+        &mut sim,
+        operator.as_mut(),
+        seed,
+        Some(&mut |row: &[f64]| {
+            line.clear();
+            episode::push_csv_row(&mut line, row);
+            if written.is_ok() {
+                written = csv.write_all(line.as_bytes());
+            }
+            if n.is_multiple_of(every) {
+                traj.values.extend_from_slice(row);
+                last.clear();
+            } else {
+                last.clear();
+                last.extend_from_slice(row);
+            }
+            n += 1;
+        }),
+    )
+    .map_err(|f| CliError::run(format!("{}: {f}", scenario.name)))?;
+    traj.values.extend_from_slice(&last);
+    written.and_then(|()| csv.finish())?;
+    let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
     out.add("summary.json", format!("{json}\n"));
     let figures = [
         (
