@@ -325,6 +325,50 @@ fn bad_arguments_are_named() {
     let o = veer(&["profile", "--preset", "nope", "--out", "/nonexistent/y"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--preset"));
+    // Resource caps: threads, seeds; stability's inputs.
+    let o = veer(&[
+        "experiment",
+        "--threads",
+        "100000",
+        "--out",
+        "/nonexistent/z",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--threads"), "{}", stderr(&o));
+    let o = veer(&[
+        "experiment",
+        "--seeds",
+        "1000000",
+        "--out",
+        "/nonexistent/z",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("seeds"), "{}", stderr(&o));
+    assert!(!Path::new("/nonexistent/z").exists());
+    for speed in ["1e-300", "1e300", "NaN"] {
+        let o = veer(&["stability", "--speed-mps", speed]);
+        assert_eq!(o.status.code(), Some(2), "{speed}");
+        assert!(stderr(&o).contains("--speed-mps"), "{}", stderr(&o));
+    }
+    let o = veer(&["stability", "--half-width-m", "1e9"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// With the walls beyond every sensor's reach the loop has a zero eigenvalue (computed as
+/// about 3e-15): the verdict is marginal, within the documented 1e-9 1/s, not "not stable".
+#[test]
+fn stability_calls_a_zero_real_part_marginal() {
+    let o = veer(&["stability", "--half-width-m", "0.9"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains(": MARGINAL"), "{text}");
+    let o = veer(&["stability", "--half-width-m", "0.9", "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["verdict"], "marginal");
+    assert_eq!(j["stable"], false);
+    let o = veer(&["stability", "--json"]);
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(j["verdict"], "stable");
 }
 
 #[test]

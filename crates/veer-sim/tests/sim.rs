@@ -450,3 +450,32 @@ fn each_trajectory_row_obeys_the_law_on_its_own_readings() {
     // The last row is the final state: nothing is commanded after it.
     assert!(t.row(t.len() - 1)[steer].is_nan());
 }
+
+/// The motor saturates whether or not the assist is on: an operator pushing 1e6 N with the
+/// assist off gets the motor's largest force, and the robot no more than its top speed.
+#[test]
+fn the_motor_saturates_with_the_assist_off() {
+    let mut setup = open_ground(&[], Pose::default());
+    setup.timing.duration_s = 20.0;
+    let v = setup.robot.vehicle;
+    let mut sim = Simulator::new(setup);
+    let mut op = Constant {
+        steer_rad: 0.0,
+        force_n: 1e6,
+    };
+    let (_, t) = episode::run(&mut sim, &mut op, 1, true).expect("the run is computed");
+    let t = t.unwrap();
+    let force = t.column("force_n").unwrap();
+    assert!(
+        force
+            .iter()
+            .filter(|f| f.is_finite())
+            .all(|&f| f == v.force_max_n)
+    );
+    let top = v.top_speed_mps(v.force_max_n).unwrap();
+    let fastest = t.column("ux_mps").unwrap().into_iter().fold(0.0, f64::max);
+    assert!(
+        fastest <= top + 1e-9 && fastest > 0.9 * top,
+        "{fastest} vs {top}"
+    );
+}
