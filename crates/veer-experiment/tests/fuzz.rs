@@ -182,11 +182,11 @@ fn apply(doc: &mut Table, at: usize, edit: &Edit) -> bool {
         }
     }
     fn visit(t: &mut Table, n: &mut usize, edit: &Edit) -> bool {
-        if *n == 0 {
-            if let Edit::Insert(k, v) = edit {
-                t.insert(k.clone(), v.clone());
-                return true;
-            }
+        if *n == 0
+            && let Edit::Insert(k, v) = edit
+        {
+            t.insert(k.clone(), v.clone());
+            return true;
         }
         *n = n.saturating_sub(1);
         let keys: Vec<String> = t.keys().cloned().collect();
