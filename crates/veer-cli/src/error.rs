@@ -24,6 +24,13 @@ impl CliError {
             code: 1,
         }
     }
+    /// Stopped by Ctrl-C or SIGTERM, after keeping what was finished: exit code 130.
+    pub fn interrupted(message: impl Into<String>) -> CliError {
+        CliError {
+            message: message.into(),
+            code: 130,
+        }
+    }
     /// The process exit code.
     pub fn exit_code(&self) -> u8 {
         self.code

@@ -566,3 +566,33 @@ fn a_negative_seed_is_refused_by_name_without_a_misleading_tip() {
     let e = stderr(&o);
     assert!(e.contains("'--seed <SEED>'") && !e.contains("-- -1"), "{e}");
 }
+
+/// Ctrl-C stops an experiment between cells and keeps what finished: `runs.csv` with the
+/// finished cells' trials, `INTERRUPTED.md`, exit code 130, and no report.
+#[test]
+fn an_interrupted_experiment_keeps_what_it_finished() {
+    let dir = tmp("interrupt");
+    let out = dir.join("o");
+    let child = Command::new(env!("CARGO_BIN_EXE_veer"))
+        .args(["experiment", "--config", "experiments/suite.toml", "--seeds", "50"])
+        .args(["--out", out.to_str().unwrap()])
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(3));
+    let sent = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(sent.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    assert!(stderr(&o).contains("interrupted"), "{}", stderr(&o));
+    let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    assert!(runs.starts_with("course,operator,seed_index,mode"));
+    assert!(runs.lines().count() > 1, "nothing finished in 3 s");
+    assert!(std::fs::read_to_string(out.join("INTERRUPTED.md")).unwrap().contains("cells"));
+    assert!(!out.join("report.md").exists());
+}

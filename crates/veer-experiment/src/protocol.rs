@@ -461,15 +461,32 @@ pub fn jobs(plan: &Plan) -> Vec<(usize, usize, u32)> {
 /// Runs every cell of the plan in parallel on rayon's current pool, ticking `progress`
 /// once per cell. The result is in [`jobs`] order and identical for any number of threads.
 pub fn run(plan: &Plan, progress: &ProgressBar) -> Vec<Cell> {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    run_until(plan, progress, &never).0
+}
+
+/// As [`run`], except that once `stop` is set no further cell starts (cells already
+/// running finish). Returns the finished cells in [`jobs`] order, and whether every cell
+/// finished.
+pub fn run_until(
+    plan: &Plan,
+    progress: &ProgressBar,
+    stop: &std::sync::atomic::AtomicBool,
+) -> (Vec<Cell>, bool) {
+    use std::sync::atomic::Ordering;
     let jobs = jobs(plan);
     progress.set_length(jobs.len() as u64);
-    jobs.par_iter()
+    let cells: Vec<Option<Cell>> = jobs
+        .par_iter()
         .progress_with(progress.clone())
         .map(|&(c, d, s)| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
             let course = &plan.courses[c];
             let driver = &plan.drivers[d];
             let seed0 = trial_seed(plan.master_seed, &course.name, &driver.name, s, 0);
-            Cell {
+            Some(Cell {
                 course: c,
                 driver: d,
                 seed_index: s,
@@ -478,9 +495,11 @@ pub fn run(plan: &Plan, progress: &ProgressBar) -> Vec<Cell> {
                 human_assisted: plan
                     .human_assisted
                     .then(|| human_assisted_trial(course, driver, seed0)),
-            }
+            })
         })
-        .collect()
+        .collect();
+    let complete = cells.iter().all(Option::is_some);
+    (cells.into_iter().flatten().collect(), complete)
 }
 
 /// The on/off worst case only, for every course, operator name and seed index, in

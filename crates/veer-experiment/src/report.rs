@@ -745,9 +745,44 @@ pub fn run_experiment(
     scenarios: Vec<veer_sim::scenario::Scenario>,
     progress: &indicatif::ProgressBar,
 ) -> Result<Experiment, String> {
+    let never = std::sync::atomic::AtomicBool::new(false);
+    match run_experiment_until(cfg, scenarios, progress, &never)? {
+        Outcome::Done(e) => Ok(*e),
+        Outcome::Interrupted { .. } => unreachable!("nothing sets the flag"),
+    }
+}
+
+/// How [`run_experiment_until`] ended.
+#[derive(Debug)]
+pub enum Outcome {
+    /// Every cell ran, and the results are computed.
+    Done(Box<Experiment>),
+    /// `stop` was set: the cells that finished (in job order), and no results, since the
+    /// statistics need every cell.
+    Interrupted {
+        /// The plan.
+        plan: Plan,
+        /// The finished cells.
+        cells: Vec<Cell>,
+    },
+}
+
+/// As [`run_experiment`], stopping early (no new cell starts) once `stop` is set.
+///
+/// # Errors
+/// As [`run_experiment`].
+pub fn run_experiment_until(
+    cfg: &crate::config::ExperimentConfig,
+    scenarios: Vec<veer_sim::scenario::Scenario>,
+    progress: &indicatif::ProgressBar,
+    stop: &std::sync::atomic::AtomicBool,
+) -> Result<Outcome, String> {
     let plan = Plan::from_config(cfg, scenarios.clone())?;
-    let cells = crate::protocol::run(&plan, progress);
+    let (cells, complete) = crate::protocol::run_until(&plan, progress, stop);
     computed(&plan, &cells)?;
+    if !complete {
+        return Ok(Outcome::Interrupted { plan, cells });
+    }
     let mut comparisons = Vec::new();
     for p in &cfg.compare_presets {
         for (steer_scale, brake_scale) in [(1.0, 1.0), (1.0, 0.0)] {
@@ -795,15 +830,18 @@ pub fn run_experiment(
         let mut other = cfg.clone();
         other.preset = name.clone();
         let p = Plan::from_config(&other, scenarios.clone())?;
-        let c = crate::protocol::run(&p, &indicatif::ProgressBar::hidden());
+        let (c, complete) = crate::protocol::run_until(&p, &indicatif::ProgressBar::hidden(), stop);
+        if !complete {
+            return Ok(Outcome::Interrupted { plan, cells });
+        }
         computed(&p, &c)?;
         results.beside.push(Beside::of(name, &p, &c));
     }
-    Ok(Experiment {
+    Ok(Outcome::Done(Box::new(Experiment {
         plan,
         cells,
         results,
-    })
+    })))
 }
 
 /// Every trial of `cells` computed, or the first that was not, as an error.

@@ -6,6 +6,8 @@ use super::common::load_course;
 use crate::error::{CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use veer_experiment::config::ExperimentConfig;
 use veer_experiment::plots;
@@ -198,6 +200,37 @@ fn add_figure(
     Ok(())
 }
 
+/// Writes what an interrupted experiment finished: `runs.csv` with the finished cells and
+/// `INTERRUPTED.md` saying what is missing; exit code 130, as for a Ctrl-C.
+fn keep_finished(
+    args: &Args,
+    source: &str,
+    plan: &protocol::Plan,
+    cells: &[protocol::Cell],
+) -> CliResult {
+    let total = protocol::jobs(plan).len();
+    let mut out = Outputs::new(&args.out);
+    out.add("runs.csv", report::runs_csv(plan, cells));
+    out.add(
+        "INTERRUPTED.md",
+        format!(
+            "# Interrupted\n\n`veer experiment` ({source}) was stopped after {} of {total} \
+             cells (course, operator, seed index) had finished. `runs.csv` has every trial of \
+             those cells, in the order the experiment runs them; there is no report, since its \
+             statistics need every cell. Run the command again for the whole experiment: the \
+             cells are the same, seed for seed.\n",
+            cells.len()
+        ),
+    );
+    let written = out.commit()?;
+    Err(CliError::interrupted(format!(
+        "interrupted: {} of {total} cells finished; wrote {} files to {}",
+        cells.len(),
+        written.len(),
+        args.out.display()
+    )))
+}
+
 /// Runs `veer experiment`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
@@ -214,10 +247,23 @@ pub fn run(args: &Args) -> CliResult {
         .collect::<CliResult<Vec<_>>>()?;
     let pool = pool(args.threads)?;
     let pb = progress("experiment");
-    let exp = pool
-        .install(|| report::run_experiment(&cfg, scenarios.clone(), &pb))
+    // Ctrl-C (or SIGTERM) stops the experiment between cells and keeps what finished.
+    let stop = Arc::new(AtomicBool::new(false));
+    {
+        let stop = Arc::clone(&stop);
+        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
+            .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
+    }
+    let outcome = pool
+        .install(|| report::run_experiment_until(&cfg, scenarios.clone(), &pb, &stop))
         .map_err(CliError::input)?;
     pb.finish_and_clear();
+    let exp = match outcome {
+        report::Outcome::Done(e) => *e,
+        report::Outcome::Interrupted { plan, cells } => {
+            return keep_finished(args, &source, &plan, &cells);
+        }
+    };
     let (plan, cells, r) = (&exp.plan, &exp.cells, &exp.results);
 
     // Fig. 7: the assisted worst case on the first course, first operator's seed 0.
