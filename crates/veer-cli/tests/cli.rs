@@ -574,7 +574,13 @@ fn an_interrupted_experiment_keeps_what_it_finished() {
     let dir = tmp("interrupt");
     let out = dir.join("o");
     let child = Command::new(env!("CARGO_BIN_EXE_veer"))
-        .args(["experiment", "--config", "experiments/suite.toml", "--seeds", "50"])
+        .args([
+            "experiment",
+            "--config",
+            "experiments/suite.toml",
+            "--seeds",
+            "50",
+        ])
         .args(["--out", out.to_str().unwrap()])
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
         .stdout(std::process::Stdio::null())
@@ -593,6 +599,10 @@ fn an_interrupted_experiment_keeps_what_it_finished() {
     let runs = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert!(runs.starts_with("course,operator,seed_index,mode"));
     assert!(runs.lines().count() > 1, "nothing finished in 3 s");
-    assert!(std::fs::read_to_string(out.join("INTERRUPTED.md")).unwrap().contains("cells"));
+    assert!(
+        std::fs::read_to_string(out.join("INTERRUPTED.md"))
+            .unwrap()
+            .contains("cells")
+    );
     assert!(!out.join("report.md").exists());
 }

@@ -440,7 +440,8 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Raw bytes to the server; what it answers before closing (empty on a timeout).
+/// Raw bytes to the server, then the end of the sending side; what it answers before
+/// closing (empty if nothing).
 fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration) -> String {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
@@ -452,6 +453,8 @@ fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration) -> String {
             std::thread::sleep(pause);
         }
     }
+    // Done sending: the server sees the end at once rather than waiting out its deadline.
+    let _ = s.shutdown(std::net::Shutdown::Write);
     let mut out = String::new();
     let _ = s.read_to_string(&mut out);
     out
@@ -481,7 +484,7 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
     let t0 = Instant::now();
     let slow = raw(
         srv.addr,
-        b"GET / HTTP/1.1\r\nHost: 127.0.0.1\r\n",
+        b"GET / HTTP/1.1\r\nHost",
         Duration::from_millis(150),
     );
     assert!(
@@ -512,6 +515,24 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
         std::thread::sleep(Duration::from_millis(20));
     }
     assert!(again.is_some(), "a closed WebSocket's slot was not freed");
+    // Random bytes on 200 connections (as a page request, or after a WebSocket
+    // handshake) leave the server serving.
+    let mut x = 0x9e37_79b9_7f4a_7c15u64;
+    for i in 0..200 {
+        let mut bytes = Vec::new();
+        for _ in 0..(i % 97) {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            bytes.push(x as u8);
+        }
+        if i % 2 == 0 {
+            let _ = raw(srv.addr, &bytes, Duration::ZERO);
+        } else if let Ok(mut ws) = try_connect(&srv, &srv.token) {
+            let _ = ws.get_mut().write_all(&bytes);
+        }
+    }
+    assert!(http_get(srv.addr, &host, "/").starts_with("HTTP/1.1 200"));
     // A burst of restarts from the driver makes one new drive, not twenty.
     let driver = &mut open[0];
     for _ in 0..20 {
