@@ -5,7 +5,9 @@
 //! Columns: `t_s,steer_rad,force_n,v_s_v,v_f_v` (the operator's command at `t_s`, after the
 //! mode and the watchdog, and the joystick voltages of eq. 30-31 that give it), then
 //! `assist,mode,applied_steer_rad,applied_force_n,x_m,y_m,heading_rad,ux_mps,touching,
-//! collisions` for analysis. Numbers are written in Rust's shortest round-trip form.
+//! collisions` for analysis. A row is one control cycle at its start, as in `veer run`'s
+//! `trajectory.csv`: the pose, speed, contact and collision count at `t_s`, and the command
+//! applied from `t_s`. Numbers are written in Rust's shortest round-trip form.
 
 use crate::session::StepRecord;
 use std::fs::File;

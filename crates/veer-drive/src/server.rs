@@ -338,8 +338,14 @@ fn simulate(
             }
         }
         let now = Instant::now();
+        // Nobody driving and the robot at rest: time stands still, so a recording holds no
+        // idle rows before the first page connects or after the last one has gone.
+        let idle = lock(&shared.driver).is_none() && session.at_rest();
+        if idle {
+            next_step = now + step;
+        }
         let mut n = 0;
-        while next_step <= now && n < 20 {
+        while !idle && next_step <= now && n < 20 {
             if let Some(row) = session.step()
                 && let Some(r) = recorder.as_mut()
             {

@@ -52,9 +52,9 @@ pub struct StepRecord {
     pub pose: [f64; 3],
     /// Forward speed at `t_s`, m/s.
     pub ux_mps: f64,
-    /// Touching the world after the step.
+    /// Whether the robot touched the world in the period that ended at `t_s`.
     pub touching: bool,
-    /// Collisions so far, after the step.
+    /// Collisions up to `t_s`.
     pub collisions: u32,
 }
 
@@ -264,6 +264,7 @@ impl Session {
         self.operator = operator;
         self.step_switches = (self.assist_on, self.mode);
         let was_touching = obs.touching;
+        let collisions = self.collisions;
         let obs = self.sim.step(OperatorCommand {
             steer_rad,
             force_n,
@@ -272,6 +273,9 @@ impl Session {
         if obs.touching && !was_touching {
             self.collisions += 1;
         }
+        // The row is the cycle at its start, as in `trajectory.csv`: the pose, contact and
+        // collision count at `t_s`, and the command applied from `t_s`.
+        let (touching, collisions) = (was_touching, collisions);
         Some(StepRecord {
             t_s: now,
             operator,
@@ -282,9 +286,17 @@ impl Session {
             force_n,
             pose,
             ux_mps,
-            touching: obs.touching,
-            collisions: self.collisions,
+            touching,
+            collisions,
         })
+    }
+
+    /// Whether the robot is at rest (every body velocity under 1 mm/s or 1 mrad/s) or the
+    /// drive is over: stepping on would record nothing but idle rows.
+    pub fn at_rest(&self) -> bool {
+        let o = self.sim.observation();
+        let s = &o.state;
+        o.done || (s.ux_mps.abs() < 1e-3 && s.uy_mps.abs() < 1e-3 && s.yaw_rate_radps.abs() < 1e-3)
     }
 
     /// The timer: from the first nonzero command of the drive to the goal, or to now.

@@ -547,3 +547,20 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
     let summary = srv.handle.join().unwrap().unwrap();
     assert_eq!(summary.drives, 2);
 }
+
+/// Before any page drives, the robot at rest, simulated time stands still: a recording
+/// starts when someone drives, not when the server did.
+#[test]
+fn time_stands_still_while_nobody_drives() {
+    let srv = start(None);
+    std::thread::sleep(Duration::from_millis(1500));
+    let mut a = connect(&srv);
+    let st = wait_for(&mut a, "state", |_| true);
+    let t = st["t_s"].as_f64().unwrap();
+    assert!(t < 0.5, "{t} s simulated before anyone drove");
+    // Driving, it runs.
+    let later = wait_for(&mut a, "state", |m| m["t_s"].as_f64() > Some(t + 0.3));
+    assert!(later["t_s"].as_f64().unwrap() > t);
+    srv.stop.store(true, Ordering::Relaxed);
+    srv.handle.join().unwrap().unwrap();
+}
