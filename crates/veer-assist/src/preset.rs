@@ -110,16 +110,17 @@ pub fn paper_fig5() -> [Shaping; 3] {
 }
 
 /// `veer-calibrated`, root degree `n` (from `experiments/tune-result.json`, the winner of
-/// `veer tune` with its defaults; see `docs/experiment.md`).
-pub const CALIBRATED_N: u32 = 1;
+/// `veer tune` with its defaults: tuned on the suite's corridors, none of which the paper's
+/// experiment drives; see `docs/experiment.md`).
+pub const CALIBRATED_N: u32 = 5;
 /// `veer-calibrated`, front steering gain `alpha_1`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_1: f64 = 0.169139;
+pub const CALIBRATED_ALPHA_1: f64 = 2.120185;
 /// `veer-calibrated`, rear steering gain `alpha_2`, rad m^(1/n) (tune result, as above).
-pub const CALIBRATED_ALPHA_2: f64 = 0.005526;
+pub const CALIBRATED_ALPHA_2: f64 = 0.179046;
 /// `veer-calibrated`, front braking gain `beta_1`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_1: f64 = 0.028687;
+pub const CALIBRATED_BETA_1: f64 = 0.372384;
 /// `veer-calibrated`, rear braking gain `beta_2`, N m^(1/n) (tune result, as above).
-pub const CALIBRATED_BETA_2: f64 = 0.015043;
+pub const CALIBRATED_BETA_2: f64 = 0.072777;
 
 /// `veer-calibrated`: the continuous root law (zero at the sensors' 0.80 m range) with the
 /// gains found by `veer tune` (the `CALIBRATED_*` constants), on veer's default layout,

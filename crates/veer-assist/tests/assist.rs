@@ -579,13 +579,15 @@ fn a_configuration_that_can_deadlock_is_reported() {
     let light = (Shaping::Off, Shaping::Linear { p: 0.5, q: 0.1 });
     let a = Assist::<4>::new(&preset::default_layout(light, light), Settings::default()).unwrap();
     assert_eq!(a.deadlock(), None);
-    // veer-calibrated (n = 1) brakes 2 (0.028687 + 0.015043) (1/0.1 - 1/0.8) = 0.765 N at
-    // 0.10 m on both sides: it would stop between walls 0.36 m apart, and says so.
-    let cal = preset::veer_calibrated().build::<4>().unwrap().deadlock();
-    assert!(
-        cal.is_some_and(|d| (d.brake_at_min_range_n - 0.765275).abs() < 1e-9),
-        "{cal:?}"
+    // veer-calibrated (n = 5) brakes 2 (0.372384 + 0.072777) (0.1^-0.2 - 0.8^-0.2) = 0.480 N
+    // at 0.10 m on both sides, under the operator's 0.6 N: it does not deadlock.
+    assert_eq!(
+        preset::veer_calibrated().build::<4>().unwrap().deadlock(),
+        None
     );
+    let (b1, b2) = (preset::CALIBRATED_BETA_1, preset::CALIBRATED_BETA_2);
+    let at_min = 2.0 * (b1 + b2) * (0.1f64.powf(-0.2) - 0.8f64.powf(-0.2));
+    assert!((at_min - 0.4801).abs() < 1e-3 && at_min < 0.6, "{at_min}");
 }
 
 // ---------------------------------------------------------------- properties

@@ -3,7 +3,10 @@
 //! and `report.md` (the paper's Table 2 and Fig. 6 beside ours, and Table 1's outcome).
 
 use crate::protocol::{Cell, Drive, Plan};
-use crate::statistics::{Estimate, estimate, mean, ratio_of_means};
+use crate::statistics::{Estimate, estimate, mean, mean_ci_bootstrap, ratio_of_means, wilson95};
+
+/// Resamples and seed of the bootstrap intervals of mean collision counts.
+const COUNT_BOOTSTRAP: (u32, u64) = (2000, 11);
 use crate::suite::SuiteRow;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -34,12 +37,20 @@ pub const PAPER: Paper = Paper {
 pub struct ManualAgg {
     /// Mean collisions per series (Table 2's "Manual" per operator).
     pub collisions: f64,
-    /// Its spread and interval.
+    /// Its spread and t-interval (kept for scripts; the report uses `collisions_ci95`).
     pub collisions_estimate: Option<Estimate>,
+    /// Percentile bootstrap 95 % interval of the mean collisions per series (never below
+    /// zero, as the t-interval can be for counts).
+    pub collisions_ci95: Option<[f64; 2]>,
+    /// Series whose first trial collided (the runs the human + assist runs pair with: the
+    /// same operator, course and seed).
+    pub first_trial_collisions: u32,
     /// Collisions over all series.
     pub collisions_total: u32,
     /// Share of series with at least one collision.
     pub series_with_collision: f64,
+    /// Its Wilson 95 % interval.
+    pub series_with_collision_ci95: Option<[f64; 2]>,
     /// Mean trials per series.
     pub trials: f64,
     /// Mean time of the last trial over series that reached the goal, s (Fig. 6).
@@ -59,12 +70,16 @@ pub struct AssistedAgg {
     pub collisions: f64,
     /// Collisions over all runs.
     pub collisions_total: u32,
+    /// Wilson 95 % interval of the share of runs that collided.
+    pub collisions_ci95: Option<[f64; 2]>,
     /// Mean time to goal over runs that reached it, s.
     pub time_to_goal_s: Option<f64>,
     /// Its spread and interval.
     pub time_estimate: Option<Estimate>,
     /// Share of runs that reached the goal.
     pub reached_goal: f64,
+    /// Its Wilson 95 % interval.
+    pub reached_goal_ci95: Option<[f64; 2]>,
     /// Whether every run reached the goal.
     pub all_reached_goal: bool,
     /// Mean |steering correction|, rad.
@@ -99,6 +114,9 @@ pub struct CourseAgg {
     pub course: String,
     /// Per operator on this course.
     pub operators: Vec<OperatorAgg>,
+    /// The on/off worst case on this course over every operator's seeds: one machine, so
+    /// one aggregate (`runs` distinct seeds).
+    pub on_off: AssistedAgg,
     /// Mean over operators of the manual time, s.
     pub mean_time_manual_s: f64,
     /// Mean over operators of the assisted time, s.
@@ -238,12 +256,18 @@ fn manual_agg<'a>(cells: impl Iterator<Item = &'a Cell>) -> ManualAgg {
     let trials: Vec<f64> = cells.iter().map(|c| c.manual.trials.len() as f64).collect();
     let n = cells.len().max(1) as f64;
     let te = estimate(&times);
+    let with = cells.iter().filter(|c| c.manual.collisions() > 0).count();
     ManualAgg {
         collisions: mean(&coll),
         collisions_estimate: estimate(&coll),
+        collisions_ci95: mean_ci_bootstrap(&coll, COUNT_BOOTSTRAP.0, COUNT_BOOTSTRAP.1),
+        first_trial_collisions: cells
+            .iter()
+            .filter(|c| c.manual.trials.first().is_some_and(|d| d.collided))
+            .count() as u32,
         collisions_total: cells.iter().map(|c| c.manual.collisions()).sum(),
-        series_with_collision: cells.iter().filter(|c| c.manual.collisions() > 0).count() as f64
-            / n,
+        series_with_collision: with as f64 / n,
+        series_with_collision_ci95: wilson95(with, cells.len()),
         trials: mean(&trials),
         time_to_goal_s: te.map(|e| e.mean),
         time_estimate: te,
@@ -259,12 +283,18 @@ pub fn assisted_agg<'a>(drives: impl Iterator<Item = &'a Drive>) -> AssistedAgg 
     let times: Vec<f64> = d.iter().filter_map(|x| x.time_to_goal_s).collect();
     let te = estimate(&times);
     let f = |g: fn(&Drive) -> f64| mean(&d.iter().map(|x| g(x)).collect::<Vec<_>>());
+    let (collided, reached) = (
+        d.iter().filter(|x| x.collided).count(),
+        d.iter().filter(|x| x.reached_goal).count(),
+    );
     AssistedAgg {
-        collisions: d.iter().filter(|x| x.collided).count() as f64 / n,
-        collisions_total: d.iter().filter(|x| x.collided).count() as u32,
+        collisions: collided as f64 / n,
+        collisions_total: collided as u32,
+        collisions_ci95: wilson95(collided, d.len()),
         time_to_goal_s: te.map(|e| e.mean),
         time_estimate: te,
-        reached_goal: d.iter().filter(|x| x.reached_goal).count() as f64 / n,
+        reached_goal: reached as f64 / n,
+        reached_goal_ci95: wilson95(reached, d.len()),
         all_reached_goal: d.iter().all(|x| x.reached_goal),
         mean_abs_correction_rad: f(|x| x.mean_abs_correction_rad),
         mean_brake_n: f(|x| x.mean_brake_n),
@@ -322,6 +352,7 @@ pub fn results(
             let a = mean_of(&ops, |o| o.assisted.time_to_goal_s);
             CourseAgg {
                 course: c.name.clone(),
+                on_off: assisted_agg(cells.iter().filter(|x| x.course == k).map(|x| &x.assisted)),
                 operators: ops,
                 mean_time_manual_s: m,
                 mean_time_assisted_s: a,
@@ -357,7 +388,7 @@ pub fn results(
             o.human_assisted.as_ref().and_then(|h| h.time_to_goal_s)
         })
     });
-    let checks = checks(&operators, ratio.map(|r| r.0), pairs.len(), &left_out);
+    let checks = checks(&operators, ratio, pairs.len(), &left_out);
     let (suite, suite_checks) = if plan.human_assisted {
         crate::suite::measure(plan, cells)
     } else {
@@ -389,9 +420,16 @@ pub fn results(
 /// The experiment's checks. `pairs` is the number of cells the time ratio is over, and
 /// `left_out` lists per course the cells it leaves out (the assisted or the manual run
 /// never reached the goal) and the course's cells.
+/// A Wilson interval as percentages.
+fn pct(ci: Option<[f64; 2]>) -> String {
+    ci.map_or("-".into(), |c| {
+        format!("{:.1}-{:.1} %", 100.0 * c[0], 100.0 * c[1])
+    })
+}
+
 fn checks(
     ops: &[OperatorAgg],
-    ratio: Option<f64>,
+    ratio: Option<(f64, [f64; 2])>,
     pairs: usize,
     left_out: &[(String, usize, usize)],
 ) -> Vec<Check> {
@@ -404,21 +442,32 @@ fn checks(
         .map(|o| format!("{} {:.2}", o.name, o.manual.collisions))
         .collect();
     let unskilled_collide = ops[half..].iter().all(|o| o.manual.collisions > 0.0);
-    let r = ratio.unwrap_or(f64::NAN);
-    vec![
+    let r = ratio.map_or(f64::NAN, |x| x.0);
+    let ci = ratio.map(|x| x.1);
+    let paper = PAPER.mean_time_assisted_s / PAPER.mean_time_manual_s;
+    let mut v = vec![
         Check {
             name: "assisted worst case: no collision".into(),
             pass: coll == 0,
-            detail: format!("{coll} collisions in {runs} on/off runs"),
+            detail: format!(
+                "{coll} collisions in {runs} on/off runs (distinct seeds; Wilson 95 % interval \
+                 of the rate {})",
+                pct(wilson95(coll as usize, runs))
+            ),
         },
         Check {
             name: "assisted worst case: every run reaches the goal".into(),
             pass: all_goal,
-            detail: ops
-                .iter()
-                .map(|o| format!("{} {:.3}", o.name, o.assisted.reached_goal))
-                .collect::<Vec<_>>()
-                .join(", "),
+            detail: {
+                let at: usize = ops
+                    .iter()
+                    .map(|o| (o.assisted.reached_goal * o.assisted.runs as f64).round() as usize)
+                    .sum();
+                format!(
+                    "{at} of {runs} on/off runs at the goal (Wilson 95 % interval {})",
+                    pct(wilson95(at, runs))
+                )
+            },
         },
         Check {
             name: "manual: the less skilled half collide".into(),
@@ -426,12 +475,14 @@ fn checks(
             detail: format!("mean collisions per series: {}", unskilled.join(", ")),
         },
         Check {
-            name: "time ratio assisted / manual in [0.9, 1.3]".into(),
-            pass: (0.9..=1.3).contains(&r),
+            name: format!(
+                "time ratio assisted / manual as the paper's: {paper:.3} inside our 95 % interval"
+            ),
+            pass: ci.is_some_and(|c| c[0] <= paper && paper <= c[1]),
             detail: format!(
-                "{r:.3} over {pairs} cells where both reached the goal (paper: {:.3}); left \
-                 out, one of the two never at the goal: {}",
-                10.12 / 9.42,
+                "{r:.3} (bootstrap 95 % CI {}) over {pairs} cells where both reached the goal; \
+                 left out, one of the two never at the goal: {}",
+                ci.map_or("-".into(), |c| format!("{:.3}-{:.3}", c[0], c[1])),
                 if left_out.is_empty() {
                     "none".to_string()
                 } else {
@@ -443,7 +494,41 @@ fn checks(
                 }
             ),
         },
-    ]
+    ];
+    if ops.iter().all(|o| o.human_assisted.is_some()) {
+        let worse: Vec<String> = ops
+            .iter()
+            .filter_map(|o| {
+                let h = o.human_assisted.as_ref()?;
+                (h.collisions_total > o.manual.first_trial_collisions).then(|| {
+                    format!(
+                        "{} {} vs {}",
+                        o.name, h.collisions_total, o.manual.first_trial_collisions
+                    )
+                })
+            })
+            .collect();
+        let (h, m): (u32, u32) = ops.iter().fold((0, 0), |(h, m), o| {
+            let hc = o.human_assisted.as_ref().map_or(0, |x| x.collisions_total);
+            (h + hc, m + o.manual.first_trial_collisions)
+        });
+        v.push(Check {
+            name: "human + assist: no operator collides more often with the assist than in \
+                   the first manual trial of the same seeds"
+                .into(),
+            pass: worse.is_empty(),
+            detail: format!(
+                "{h} collisions with the assist vs {m} manual over all operators; more with the \
+                 assist: {}",
+                if worse.is_empty() {
+                    "none".to_string()
+                } else {
+                    worse.join(", ")
+                }
+            ),
+        });
+    }
+    v
 }
 
 /// One row per trial: course, operator, seed index, mode, trial and the trial's summary.
@@ -553,23 +638,24 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
     let _ = writeln!(
         w,
         "Paper: one series per operator on one course. Here: mean collisions per series \
-         over {} seeds x {} courses (95 % t-interval), the share of series with a collision, \
-         and the collisions of the assisted runs. The paper's operator numbers are people; \
-         ours are model drivers ordered from skilled (`operator-1`) to unskilled \
-         (`operator-6`), so rows are not the same people.\n",
+         over {} seeds x {} courses, with a percentile bootstrap 95 % interval (counts: it \
+         never goes below zero), and the share of series with a collision, with a Wilson 95 % \
+         interval. The paper's operator numbers are people; ours are model drivers ordered \
+         from skilled (`operator-1`) to unskilled (`operator-6`), so rows are not the same \
+         people. The paper's assisted column is the on/off worst case, which does not depend \
+         on the operator: it is given once per course below.\n",
         r.seeds,
         r.courses.len()
     );
     let _ = writeln!(
         w,
-        "| operator | paper manual | paper assisted | manual (mean per series) | 95 % CI | series with a collision | mean trials | assisted on/off (total) | human + assist (total) |"
+        "| operator | paper manual | paper assisted | manual (mean per series) | 95 % CI | series with a collision | 95 % CI | mean trials |"
     );
-    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
     for (i, o) in r.operators.iter().enumerate() {
-        let e = o.manual.collisions_estimate;
         let _ = writeln!(
             w,
-            "| {} | {} | {} | {:.2} | {} | {:.0} % | {:.2} | {} / {} runs | {} |",
+            "| {} | {} | {} | {:.2} | {} | {:.0} % | {} | {:.2} |",
             o.name,
             r.paper
                 .table2_manual
@@ -580,22 +666,82 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
                 .get(i)
                 .map_or("-".into(), |v| v.to_string()),
             o.manual.collisions,
-            e.map_or("-".into(), |e| format!("{:.2}-{:.2}", e.ci95[0], e.ci95[1])),
+            o.manual
+                .collisions_ci95
+                .map_or("-".into(), |c| format!("{:.2}-{:.2}", c[0], c[1])),
             100.0 * o.manual.series_with_collision,
+            pct(o.manual.series_with_collision_ci95),
             o.manual.trials,
-            o.assisted.collisions_total,
-            o.assisted.runs,
-            o.human_assisted.as_ref().map_or("-".into(), |h| format!(
-                "{} / {} runs",
-                h.collisions_total, h.runs
-            )),
         );
+    }
+    let _ = writeln!(w, "\n### The on/off worst case, per course\n");
+    let _ = writeln!(
+        w,
+        "The paper's worst case: forward full on, no steering, the assist alone keeps the \
+         robot off the walls. The machine is the same whichever operator's seeds it runs on, \
+         so each course has one row; `runs` are distinct seeds. Rates with Wilson 95 % \
+         intervals, the time with a t-interval.\n"
+    );
+    let _ = writeln!(
+        w,
+        "| course | runs | collisions | 95 % CI of the rate | at the goal | 95 % CI | mean time (s) | 95 % CI |"
+    );
+    let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+    for c in &r.per_course {
+        let a = &c.on_off;
+        let _ = writeln!(
+            w,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            c.course,
+            a.runs,
+            a.collisions_total,
+            pct(a.collisions_ci95),
+            (a.reached_goal * a.runs as f64).round(),
+            pct(a.reached_goal_ci95),
+            opt_s(a.time_to_goal_s),
+            ci(&a.time_estimate),
+        );
+    }
+    if r.operators.iter().all(|o| o.human_assisted.is_some()) {
+        let _ = writeln!(w, "\n### Human-like operators with the assist\n");
+        let _ = writeln!(
+            w,
+            "Not in the paper: each model operator drives once more with the assist on, on \
+             the seed of its first manual trial, so the two runs meet the same noise. This is \
+             the case a person on a robot is in: the assist beside a driver who steers. The \
+             check (above) asks that no operator collide more often with the assist than in \
+             those first manual trials. Rates with Wilson 95 % intervals.\n"
+        );
+        let _ = writeln!(
+            w,
+            "| operator | runs | manual first trials: collisions | 95 % CI | with the assist: collisions | 95 % CI | at the goal | time with the assist (s) |"
+        );
+        let _ = writeln!(w, "|---|---|---|---|---|---|---|---|");
+        for o in &r.operators {
+            let Some(h) = &o.human_assisted else { continue };
+            let _ = writeln!(
+                w,
+                "| {} | {} | {} | {} | {} | {} | {:.0} % | {} |",
+                o.name,
+                h.runs,
+                o.manual.first_trial_collisions,
+                pct(wilson95(
+                    o.manual.first_trial_collisions as usize,
+                    o.manual.runs
+                )),
+                h.collisions_total,
+                pct(h.collisions_ci95),
+                100.0 * h.reached_goal,
+                opt_s(h.time_to_goal_s),
+            );
+        }
     }
     let _ = writeln!(w, "\n## Fig. 6: time to goal\n");
     let _ = writeln!(
         w,
         "Manual: the last (successful) trial of each series, as in Fig. 6. Assisted: the \
-         on/off worst case. Means over seeds and courses, s, with 95 % t-intervals.\n"
+         on/off worst case on this operator's seeds (the same machine in every row; the rows \
+         differ only in seeds). Means over seeds and courses, s, with 95 % t-intervals.\n"
     );
     let _ = writeln!(
         w,

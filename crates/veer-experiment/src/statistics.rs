@@ -1,5 +1,7 @@
 //! Summary statistics over repetitions: mean, sample standard deviation, and 95 %
-//! confidence intervals, t-based for means and percentile bootstrap (fixed seed) for
+//! confidence intervals: t-based for means of continuous values (times), Wilson score for
+//! proportions (collision and goal rates), and percentile bootstrap (fixed seed) for means
+//! of counts (collisions per series, which a t-interval would take below zero) and for
 //! ratios of means.
 //!
 //! What it leaves out: tests of significance and any correction for multiple comparisons;
@@ -117,9 +119,66 @@ pub fn ratio_of_means(pairs: &[(f64, f64)], resamples: u32, seed: u64) -> Option
     Some((point, [q(0.025), q(0.975)]))
 }
 
+/// Wilson score 95 % interval of a proportion `k / n` (`z = 1.96`): inside `[0, 1]`, and
+/// not of zero width at `k = 0` or `k = n`, as the normal approximation is. `None` for
+/// `n = 0`.
+///
+/// # Example
+/// ```
+/// let [lo, hi] = veer_experiment::statistics::wilson95(0, 900).unwrap();
+/// assert_eq!(lo, 0.0);
+/// assert!((hi - 0.00425).abs() < 1e-5); // at most 0.4 %, not "exactly 0"
+/// ```
+pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
+    if n == 0 {
+        return None;
+    }
+    let z = 1.959_964f64;
+    let (k, n) = (k.min(n) as f64, n as f64);
+    let p = k / n;
+    let centre = (p + z * z / (2.0 * n)) / (1.0 + z * z / n);
+    let half = z / (1.0 + z * z / n) * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt();
+    Some([(centre - half).max(0.0), (centre + half).min(1.0)])
+}
+
+/// Percentile bootstrap 95 % interval of the mean of `xs` (`resamples` resamples, a PCG
+/// generator seeded with `seed`): always within the values' range, so a mean of counts
+/// never gets a negative bound. `None` if empty; the mean itself for `resamples = 0`.
+pub fn mean_ci_bootstrap(xs: &[f64], resamples: u32, seed: u64) -> Option<[f64; 2]> {
+    let pairs: Vec<(f64, f64)> = xs.iter().map(|&x| (x, 1.0)).collect();
+    ratio_of_means(&pairs, resamples, seed).map(|(_, ci)| ci)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn wilson_intervals_match_the_formula_and_stay_in_range() {
+        // 3 of 10: the textbook value 0.108-0.603.
+        let [lo, hi] = wilson95(3, 10).unwrap();
+        assert!(
+            (lo - 0.1078).abs() < 1e-3 && (hi - 0.6032).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        let [lo, hi] = wilson95(10, 10).unwrap();
+        // 10 of 10: 0.722-1.
+        assert!(
+            (hi - 1.0).abs() < 1e-12 && (lo - 0.7225).abs() < 1e-3,
+            "{lo} {hi}"
+        );
+        assert!(wilson95(0, 0).is_none());
+    }
+
+    #[test]
+    fn bootstrap_means_of_counts_stay_at_or_above_zero() {
+        // Mostly zeros with a few large counts: the t-interval goes below zero.
+        let xs = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0];
+        let t = estimate(&xs).unwrap();
+        assert!(t.ci95[0] < 0.0);
+        let [lo, hi] = mean_ci_bootstrap(&xs, 2000, 7).unwrap();
+        assert!(lo >= 0.0 && hi > 0.3 && hi <= 3.0, "{lo} {hi}");
+    }
 
     #[test]
     fn t_quantiles_join_smoothly() {

@@ -191,6 +191,22 @@ impl Score {
     }
 }
 
+/// The courses `veer-calibrated` is tuned on: the benchmark's tuning courses
+/// (`experiments/benchmark.toml`) that a robot with the four side sensors can drive (the
+/// forward-box course needs the forward layout). So the calibration and the benchmark's
+/// per-assist tuning see the same courses, and the rest of the suite, the held-out variants
+/// and the paper's three courses (`course-fig4`, `corridor-straight`,
+/// `course-fig4-mirrored`) stay unseen by both.
+pub const CALIBRATION_COURSES: [&str; 7] = [
+    "suite-angled-start-right",
+    "suite-corner-90-left",
+    "suite-narrow-0.50",
+    "suite-opening-left-0.5",
+    "suite-pillars",
+    "suite-s-bend",
+    "suite-t-junction",
+];
+
 /// Settings of a search. Defaults are `veer tune`'s.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -217,7 +233,9 @@ pub struct TuneConfig {
     pub search_seed: u64,
     /// Master seed of the tuning runs (different from the experiment's). Default 4242.
     pub master_seed: u64,
-    /// Courses (names or paths). Default: as the experiment.
+    /// Courses (names or paths). Default [`CALIBRATION_COURSES`]: corridor courses of the
+    /// suite, none of which the paper's experiment drives, so the experiment evaluates the
+    /// calibration on courses it never saw.
     pub courses: Vec<String>,
 }
 
@@ -233,10 +251,7 @@ impl Default for TuneConfig {
             reference_seeds: 3,
             search_seed: 1,
             master_seed: 4242,
-            courses: crate::config::DEFAULT_COURSES
-                .iter()
-                .map(|s| s.to_string())
-                .collect(),
+            courses: CALIBRATION_COURSES.iter().map(|s| s.to_string()).collect(),
         }
     }
 }
@@ -399,12 +414,23 @@ fn sort(v: &mut [Scored]) {
 }
 
 /// Runs the search. `progress` ticks once per candidate evaluation.
+///
+/// # Errors
+/// A course the paper's law cannot drive (its robot has sensors beyond the four sides).
 pub fn search(
     cfg: &TuneConfig,
     scenarios: &[Scenario],
     drivers: &[Driver],
     progress: &ProgressBar,
-) -> TuneResult {
+) -> Result<TuneResult, String> {
+    // The paper's law has laws for the four side sensors only: a course whose robot has
+    // others cannot take a candidate.
+    for s in scenarios {
+        let mut probe = s.clone();
+        Candidate::table1()
+            .apply(&mut probe)
+            .map_err(|e| format!("course {}: the paper's law cannot drive it: {e}", s.name))?;
+    }
     let manual_ref = manual_reference(scenarios, drivers, cfg.reference_seeds, cfg.master_seed, 10);
     let mut rng = Pcg64Mcg::seed_from_u64(cfg.search_seed);
     let candidates: Vec<Candidate> = (0..cfg.budget)
@@ -460,7 +486,7 @@ pub fn search(
         .collect();
     sort(&mut stage2);
     let winner = stage2.first().copied().unwrap_or(table1);
-    TuneResult {
+    Ok(TuneResult {
         schema: "veer-tune/1".into(),
         config: cfg.clone(),
         manual_reference_s: manual_ref,
@@ -468,7 +494,7 @@ pub fn search(
         stage1,
         stage2,
         winner,
-    }
+    })
 }
 
 #[cfg(test)]

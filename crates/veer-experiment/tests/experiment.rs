@@ -188,3 +188,46 @@ fn the_calibrated_preset_is_the_committed_tuning_winner() {
         veer_assist::Shaping::RootContinuous { gain, n } if gain == preset::CALIBRATED_ALPHA_1 && n == preset::CALIBRATED_N
     ));
 }
+
+/// The tuner refuses, by course, a course whose robot the paper's law cannot drive (six
+/// sensors), instead of panicking in a worker; and its default tuning set is none of the
+/// experiment's courses.
+#[test]
+fn the_tuner_refuses_a_course_it_cannot_drive_and_never_tunes_on_the_experiment() {
+    use veer_experiment::tune::{self, CALIBRATION_COURSES, TuneConfig};
+    let drivers: Vec<protocol::Driver> = ["operator-1"]
+        .iter()
+        .map(|n| protocol::Driver {
+            name: n.to_string(),
+            params: veer_sim::operator::human::named(n).unwrap(),
+        })
+        .collect();
+    let e = tune::search(
+        &TuneConfig::default(),
+        &scenarios(&["suite-forward-box"]),
+        &drivers,
+        &ProgressBar::hidden(),
+    )
+    .unwrap_err();
+    assert!(e.contains("suite-forward-box"), "{e}");
+    assert_eq!(TuneConfig::default().courses, CALIBRATION_COURSES);
+    for c in DEFAULT_COURSES {
+        assert!(!CALIBRATION_COURSES.contains(&c), "{c}");
+    }
+    // The benchmark's tuning set contains the calibration's.
+    let bench: toml::Table = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/benchmark.toml"),
+    )
+    .unwrap()
+    .parse()
+    .unwrap();
+    let tuning: Vec<&str> = bench["tuning_courses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v.as_str())
+        .collect();
+    for c in CALIBRATION_COURSES {
+        assert!(tuning.contains(&c), "{c} is not a benchmark tuning course");
+    }
+}

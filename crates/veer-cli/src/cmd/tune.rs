@@ -37,6 +37,10 @@ pub struct Args {
     /// Seed of the candidate sampler.
     #[arg(long)]
     pub search_seed: Option<u64>,
+    /// Courses to tune on, comma-separated (default: the suite's corridors,
+    /// `veer_experiment::tune::CALIBRATION_COURSES`, none of which the experiment drives).
+    #[arg(long, value_delimiter = ',')]
+    pub courses: Option<Vec<String>>,
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
@@ -59,6 +63,12 @@ pub fn run(args: &Args) -> CliResult {
     if let Some(s) = args.search_seed {
         cfg.search_seed = s;
     }
+    if let Some(c) = &args.courses {
+        cfg.courses = c.clone();
+    }
+    if cfg.courses.is_empty() {
+        return Err(CliError::input("--courses: name at least one course"));
+    }
     if cfg.budget == 0 || cfg.top == 0 || cfg.seeds == 0 || cfg.final_seeds == 0 {
         return Err(CliError::input(
             "--budget, --top, --seeds and --final-seeds must be at least 1",
@@ -78,7 +88,9 @@ pub fn run(args: &Args) -> CliResult {
         .collect();
     let pool = pool(args.threads)?;
     let pb = progress("tune");
-    let result = pool.install(|| tune::search(&cfg, &scenarios, &drivers, &pb));
+    let result = pool
+        .install(|| tune::search(&cfg, &scenarios, &drivers, &pb))
+        .map_err(|e| CliError::input(format!("--courses: {e}")))?;
     pb.finish_and_clear();
     let json = serde_json::to_string_pretty(&result).map_err(|e| CliError::run(e.to_string()))?;
     write_atomic(&args.out, format!("{json}\n").as_bytes())?;
