@@ -255,10 +255,9 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
     // figures in the title rather than a bar that would flatten the others.
     let link = faults::Fault::LinkLoss.name();
     let shown: Vec<&FaultSummary> = summaries.iter().filter(|s| s.name != link).collect();
-    let key: Vec<String> = shown
+    let names: Vec<String> = shown
         .iter()
-        .enumerate()
-        .map(|(i, f)| format!("{} {}", i + 1, f.name.trim_start_matches("sensor-")))
+        .map(|f| f.name.trim_start_matches("sensor-").to_string())
         .collect();
     let bars = |f: &dyn Fn(&FaultSummary) -> f64, colour, offset| {
         Series::new(
@@ -282,8 +281,9 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
         ),
         None => "Collisions with and without each fault".into(),
     };
-    let x_label = format!("fault: {}", key.join(", "));
+    let x_label = "fault (sensor faults without the `sensor-` prefix)".to_string();
     let mut collisions = Figure::new(title, x_label.clone(), "collisions (same seeds)");
+    collisions.x_names = names.clone();
     collisions.series.push(Series {
         label: "with the fault".into(),
         ..bars(&|s| s.collisions as f64, 0, -0.2)
@@ -315,6 +315,7 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
         ..bars(&|s| share(s.stopped, s), 2, 0.2)
     });
     stops.x_range = collisions.x_range;
+    stops.x_names = names;
     stops.y_range = Some((0.0, 1.45));
     vec![collisions, stops]
 }
