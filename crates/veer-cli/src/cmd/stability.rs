@@ -152,17 +152,15 @@ fn opt(v: Option<f64>, unit: &str) -> String {
 fn table(r: &Report, args: &Args) -> String {
     let mut s = String::new();
     let w = &mut s;
-    let name = args
-        .preset
-        .as_deref()
-        .unwrap_or(if args.scenario.is_some() {
-            "scenario"
-        } else {
-            "paper-table1"
-        });
+    let name = match (&args.preset, &args.scenario) {
+        (Some(p), Some(sc)) => format!("`{sc}` with preset `{p}`"),
+        (Some(p), None) => format!("`{p}`"),
+        (None, Some(sc)) => format!("`{sc}` (its own assist)"),
+        (None, None) => "`paper-table1`".to_string(),
+    };
     writeln!(
         w,
-        "stability of `{name}` (steer scale {}) at u0 = {} m/s, corridor half-width L = {} m",
+        "stability of {name} (steer scale {}) at u0 = {} m/s, corridor half-width L = {} m",
         args.steer_scale, r.speed_mps, r.half_width_m
     )
     .unwrap();
