@@ -440,9 +440,9 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Raw bytes to the server, then the end of the sending side; what it answers before
-/// closing (empty if nothing).
-fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration) -> String {
+/// Raw bytes to the server (`pause` after each), then, if `end`, the end of the sending
+/// side; what it answers before closing (empty if nothing).
+fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration, end: bool) -> String {
     let mut s = TcpStream::connect(addr).unwrap();
     s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     for b in bytes {
@@ -454,7 +454,9 @@ fn raw(addr: SocketAddr, bytes: &[u8], pause: Duration) -> String {
         }
     }
     // Done sending: the server sees the end at once rather than waiting out its deadline.
-    let _ = s.shutdown(std::net::Shutdown::Write);
+    if end {
+        let _ = s.shutdown(std::net::Shutdown::Write);
+    }
     let mut out = String::new();
     let _ = s.read_to_string(&mut out);
     out
@@ -478,20 +480,18 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
         "GET / HTTP/1.1\r\nHost: {host}\r\nX: {}\r\n\r\n",
         "a".repeat(9000)
     );
-    assert!(raw(srv.addr, big.as_bytes(), Duration::ZERO).starts_with("HTTP/1.1 431"));
-    // A head dribbled a byte at a time runs out of time (2 s for the whole head), even
-    // though every byte comes well within any per-read timeout.
+    assert!(raw(srv.addr, big.as_bytes(), Duration::ZERO, true).starts_with("HTTP/1.1 431"));
+    // A head dribbled a byte every 150 ms for 1.8 s, then left hanging, gets its 408 when
+    // the whole head's 2 s are up: a per-read timeout (5 s before) would have restarted
+    // with every byte and answered nothing for 6.8 s.
     let t0 = Instant::now();
-    let slow = raw(
-        srv.addr,
-        b"GET / HTTP/1.1\r\nHost",
-        Duration::from_millis(150),
-    );
+    let slow = raw(srv.addr, b"GET / HTTP/", Duration::from_millis(150), false);
+    let waited = t0.elapsed();
+    assert!(slow.starts_with("HTTP/1.1 408"), "{slow:?}");
     assert!(
-        slow.starts_with("HTTP/1.1 408") || slow.is_empty(),
-        "{slow}"
+        waited >= Duration::from_millis(1900) && waited < Duration::from_secs(4),
+        "{waited:?}"
     );
-    assert!(t0.elapsed() < Duration::from_secs(8));
     // At most 8 WebSockets; the ninth is refused and its slot is free at once.
     let mut open: Vec<Client> = (0..veer_drive::server::MAX_WEBSOCKETS)
         .map(|_| connect(&srv))
@@ -527,7 +527,7 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
             bytes.push(x as u8);
         }
         if i % 2 == 0 {
-            let _ = raw(srv.addr, &bytes, Duration::ZERO);
+            let _ = raw(srv.addr, &bytes, Duration::ZERO, true);
         } else if let Ok(mut ws) = try_connect(&srv, &srv.token) {
             let _ = ws.get_mut().write_all(&bytes);
         }

@@ -35,18 +35,22 @@ fn root() -> &'static Path {
 
 /// Every shipped scenario and experiment configuration, parsed.
 fn bases(folder: &str) -> Vec<Table> {
-    let mut out = Vec::new();
-    for e in std::fs::read_dir(root().join(folder)).unwrap() {
-        let p = e.unwrap().path();
-        if p.extension().is_some_and(|x| x == "toml") {
-            out.push(
-                std::fs::read_to_string(&p)
-                    .unwrap()
-                    .parse::<Table>()
-                    .unwrap(),
-            );
-        }
-    }
+    // In name order, so a case picks the same file on every machine.
+    let mut paths: Vec<_> = std::fs::read_dir(root().join(folder))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    paths.sort();
+    let out: Vec<Table> = paths
+        .iter()
+        .map(|p| {
+            std::fs::read_to_string(p)
+                .unwrap()
+                .parse::<Table>()
+                .unwrap()
+        })
+        .collect();
     assert!(!out.is_empty(), "{folder}");
     out
 }
@@ -168,27 +172,18 @@ fn edit() -> impl Strategy<Value = (usize, Edit)> {
     )
 }
 
-/// Applies `edit` to the `at`-th value of `doc` (modulo the number of values); returns
-/// whether it did.
+/// Applies `edit` to the `at`-th value of `doc` in a pre-order walk of every value, at any
+/// depth (0 is the document itself, where only an insertion applies; indices wrap modulo
+/// the number of values). Returns whether it did.
 fn apply(doc: &mut Table, at: usize, edit: &Edit) -> bool {
-    fn count(t: &Table) -> usize {
-        t.values().map(count_value).sum::<usize>() + 1
-    }
-    fn count_value(v: &Value) -> usize {
+    fn count(v: &Value) -> usize {
         1 + match v {
-            Value::Table(t) => count(t) - 1,
-            Value::Array(a) => a.iter().map(count_value).sum(),
+            Value::Table(t) => t.values().map(count).sum(),
+            Value::Array(a) => a.iter().map(count).sum(),
             _ => 0,
         }
     }
-    fn visit(t: &mut Table, n: &mut usize, edit: &Edit) -> bool {
-        if *n == 0
-            && let Edit::Insert(k, v) = edit
-        {
-            t.insert(k.clone(), v.clone());
-            return true;
-        }
-        *n = n.saturating_sub(1);
+    fn in_table(t: &mut Table, n: &mut usize, edit: &Edit) -> bool {
         let keys: Vec<String> = t.keys().cloned().collect();
         for k in keys {
             if *n == 0 {
@@ -199,36 +194,67 @@ fn apply(doc: &mut Table, at: usize, edit: &Edit) -> bool {
                     Edit::Remove => {
                         t.remove(&k);
                     }
-                    Edit::Insert(..) => {}
+                    Edit::Insert(key, v) => match t.get_mut(&k) {
+                        Some(Value::Table(inner)) => {
+                            inner.insert(key.clone(), v.clone());
+                        }
+                        _ => {
+                            t.insert(key.clone(), v.clone());
+                        }
+                    },
                 }
                 return true;
             }
             *n -= 1;
-            let done = match t.get_mut(&k) {
-                Some(Value::Table(inner)) => visit(inner, n, edit),
-                Some(Value::Array(items)) => items.iter_mut().any(|item| match item {
-                    Value::Table(inner) => visit(inner, n, edit),
-                    other => {
-                        if *n == 0 {
-                            if let Edit::Replace(v) = edit {
-                                *other = v.clone();
-                            }
-                            return true;
-                        }
-                        *n -= 1;
-                        false
-                    }
-                }),
-                _ => false,
-            };
-            if done {
+            if t.get_mut(&k).is_some_and(|v| in_value(v, n, edit)) {
                 return true;
             }
         }
         false
     }
-    let mut n = at % count(doc).max(1);
-    visit(doc, &mut n, edit)
+    fn in_value(v: &mut Value, n: &mut usize, edit: &Edit) -> bool {
+        match v {
+            Value::Table(t) => in_table(t, n, edit),
+            Value::Array(items) => {
+                for i in 0..items.len() {
+                    if *n == 0 {
+                        match edit {
+                            Edit::Replace(x) => items[i] = x.clone(),
+                            Edit::Remove => {
+                                items.remove(i);
+                            }
+                            Edit::Insert(key, x) => match &mut items[i] {
+                                Value::Table(t) => {
+                                    t.insert(key.clone(), x.clone());
+                                }
+                                _ => items.insert(i, x.clone()),
+                            },
+                        }
+                        return true;
+                    }
+                    *n -= 1;
+                    if in_value(&mut items[i], n, edit) {
+                        return true;
+                    }
+                }
+                false
+            }
+            _ => false,
+        }
+    }
+    let total = 1 + doc.values().map(count).sum::<usize>();
+    let mut n = at % total;
+    if n == 0 {
+        return match edit {
+            Edit::Insert(k, v) => {
+                doc.insert(k.clone(), v.clone());
+                true
+            }
+            _ => false,
+        };
+    }
+    n -= 1;
+    in_table(doc, &mut n, edit)
 }
 
 /// A scenario that parses must simulate without a panic: each cycle ends with a finite
@@ -302,17 +328,32 @@ proptest! {
     }
 }
 
-/// The edits reach deep keys: a replaced value shows up in the document.
+/// The edits reach values at every depth: top-level keys and numbers inside arrays inside
+/// arrays of tables (`world.walls[i].points[j][k]`), not only the first table.
 #[test]
-fn edits_reach_every_value() {
-    let base = bases("scenarios").remove(0);
-    let mut changed = 0;
-    for at in 0..200 {
-        let mut doc = base.clone();
-        apply(&mut doc, at, &Edit::Replace(Value::String("FUZZ".into())));
-        if toml::to_string(&doc).unwrap().contains("FUZZ") {
-            changed += 1;
+fn edits_reach_every_depth() {
+    fn depth(v: &Value, d: usize) -> Option<usize> {
+        match v {
+            Value::String(s) if s == "FUZZ" => Some(d),
+            Value::Table(t) => t.values().find_map(|x| depth(x, d + 1)),
+            Value::Array(a) => a.iter().find_map(|x| depth(x, d + 1)),
+            _ => None,
         }
     }
-    assert!(changed >= 150, "{changed} of 200 edits took");
+    let base = bases("scenarios").remove(0);
+    let mut depths = Vec::new();
+    for at in 0..400 {
+        let mut doc = base.clone();
+        apply(&mut doc, at, &Edit::Replace(Value::String("FUZZ".into())));
+        if let Some(d) = doc.values().find_map(|v| depth(v, 1)) {
+            depths.push(d);
+        }
+    }
+    assert!(depths.contains(&1), "no top-level key replaced");
+    // A wall point's coordinate: world (1) . walls (2) [i] (3) . points (4) [j] (5) [k] (6).
+    assert!(
+        depths.iter().any(|&d| d >= 6),
+        "deepest edit at {:?}",
+        depths.iter().max()
+    );
 }

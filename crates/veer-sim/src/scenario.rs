@@ -903,6 +903,23 @@ fn check(ok: bool, path: impl Into<String>, message: impl Into<String>) -> Resul
     }
 }
 
+/// The first point of `points` (at `path`) that repeats the one before it, closer than
+/// [`MIN_EDGE_M`]; with `closed`, the first point also follows the last.
+fn short_edge(points: &[Vec2], closed: bool, path: &str) -> Result<(), Invalid> {
+    let n = points.len();
+    let edges = if closed { n } else { n.saturating_sub(1) };
+    match (0..edges).find(|&k| points[k].distance(points[(k + 1) % n]) < MIN_EDGE_M) {
+        Some(k) => Err((
+            format!("{path}[{}]", (k + 1) % n),
+            format!(
+                "repeats the point before it: a wall piece or edge needs a length of at least \
+                 {MIN_EDGE_M} m"
+            ),
+        )),
+        None => Ok(()),
+    }
+}
+
 fn finite_pos(v: f64, path: &str) -> Result<(), Invalid> {
     check(
         v.is_finite() && v > 0.0,
@@ -1016,8 +1033,8 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         rk4 <= MAX_INTEGRATION_STEPS_PER_RUN,
         "timing.duration_s",
         format!(
-            "a run may take at most {MAX_INTEGRATION_STEPS_PER_RUN:e} integration steps (about \
-             half an hour of one core); this one would take {rk4:.3e}: shorten \
+            "a run may take at most {MAX_INTEGRATION_STEPS_PER_RUN:e} integration steps (some \
+             20 minutes of one core); this one would take {rk4:.3e}: shorten \
              timing.duration_s or lengthen timing.physics_dt_s"
         ),
     )?;
@@ -1306,17 +1323,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             .iter()
             .map(|q| pt(q, p.clone()))
             .collect::<Result<Vec<_>, _>>()?;
-        if let Some(k) = points
-            .windows(2)
-            .position(|w| w[0].distance(w[1]) < MIN_EDGE_M)
-        {
-            return Err((
-                format!("world.walls[{i}].points[{}]", k + 1),
-                format!(
-                    "repeats the point before it: a wall piece needs a length of at least {MIN_EDGE_M} m"
-                ),
-            ));
-        }
+        short_edge(&points, false, &p)?;
         shapes.push(Shape::Polyline { points });
     }
     for (i, w) in f.world.polygons.iter().enumerate() {
@@ -1331,16 +1338,7 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
             .iter()
             .map(|q| pt(q, p.clone()))
             .collect::<Result<Vec<_>, _>>()?;
-        if let Some(k) = (0..points.len())
-            .find(|&k| points[k].distance(points[(k + 1) % points.len()]) < MIN_EDGE_M)
-        {
-            return Err((
-                format!("world.polygons[{i}].points[{}]", (k + 1) % points.len()),
-                format!(
-                    "repeats the point before it: an edge needs a length of at least {MIN_EDGE_M} m"
-                ),
-            ));
-        }
+        short_edge(&points, true, &p)?;
         check(
             crate::geometry::polygon_is_simple(&points),
             &p,

@@ -353,8 +353,8 @@ fn a_stiff_vehicle_is_integrated_stably_at_the_default_step() {
         (s.time_to_goal_s.expect("reaches the goal"), top, k)
     };
     let (coarse, top, k) = run(0.001);
-    let (fine, _, k_fine) = run(0.0001);
-    assert!(k > 1 && k_fine >= 1, "{k} {k_fine}");
+    let (fine, _, _) = run(0.0001);
+    assert!(k > 1, "{k} sub-steps");
     assert!(
         (coarse - fine).abs() <= 0.02 * fine,
         "{coarse} s vs {fine} s"
