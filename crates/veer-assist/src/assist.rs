@@ -58,6 +58,21 @@ pub enum SensorStatus {
     Fault(FaultKind),
 }
 
+impl SensorStatus {
+    /// Kebab-case name (`"measured"`, `"no-return"`, `"fault"`, ...), as logs show it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            SensorStatus::Measured => "measured",
+            SensorStatus::ClampedToMin => "clamped-to-min",
+            SensorStatus::Held => "held",
+            SensorStatus::FoldBack => "fold-back",
+            SensorStatus::Substituted => "substituted",
+            SensorStatus::NoReturn => "no-return",
+            SensorStatus::Fault(_) => "fault",
+        }
+    }
+}
+
 /// One sensor's share of the command.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Contribution {
@@ -125,6 +140,27 @@ impl Active {
     /// A point-based law (`lookahead` or a baseline) braked; for `lookahead`, the free path
     /// was shorter than the stopping distance plus the headway.
     pub const PATH_BRAKE: Active = Active(1 << 15);
+
+    /// Every flag with its name (kebab case, as logs and the browser page show them), in
+    /// bit order.
+    pub const NAMES: [(Active, &'static str); 16] = [
+        (Active::STEER_LIMIT, "steer-limit"),
+        (Active::CORRECTION_LIMIT, "correction-limit"),
+        (Active::DRIVE_LIMIT, "drive-limit"),
+        (Active::BRAKE_LIMIT, "brake-limit"),
+        (Active::BRAKE_HOLD, "brake-hold"),
+        (Active::WATCHDOG, "watchdog"),
+        (Active::FAULT_STOP, "fault-stop"),
+        (Active::OPERATOR_INVALID, "operator-invalid"),
+        (Active::SPEED_INVALID, "speed-invalid"),
+        (Active::RANGE_HELD, "range-held"),
+        (Active::FOLD_BACK, "fold-back"),
+        (Active::SENSOR_SILENT, "sensor-silent"),
+        (Active::REVERSE_GATE, "reverse-gate"),
+        (Active::DEGRADED, "degraded"),
+        (Active::PATH_STEER, "path-steer"),
+        (Active::PATH_BRAKE, "path-brake"),
+    ];
 
     /// No flag set.
     pub const fn empty() -> Active {
@@ -835,4 +871,23 @@ fn law(p: &Prepared, d: f64, status: SensorStatus) -> (f64, f64, Option<f64>, Se
         ),
     };
     (mount.side.steer_sign() * g, h, Some(d), status)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_flag_has_one_name_in_bit_order() {
+        for (i, (flag, name)) in Active::NAMES.iter().enumerate() {
+            assert_eq!(flag.bits(), 1 << i, "{name}");
+            assert!(!name.is_empty() && name.bytes().all(|b| b.is_ascii_lowercase() || b == b'-'));
+            assert_eq!(
+                Active::NAMES.iter().filter(|(_, n)| n == name).count(),
+                1,
+                "{name}"
+            );
+        }
+        assert_eq!(Active::NAMES.len(), u16::BITS as usize);
+    }
 }

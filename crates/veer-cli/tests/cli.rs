@@ -606,3 +606,87 @@ fn an_interrupted_experiment_keeps_what_it_finished() {
     );
     assert!(!out.join("report.md").exists());
 }
+
+/// `veer run --mcap FILE`: an MCAP file (magic at both ends, the summary naming the
+/// topics and Foxglove's schemas; the crate's own test reads it back whole), written with
+/// the run's other files or not at all; a FILE whose folder does not exist is refused by
+/// the flag's name before anything runs.
+#[test]
+fn run_writes_an_mcap_log_with_its_set_or_refuses_the_file() {
+    const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+    let dir = tmp("mcap");
+    let file = dir.join("run.mcap");
+    let out = dir.join("o");
+    let o = veer(&[
+        "run",
+        "course-fig4",
+        "--mcap",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains(&format!("wrote {}", file.display())));
+    let bytes = std::fs::read(&file).unwrap();
+    assert!(bytes.starts_with(MAGIC) && bytes.ends_with(MAGIC));
+    // The summary section (uncompressed) holds the channels and schemas.
+    let text = String::from_utf8_lossy(&bytes);
+    for name in [
+        "/tf",
+        "/scene",
+        "/veer/beams",
+        "/veer/command",
+        "/veer/sensors",
+        "/veer/flags",
+        "foxglove.FrameTransform",
+        "foxglove.SceneUpdate",
+        "jsonschema",
+    ] {
+        assert!(text.contains(name), "{name}");
+    }
+    assert!(out.join("trajectory.csv").exists());
+    let names = |d: &Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(names(&dir), ["o", "run.mcap"], "a temporary file left");
+
+    // A folder that does not exist: exit 2, the message names --mcap, nothing written.
+    let missing = dir.join("no/such/run.mcap");
+    let out2 = dir.join("o2");
+    let o = veer(&[
+        "run",
+        "course-fig4",
+        "--mcap",
+        missing.to_str().unwrap(),
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--mcap") && stderr(&o).contains("does not exist"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out2.exists() && !dir.join("no").exists());
+
+    // A set that fails (a folder where summary.json goes) writes no MCAP file either.
+    let out3 = dir.join("o3");
+    std::fs::create_dir_all(out3.join("summary.json/x")).unwrap();
+    let file3 = dir.join("run3.mcap");
+    let o = veer(&[
+        "run",
+        "course-fig4",
+        "--mcap",
+        file3.to_str().unwrap(),
+        "--out",
+        out3.to_str().unwrap(),
+    ]);
+    assert_ne!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(names(&dir), ["o", "o3", "run.mcap"], "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -281,7 +281,7 @@ fn simulate(
         drives: 1,
         recordings: Vec::new(),
     };
-    let open = |n: u32| -> Option<Recorder> {
+    let open = |n: u32, session: &Session| -> Option<Recorder> {
         let base = record.as_ref()?;
         if n > MAX_RECORDINGS {
             if n == MAX_RECORDINGS + 1 {
@@ -292,7 +292,7 @@ fn simulate(
             return None;
         }
         let path = drive_path(base, n);
-        Recorder::create(&path)
+        Recorder::open(&path, session)
             .map_err(|e| log(format!("cannot record to {}: {e}", path.display())))
             .ok()
     };
@@ -308,7 +308,7 @@ fn simulate(
             }
         }
     };
-    let mut recorder = open(1);
+    let mut recorder = open(1, &session);
     let step = Duration::from_secs_f64(session.control_dt_s());
     let mut next_step = Instant::now();
     let mut next_frame = Instant::now();
@@ -330,7 +330,7 @@ fn simulate(
                     if session.apply(m) == Applied::Restarted {
                         close(recorder.take(), &mut summary);
                         summary.drives = session.drive();
-                        recorder = open(session.drive());
+                        recorder = open(session.drive(), &session);
                         next_frame = Instant::now();
                     }
                 }

@@ -9,9 +9,11 @@
 
 use crate::protocol::{ClientMsg, Mode, SensorMsg, ShapeMsg, StateMsg, WorldMsg};
 use veer_assist::{Active, AssistOutput, Joystick, OnOff, OperatorCommand, Reading, Stick};
+use veer_report::mcap::RunInfo;
 use veer_sim::geometry::Shape;
 use veer_sim::scenario::Scenario;
 use veer_sim::sim::{ContactMode, MAX_SENSORS, Observation, SimAssist, Simulator};
+use veer_sim::vehicle::VehicleState;
 
 /// Names of the assist's [`Active`] flags, as sent to the page.
 pub const ACTIVE_NAMES: [(Active, &str); 14] = [
@@ -56,6 +58,34 @@ pub struct StepRecord {
     pub touching: bool,
     /// Collisions up to `t_s`.
     pub collisions: u32,
+    /// The whole state at `t_s` (pose, body velocities).
+    pub state: VehicleState,
+    /// Front wheel angle at `t_s`, rad.
+    pub wheel_angle_rad: f64,
+    /// The readings the step used, in sensor order; entries at and beyond `n_sensors` are
+    /// unused.
+    pub readings: [Reading; MAX_SENSORS],
+    /// Number of sensors.
+    pub n_sensors: usize,
+    /// The assist's explanation of the step (`None` with the assist off).
+    pub explanation: Option<AssistOutput<MAX_SENSORS>>,
+}
+
+impl StepRecord {
+    /// The step as a row of `veer run`'s `trajectory.csv` (`veer_sim::episode::columns` of
+    /// the session's sensors), appended to `buf`.
+    pub fn push_trajectory_row(&self, buf: &mut Vec<f64>) {
+        veer_sim::episode::push_row(
+            buf,
+            self.t_s,
+            &self.state,
+            Some((&self.operator, self.steer_rad, self.force_n)),
+            self.wheel_angle_rad,
+            self.touching,
+            &self.readings[..self.n_sensors.min(MAX_SENSORS)],
+            self.explanation.as_ref(),
+        );
+    }
 }
 
 /// What applying a message did.
@@ -178,6 +208,16 @@ impl Session {
         self.collisions
     }
 
+    /// The world and robot of the drive, for an MCAP log of it.
+    pub fn run_info(&self) -> RunInfo<'_> {
+        RunInfo {
+            name: &self.name,
+            setup: self.sim.setup(),
+            shapes: &self.shapes,
+            path_m: &self.path_m,
+        }
+    }
+
     /// Applies a checked message from the driver. Input is stamped with the current
     /// simulation time, which the watchdog compares against.
     pub fn apply(&mut self, msg: ClientMsg) -> Applied {
@@ -235,9 +275,12 @@ impl Session {
             return None;
         }
         let now = obs.t_s;
-        let pose = [obs.state.x_m, obs.state.y_m, obs.state.heading_rad];
-        let ux_mps = obs.state.ux_mps;
+        let state = obs.state;
+        let pose = [state.x_m, state.y_m, state.heading_rad];
+        let ux_mps = state.ux_mps;
         let odometry_mps = obs.odometry_mps;
+        let (wheel_angle_rad, readings, n_sensors) =
+            (obs.wheel_angle_rad, obs.readings, obs.n_sensors);
         let raw = self.stick_command();
         self.stale = !self.assist.settings().command_is_fresh(now, raw.stamp_s);
         let operator = if self.stale {
@@ -288,6 +331,11 @@ impl Session {
             ux_mps,
             touching,
             collisions,
+            state,
+            wheel_angle_rad,
+            readings,
+            n_sensors,
+            explanation: self.assist_out,
         })
     }
 

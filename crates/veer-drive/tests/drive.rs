@@ -244,6 +244,100 @@ fn a_recording_has_the_replay_columns_and_is_renamed_into_place() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A drive recorded to `NAME.mcap` is an MCAP log with `veer run --mcap`'s topics: one
+/// message per step on each per-row topic, the scene once, the steps' values, renamed into
+/// place at the end.
+#[test]
+fn a_recording_to_an_mcap_file_is_a_foxglove_log_of_the_drive() {
+    let dir = temp_dir("rec-mcap");
+    let target = dir.join("drive.MCAP");
+    assert!(veer_drive::recorder::is_mcap(&target));
+    assert!(!veer_drive::recorder::is_mcap(&dir.join("drive.csv")));
+    let scenario = scenario();
+    let mut s = Session::new(&scenario, true, 1);
+    let mut rec = Recorder::open(&target, &s).unwrap();
+    let cmd = ClientMsg::Input {
+        steer: 0.3,
+        throttle: 1.0,
+    };
+    let mut steps = Vec::new();
+    for _ in 0..60 {
+        s.apply(cmd);
+        let r = s.step().unwrap();
+        rec.row(&r).unwrap();
+        steps.push(r);
+    }
+    assert!(
+        !target.exists(),
+        "only the temporary file exists while recording"
+    );
+    assert_eq!(rec.finish().unwrap(), target);
+    assert_eq!(
+        std::fs::read_dir(&dir).unwrap().count(),
+        1,
+        "no temporary file left"
+    );
+    let bytes = std::fs::read(&target).unwrap();
+    let summary = mcap::read::Summary::read(&bytes).unwrap().unwrap();
+    let counts = &summary.stats.as_ref().unwrap().channel_message_counts;
+    let mut topics: Vec<(String, u64)> = summary
+        .channels
+        .values()
+        .map(|c| {
+            assert!(
+                c.schema.as_ref().is_some_and(|s| !s.data.is_empty()),
+                "{}",
+                c.topic
+            );
+            (c.topic.clone(), counts[&c.id])
+        })
+        .collect();
+    topics.sort();
+    let n = steps.len() as u64;
+    assert_eq!(
+        topics,
+        [
+            ("/scene".to_string(), 1),
+            ("/tf".to_string(), n),
+            ("/veer/beams".to_string(), n),
+            ("/veer/command".to_string(), n),
+            ("/veer/flags".to_string(), n),
+            ("/veer/sensors".to_string(), n),
+        ]
+    );
+    let mut i = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        match m.channel.topic.as_str() {
+            "/tf" => {
+                let r = &steps[i];
+                assert_eq!(m.log_time, (r.t_s * 1e9).round() as u64);
+                assert_eq!(v["translation"]["x"].as_f64().unwrap(), r.pose[0]);
+                if i == 0 {
+                    let start = scenario.setup.start;
+                    assert_eq!(v["translation"]["y"].as_f64().unwrap(), start.y_m);
+                }
+            }
+            "/veer/command" => {
+                let r = &steps[i];
+                assert_eq!(
+                    v["operator"]["steer_rad"].as_f64().unwrap(),
+                    r.operator.steer_rad
+                );
+                assert_eq!(v["assisted"]["force_n"].as_f64().unwrap(), r.force_n);
+            }
+            "/veer/flags" => {
+                assert_eq!(v["assisted"], true, "the assist is on");
+                i += 1;
+            }
+            _ => {}
+        }
+    }
+    assert_eq!(i, steps.len());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 // ------------------------------------------------------------------ the server
 
 struct Running {

@@ -4,7 +4,7 @@
 //! only once every file of it is on disk.
 
 use std::fs;
-use std::io::{self, Write};
+use std::io::{self, Seek, SeekFrom, Write};
 use std::path::{Component, Path, PathBuf};
 
 /// Writes `bytes` to `path` atomically: a temporary file beside it, flushed and synced, then
@@ -82,6 +82,9 @@ pub struct Outputs {
     dir: PathBuf,
     files: Vec<(String, Option<Vec<u8>>)>,
     staging: Option<tempfile::TempDir>,
+    /// Files of the set outside `dir` ([`Outputs::stream_beside`]): each target and its
+    /// hidden temporary file in the target's folder (removed if the set is dropped).
+    beside: Vec<(PathBuf, tempfile::TempPath)>,
 }
 
 /// A file of an [`Outputs`] set written as it is made (a long trajectory), straight into
@@ -98,6 +101,14 @@ impl Write for Streamed {
     }
     fn flush(&mut self) -> io::Result<()> {
         self.out.flush()
+    }
+}
+
+/// A streamed file can be sought in (a format with an index written last, such as MCAP,
+/// goes back to fill in lengths).
+impl Seek for Streamed {
+    fn seek(&mut self, pos: SeekFrom) -> io::Result<u64> {
+        self.out.seek(pos)
     }
 }
 
@@ -123,6 +134,7 @@ impl Outputs {
             dir: dir.into(),
             files: Vec::new(),
             staging: None,
+            beside: Vec::new(),
         }
     }
 
@@ -160,6 +172,52 @@ impl Outputs {
         Ok(Streamed {
             out: io::BufWriter::new(file),
             path: self.dir.join(name),
+        })
+    }
+
+    /// Adds a file of the set that goes to `path` rather than into the set's folder (a file
+    /// the user named, such as `veer run --mcap FILE`), written as it is made, like
+    /// [`Outputs::stream`]. It is staged as a hidden temporary file in `path`'s folder,
+    /// which must exist (it is not created), and renamed to `path` by [`Outputs::commit`]
+    /// after the folder's files; if the set is dropped without a commit, it is removed.
+    ///
+    /// # Errors
+    /// `path` has no file name, its folder does not exist, or the file cannot be created;
+    /// the message names `path`.
+    pub fn stream_beside(&mut self, path: impl Into<PathBuf>) -> io::Result<Streamed> {
+        let path = path.into();
+        let dir = parent_of(&path);
+        if path.file_name().is_none() {
+            return Err(with_path(
+                io::Error::new(io::ErrorKind::InvalidInput, "names no file"),
+                &path,
+            ));
+        }
+        if !dir.is_dir() {
+            return Err(with_path(
+                io::Error::new(
+                    io::ErrorKind::NotFound,
+                    format!("the folder {} does not exist", dir.display()),
+                ),
+                &path,
+            ));
+        }
+        let prefix = format!(".{}.", file_name(&path));
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // Readable as any file the user creates (the umask applies), not the temporary
+        // file's owner-only default.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder.tempfile_in(&dir).map_err(|e| with_path(e, &path))?;
+        let (file, temp_path) = tmp.into_parts();
+        self.beside.push((path.clone(), temp_path));
+        Ok(Streamed {
+            out: io::BufWriter::new(file),
+            path,
         })
     }
 
@@ -208,13 +266,23 @@ impl Outputs {
             })();
             result.map_err(|e| with_path(e, &self.dir.join(name)))?;
         }
-        let written: Vec<PathBuf> = self.files.iter().map(|(n, _)| self.dir.join(n)).collect();
+        let mut written: Vec<PathBuf> = self.files.iter().map(|(n, _)| self.dir.join(n)).collect();
+        for (to, _) in &self.beside {
+            if to.is_dir() {
+                return Err(with_path(
+                    io::Error::new(io::ErrorKind::AlreadyExists, "is a folder, not a file"),
+                    to,
+                ));
+            }
+        }
+        let beside = std::mem::take(&mut self.beside);
         if !self.dir.exists() {
             let kept = staging.keep();
             if let Err(e) = fs::rename(&kept, &self.dir) {
                 let _ = fs::remove_dir_all(&kept);
                 return Err(with_path(e, &self.dir));
             }
+            written.extend(persist_beside(beside)?);
             return Ok(written);
         }
         if !self.dir.is_dir() {
@@ -238,8 +306,19 @@ impl Outputs {
             }
             fs::rename(staging.path().join(name), to).map_err(|e| with_path(e, to))?;
         }
+        written.extend(persist_beside(beside)?);
         Ok(written)
     }
+}
+
+/// Renames the files staged beside their targets into place, in order.
+fn persist_beside(beside: Vec<(PathBuf, tempfile::TempPath)>) -> io::Result<Vec<PathBuf>> {
+    let mut out = Vec::with_capacity(beside.len());
+    for (to, tmp) in beside {
+        tmp.persist(&to).map_err(|e| with_path(e.error, &to))?;
+        out.push(to);
+    }
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -305,6 +384,51 @@ mod tests {
         }
         assert!(check_relative("map-course-fig4.svg").is_ok());
         assert!(check_relative("maps/a.png").is_ok());
+    }
+
+    #[test]
+    fn a_file_beside_the_folder_lands_with_the_set_or_not_at_all() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
+        let target = root.path().join("run.mcap");
+        let mut out = Outputs::new(&dir);
+        out.add("a.txt", "alpha");
+        let mut f = out.stream_beside(&target).unwrap();
+        f.write_all(b"0123456789").unwrap();
+        f.seek(SeekFrom::Start(2)).unwrap();
+        f.write_all(b"xy").unwrap();
+        f.finish().unwrap();
+        assert!(!target.exists(), "nothing lands before the commit");
+        let paths = out.commit().unwrap();
+        assert_eq!(paths, vec![dir.join("a.txt"), target.clone()]);
+        assert_eq!(fs::read(&target).unwrap(), b"01xy456789");
+        assert!(leftovers(root.path()).is_empty());
+        // A set dropped before its commit leaves neither the file nor its temporary.
+        let other = root.path().join("other.mcap");
+        let mut out = Outputs::new(root.path().join("set2"));
+        out.add("a.txt", "alpha");
+        out.stream_beside(&other).unwrap().finish().unwrap();
+        drop(out);
+        assert!(!other.exists() && leftovers(root.path()).is_empty());
+        // A folder that does not exist is refused, naming the file; none is made.
+        let mut out = Outputs::new(root.path().join("set3"));
+        let err = out
+            .stream_beside(root.path().join("no/such/x.mcap"))
+            .unwrap_err();
+        assert!(err.to_string().contains("x.mcap"), "{err}");
+        assert!(!root.path().join("no").exists());
+        // A folder where the file goes: refused before anything moves.
+        fs::create_dir(root.path().join("taken.mcap")).unwrap();
+        let mut out = Outputs::new(root.path().join("set4"));
+        out.add("a.txt", "alpha");
+        out.stream_beside(root.path().join("taken.mcap"))
+            .unwrap()
+            .finish()
+            .unwrap();
+        let err = out.commit().unwrap_err();
+        assert!(err.to_string().contains("taken.mcap"), "{err}");
+        assert!(!root.path().join("set4").exists());
+        assert!(leftovers(root.path()).is_empty());
     }
 
     #[test]

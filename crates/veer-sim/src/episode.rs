@@ -2,10 +2,11 @@
 //! summarised (and, if asked, recorded one row per control step).
 
 use crate::operator::Operator;
-use crate::sim::{SimFailure, Simulator};
+use crate::sim::{MAX_SENSORS, SimFailure, Simulator};
+use crate::vehicle::VehicleState;
 use serde::Serialize;
 use std::fmt::Write as _;
-use veer_assist::Reading;
+use veer_assist::{AssistOutput, OperatorCommand, Reading};
 
 /// A sensor as the summary lists it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -252,7 +253,81 @@ pub fn run_with(
     sim: &mut Simulator,
     operator: &mut dyn Operator,
     seed: u64,
-    mut row: Option<RowSink<'_>>,
+    row: Option<RowSink<'_>>,
+) -> Result<Summary, SimFailure> {
+    match row {
+        None => run_rows(sim, operator, seed, None),
+        Some(sink) => run_rows(sim, operator, seed, Some(&mut |r: &[f64], _| sink(r))),
+    }
+}
+
+/// Where [`run_explained`] hands each trajectory row with the assist's explanation of
+/// that cycle (`None` with the assist off, and for the last row, which commands nothing).
+pub type ExplainedSink<'a> = &'a mut dyn FnMut(&[f64], Option<&AssistOutput<MAX_SENSORS>>);
+
+/// As [`run_with`], handing each row together with the assist's output for its cycle:
+/// the flags of the limits and safety functions that shaped the command and each sensor's
+/// status (what a log of the run for people shows besides the numbers).
+///
+/// # Errors
+/// As [`run`].
+pub fn run_explained(
+    sim: &mut Simulator,
+    operator: &mut dyn Operator,
+    seed: u64,
+    row: ExplainedSink<'_>,
+) -> Result<Summary, SimFailure> {
+    run_rows(sim, operator, seed, Some(row))
+}
+
+/// Appends one trajectory row (in [`columns`] order) to `buf`: the cycle's start time
+/// `t_s` (s), the state, the operator's command and the command sent, the wheel angle
+/// (rad), whether the robot touched the world, and per sensor its reading (m, `NaN` for
+/// no return or a fault) and, from `assist`, its steering (rad) and braking (N)
+/// contributions (0 with no assist). `commands` of `None` leaves the four command columns
+/// `NaN` and the contributions `NaN` (the last row, which commands nothing).
+#[allow(clippy::too_many_arguments)]
+pub fn push_row(
+    buf: &mut Vec<f64>,
+    t_s: f64,
+    state: &VehicleState,
+    commands: Option<(&OperatorCommand, f64, f64)>,
+    wheel_angle_rad: f64,
+    touching: bool,
+    readings: &[Reading],
+    assist: Option<&AssistOutput<MAX_SENSORS>>,
+) {
+    push_state(buf, t_s, state);
+    let (op_steer, op_force, steer, force) = commands.map_or(
+        (f64::NAN, f64::NAN, f64::NAN, f64::NAN),
+        |(op, steer, force)| (op.steer_rad, op.force_n, steer, force),
+    );
+    buf.extend_from_slice(&[
+        op_steer,
+        op_force,
+        steer,
+        force,
+        wheel_angle_rad,
+        if touching { 1.0 } else { 0.0 },
+    ]);
+    for (i, r) in readings.iter().enumerate() {
+        let (steer, brake) = match (commands, assist) {
+            (None, _) => (f64::NAN, f64::NAN),
+            (Some(_), None) => (0.0, 0.0),
+            (Some(_), Some(a)) => a
+                .contributions()
+                .get(i)
+                .map_or((0.0, 0.0), |c| (c.steer_rad, c.brake_n)),
+        };
+        buf.extend_from_slice(&[distance(r), steer, brake]);
+    }
+}
+
+fn run_rows(
+    sim: &mut Simulator,
+    operator: &mut dyn Operator,
+    seed: u64,
+    mut row: Option<ExplainedSink<'_>>,
 ) -> Result<Summary, SimFailure> {
     operator.reset(seed);
     sim.reset(seed);
@@ -273,40 +348,32 @@ pub fn run_with(
         let readings = before.readings;
         let o = sim.step(cmd);
         buf.clear();
-        push_state(&mut buf, t_s, &state);
-        buf.extend_from_slice(&[
-            o.operator.steer_rad,
-            o.operator.force_n,
-            o.steer_rad,
-            o.force_n,
+        push_row(
+            &mut buf,
+            t_s,
+            &state,
+            Some((&o.operator, o.steer_rad, o.force_n)),
             wheel,
-            if touching { 1.0 } else { 0.0 },
-        ]);
-        for (i, r) in readings.iter().enumerate().take(o.n_sensors) {
-            let (steer, brake) = o.assist.as_ref().map_or((0.0, 0.0), |a| {
-                let c = &a.contributions[i];
-                (c.steer_rad, c.brake_n)
-            });
-            buf.extend_from_slice(&[distance(r), steer, brake]);
-        }
-        sink(&buf);
+            touching,
+            &readings[..o.n_sensors],
+            o.assist.as_ref(),
+        );
+        sink(&buf, o.assist.as_ref());
     }
     if let Some(sink) = row.as_mut() {
         let o = sim.observation();
         buf.clear();
-        push_state(&mut buf, o.t_s, &o.state);
-        buf.extend_from_slice(&[
-            f64::NAN,
-            f64::NAN,
-            f64::NAN,
-            f64::NAN,
+        push_row(
+            &mut buf,
+            o.t_s,
+            &o.state,
+            None,
             o.wheel_angle_rad,
-            if o.touching { 1.0 } else { 0.0 },
-        ]);
-        for r in o.readings() {
-            buf.extend_from_slice(&[distance(r), f64::NAN, f64::NAN]);
-        }
-        sink(&buf);
+            o.touching,
+            o.readings(),
+            None,
+        );
+        sink(&buf, None);
     }
     if let Some(f) = sim.failure() {
         return Err(f.clone());
@@ -335,7 +402,7 @@ pub fn run_with(
     Ok(summary)
 }
 
-fn push_state(buf: &mut Vec<f64>, t_s: f64, s: &crate::vehicle::VehicleState) {
+fn push_state(buf: &mut Vec<f64>, t_s: f64, s: &VehicleState) {
     buf.extend_from_slice(&[
         t_s,
         s.x_m,

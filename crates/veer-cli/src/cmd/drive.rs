@@ -20,8 +20,10 @@ pub struct Args {
     /// Port on 127.0.0.1 (0 picks a free one).
     #[arg(long, default_value_t = 8080)]
     pub port: u16,
-    /// Record each drive as CSV: the first to FILE, later ones (after a restart) to
-    /// FILE-2, FILE-3, ... beside it. Replay with `veer run SCENARIO --replay FILE`.
+    /// Record each drive: the first to FILE, later ones (after a restart) to FILE-2,
+    /// FILE-3, ... beside it. As CSV (replay with `veer run SCENARIO --replay FILE`), or,
+    /// for a FILE ending in `.mcap`, as an MCAP log that Foxglove opens, with the topics of
+    /// `veer run --mcap` (docs/mcap.md).
     #[arg(long, value_name = "FILE")]
     pub record: Option<PathBuf>,
     /// The assist at the start (the page switches it at any time).

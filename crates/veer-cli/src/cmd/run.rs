@@ -1,10 +1,12 @@
 //! `veer run`: simulate a scenario once and write `trajectory.csv`, `summary.json`, a map
-//! of the run and its time series (`map.svg`/`.png`, `timeseries.svg`/`.png`).
+//! of the run and its time series (`map.svg`/`.png`, `timeseries.svg`/`.png`), and with
+//! `--mcap FILE` an MCAP log of the run for Foxglove (docs/mcap.md).
 
 use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
 use std::io::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use veer_report::mcap::{RunInfo, RunLog};
 use veer_report::output::Outputs;
 use veer_sim::episode::{self, Trajectory};
 use veer_sim::scenario::{OperatorKind, OperatorSpec};
@@ -38,10 +40,46 @@ pub struct Args {
     /// Print the summary as JSON on standard output.
     #[arg(long)]
     pub json: bool,
+    /// Also write the run as an MCAP log that Foxglove opens (docs/mcap.md), to FILE
+    /// (relative to the working directory; its folder must exist). It is written with the
+    /// other outputs: all of them or none.
+    #[arg(long, value_name = "FILE")]
+    pub mcap: Option<PathBuf>,
+}
+
+/// Checks `--mcap FILE` before anything runs: FILE names a file in a folder that exists.
+fn check_mcap(file: &Path) -> CliResult {
+    let folder = match file.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if file.file_name().is_none() {
+        return Err(CliError::input(format!(
+            "--mcap: `{}` names no file",
+            file.display()
+        )));
+    }
+    if !folder.is_dir() {
+        return Err(CliError::input(format!(
+            "--mcap: cannot write `{}`: the folder `{}` does not exist",
+            file.display(),
+            folder.display()
+        )));
+    }
+    if file.is_dir() {
+        return Err(CliError::input(format!(
+            "--mcap: `{}` is a folder, not a file",
+            file.display()
+        )));
+    }
+    Ok(())
 }
 
 /// Runs `veer run`.
 pub fn run(args: &Args) -> CliResult {
+    if let Some(file) = &args.mcap {
+        check_mcap(file)?;
+    }
     let mut scenario = load_scenario(&args.scenario)?;
     args.assist.apply(&mut scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed);
@@ -111,6 +149,17 @@ pub fn run(args: &Args) -> CliResult {
     let mut line = columns.join(",");
     line.push('\n');
     let mut written = csv.write_all(line.as_bytes());
+    // The MCAP log streams beside the set, into a hidden file in FILE's folder.
+    let mut mcap = match &args.mcap {
+        Some(file) => {
+            let stream = out.stream_beside(file)?;
+            let log = RunLog::new(stream, &RunInfo::of(&scenario), &columns)
+                .map_err(|e| CliError::run(format!("--mcap: {}: {e}", file.display())))?;
+            Some((file, log))
+        }
+        None => None,
+    };
+    let mut logged: std::io::Result<()> = Ok(());
     let timing = scenario.setup.timing;
     let rows = (timing.duration_s / timing.control_dt_s).ceil() + 2.0;
     let every = ((rows / PLOT_ROWS as f64).ceil() as usize).max(1);
@@ -119,15 +168,20 @@ pub fn run(args: &Args) -> CliResult {
         values: Vec::new(),
     };
     let (mut n, mut last) = (0usize, Vec::new());
-    let summary = episode::run_with(
+    let summary = episode::run_explained(
         &mut sim,
         operator.as_mut(),
         seed,
-        Some(&mut |row: &[f64]| {
+        &mut |row: &[f64], explained| {
             line.clear();
             episode::push_csv_row(&mut line, row);
             if written.is_ok() {
                 written = csv.write_all(line.as_bytes());
+            }
+            if let Some((_, log)) = mcap.as_mut()
+                && logged.is_ok()
+            {
+                logged = log.row(row, explained);
             }
             if n.is_multiple_of(every) {
                 traj.values.extend_from_slice(row);
@@ -137,11 +191,17 @@ pub fn run(args: &Args) -> CliResult {
                 last.extend_from_slice(row);
             }
             n += 1;
-        }),
+        },
     )
     .map_err(|f| CliError::run(format!("{}: {f}", scenario.name)))?;
     traj.values.extend_from_slice(&last);
     written.and_then(|()| csv.finish())?;
+    if let Some((file, log)) = mcap {
+        logged
+            .and_then(|()| log.finish())
+            .and_then(|stream| stream.finish())
+            .map_err(|e| CliError::run(format!("--mcap: {}: {e}", file.display())))?;
+    }
     let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
     out.add("summary.json", format!("{json}\n"));
     let figures = [
