@@ -55,6 +55,14 @@ enum Command {
     Drive(cmd::drive::Args),
     /// Linear stability of the assisted robot in a corridor (eq. 20-27, derived again).
     Stability(cmd::stability::Args),
+    /// The assist as a ROS 2 node (no ROS install needed): ranges, odometry and the
+    /// operator's command in, the filtered command, state and diagnostics out.
+    Ros(cmd::ros::Args),
+    /// The simulator as a ROS 2 robot, driven through `veer ros`.
+    SimRos(cmd::ros::SimArgs),
+    /// Replay a rosbag2 MCAP through the assist offline and score it (time to stop, false
+    /// stops, nearest range).
+    Bag(cmd::ros::BagArgs),
 }
 
 fn main() -> ExitCode {
@@ -70,6 +78,9 @@ fn main() -> ExitCode {
         Command::Tune(args) => cmd::tune::run(&args),
         Command::Drive(args) => cmd::drive::run(&args),
         Command::Stability(args) => cmd::stability::run(&args),
+        Command::Ros(args) => cmd::ros::run(&args),
+        Command::SimRos(args) => cmd::ros::run_sim(&args),
+        Command::Bag(args) => cmd::ros::run_bag(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

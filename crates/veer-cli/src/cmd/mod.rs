@@ -8,6 +8,7 @@ pub mod drive;
 pub mod experiment;
 pub mod faults;
 pub mod profile;
+pub mod ros;
 pub mod run;
 pub mod stability;
 pub mod tune;

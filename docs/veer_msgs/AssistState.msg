@@ -1,0 +1,15 @@
+std_msgs/Header header
+bool enabled
+uint16 active
+string[] active_names
+float64 operator_steer_rad
+float64 operator_speed_mps
+float64 steer_rad
+float64 speed_mps
+float64 correction_rad
+float64 brake_n
+string[] sensor_names
+float64[] range_m
+float64[] steer_correction_rad
+float64[] brake_force_n
+string[] sensor_status
