@@ -25,6 +25,21 @@ pub extern "C" fn veer_step_demo(right_m: f64) -> f64 {
     assist.step(0.0, &op, &r, 0.3).steer_rad
 }
 
+/// The board's core on one frame: decodes `frame` (COBS, delimiter excluded), runs a
+/// cycle at `now_s` and encodes the answer into `out`; returns its length (0 on a bad frame).
+#[unsafe(no_mangle)]
+pub extern "C" fn veer_board_demo(frame: &[u8; 64], len: usize, now_s: f64, out: &mut [u8; 64]) -> usize {
+    let Ok(mut board) = veer_board::Board::new(&preset::lookahead()) else {
+        return 0;
+    };
+    let Ok(veer_wire::Message::Sense(s)) = veer_wire::decode(&frame[..len.min(64)]) else {
+        return 0;
+    };
+    board.on_sense(s, now_s);
+    let c = board.cycle(now_s);
+    veer_wire::encode(&veer_wire::Message::Command(c), out).unwrap_or(0)
+}
+
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
     loop {}

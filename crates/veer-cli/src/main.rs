@@ -63,6 +63,9 @@ enum Command {
     /// Replay a rosbag2 MCAP through the assist offline and score it (time to stop, false
     /// stops, nearest range).
     Bag(cmd::ros::BagArgs),
+    /// Hardware in the loop: the simulator as the robot of a board (`veer-board`) over
+    /// UDP or a serial line.
+    Hil(cmd::hil::Args),
 }
 
 fn main() -> ExitCode {
@@ -81,6 +84,7 @@ fn main() -> ExitCode {
         Command::Ros(args) => cmd::ros::run(&args),
         Command::SimRos(args) => cmd::ros::run_sim(&args),
         Command::Bag(args) => cmd::ros::run_bag(&args),
+        Command::Hil(args) => cmd::hil::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

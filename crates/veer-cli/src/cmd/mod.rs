@@ -7,6 +7,7 @@ pub mod common;
 pub mod drive;
 pub mod experiment;
 pub mod faults;
+pub mod hil;
 pub mod profile;
 pub mod ros;
 pub mod run;

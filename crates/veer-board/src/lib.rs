@@ -1,0 +1,239 @@
+#![no_std]
+#![forbid(unsafe_code)]
+//! # veer-board
+//!
+//! The control core of a board that runs the assist, as firmware would: it implements the
+//! assist's `hal` traits over what the link delivers (the robot's ranges, encoder speed and
+//! joystick, in one [`Sense`] frame per period) and answers each cycle with a [`Command`].
+//! `no_std`, no allocation: on a microcontroller the same [`Board`] is fed from the ADC
+//! and the timers instead of a link. The host shim (`src/bin/veer-board.rs`) only moves
+//! frames and keeps the clock.
+//!
+//! Lost frames leave the newest [`Sense`] to age: past [`Board::STALE_S`] its ranges are
+//! stale faults and its speed invalid, and the operator's command ages into the assist's
+//! watchdog, which brakes the robot to rest. Late frames (an older `seq` after a newer one)
+//! and duplicates are counted and not used.
+
+use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
+use veer_assist::{Assist, AssistOutput, ConfigError, FaultKind, OperatorCommand, Reading};
+use veer_wire::{Command, MAX_SENSORS, Sense};
+
+/// What the board saw of the link.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct BoardCounters {
+    /// Sense frames used.
+    pub used: u64,
+    /// Sense frames older than one already used (arrived late), not used.
+    pub late: u64,
+    /// Sense frames repeating the newest `seq`, not used.
+    pub duplicated: u64,
+    /// Control cycles run with no fresh frame (inputs ageing).
+    pub starved_cycles: u64,
+}
+
+/// The board's control core.
+pub struct Board {
+    assist: Assist<MAX_SENSORS>,
+    newest: Option<(Sense, f64)>,
+    out: AssistOutput<MAX_SENSORS>,
+    /// What the board saw of the link.
+    pub counters: BoardCounters,
+}
+
+// The hal over the newest frame: what a board's ADC, joystick and encoder drivers would be.
+struct Frame<'a> {
+    sense: Option<&'a Sense>,
+    fresh: bool,
+    rx_s: f64,
+}
+impl RangeSensors for Frame<'_> {
+    fn read_range(&mut self, index: usize) -> Reading {
+        match self.sense {
+            Some(s) if self.fresh && index < s.n_sensors as usize => {
+                Reading::from_distance_m(s.ranges_m[index] as f64)
+            }
+            Some(_) if self.fresh => Reading::Fault(FaultKind::Missing),
+            _ => Reading::Fault(FaultKind::Stale),
+        }
+    }
+}
+impl OperatorInput for Frame<'_> {
+    fn operator_command(&mut self) -> OperatorCommand {
+        match self.sense {
+            // Stamped when it arrived: the watchdog sees its age.
+            Some(s) => OperatorCommand {
+                steer_rad: s.operator_steer_rad as f64,
+                force_n: s.operator_force_n as f64,
+                stamp_s: self.rx_s,
+            },
+            None => OperatorCommand::idle(f64::NEG_INFINITY),
+        }
+    }
+}
+impl Odometry for Frame<'_> {
+    fn forward_speed_mps(&mut self) -> f64 {
+        match self.sense {
+            Some(s) if self.fresh => s.speed_mps as f64,
+            _ => f64::NAN, // invalid odometry: the assist latches a stop
+        }
+    }
+}
+struct Out {
+    steer_rad: f64,
+    force_n: f64,
+}
+impl Actuators for Out {
+    fn apply(&mut self, steer_rad: f64, force_n: f64) {
+        self.steer_rad = steer_rad;
+        self.force_n = force_n;
+    }
+}
+
+impl Board {
+    /// Inputs older than this are stale, s (about five periods of a 100 Hz loop; the
+    /// GP2Y0A21 itself updates every 38 ms).
+    pub const STALE_S: f64 = 0.06;
+
+    /// A board running `preset`.
+    ///
+    /// # Errors
+    /// The preset's configuration error.
+    pub fn new(preset: &veer_assist::preset::Preset) -> Result<Board, ConfigError> {
+        Ok(Board {
+            assist: Assist::new(&preset.sensors, preset.settings)?,
+            newest: None,
+            out: AssistOutput::empty(),
+            counters: BoardCounters::default(),
+        })
+    }
+
+    /// A frame arrived at `now_s` (the board's clock).
+    pub fn on_sense(&mut self, sense: Sense, now_s: f64) {
+        match &self.newest {
+            Some((s, _)) if sense.session != s.session => {
+                // The robot restarted: its frames count from here.
+                self.counters.used += 1;
+                self.newest = Some((sense, now_s));
+            }
+            Some((s, _)) if sense.seq == s.seq => self.counters.duplicated += 1,
+            Some((s, _)) if sense.seq.wrapping_sub(s.seq) > u32::MAX / 2 => self.counters.late += 1,
+            _ => {
+                self.counters.used += 1;
+                self.newest = Some((sense, now_s));
+            }
+        }
+    }
+
+    /// One control cycle at `now_s`: the command for the actuators.
+    pub fn cycle(&mut self, now_s: f64) -> Command {
+        let (sense, rx_s) = match &self.newest {
+            Some((s, t)) => (Some(s), *t),
+            None => (None, f64::NEG_INFINITY),
+        };
+        let fresh = now_s - rx_s <= Board::STALE_S;
+        if !fresh {
+            self.counters.starved_cycles += 1;
+        }
+        let mut frame = Frame { sense, fresh, rx_s };
+        let mut out = Out {
+            steer_rad: 0.0,
+            force_n: 0.0,
+        };
+        // The operator and odometry come from the same frame as the ranges.
+        let mut op = Frame { sense, fresh, rx_s };
+        let mut odo = Frame { sense, fresh, rx_s };
+        self.assist.run_cycle(
+            now_s,
+            &mut frame,
+            &mut op,
+            &mut odo,
+            &mut out,
+            &mut self.out,
+        );
+        Command {
+            seq: sense.map_or(0, |s| s.seq),
+            steer_rad: out.steer_rad as f32,
+            force_n: out.force_n as f32,
+            active: self.out.active.bits(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use veer_assist::Active;
+
+    fn sense(seq: u32, range_m: f32, force_n: f32) -> Sense {
+        let mut ranges_m = [f32::INFINITY; MAX_SENSORS];
+        ranges_m[..4].copy_from_slice(&[range_m; 4]);
+        Sense {
+            session: 7,
+            seq,
+            ranges_m,
+            n_sensors: 4,
+            speed_mps: 0.3,
+            operator_steer_rad: 0.0,
+            operator_force_n: force_n,
+        }
+    }
+
+    #[test]
+    fn frames_drive_the_assist_and_silence_stops_the_robot() {
+        let mut b = Board::new(&veer_assist::preset::by_name("recommended").unwrap()).unwrap();
+        // Before any frame: held (watchdog), zero drive.
+        let c = b.cycle(0.0);
+        assert!(c.force_n <= 0.0 && Active::WATCHDOG.bits() & c.active != 0);
+        // Neutral frames for 0.6 s release the watchdog and the odometry latch (which the
+        // missing speed before the first frame set), then a push drives.
+        let mut t = 0.0;
+        for seq in 1..=60 {
+            t = seq as f64 * 0.01;
+            b.on_sense(sense(seq, f32::INFINITY, 0.0), t);
+            b.cycle(t);
+        }
+        t += 0.01;
+        b.on_sense(sense(61, f32::INFINITY, 0.5), t);
+        let c = b.cycle(t);
+        // Driven, though slowed by the degraded mode while the missing speed is recent.
+        assert_eq!(c.seq, 61);
+        assert!(c.force_n > 0.4 && c.force_n <= 0.5, "{c:?}");
+        // Late and duplicated frames are counted and not used.
+        b.on_sense(sense(59, 0.1, 0.0), t + 0.005);
+        b.on_sense(sense(61, 0.1, 0.0), t + 0.006);
+        assert_eq!((b.counters.late, b.counters.duplicated), (1, 1));
+        assert_eq!(b.cycle(t + 0.01).seq, 61);
+        // The link goes quiet: the inputs go stale, the speed is invalid and the board
+        // brakes against the last valid motion; later the watchdog holds it at rest.
+        let c = b.cycle(t + 0.1);
+        assert!(
+            c.force_n < 0.0 && c.active & Active::FAULT_STOP.bits() != 0,
+            "{c:?}"
+        );
+        let c = b.cycle(t + 0.5);
+        assert!(
+            c.force_n <= 0.0 && c.active & Active::WATCHDOG.bits() != 0,
+            "{c:?}"
+        );
+        assert!(b.counters.starved_cycles >= 1);
+        // The robot restarts (a new session, its sequence from 1): used, not late.
+        let mut s = sense(1, f32::INFINITY, 0.0);
+        s.session = 8;
+        b.on_sense(s, t + 0.6);
+        assert_eq!(b.cycle(t + 0.6).seq, 1);
+        assert_eq!(b.counters.late, 1);
+    }
+}
+
+#[cfg(test)]
+mod size {
+    /// The whole core is one value a firmware can keep in a `static`: state, assist and
+    /// the last output. Pinned so that a change that grows it is seen (docs/firmware.md).
+    #[test]
+    fn the_core_fits_in_twelve_kilobytes_of_ram() {
+        let n = core::mem::size_of::<super::Board>();
+        // 8,840 bytes on x86-64 (f64 throughout, room for eight sensors).
+        assert!(n < 12 * 1024, "{n} bytes");
+        assert!(core::mem::size_of::<veer_wire::Decoder>() <= veer_wire::MAX_FRAME + 16);
+    }
+}

@@ -1,0 +1,398 @@
+//! `veer hil`: hardware in the loop. The simulator plays the robot: each control period, in
+//! real time, it sends a board the readings, the encoder speed and the operator's stick
+//! (`veer_wire::Sense`) and drives with the board's answer (`veer_wire::Command`). The
+//! simulator's own assist is off: the board is the assist. docs/firmware.md has the
+//! protocol.
+//!
+//! The robot side of the link: a command that does not come within the period is lost,
+//! and the robot keeps the last one it had for up to [`HOLD_S`], then brakes to rest (a
+//! motor driver's own watchdog). Late and duplicated answers are counted; a late one is
+//! used only if it is newer than the one in force.
+
+use super::common::load_scenario;
+use crate::error::{CliError, CliResult};
+use rand::RngExt as _;
+use rand_pcg::Pcg64Mcg;
+use serde::Serialize;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+use veer_assist::OperatorCommand;
+use veer_sim::episode::{self, Summary};
+use veer_sim::operator::Operator;
+use veer_sim::sim::{Observation, Simulator};
+use veer_wire::link::{Counters, Link};
+use veer_wire::{Command, MAX_FRAME, MAX_SENSORS, Message, Sense};
+
+/// How long the robot keeps a command when the board's answers stop, s.
+pub const HOLD_S: f64 = 0.1;
+
+/// Arguments of `veer hil`.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scenario file, or the name of a shipped scenario (`course-fig4`).
+    pub scenario: String,
+    /// The board's UDP address (`127.0.0.1:7700`).
+    #[arg(long, conflicts_with = "serial", required_unless_present = "serial")]
+    pub udp: Option<String>,
+    /// The board's serial device.
+    #[arg(long)]
+    pub serial: Option<String>,
+    /// Baud rate of the serial line.
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// Seed for sensor noise, the operator and the injected link faults (default: the
+    /// scenario's).
+    #[arg(long, allow_hyphen_values = true)]
+    pub seed: Option<u64>,
+    /// Drop this share of the frames sent to the board (0 to 0.5), to test the fail-safe.
+    #[arg(long, default_value_t = 0.0)]
+    pub drop: f64,
+    /// Corrupt one byte of this share of the frames sent (0 to 0.5).
+    #[arg(long, default_value_t = 0.0)]
+    pub corrupt: f64,
+    /// Send this share of the frames twice (0 to 0.5).
+    #[arg(long, default_value_t = 0.0)]
+    pub duplicate: f64,
+    /// How long to wait for the board's first answer, s.
+    #[arg(long, value_name = "S", default_value_t = 10.0)]
+    pub wait_s: f64,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// What crossed the link, for the summary.
+#[derive(Clone, Copy, Debug, Default, Serialize)]
+pub struct LinkReport {
+    /// Frames and refused frames, as the robot's side saw them.
+    pub frames: Counters,
+    /// Periods whose command did not come in time.
+    pub lost: u64,
+    /// Answers that came after a newer one, or after their period.
+    pub late: u64,
+    /// Answers repeating one already in force.
+    pub duplicated: u64,
+    /// Periods spent braking because the board went quiet beyond the hold.
+    pub braked_for_silence: u64,
+    /// Frames dropped, corrupted and duplicated on purpose (`--drop` etc.).
+    pub injected_dropped: u64,
+    /// See `injected_dropped`.
+    pub injected_corrupted: u64,
+    /// See `injected_dropped`.
+    pub injected_duplicated: u64,
+}
+
+#[derive(Serialize)]
+struct HilSummary<'a> {
+    #[serde(flatten)]
+    run: &'a Summary,
+    link: LinkReport,
+}
+
+struct Faults {
+    drop: f64,
+    corrupt: f64,
+    duplicate: f64,
+    rng: Pcg64Mcg,
+}
+
+/// The robot's end of the link, as the episode's operator.
+struct Robot {
+    operator: Box<dyn Operator>,
+    link: Link,
+    faults: Faults,
+    report: LinkReport,
+    /// This run's session number (`veer_wire::Sense::session`).
+    session: u32,
+    seq: u32,
+    /// The command in force, and when it came.
+    command: Option<(Command, Instant)>,
+    period: Duration,
+    next: Instant,
+    stop: Arc<AtomicBool>,
+    error: Option<String>,
+}
+
+impl Robot {
+    fn send(&mut self, msg: &Message) -> std::io::Result<()> {
+        let f = &mut self.faults;
+        if f.drop > 0.0 && f.rng.random::<f64>() < f.drop {
+            self.report.injected_dropped += 1;
+            return Ok(());
+        }
+        let mut buf = [0u8; MAX_FRAME + 8];
+        let n = veer_wire::encode(msg, &mut buf)
+            .map_err(|e| std::io::Error::other(format!("{e:?}")))?;
+        if f.corrupt > 0.0 && f.rng.random::<f64>() < f.corrupt {
+            // One byte before the delimiter, never turned into a delimiter itself.
+            let i = (f.rng.random::<f64>() * (n - 1) as f64) as usize;
+            let flip = if buf[i] == 0x01 { 0x02 } else { 0x01 };
+            buf[i] ^= flip;
+            self.report.injected_corrupted += 1;
+        }
+        self.link.send_raw(&buf[..n])?;
+        if f.duplicate > 0.0 && f.rng.random::<f64>() < f.duplicate {
+            self.report.injected_duplicated += 1;
+            self.link.send_raw(&buf[..n])?;
+        }
+        Ok(())
+    }
+
+    /// Takes the board's answers until `deadline` or the answer to `seq`.
+    fn receive(&mut self, seq: u32, deadline: Instant) -> std::io::Result<()> {
+        while let Some(m) = self.link.recv(deadline)? {
+            let Message::Command(c) = m else { continue };
+            match self.command {
+                Some((held, _)) if c.seq == held.seq => self.report.duplicated += 1,
+                Some((held, _)) if c.seq.wrapping_sub(held.seq) > u32::MAX / 2 => {
+                    self.report.late += 1
+                }
+                _ => {
+                    if c.seq != seq {
+                        self.report.late += 1; // an answer to an earlier period
+                    }
+                    self.command = Some((c, Instant::now()));
+                }
+            }
+            if c.seq == seq {
+                return Ok(());
+            }
+        }
+        self.report.lost += 1;
+        Ok(())
+    }
+}
+
+fn sense_of(obs: &Observation, session: u32, seq: u32, cmd: &OperatorCommand) -> Sense {
+    let mut ranges_m = [f32::INFINITY; MAX_SENSORS];
+    for (r, reading) in ranges_m.iter_mut().zip(obs.readings()) {
+        *r = match reading {
+            veer_assist::Reading::Distance(d) => *d as f32,
+            veer_assist::Reading::NoReturn => f32::INFINITY,
+            veer_assist::Reading::Fault(_) => f32::NAN,
+        };
+    }
+    Sense {
+        session,
+        seq,
+        ranges_m,
+        n_sensors: obs.n_sensors.min(MAX_SENSORS) as u8,
+        speed_mps: obs.odometry_mps as f32,
+        operator_steer_rad: cmd.steer_rad as f32,
+        operator_force_n: cmd.force_n as f32,
+    }
+}
+
+impl Operator for Robot {
+    fn reset(&mut self, seed: u64) {
+        self.operator.reset(seed);
+    }
+
+    fn command(&mut self, obs: &Observation) -> OperatorCommand {
+        let op = self.operator.command(obs);
+        self.seq = self.seq.wrapping_add(1);
+        let seq = self.seq;
+        self.next += self.period;
+        let result = self
+            .send(&Message::Sense(sense_of(obs, self.session, seq, &op)))
+            .and_then(|()| self.receive(seq, self.next));
+        if let Err(e) = result {
+            self.error.get_or_insert(format!("link: {e}"));
+            self.stop.store(true, Ordering::Relaxed);
+        }
+        // Real time: wait out the period.
+        let now = Instant::now();
+        if self.next > now {
+            std::thread::sleep(self.next - now);
+        } else {
+            self.next = now;
+        }
+        let fresh = self.command.filter(|(_, at)| {
+            at.elapsed().as_secs_f64() <= HOLD_S && !self.stop.load(Ordering::Relaxed)
+        });
+        match fresh {
+            Some((c, _)) => OperatorCommand {
+                steer_rad: c.steer_rad as f64,
+                force_n: c.force_n as f64,
+                stamp_s: obs.t_s,
+            },
+            None => {
+                // The board is quiet: the motor driver brakes against the motion.
+                self.report.braked_for_silence += 1;
+                let u = obs.state.ux_mps;
+                let force = if u.abs() < 0.01 {
+                    0.0
+                } else {
+                    -3.0 * u.signum()
+                };
+                OperatorCommand {
+                    steer_rad: 0.0,
+                    force_n: force,
+                    stamp_s: obs.t_s,
+                }
+            }
+        }
+    }
+}
+
+fn share(name: &str, v: f64) -> CliResult<f64> {
+    if (0.0..=0.5).contains(&v) {
+        Ok(v)
+    } else {
+        Err(CliError::input(format!(
+            "--{name}: must be in [0, 0.5] (got {v})"
+        )))
+    }
+}
+
+/// Runs `veer hil`.
+pub fn run(args: &Args) -> CliResult {
+    let mut scenario = load_scenario(&args.scenario)?;
+    scenario.set_assist(false); // the board is the assist
+    let seed = args.seed.unwrap_or(scenario.seed);
+    let faults = Faults {
+        drop: share("drop", args.drop)?,
+        corrupt: share("corrupt", args.corrupt)?,
+        duplicate: share("duplicate", args.duplicate)?,
+        rng: Pcg64Mcg::new(seed as u128 ^ 0x6869_6c00),
+    };
+    if !(args.wait_s.is_finite() && args.wait_s > 0.0) {
+        return Err(CliError::input(format!(
+            "--wait-s: must be a positive number of seconds (got {})",
+            args.wait_s
+        )));
+    }
+    if scenario.setup.robot.sensors.len() > MAX_SENSORS {
+        return Err(CliError::input(format!(
+            "{}: {} sensors; the wire protocol carries at most {MAX_SENSORS}",
+            scenario.name,
+            scenario.setup.robot.sensors.len()
+        )));
+    }
+    let link = match (&args.udp, &args.serial) {
+        (Some(a), _) => {
+            Link::udp_connect(a).map_err(|e| CliError::input(format!("--udp {a}: {e}")))?
+        }
+        (_, Some(p)) => {
+            Link::serial(p, args.baud).map_err(|e| CliError::input(format!("--serial {p}: {e}")))?
+        }
+        _ => return Err(CliError::input("give --udp ADDR or --serial PATH")),
+    };
+    let operator = scenario
+        .operator
+        .build(&scenario.path_m)
+        .map_err(|e| CliError::input(format!("{}: operator: {e}", scenario.name)))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let s = Arc::clone(&stop);
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
+        .map_err(|e| CliError::run(format!("cannot install the Ctrl-C handler: {e}")))?;
+    let period = Duration::from_secs_f64(scenario.setup.timing.control_dt_s);
+    let mut robot = Robot {
+        operator,
+        link,
+        faults,
+        report: LinkReport::default(),
+        // New at each start, whatever the seed: the clock's nanoseconds and the process.
+        session: std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.subsec_nanos())
+            ^ std::process::id(),
+        seq: 0,
+        command: None,
+        period,
+        next: Instant::now(),
+        stop: Arc::clone(&stop),
+        error: None,
+    };
+
+    // Wait for the board: the robot at rest, the stick neutral, until it answers (and for
+    // half a second more, so that its watchdog sees a fresh neutral command).
+    let mut sim = Simulator::new(scenario.setup.clone());
+    sim.reset(seed);
+    let waited = Instant::now();
+    let mut answered: Option<Instant> = None;
+    while answered.is_none_or(|t| t.elapsed().as_secs_f64() < 0.5) {
+        if stop.load(Ordering::Relaxed) {
+            return Err(CliError::run("interrupted before the board answered"));
+        }
+        if waited.elapsed().as_secs_f64() > args.wait_s {
+            return Err(CliError::run(format!(
+                "no answer from the board within {} s (is veer-board running on the same address?)",
+                args.wait_s
+            )));
+        }
+        robot.seq = robot.seq.wrapping_add(1);
+        let seq = robot.seq;
+        let idle = OperatorCommand::idle(0.0);
+        robot
+            .link
+            .send(&Message::Sense(sense_of(
+                sim.observation(),
+                robot.session,
+                seq,
+                &idle,
+            )))
+            .map_err(|e| CliError::run(format!("link: {e}")))?;
+        let deadline = Instant::now() + period;
+        while let Some(m) = robot
+            .link
+            .recv(deadline)
+            .map_err(|e| CliError::run(format!("link: {e}")))?
+        {
+            if matches!(m, Message::Command(_)) && answered.is_none() {
+                answered = Some(Instant::now());
+            }
+        }
+    }
+    robot.command = None;
+    robot.report = LinkReport::default();
+    robot.link.counters = Counters::default();
+    robot.next = Instant::now();
+    let summary = episode::run(&mut sim, &mut robot, seed, false)
+        .map(|(s, _)| s)
+        .map_err(|f| CliError::run(format!("{}: {f}", scenario.name)))?;
+    if let Some(e) = robot.error {
+        return Err(CliError::run(e));
+    }
+    if stop.load(Ordering::Relaxed) {
+        return Err(CliError::run("interrupted"));
+    }
+    robot.report.frames = robot.link.counters;
+    let report = robot.report;
+    if args.json {
+        let json = serde_json::to_string_pretty(&HilSummary {
+            run: &summary,
+            link: report,
+        })
+        .map_err(|e| CliError::run(e.to_string()))?;
+        outln!("{json}");
+    } else {
+        let outcome = match (summary.reached_goal, summary.collided) {
+            (true, _) => format!(
+                "reached the goal at {:.2} s",
+                summary.time_to_goal_s.unwrap_or(f64::NAN)
+            ),
+            (false, true) => format!(
+                "collided at {:.2} s",
+                summary.collision_time_s.unwrap_or(f64::NAN)
+            ),
+            _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
+        };
+        outln!(
+            "{} with the board in the loop (seed {seed}): {outcome}",
+            scenario.name
+        );
+        outln!(
+            "  link: {} sent, {} received, {} refused; {} lost, {} late, {} duplicated; {} periods braking for silence",
+            report.frames.sent,
+            report.frames.received,
+            report.frames.corrupted,
+            report.lost,
+            report.late,
+            report.duplicated,
+            report.braked_for_silence
+        );
+    }
+    Ok(())
+}
