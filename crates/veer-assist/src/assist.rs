@@ -162,6 +162,14 @@ impl Active {
         (Active::PATH_BRAKE, "path-brake"),
     ];
 
+    /// The names of the flags set, in bit order (the names of [`Active::NAMES`]).
+    pub fn names(self) -> impl Iterator<Item = &'static str> {
+        Active::NAMES
+            .iter()
+            .filter(move |(f, _)| self.contains(*f))
+            .map(|(_, n)| *n)
+    }
+
     /// No flag set.
     pub const fn empty() -> Active {
         Active(0)
@@ -889,5 +897,12 @@ mod tests {
             );
         }
         assert_eq!(Active::NAMES.len(), u16::BITS as usize);
+        let mut a = Active::empty();
+        a.set(Active::WATCHDOG, true);
+        a.set(Active::PATH_BRAKE, true);
+        let mut names = a.names();
+        assert_eq!(names.next(), Some("watchdog"));
+        assert_eq!(names.next(), Some("path-brake"));
+        assert_eq!(names.next(), None);
     }
 }

@@ -8,30 +8,12 @@
 //! robot.
 
 use crate::protocol::{ClientMsg, Mode, SensorMsg, ShapeMsg, StateMsg, WorldMsg};
-use veer_assist::{Active, AssistOutput, Joystick, OnOff, OperatorCommand, Reading, Stick};
+use veer_assist::{AssistOutput, Joystick, OnOff, OperatorCommand, Reading, Stick};
 use veer_report::mcap::RunInfo;
 use veer_sim::geometry::Shape;
 use veer_sim::scenario::Scenario;
 use veer_sim::sim::{ContactMode, MAX_SENSORS, Observation, SimAssist, Simulator};
 use veer_sim::vehicle::VehicleState;
-
-/// Names of the assist's [`Active`] flags, as sent to the page.
-pub const ACTIVE_NAMES: [(Active, &str); 14] = [
-    (Active::STEER_LIMIT, "steer-limit"),
-    (Active::CORRECTION_LIMIT, "correction-limit"),
-    (Active::DRIVE_LIMIT, "drive-limit"),
-    (Active::BRAKE_LIMIT, "brake-limit"),
-    (Active::BRAKE_HOLD, "brake-hold"),
-    (Active::WATCHDOG, "watchdog"),
-    (Active::FAULT_STOP, "fault-stop"),
-    (Active::OPERATOR_INVALID, "operator-invalid"),
-    (Active::SPEED_INVALID, "speed-invalid"),
-    (Active::RANGE_HELD, "range-held"),
-    (Active::FOLD_BACK, "fold-back"),
-    (Active::SENSOR_SILENT, "sensor-silent"),
-    (Active::REVERSE_GATE, "reverse-gate"),
-    (Active::DEGRADED, "degraded"),
-];
 
 /// One control step as the recorder writes it.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -363,11 +345,7 @@ impl Session {
             Some(out) => (
                 out.correction_rad,
                 out.brake_n,
-                ACTIVE_NAMES
-                    .iter()
-                    .filter(|(a, _)| out.active.contains(*a))
-                    .map(|(_, n)| (*n).to_string())
-                    .collect(),
+                out.active.names().map(str::to_string).collect(),
             ),
             None if self.stale => (0.0, 0.0, vec!["watchdog".to_string()]),
             None => (0.0, 0.0, Vec::new()),

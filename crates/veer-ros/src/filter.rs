@@ -63,11 +63,7 @@ pub fn reading_of_range(min_m: f32, max_m: f32, range_m: f32) -> Reading {
 
 /// The names of the flags set in `a`.
 pub fn active_names(a: Active) -> Vec<String> {
-    Active::NAMES
-        .iter()
-        .filter(|(f, _)| a.contains(*f))
-        .map(|(_, n)| n.to_string())
-        .collect()
+    a.names().map(str::to_string).collect()
 }
 
 fn status_name(s: SensorStatus) -> String {
