@@ -15,9 +15,12 @@
 //! * Contact is closed-set overlap: touching (distance exactly `0`) counts as contact, and so
 //!   does a footprint lying entirely inside a solid shape or entirely containing one.
 //!
+//! * Worlds of more than [`grid::GRID_MIN_ITEMS`] primitives get a uniform grid
+//!   ([`grid`]): a ray visits only the cells along it, a footprint only the cells under it,
+//!   so a query's cost barely depends on the size of the world. Every query returns exactly
+//!   what the linear scan returns (the same bits: a test compares them on random worlds).
+//!
 //! What it does not do:
-//! * No broad-phase acceleration structure (BVH / grid): worlds are expected to be small
-//!   (tens of edges), where a linear scan is fastest.
 //! * No sensor model (beam width, noise, reflectance) and no collision response; those live
 //!   elsewhere in the simulator.
 //! * No validation: non-finite coordinates, negative radii or self-intersecting polygons
@@ -28,6 +31,9 @@
 //!   but no arbitrary-precision arithmetic is used.
 
 use std::ops::{Add, Mul, Neg, Sub};
+
+pub mod grid;
+use grid::Grid;
 
 /// A 2D vector / point in metres (world frame unless stated otherwise).
 #[derive(Copy, Clone, Debug, PartialEq, Default)]
@@ -444,6 +450,84 @@ impl Seg {
     }
 }
 
+/// A ray prepared for tests against primitives: origin, direction (not normalised), its
+/// squared length and the bounding box of its reach (padded).
+#[derive(Clone, Copy, Debug)]
+struct Ray {
+    o: Vec2,
+    u: Vec2,
+    uu: f64,
+    lo: Vec2,
+    hi: Vec2,
+}
+
+impl Ray {
+    /// The ray parameter of the hit on `s`, if any (`t >= 0`, not yet compared with the
+    /// best so far).
+    #[inline(always)]
+    fn seg(&self, s: &Seg) -> Option<f64> {
+        let (o, u, uu, lo, hi) = (self.o, self.u, self.uu, self.lo, self.hi);
+        if s.min.x > hi.x || s.max.x < lo.x || s.min.y > hi.y || s.max.y < lo.y {
+            return None;
+        }
+        // Side of each endpoint w.r.t. the ray's line (scaled by |u|).
+        let (ax, ay) = (s.a.x - o.x, s.a.y - o.y);
+        let (bx, by) = (s.b.x - o.x, s.b.y - o.y);
+        let sa = u.x * ay - u.y * ax;
+        let sb = u.x * by - u.y * bx;
+        if (sa > 0.0 && sb > 0.0) || (sa < 0.0 && sb < 0.0) {
+            return None;
+        }
+        // Projections of the endpoints on the ray (scaled by |u|²).
+        let ta = u.x * ax + u.y * ay;
+        let tb = u.x * bx + u.y * by;
+        let t = if sa == 0.0 {
+            if sb == 0.0 {
+                // Collinear: first point of the overlap with t >= 0.
+                if ta < 0.0 && tb < 0.0 {
+                    return None;
+                }
+                ta.min(tb).max(0.0) / uu
+            } else {
+                ta / uu
+            }
+        } else if sb == 0.0 {
+            tb / uu
+        } else {
+            (sa * tb - sb * ta) / ((sa - sb) * uu)
+        };
+        (t >= 0.0).then_some(t)
+    }
+
+    /// The ray parameter of the hit on `d`, if any.
+    #[inline(always)]
+    fn disc(&self, d: &Disc) -> Option<f64> {
+        let (o, u, uu) = (self.o, self.u, self.uu);
+        let w = o.sub(d.c);
+        let b = w.dot(u);
+        let c = w.length_squared() - d.r2;
+        let t = if c > 0.0 {
+            // Outside: must be heading towards the centre and not miss.
+            if b >= 0.0 {
+                return None;
+            }
+            let disc = b * b - uu * c;
+            if disc < 0.0 {
+                return None;
+            }
+            // Stable near root: c / (-b + sqrt(disc)).
+            c / (-b + disc.sqrt())
+        } else if c == 0.0 {
+            0.0
+        } else {
+            // Inside: exit distance (far root), computed without cancellation.
+            let q = (b * b - uu * c).sqrt();
+            if b <= 0.0 { (q - b) / uu } else { c / (-b - q) }
+        };
+        (t >= 0.0).then_some(t)
+    }
+}
+
 /// Precomputed solid disc.
 #[derive(Copy, Clone, Debug, PartialEq)]
 struct Disc {
@@ -468,6 +552,8 @@ pub struct World {
     segs: Vec<Seg>,
     discs: Vec<Disc>,
     regions: Vec<Region>,
+    /// The broadphase, for worlds of more than [`grid::GRID_MIN_ITEMS`] primitives.
+    grid: Option<Grid>,
 }
 
 impl World {
@@ -512,7 +598,22 @@ impl World {
                 }
             }
         }
+        w.grid = Grid::build(&w.segs, &w.discs, &w.regions);
         w
+    }
+
+    /// The same world without its broadphase (every query a linear scan), for tests and
+    /// benchmarks that compare the two.
+    pub fn without_broadphase(&self) -> World {
+        World {
+            grid: None,
+            ..self.clone()
+        }
+    }
+
+    /// Whether queries go through the broadphase grid.
+    pub fn has_broadphase(&self) -> bool {
+        self.grid.is_some()
     }
 
     fn push_polygon(&mut self, points: &[Vec2]) {
@@ -570,7 +671,8 @@ impl World {
     /// flips only), so queries on the mirrored world with mirrored inputs give bit-identical
     /// distances.
     pub fn mirrored_y(&self) -> World {
-        World {
+        let mut w = World {
+            grid: None,
             segs: self.segs.iter().map(Seg::mirrored_y).collect(),
             discs: self
                 .discs
@@ -589,7 +691,11 @@ impl World {
                     ..*r
                 })
                 .collect(),
+        };
+        if self.grid.is_some() {
+            w.grid = Grid::build(&w.segs, &w.discs, &w.regions);
         }
+        w
     }
 
     /// Casts a ray from `origin` (m, world frame) along `dir_unit` and returns the distance
@@ -625,64 +731,22 @@ impl World {
         } else {
             (Vec2::new(f64::MIN, f64::MIN), Vec2::new(f64::MAX, f64::MAX))
         };
+        let ray = Ray { o, u, uu, lo, hi };
+        if let Some(g) = &self.grid {
+            return g.cast_ray(self, &ray, max_m);
+        }
         for s in &self.segs {
-            if s.min.x > hi.x || s.max.x < lo.x || s.min.y > hi.y || s.max.y < lo.y {
-                continue;
-            }
-            // Side of each endpoint w.r.t. the ray's line (scaled by |u|).
-            let (ax, ay) = (s.a.x - o.x, s.a.y - o.y);
-            let (bx, by) = (s.b.x - o.x, s.b.y - o.y);
-            let sa = u.x * ay - u.y * ax;
-            let sb = u.x * by - u.y * bx;
-            if (sa > 0.0 && sb > 0.0) || (sa < 0.0 && sb < 0.0) {
-                continue;
-            }
-            // Projections of the endpoints on the ray (scaled by |u|²).
-            let ta = u.x * ax + u.y * ay;
-            let tb = u.x * bx + u.y * by;
-            let t = if sa == 0.0 {
-                if sb == 0.0 {
-                    // Collinear: first point of the overlap with t >= 0.
-                    if ta < 0.0 && tb < 0.0 {
-                        continue;
-                    }
-                    ta.min(tb).max(0.0) / uu
-                } else {
-                    ta / uu
-                }
-            } else if sb == 0.0 {
-                tb / uu
-            } else {
-                (sa * tb - sb * ta) / ((sa - sb) * uu)
-            };
-            if t >= 0.0 && t <= best {
+            if let Some(t) = ray.seg(s)
+                && t <= best
+            {
                 best = t;
                 found = true;
             }
         }
         for d in &self.discs {
-            let w = o.sub(d.c);
-            let b = w.dot(u);
-            let c = w.length_squared() - d.r2;
-            let t = if c > 0.0 {
-                // Outside: must be heading towards the centre and not miss.
-                if b >= 0.0 {
-                    continue;
-                }
-                let disc = b * b - uu * c;
-                if disc < 0.0 {
-                    continue;
-                }
-                // Stable near root: c / (-b + sqrt(disc)).
-                c / (-b + disc.sqrt())
-            } else if c == 0.0 {
-                0.0
-            } else {
-                // Inside: exit distance (far root), computed without cancellation.
-                let q = (b * b - uu * c).sqrt();
-                if b <= 0.0 { (q - b) / uu } else { c / (-b - q) }
-            };
-            if t >= 0.0 && t <= best {
+            if let Some(t) = ray.disc(d)
+                && t <= best
+            {
                 best = t;
                 found = true;
             }
@@ -705,6 +769,9 @@ impl World {
 
     /// As [`World::rect_contact`], with precomputed axes.
     pub fn prepared_rect_contact(&self, r: &PreparedRect) -> Option<Vec2> {
+        if let Some(g) = &self.grid {
+            return g.rect_contact(self, r);
+        }
         for s in &self.segs {
             if !r.aabb_overlaps(s.min, s.max) {
                 continue;
@@ -789,30 +856,42 @@ impl World {
         if self.prepared_rect_contact(&r).is_some() {
             return 0.0;
         }
-        let (hl, hw) = (r.half_length_m, r.half_width_m);
-        let corners = [
-            Vec2::new(hl, hw),
-            Vec2::new(-hl, hw),
-            Vec2::new(-hl, -hw),
-            Vec2::new(hl, -hw),
-        ];
+        if let Some(g) = &self.grid {
+            return g.rect_clearance(self, &r);
+        }
         let mut best = f64::INFINITY;
         for s in &self.segs {
-            let (a, b) = (r.localize(s.a), r.localize(s.b));
-            // Disjoint convex sets: the minimum is attained at a vertex of one of them.
-            best = best
-                .min(r.local_point_distance(a))
-                .min(r.local_point_distance(b));
-            for c in corners {
-                best = best.min(point_segment_distance(c, a, b));
-            }
+            best = best.min(seg_clearance(&r, s));
         }
         for d in &self.discs {
-            let p = r.localize(d.c);
-            best = best.min((r.local_point_distance(p) - d.r).max(0.0));
+            best = best.min(disc_clearance(&r, d));
         }
         best
     }
+}
+
+/// Distance from the rectangle to segment `s` (disjoint convex sets: the minimum is
+/// attained at a vertex of one of them), m.
+#[inline]
+fn seg_clearance(r: &PreparedRect, s: &Seg) -> f64 {
+    let (hl, hw) = (r.half_length_m, r.half_width_m);
+    let (a, b) = (r.localize(s.a), r.localize(s.b));
+    let mut best = r.local_point_distance(a).min(r.local_point_distance(b));
+    for c in [
+        Vec2::new(hl, hw),
+        Vec2::new(-hl, hw),
+        Vec2::new(-hl, -hw),
+        Vec2::new(hl, -hw),
+    ] {
+        best = best.min(point_segment_distance(c, a, b));
+    }
+    best
+}
+
+/// Distance from the rectangle to disc `d`, m.
+#[inline]
+fn disc_clearance(r: &PreparedRect, d: &Disc) -> f64 {
+    (r.local_point_distance(r.localize(d.c)) - d.r).max(0.0)
 }
 
 /// Euclidean distance (m) from point `p` to the closed segment `a`..`b`.
