@@ -40,6 +40,13 @@ pub extern "C" fn veer_board_demo(frame: &[u8; 64], len: usize, now_s: f64, out:
     veer_wire::encode(&veer_wire::Message::Command(c), out).unwrap_or(0)
 }
 
+/// An IR sensor's voltage through the datasheet-typical curve, in metres (`+inf`: no return).
+#[unsafe(no_mangle)]
+pub extern "C" fn veer_ir_demo(voltage_v: f64) -> f64 {
+    use veer_io::ir::Curve;
+    veer_io::ir::InverseModel::GP2Y0A21_TYPICAL.distance_m(voltage_v)
+}
+
 #[panic_handler]
 fn panic(_: &PanicInfo) -> ! {
     loop {}

@@ -66,6 +66,8 @@ enum Command {
     /// Hardware in the loop: the simulator as the robot of a board (`veer-board`) over
     /// UDP or a serial line.
     Hil(cmd::hil::Args),
+    /// Fit an IR sensor's curve (volts to metres) to measured `distance_m,voltage_v` samples.
+    Calibrate(cmd::calibrate::Args),
 }
 
 fn main() -> ExitCode {
@@ -85,6 +87,7 @@ fn main() -> ExitCode {
         Command::SimRos(args) => cmd::ros::run_sim(&args),
         Command::Bag(args) => cmd::ros::run_bag(&args),
         Command::Hil(args) => cmd::hil::run(&args),
+        Command::Calibrate(args) => cmd::calibrate::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

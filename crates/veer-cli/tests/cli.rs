@@ -690,3 +690,22 @@ fn run_writes_an_mcap_log_with_its_set_or_refuses_the_file() {
     assert_eq!(names(&dir), ["o", "o3", "run.mcap"], "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn calibrate_fits_the_shipped_samples_within_a_centimetre_and_names_bad_lines() {
+    let o = veer(&["calibrate", "docs/examples/ir-samples.csv", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let j: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in ["k_vm", "d0_m", "v0_v"] {
+        assert!(j["model"][key].as_f64().is_some_and(f64::is_finite), "{j}");
+    }
+    assert!(j["rms_error_m"].as_f64().unwrap() < 0.01, "{j}");
+    assert!(j["max_error_m"].as_f64().unwrap() >= j["rms_error_m"].as_f64().unwrap());
+    let dir = tmp("calibrate");
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "distance_m,voltage_v\n0.1,2.3\n0.2,x\n").unwrap();
+    let o = veer(&["calibrate", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("bad.csv:3"), "{e}");
+}

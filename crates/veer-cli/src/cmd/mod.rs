@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod benchmark;
+pub mod calibrate;
 pub mod check;
 pub mod common;
 pub mod drive;
