@@ -401,6 +401,9 @@ impl Default for LimitsFile {
 #[derive(Debug, Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct WorldFile {
+    /// An occupancy-grid map (map_server YAML), relative to the scenario file.
+    #[serde(default)]
+    map: Option<String>,
     #[serde(default)]
     walls: Vec<PointsFile>,
     #[serde(default)]
@@ -624,7 +627,7 @@ impl Scenario {
             .file_stem()
             .and_then(|s| s.to_str())
             .unwrap_or("scenario");
-        let mut scenario = Scenario::parse(&text, &label, stem)?;
+        let mut scenario = Scenario::parse_in(&text, &label, stem, path.parent())?;
         scenario.operator.base_dir = path.parent().map(Path::to_path_buf);
         // What `veer run` would refuse is refused here, so `veer check` says it first.
         if scenario.operator.kind == OperatorKind::Replay
@@ -651,6 +654,20 @@ impl Scenario {
     /// # Errors
     /// As [`Scenario::load`].
     pub fn parse(text: &str, label: &str, default_name: &str) -> Result<Scenario, ScenarioError> {
+        Scenario::parse_in(text, label, default_name, None)
+    }
+
+    /// As [`Scenario::parse`], with files the scenario names (`world.map`) relative to
+    /// `base_dir` (`None`: the working directory).
+    ///
+    /// # Errors
+    /// As [`Scenario::load`].
+    pub fn parse_in(
+        text: &str,
+        label: &str,
+        default_name: &str,
+        base_dir: Option<&Path>,
+    ) -> Result<Scenario, ScenarioError> {
         let at = |span: Option<std::ops::Range<usize>>, field: Option<String>, message: String| {
             let (line, column) = span.map_or((None, None), |s| {
                 let (l, c) = line_col(text, s.start);
@@ -675,7 +692,7 @@ impl Scenario {
         let doc: toml::Table =
             toml::from_str(text).map_err(|e| at(e.span(), None, first_line(e.message())))?;
         bounds::check(&doc)
-            .and_then(|()| build(file, default_name))
+            .and_then(|()| build(file, default_name, base_dir))
             .map_err(|(path, message)| {
                 let span = span_of(text, &path);
                 at(span, Some(path), message)
@@ -974,7 +991,7 @@ fn law(l: &LawFile, path: &str) -> Result<Shaping, Invalid> {
     })
 }
 
-fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
+fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenario, Invalid> {
     // Timing
     let t = f.timing;
     finite_pos(t.physics_dt_s, "timing.physics_dt_s")?;
@@ -1315,6 +1332,11 @@ fn build(f: File, default_name: &str) -> Result<Scenario, Invalid> {
         Ok(Vec2::new(p[0], p[1]))
     };
     let mut shapes = Vec::new();
+    if let Some(m) = &f.world.map {
+        let path = base_dir.map_or_else(|| PathBuf::from(m), |d| d.join(m));
+        let map = crate::map::load(&path).map_err(|e| ("world.map".to_string(), e))?;
+        shapes.extend(map.walls());
+    }
     for (i, w) in f.world.walls.iter().enumerate() {
         let p = format!("world.walls[{i}].points");
         check(w.points.len() >= 2, &p, "a wall needs at least two points")?;
