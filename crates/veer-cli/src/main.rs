@@ -68,6 +68,8 @@ enum Command {
     Hil(cmd::hil::Args),
     /// Fit an IR sensor's curve (volts to metres) to measured `distance_m,voltage_v` samples.
     Calibrate(cmd::calibrate::Args),
+    /// Combine the shards of a sharded run (`--shard I/N`) into the unsharded run's files.
+    Merge(cmd::merge::Args),
 }
 
 fn main() -> ExitCode {
@@ -88,6 +90,7 @@ fn main() -> ExitCode {
         Command::Bag(args) => cmd::ros::run_bag(&args),
         Command::Hil(args) => cmd::hil::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
+        Command::Merge(args) => cmd::merge::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

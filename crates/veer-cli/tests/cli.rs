@@ -709,3 +709,88 @@ fn calibrate_fits_the_shipped_samples_within_a_centimetre_and_names_bad_lines() 
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("bad.csv:3"), "{e}");
 }
+
+#[test]
+fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
+    let dir = tmp("shards");
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let ok = |o: Output| assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+    ok(veer(&["experiment", "--seeds", "2", "--out", &d("whole")]));
+    for i in 0..3 {
+        let o = veer(&[
+            "experiment",
+            "--seeds",
+            "2",
+            "--shard",
+            &format!("{i}/3"),
+            "--threads",
+            "1",
+            "--out",
+            &d(&format!("s{i}")),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        // A shard writes its results and nothing else.
+        let names: Vec<_> = std::fs::read_dir(dir.join(format!("s{i}")))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("shard.json")]);
+    }
+    ok(veer(&[
+        "merge",
+        &d("s2"),
+        &d("s0"),
+        &d("s1"),
+        "--seeds",
+        "2",
+        "--out",
+        &d("merged"),
+    ]));
+    let list = |n: &str| {
+        let mut v: Vec<_> = std::fs::read_dir(dir.join(n))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    let (whole, merged) = (list("whole"), list("merged"));
+    assert_eq!(whole, merged);
+    assert!(whole.len() > 10, "{whole:?}");
+    for f in &whole {
+        let a = std::fs::read(dir.join("whole").join(f)).unwrap();
+        let b = std::fs::read(dir.join("merged").join(f)).unwrap();
+        assert!(a == b, "{f:?} differs");
+    }
+    // A shard missing, given twice, or of other seeds: refused, nothing written.
+    for (args, want) in [
+        (vec![d("s0"), d("s1")], "shards [2] of 3 are missing"),
+        (vec![d("s0"), d("s0"), d("s1")], "given twice"),
+    ] {
+        let mut a = vec!["merge".to_string()];
+        a.extend(args);
+        a.extend(["--seeds".into(), "2".into(), "--out".into(), d("bad")]);
+        let a: Vec<&str> = a.iter().map(String::as_str).collect();
+        let o = veer(&a);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{}", stderr(&o));
+    }
+    let o = veer(&[
+        "merge",
+        &d("s0"),
+        &d("s1"),
+        &d("s2"),
+        "--seeds",
+        "3",
+        "--out",
+        &d("bad"),
+    ]);
+    assert!(
+        stderr(&o).contains("made from other inputs"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("bad").exists());
+    let o = veer(&["experiment", "--shard", "3/3", "--out", &d("x")]);
+    assert!(stderr(&o).contains("--shard: `3/3`"), "{}", stderr(&o));
+}

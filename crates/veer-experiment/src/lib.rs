@@ -33,3 +33,4 @@ pub mod report;
 pub mod statistics;
 pub mod suite;
 pub mod tune;
+pub mod work;

@@ -17,7 +17,7 @@
 
 use indicatif::{ParallelProgressIterator, ProgressBar};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use veer_sim::episode::{self, Trajectory};
 use veer_sim::operator::human::{Human, HumanParams};
 use veer_sim::operator::{OnOff, Operator};
@@ -190,7 +190,7 @@ pub fn trial_seed(master: u64, course: &str, operator: &str, seed_index: u32, tr
 }
 
 /// One trial, summarised.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Drive {
     /// Seed of the trial.
     pub seed: u64,
@@ -372,7 +372,7 @@ pub fn check_course(course: &Course, params: &HumanParams) -> Result<(), String>
 }
 
 /// A manual series: the trials in order; every trial but possibly the last collided.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ManualSeries {
     /// The trials.
     pub trials: Vec<Drive>,
@@ -429,7 +429,7 @@ pub fn human_assisted_trial(course: &Course, driver: &Driver, seed: u64) -> Driv
 }
 
 /// The results for one course, operator and seed index.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Cell {
     /// Index into the plan's courses.
     pub course: usize,
@@ -458,6 +458,23 @@ pub fn jobs(plan: &Plan) -> Vec<(usize, usize, u32)> {
     v
 }
 
+/// One cell of the plan: job `(course, driver, seed index)`.
+pub fn cell(plan: &Plan, (c, d, s): (usize, usize, u32)) -> Cell {
+    let course = &plan.courses[c];
+    let driver = &plan.drivers[d];
+    let seed0 = trial_seed(plan.master_seed, &course.name, &driver.name, s, 0);
+    Cell {
+        course: c,
+        driver: d,
+        seed_index: s,
+        manual: manual_series(course, driver, s, plan.max_trials, plan.master_seed),
+        assisted: on_off_trial(course, plan.on_off_force_n, seed0),
+        human_assisted: plan
+            .human_assisted
+            .then(|| human_assisted_trial(course, driver, seed0)),
+    }
+}
+
 /// Runs every cell of the plan in parallel on rayon's current pool, ticking `progress`
 /// once per cell. The result is in [`jobs`] order and identical for any number of threads.
 pub fn run(plan: &Plan, progress: &ProgressBar) -> Vec<Cell> {
@@ -483,19 +500,7 @@ pub fn run_until(
             if stop.load(Ordering::Relaxed) {
                 return None;
             }
-            let course = &plan.courses[c];
-            let driver = &plan.drivers[d];
-            let seed0 = trial_seed(plan.master_seed, &course.name, &driver.name, s, 0);
-            Some(Cell {
-                course: c,
-                driver: d,
-                seed_index: s,
-                manual: manual_series(course, driver, s, plan.max_trials, plan.master_seed),
-                assisted: on_off_trial(course, plan.on_off_force_n, seed0),
-                human_assisted: plan
-                    .human_assisted
-                    .then(|| human_assisted_trial(course, driver, seed0)),
-            })
+            Some(cell(plan, (c, d, s)))
         })
         .collect();
     let complete = cells.iter().all(Option::is_some);

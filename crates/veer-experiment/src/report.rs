@@ -923,75 +923,24 @@ pub fn run_experiment_until(
     progress: &indicatif::ProgressBar,
     stop: &std::sync::atomic::AtomicBool,
 ) -> Result<Outcome, String> {
-    let plan = Plan::from_config(cfg, scenarios.clone())?;
-    let (cells, complete) = crate::protocol::run_until(&plan, progress, stop);
-    computed(&plan, &cells)?;
+    let work = crate::work::Work::new(cfg, scenarios, &[])?;
+    let (done, complete) = work.run(None, progress, stop);
     if !complete {
-        return Ok(Outcome::Interrupted { plan, cells });
+        let cells = work.main_cells(&done);
+        check_computed(&work.plan, &cells)?;
+        return Ok(Outcome::Interrupted {
+            plan: work.plan,
+            cells,
+        });
     }
-    let mut comparisons = Vec::new();
-    for p in &cfg.compare_presets {
-        for (steer_scale, brake_scale) in [(1.0, 1.0), (1.0, 0.0)] {
-            let courses =
-                crate::protocol::with_preset(scenarios.clone(), p, steer_scale, brake_scale)?;
-            let drives = crate::protocol::run_on_off(
-                &courses,
-                &cfg.operators,
-                cfg.seeds,
-                cfg.master_seed,
-                cfg.on_off_force_n,
-            );
-            let per = cfg.operators.len() * cfg.seeds as usize;
-            crate::protocol::first_failure(drives.iter().enumerate().map(|(k, d)| {
-                (
-                    format!("preset {p}, course {}", courses[k / per.max(1)].name),
-                    d,
-                )
-            }))?;
-            comparisons.push(Comparison {
-                preset: p.clone(),
-                steer_scale,
-                brake_scale,
-                courses: courses
-                    .iter()
-                    .enumerate()
-                    .map(|(k, c)| {
-                        (
-                            c.name.clone(),
-                            assisted_agg(drives[k * per..(k + 1) * per].iter()),
-                        )
-                    })
-                    .collect(),
-            });
-        }
-    }
-    let mut results = results(
-        &plan,
-        &cfg.preset,
-        &cells,
-        comparisons,
-        (cfg.bootstrap_resamples, cfg.bootstrap_seed),
-    );
-    for name in &cfg.beside {
-        let mut other = cfg.clone();
-        other.preset = name.clone();
-        let p = Plan::from_config(&other, scenarios.clone())?;
-        let (c, complete) = crate::protocol::run_until(&p, &indicatif::ProgressBar::hidden(), stop);
-        if !complete {
-            return Ok(Outcome::Interrupted { plan, cells });
-        }
-        computed(&p, &c)?;
-        results.beside.push(Beside::of(name, &p, &c));
-    }
-    Ok(Outcome::Done(Box::new(Experiment {
-        plan,
-        cells,
-        results,
-    })))
+    Ok(Outcome::Done(Box::new(crate::work::assemble(&work, done)?)))
 }
 
 /// Every trial of `cells` computed, or the first that was not, as an error.
-fn computed(plan: &Plan, cells: &[Cell]) -> Result<(), String> {
+///
+/// # Errors
+/// That trial, named by course, operator and mode.
+pub fn check_computed(plan: &Plan, cells: &[Cell]) -> Result<(), String> {
     let mut drives = Vec::new();
     for c in cells {
         let course = &plan.courses[c.course].name;

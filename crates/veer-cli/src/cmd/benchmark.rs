@@ -156,7 +156,8 @@ pub fn run(args: &Args) -> CliResult {
             cfg.tuning, tuning.budget, tuning.seeds, tuning.master_seed
         ),
         produced_by: format!(
-            "Configuration: {label}. Produced by `veer benchmark{}` in {elapsed:.0} s.",
+            "Configuration: {label}. Produced by `veer benchmark{}` (the same bytes for the same \
+             inputs, on any machine and thread count).",
             args.seeds
                 .map_or(String::new(), |s| format!(" --seeds {s}"))
         ),

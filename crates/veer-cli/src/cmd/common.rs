@@ -126,12 +126,17 @@ pub fn load_scenario(arg: &str) -> CliResult<Scenario> {
 /// with a `/` or ending in `.toml`) relative to `dir`, the configuration's folder; `label`
 /// names the configuration in errors.
 pub fn load_course(dir: &Path, label: &str, arg: &str) -> CliResult<Scenario> {
-    let path = if arg.contains('/') || arg.ends_with(".toml") {
-        dir.join(arg)
-    } else {
-        find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))?
-    };
+    let path = course_path(dir, label, arg)?;
     Scenario::load(&path).map_err(|e| CliError::input(format!("{label}: {e}")))
+}
+
+/// The file of a course named in a configuration (as [`load_course`] finds it).
+pub fn course_path(dir: &Path, label: &str, arg: &str) -> CliResult<PathBuf> {
+    if arg.contains('/') || arg.ends_with(".toml") {
+        Ok(dir.join(arg))
+    } else {
+        find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))
+    }
 }
 
 /// Assist switch on the command line.

@@ -12,7 +12,8 @@ use std::time::Instant;
 use veer_experiment::config::ExperimentConfig;
 use veer_experiment::plots;
 use veer_experiment::protocol::{self, trial_seed};
-use veer_experiment::report::{self, Notes};
+use veer_experiment::report::{self, Experiment, Notes};
+use veer_experiment::work::Work;
 use veer_report::output::Outputs;
 use veer_report::plot::{self, Figure};
 
@@ -32,6 +33,31 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
+    /// Run only shard I of N (`0/4` .. `3/4`): a fixed share of the work, the same on any
+    /// machine; writes `shard.json` to `--out` for `veer merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+}
+
+/// Parses `--shard I/N`.
+///
+/// # Errors
+/// Not two numbers with `I < N <= 10000`.
+pub fn parse_shard(arg: &str) -> CliResult<(u32, u32)> {
+    let bad = || {
+        CliError::input(format!(
+            "--shard: `{arg}` is not I/N with 0 <= I < N <= 10000 (for example 0/4)"
+        ))
+    };
+    let (i, n) = arg.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || n > 10_000 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
 }
 
 /// The configuration: `--config`, else `experiments/paper.toml` here or beside the
@@ -231,20 +257,34 @@ fn keep_finished(
     )))
 }
 
-/// Runs `veer experiment`.
-pub fn run(args: &Args) -> CliResult {
-    let started = Instant::now();
-    let (mut cfg, source, dir) = load_config(args.config.as_deref())?;
-    if let Some(s) = args.seeds {
+/// The experiment's work from `--config` and `--seeds`: the configuration, where it came
+/// from, and its units.
+pub fn work(
+    config: Option<&Path>,
+    seeds: Option<u32>,
+) -> CliResult<(ExperimentConfig, String, Work)> {
+    let (mut cfg, source, dir) = load_config(config)?;
+    if let Some(s) = seeds {
         cfg.seeds = s;
     }
     cfg.validate()
         .map_err(|e| CliError::input(format!("--seeds: {e}")))?;
-    let scenarios = cfg
-        .courses
-        .iter()
-        .map(|c| load_course(&dir, &source, c))
-        .collect::<CliResult<Vec<_>>>()?;
+    let mut scenarios = Vec::new();
+    let mut texts = Vec::new();
+    for c in &cfg.courses {
+        let path = super::common::course_path(&dir, &source, c)?;
+        texts.push(std::fs::read_to_string(&path).unwrap_or_default());
+        scenarios.push(load_course(&dir, &source, c)?);
+    }
+    let work = Work::new(&cfg, scenarios, &texts).map_err(CliError::input)?;
+    Ok((cfg, source, work))
+}
+
+/// Runs `veer experiment`.
+pub fn run(args: &Args) -> CliResult {
+    let started = Instant::now();
+    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let (cfg, source, work) = work(args.config.as_deref(), args.seeds)?;
     let pool = pool(args.threads)?;
     let pb = progress("experiment");
     // Ctrl-C (or SIGTERM) stops the experiment between cells and keeps what finished.
@@ -254,16 +294,62 @@ pub fn run(args: &Args) -> CliResult {
         ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
             .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
     }
-    let outcome = pool
-        .install(|| report::run_experiment_until(&cfg, scenarios.clone(), &pb, &stop))
-        .map_err(CliError::input)?;
+    let (done, complete) = pool.install(|| work.run(shard, &pb, &stop));
     pb.finish_and_clear();
-    let exp = match outcome {
-        report::Outcome::Done(e) => *e,
-        report::Outcome::Interrupted { plan, cells } => {
-            return keep_finished(args, &source, &plan, &cells);
+    if let Some((i, n)) = shard {
+        if !complete {
+            return Err(CliError::interrupted(format!(
+                "interrupted: shard {i}/{n} did not finish; nothing was written"
+            )));
         }
-    };
+        let mut out = Outputs::new(&args.out);
+        out.add(
+            "shard.json",
+            veer_experiment::work::shard_json(&work, (i, n), &done).map_err(CliError::run)?,
+        );
+        let written = out.commit()?;
+        outln!(
+            "shard {i}/{n}: {} of {} units; wrote {} (combine the shards with `veer merge`)",
+            done.len(),
+            work.len(),
+            written
+                .first()
+                .map_or(String::new(), |p| p.display().to_string())
+        );
+        return Ok(());
+    }
+    if !complete {
+        let cells = work.main_cells(&done);
+        report::check_computed(&work.plan, &cells).map_err(CliError::input)?;
+        return keep_finished(args, &source, &work.plan, &cells);
+    }
+    let exp = veer_experiment::work::assemble(&work, done).map_err(CliError::input)?;
+    write(&args.out, &cfg, &source, &exp, started)
+}
+
+/// `veer merge` for experiment shards: the outputs of the unsharded run.
+pub fn merge(
+    files: &[(String, String)],
+    config: Option<&Path>,
+    seeds: Option<u32>,
+    out: &Path,
+) -> CliResult {
+    let started = Instant::now();
+    let (cfg, source, work) = work(config, seeds)?;
+    let done = veer_experiment::work::merge(&work, files).map_err(CliError::input)?;
+    let exp = veer_experiment::work::assemble(&work, done).map_err(CliError::input)?;
+    write(out, &cfg, &source, &exp, started)
+}
+
+/// Writes the experiment's files to `out_dir` and prints its summary; the same bytes
+/// whether the units ran here or came from shards.
+fn write(
+    out_dir: &Path,
+    cfg: &ExperimentConfig,
+    source: &str,
+    exp: &Experiment,
+    started: Instant,
+) -> CliResult {
     let (plan, cells, r) = (&exp.plan, &exp.cells, &exp.results);
 
     // Fig. 7: the assisted worst case on the first course, first operator's seed 0.
@@ -287,14 +373,14 @@ pub fn run(args: &Args) -> CliResult {
     let fig8 = protocol::record(c0, Some(&plan.drivers[crash.0]), false, crash.1)
         .map_err(|f| CliError::run(f.to_string()))?;
 
-    let elapsed = started.elapsed().as_secs_f64();
     let notes = Notes {
         table1: report::table1_notes(),
         preset: report::preset_notes(&cfg.preset),
+        // No run time or thread count here: the report is the same bytes for the same
+        // inputs, on any machine, sharded or not.
         run: format!(
-            "Configuration: {source}. Produced by `veer experiment` in {elapsed:.0} s \
-             ({} worker threads; results do not depend on the number).",
-            pool.current_num_threads()
+            "Configuration: {source}. Produced by `veer experiment`; results do not depend on \
+             the number of worker threads or on sharding (`--shard`, `veer merge`)."
         ),
     };
     let mut md = report::markdown(r, &notes);
@@ -306,7 +392,7 @@ pub fn run(args: &Args) -> CliResult {
         c0.name, plan.drivers[crash.0].name, crash.1
     ));
 
-    let mut out = Outputs::new(&args.out);
+    let mut out = Outputs::new(out_dir);
     let json = serde_json::to_string_pretty(r).map_err(|e| CliError::run(e.to_string()))?;
     out.add("results.json", format!("{json}\n"));
     out.add("runs.csv", report::runs_csv(plan, cells));
@@ -363,6 +449,7 @@ pub fn run(args: &Args) -> CliResult {
         )?;
     }
     let written = out.commit()?;
+    let elapsed = started.elapsed().as_secs_f64();
 
     outln!(
         "{} operators x {} courses x {} seeds, preset {} ({elapsed:.1} s)",
@@ -422,7 +509,7 @@ pub fn run(args: &Args) -> CliResult {
         );
         show(&b.checks);
     }
-    outln!("wrote {} files to {}", written.len(), args.out.display());
+    outln!("wrote {} files to {}", written.len(), out_dir.display());
     let all_pass = r
         .checks
         .iter()

@@ -124,7 +124,8 @@ pub fn run(args: &Args) -> CliResult {
     }
     let _ = writeln!(
         md,
-        "\nConfiguration: {source}. Produced by `veer faults --seeds {}` in {elapsed:.0} s.",
+        "\nConfiguration: {source}. Produced by `veer faults --seeds {}` (the same bytes for \
+         the same inputs, on any machine and thread count).",
         args.seeds
     );
     let mut out = Outputs::new(&args.out);

@@ -1,0 +1,425 @@
+//! The experiment as units of work, so that it can run whole or split across machines.
+//!
+//! A unit is one cell of the main plan (course, operator, seed index), one on/off trial of a
+//! comparison preset, or one cell of a plan run beside (`beside` presets), in one fixed
+//! order. Shard `i` of `n` runs the units whose index is `i` modulo `n`: the same work on
+//! any machine, whatever its thread count. Each shard's results go to a JSON file with a
+//! fingerprint of the configuration and the courses; [`assemble`] takes every unit's result,
+//! from one run or from merged shards, and computes the same [`Experiment`]: the same bytes
+//! in every file written from it.
+
+use crate::config::ExperimentConfig;
+use crate::protocol::{self, Cell, Course, Drive, Plan, jobs, trial_seed};
+use crate::report::{self, Beside, Comparison, Experiment};
+use indicatif::ParallelProgressIterator as _;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// The version of the shard file format.
+pub const SHARD_FORMAT: u32 = 1;
+
+/// Everything the experiment of a configuration runs.
+#[derive(Clone, Debug)]
+pub struct Work {
+    /// The configuration (with any `--seeds` applied).
+    pub cfg: ExperimentConfig,
+    /// The main plan.
+    pub plan: Plan,
+    /// Per comparison: preset, steering and braking scales, the courses with it.
+    pub comparisons: Vec<(String, f64, f64, Vec<Course>)>,
+    /// Per `beside` preset: its name and plan.
+    pub beside: Vec<(String, Plan)>,
+    /// The scenario files' text hashed with the configuration: shards of other inputs
+    /// refuse to merge.
+    pub fingerprint: String,
+}
+
+/// Which unit.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Unit {
+    Main(usize),
+    Compare(usize, usize, usize, u32),
+    Beside(usize, usize),
+}
+
+/// One unit's result.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Done {
+    /// A cell.
+    Cell(Box<Cell>),
+    /// An on/off trial.
+    Drive(Drive),
+}
+
+impl Work {
+    /// The work of `cfg` on `scenarios` (its courses, loaded); `texts` are the courses'
+    /// scenario texts for the fingerprint.
+    ///
+    /// # Errors
+    /// As [`Plan::from_config`].
+    pub fn new(
+        cfg: &ExperimentConfig,
+        scenarios: Vec<veer_sim::scenario::Scenario>,
+        texts: &[String],
+    ) -> Result<Work, String> {
+        let plan = Plan::from_config(cfg, scenarios.clone())?;
+        let mut comparisons = Vec::new();
+        for p in &cfg.compare_presets {
+            for (steer, brake) in [(1.0, 1.0), (1.0, 0.0)] {
+                let courses = protocol::with_preset(scenarios.clone(), p, steer, brake)?;
+                comparisons.push((p.clone(), steer, brake, courses));
+            }
+        }
+        let mut beside = Vec::new();
+        for name in &cfg.beside {
+            let mut other = cfg.clone();
+            other.preset = name.clone();
+            beside.push((name.clone(), Plan::from_config(&other, scenarios.clone())?));
+        }
+        let cfg_text = toml::to_string(cfg).map_err(|e| e.to_string())?;
+        let mut h = 0xcbf2_9ce4_8422_2325u64; // FNV-1a over the inputs
+        for b in cfg_text.bytes().chain(texts.iter().flat_map(|t| t.bytes())) {
+            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+        Ok(Work {
+            cfg: cfg.clone(),
+            plan,
+            comparisons,
+            beside,
+            fingerprint: format!("{h:016x}"),
+        })
+    }
+
+    fn units(&self) -> Vec<Unit> {
+        let mut v: Vec<Unit> = (0..jobs(&self.plan).len()).map(Unit::Main).collect();
+        for (i, (_, _, _, courses)) in self.comparisons.iter().enumerate() {
+            for c in 0..courses.len() {
+                for o in 0..self.cfg.operators.len() {
+                    for s in 0..self.cfg.seeds {
+                        v.push(Unit::Compare(i, c, o, s));
+                    }
+                }
+            }
+        }
+        for (b, (_, plan)) in self.beside.iter().enumerate() {
+            v.extend((0..jobs(plan).len()).map(|j| Unit::Beside(b, j)));
+        }
+        v
+    }
+
+    /// How many units the experiment has.
+    pub fn len(&self) -> usize {
+        self.units().len()
+    }
+
+    /// Whether it has none.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    fn compute(&self, u: Unit) -> Done {
+        match u {
+            Unit::Main(j) => Done::Cell(Box::new(protocol::cell(&self.plan, jobs(&self.plan)[j]))),
+            Unit::Compare(i, c, o, s) => {
+                let course = &self.comparisons[i].3[c];
+                let op = &self.cfg.operators[o];
+                Done::Drive(protocol::on_off_trial(
+                    course,
+                    self.cfg.on_off_force_n,
+                    trial_seed(self.cfg.master_seed, &course.name, op, s, 0),
+                ))
+            }
+            Unit::Beside(b, j) => {
+                let plan = &self.beside[b].1;
+                Done::Cell(Box::new(protocol::cell(plan, jobs(plan)[j])))
+            }
+        }
+    }
+
+    /// Runs the units of shard `i` of `n` (every unit with `None`) on rayon's pool; stops
+    /// starting new units once `stop` is set. Returns `(unit index, result)` in unit order,
+    /// and whether every unit of the shard ran. `progress` ticks per unit.
+    pub fn run(
+        &self,
+        shard: Option<(u32, u32)>,
+        progress: &indicatif::ProgressBar,
+        stop: &AtomicBool,
+    ) -> (Vec<(usize, Done)>, bool) {
+        let units: Vec<(usize, Unit)> = self
+            .units()
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| shard.is_none_or(|(i, n)| *k as u64 % n as u64 == i as u64))
+            .collect();
+        progress.set_length(units.len() as u64);
+        let done: Vec<Option<(usize, Done)>> = units
+            .par_iter()
+            .progress_with(progress.clone())
+            .map(|&(k, u)| (!stop.load(Ordering::Relaxed)).then(|| (k, self.compute(u))))
+            .collect();
+        let complete = done.iter().all(Option::is_some);
+        (done.into_iter().flatten().collect(), complete)
+    }
+
+    /// The main plan's cells among `done` (for an interrupted run's `runs.csv`).
+    pub fn main_cells(&self, done: &[(usize, Done)]) -> Vec<Cell> {
+        let n = jobs(&self.plan).len();
+        done.iter()
+            .filter(|(k, _)| *k < n)
+            .filter_map(|(_, d)| match d {
+                Done::Cell(c) => Some((**c).clone()),
+                Done::Drive(_) => None,
+            })
+            .collect()
+    }
+}
+
+/// The experiment from every unit's result, in unit order.
+///
+/// # Errors
+/// A unit missing or of the wrong kind, or a trial the simulator could not compute.
+pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, String> {
+    let units = work.units();
+    if done.len() != units.len() || done.iter().enumerate().any(|(k, (i, _))| k != *i) {
+        return Err(format!(
+            "{} of {} units: every unit is needed, once, in order",
+            done.len(),
+            units.len()
+        ));
+    }
+    let mut it = done.into_iter().map(|(_, d)| d);
+    let mut take_cells = |n: usize| -> Result<Vec<Cell>, String> {
+        (0..n)
+            .map(|_| match it.next() {
+                Some(Done::Cell(c)) => Ok(*c),
+                _ => Err("a cell was expected".to_string()),
+            })
+            .collect()
+    };
+    let cells = take_cells(jobs(&work.plan).len())?;
+    report::check_computed(&work.plan, &cells)?;
+    let per = work.cfg.operators.len() * work.cfg.seeds as usize;
+    let mut comparisons = Vec::new();
+    let mut compare_drives = Vec::new();
+    for (preset, steer, brake, courses) in &work.comparisons {
+        let mut drives = Vec::new();
+        for _ in 0..courses.len() * per {
+            match it.next() {
+                Some(Done::Drive(d)) => drives.push(d),
+                _ => return Err("an on/off trial was expected".into()),
+            }
+        }
+        compare_drives.push((preset.clone(), *steer, *brake, courses, drives));
+    }
+    let mut beside_cells = Vec::new();
+    for (_, plan) in &work.beside {
+        let n = jobs(plan).len();
+        let mut v = Vec::with_capacity(n);
+        for _ in 0..n {
+            match it.next() {
+                Some(Done::Cell(c)) => v.push(*c),
+                _ => return Err("a cell was expected".into()),
+            }
+        }
+        beside_cells.push(v);
+    }
+    for (preset, steer, brake, courses, drives) in compare_drives {
+        protocol::first_failure(drives.iter().enumerate().map(|(k, d)| {
+            (
+                format!("preset {preset}, course {}", courses[k / per.max(1)].name),
+                d,
+            )
+        }))?;
+        comparisons.push(Comparison {
+            preset,
+            steer_scale: steer,
+            brake_scale: brake,
+            courses: courses
+                .iter()
+                .enumerate()
+                .map(|(k, c)| {
+                    (
+                        c.name.clone(),
+                        report::assisted_agg(drives[k * per..(k + 1) * per].iter()),
+                    )
+                })
+                .collect(),
+        });
+    }
+    let mut results = report::results(
+        &work.plan,
+        &work.cfg.preset,
+        &cells,
+        comparisons,
+        (work.cfg.bootstrap_resamples, work.cfg.bootstrap_seed),
+    );
+    for ((name, plan), c) in work.beside.iter().zip(&beside_cells) {
+        report::check_computed(plan, c)?;
+        results.beside.push(Beside::of(name, plan, c));
+    }
+    Ok(Experiment {
+        plan: work.plan.clone(),
+        cells,
+        results,
+    })
+}
+
+/// A trial as a shard file carries it: every field, the track and the failure too.
+#[derive(Serialize, Deserialize)]
+struct WireDrive {
+    #[serde(flatten)]
+    drive: Drive,
+    track_m: Vec<[f64; 2]>,
+    failure: Option<String>,
+}
+
+impl WireDrive {
+    fn of(d: &Drive) -> WireDrive {
+        WireDrive {
+            drive: d.clone(),
+            track_m: d.track_m.clone(),
+            failure: d.failure.clone(),
+        }
+    }
+    fn into_drive(self) -> Drive {
+        Drive {
+            track_m: self.track_m,
+            failure: self.failure,
+            ..self.drive
+        }
+    }
+}
+
+#[derive(Serialize, Deserialize)]
+struct WireCell {
+    course: usize,
+    driver: usize,
+    seed_index: u32,
+    manual: Vec<WireDrive>,
+    assisted: WireDrive,
+    human_assisted: Option<WireDrive>,
+}
+
+#[derive(Serialize, Deserialize)]
+#[allow(clippy::large_enum_variant)] // read and written once per unit, never stored
+enum WireDone {
+    Cell(Box<WireCell>),
+    Drive(WireDrive),
+}
+
+/// A shard's file.
+#[derive(Serialize, Deserialize)]
+struct ShardFile {
+    format: u32,
+    command: String,
+    fingerprint: String,
+    shard: [u32; 2],
+    units: usize,
+    done: Vec<(usize, WireDone)>,
+}
+
+/// Shard `i` of `n`'s results as JSON.
+///
+/// # Errors
+/// Serialisation, which does not fail for these types.
+pub fn shard_json(
+    work: &Work,
+    (i, n): (u32, u32),
+    done: &[(usize, Done)],
+) -> Result<String, String> {
+    let file = ShardFile {
+        format: SHARD_FORMAT,
+        command: "experiment".into(),
+        fingerprint: work.fingerprint.clone(),
+        shard: [i, n],
+        units: work.len(),
+        done: done
+            .iter()
+            .map(|(k, d)| {
+                let w = match d {
+                    Done::Drive(d) => WireDone::Drive(WireDrive::of(d)),
+                    Done::Cell(c) => WireDone::Cell(Box::new(WireCell {
+                        course: c.course,
+                        driver: c.driver,
+                        seed_index: c.seed_index,
+                        manual: c.manual.trials.iter().map(WireDrive::of).collect(),
+                        assisted: WireDrive::of(&c.assisted),
+                        human_assisted: c.human_assisted.as_ref().map(WireDrive::of),
+                    })),
+                };
+                (*k, w)
+            })
+            .collect(),
+    };
+    serde_json::to_string(&file).map_err(|e| e.to_string())
+}
+
+/// Every unit's result from shard files `(label, text)`, checked: the same inputs, the same
+/// number of shards, each shard once, every unit once.
+///
+/// # Errors
+/// A file that is not a shard of this experiment, a shard missing or given twice.
+pub fn merge(work: &Work, files: &[(String, String)]) -> Result<Vec<(usize, Done)>, String> {
+    let mut n_shards = None;
+    let mut seen = Vec::new();
+    let mut all: Vec<Option<Done>> = vec![None; work.len()];
+    for (label, text) in files {
+        let f: ShardFile = serde_json::from_str(text)
+            .map_err(|e| format!("{label}: not a veer shard file: {e}"))?;
+        if f.format != SHARD_FORMAT || f.command != "experiment" {
+            return Err(format!(
+                "{label}: a `{}` shard of format {}, not an experiment shard of format {SHARD_FORMAT}",
+                f.command, f.format
+            ));
+        }
+        if f.fingerprint != work.fingerprint || f.units != work.len() {
+            return Err(format!(
+                "{label}: made from other inputs (configuration, seeds or course files differ)"
+            ));
+        }
+        let [i, n] = f.shard;
+        if *n_shards.get_or_insert(n) != n {
+            return Err(format!(
+                "{label}: shard {i}/{n}, but other shards are of {}",
+                n_shards.unwrap_or(0)
+            ));
+        }
+        if seen.contains(&i) {
+            return Err(format!("{label}: shard {i}/{n} is given twice"));
+        }
+        seen.push(i);
+        for (k, w) in f.done {
+            if k >= all.len() || k as u64 % n as u64 != i as u64 || all[k].is_some() {
+                return Err(format!(
+                    "{label}: unit {k} does not belong to shard {i}/{n}"
+                ));
+            }
+            all[k] = Some(match w {
+                WireDone::Drive(d) => Done::Drive(d.into_drive()),
+                WireDone::Cell(c) => Done::Cell(Box::new(Cell {
+                    course: c.course,
+                    driver: c.driver,
+                    seed_index: c.seed_index,
+                    manual: protocol::ManualSeries {
+                        trials: c.manual.into_iter().map(WireDrive::into_drive).collect(),
+                    },
+                    assisted: c.assisted.into_drive(),
+                    human_assisted: c.human_assisted.map(WireDrive::into_drive),
+                })),
+            });
+        }
+    }
+    let n = n_shards.ok_or("no shard files")?;
+    let missing: Vec<u32> = (0..n).filter(|i| !seen.contains(i)).collect();
+    if !missing.is_empty() {
+        return Err(format!("shards {missing:?} of {n} are missing"));
+    }
+    all.into_iter()
+        .enumerate()
+        .map(|(k, d)| {
+            d.map(|d| (k, d))
+                .ok_or(format!("unit {k} is missing (an interrupted shard?)"))
+        })
+        .collect()
+}
