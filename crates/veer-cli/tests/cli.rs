@@ -794,3 +794,47 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
     let o = veer(&["experiment", "--shard", "3/3", "--out", &d("x")]);
     assert!(stderr(&o).contains("--shard: `3/3`"), "{}", stderr(&o));
 }
+
+#[test]
+fn a_sharded_benchmark_merges_into_the_unsharded_files_byte_for_byte() {
+    let dir = tmp("bench-shards");
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let common = ["--seeds", "1", "--assists", "zones,recommended"];
+    let ok = |o: Output| assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+    let mut a = vec!["benchmark"];
+    a.extend(common);
+    let whole = d("whole");
+    a.extend(["--out", &whole]);
+    ok(veer(&a));
+    for i in 0..2 {
+        let (shard, out) = (format!("{i}/2"), d(&format!("s{i}")));
+        let mut a = vec!["benchmark", "--shard", &shard, "--out", &out];
+        a.extend(common);
+        let o = veer(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let merged = d("merged");
+    let (s0, s1) = (d("s0"), d("s1"));
+    let mut a = vec!["merge", &s1, &s0, "--out", &merged];
+    a.extend(common);
+    ok(veer(&a));
+    let list = |n: &str| {
+        let mut v: Vec<_> = std::fs::read_dir(dir.join(n))
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(list("whole"), list("merged"));
+    for f in list("whole") {
+        assert!(
+            std::fs::read(dir.join("whole").join(&f)).unwrap()
+                == std::fs::read(dir.join("merged").join(&f)).unwrap(),
+            "{f:?} differs"
+        );
+    }
+    // Shards of a benchmark are not an experiment's.
+    let o = veer(&["merge", &s0, &d("nothing"), "--out", &d("bad")]);
+    assert_eq!(o.status.code(), Some(2));
+}

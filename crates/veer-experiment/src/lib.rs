@@ -30,6 +30,7 @@ pub mod knobs;
 pub mod plots;
 pub mod protocol;
 pub mod report;
+pub mod shard;
 pub mod statistics;
 pub mod suite;
 pub mod tune;

@@ -11,13 +11,11 @@
 use crate::config::ExperimentConfig;
 use crate::protocol::{self, Cell, Course, Drive, Plan, jobs, trial_seed};
 use crate::report::{self, Beside, Comparison, Experiment};
+use crate::shard::{self, WireDrive};
 use indicatif::ParallelProgressIterator as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
-
-/// The version of the shard file format.
-pub const SHARD_FORMAT: u32 = 1;
 
 /// Everything the experiment of a configuration runs.
 #[derive(Clone, Debug)]
@@ -78,16 +76,15 @@ impl Work {
             beside.push((name.clone(), Plan::from_config(&other, scenarios.clone())?));
         }
         let cfg_text = toml::to_string(cfg).map_err(|e| e.to_string())?;
-        let mut h = 0xcbf2_9ce4_8422_2325u64; // FNV-1a over the inputs
-        for b in cfg_text.bytes().chain(texts.iter().flat_map(|t| t.bytes())) {
-            h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-        }
+        let fingerprint = shard::fingerprint(
+            std::iter::once(cfg_text.as_str()).chain(texts.iter().map(String::as_str)),
+        );
         Ok(Work {
             cfg: cfg.clone(),
             plan,
             comparisons,
             beside,
-            fingerprint: format!("{h:016x}"),
+            fingerprint,
         })
     }
 
@@ -150,7 +147,7 @@ impl Work {
             .units()
             .into_iter()
             .enumerate()
-            .filter(|(k, _)| shard.is_none_or(|(i, n)| *k as u64 % n as u64 == i as u64))
+            .filter(|(k, _)| shard::mine(*k, shard))
             .collect();
         progress.set_length(units.len() as u64);
         let done: Vec<Option<(usize, Done)>> = units
@@ -265,32 +262,6 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
     })
 }
 
-/// A trial as a shard file carries it: every field, the track and the failure too.
-#[derive(Serialize, Deserialize)]
-struct WireDrive {
-    #[serde(flatten)]
-    drive: Drive,
-    track_m: Vec<[f64; 2]>,
-    failure: Option<String>,
-}
-
-impl WireDrive {
-    fn of(d: &Drive) -> WireDrive {
-        WireDrive {
-            drive: d.clone(),
-            track_m: d.track_m.clone(),
-            failure: d.failure.clone(),
-        }
-    }
-    fn into_drive(self) -> Drive {
-        Drive {
-            track_m: self.track_m,
-            failure: self.failure,
-            ..self.drive
-        }
-    }
-}
-
 #[derive(Serialize, Deserialize)]
 struct WireCell {
     course: usize,
@@ -308,51 +279,33 @@ enum WireDone {
     Drive(WireDrive),
 }
 
-/// A shard's file.
-#[derive(Serialize, Deserialize)]
-struct ShardFile {
-    format: u32,
-    command: String,
-    fingerprint: String,
-    shard: [u32; 2],
-    units: usize,
-    done: Vec<(usize, WireDone)>,
-}
-
 /// Shard `i` of `n`'s results as JSON.
 ///
 /// # Errors
 /// Serialisation, which does not fail for these types.
 pub fn shard_json(
     work: &Work,
-    (i, n): (u32, u32),
+    shard: (u32, u32),
     done: &[(usize, Done)],
 ) -> Result<String, String> {
-    let file = ShardFile {
-        format: SHARD_FORMAT,
-        command: "experiment".into(),
-        fingerprint: work.fingerprint.clone(),
-        shard: [i, n],
-        units: work.len(),
-        done: done
-            .iter()
-            .map(|(k, d)| {
-                let w = match d {
-                    Done::Drive(d) => WireDone::Drive(WireDrive::of(d)),
-                    Done::Cell(c) => WireDone::Cell(Box::new(WireCell {
-                        course: c.course,
-                        driver: c.driver,
-                        seed_index: c.seed_index,
-                        manual: c.manual.trials.iter().map(WireDrive::of).collect(),
-                        assisted: WireDrive::of(&c.assisted),
-                        human_assisted: c.human_assisted.as_ref().map(WireDrive::of),
-                    })),
-                };
-                (*k, w)
-            })
-            .collect(),
-    };
-    serde_json::to_string(&file).map_err(|e| e.to_string())
+    let done = done
+        .iter()
+        .map(|(k, d)| {
+            let w = match d {
+                Done::Drive(d) => WireDone::Drive(WireDrive::of(d)),
+                Done::Cell(c) => WireDone::Cell(Box::new(WireCell {
+                    course: c.course,
+                    driver: c.driver,
+                    seed_index: c.seed_index,
+                    manual: c.manual.trials.iter().map(WireDrive::of).collect(),
+                    assisted: WireDrive::of(&c.assisted),
+                    human_assisted: c.human_assisted.as_ref().map(WireDrive::of),
+                })),
+            };
+            (*k, w)
+        })
+        .collect();
+    shard::write("experiment", &work.fingerprint, shard, work.len(), done)
 }
 
 /// Every unit's result from shard files `(label, text)`, checked: the same inputs, the same
@@ -361,41 +314,12 @@ pub fn shard_json(
 /// # Errors
 /// A file that is not a shard of this experiment, a shard missing or given twice.
 pub fn merge(work: &Work, files: &[(String, String)]) -> Result<Vec<(usize, Done)>, String> {
-    let mut n_shards = None;
-    let mut seen = Vec::new();
-    let mut all: Vec<Option<Done>> = vec![None; work.len()];
-    for (label, text) in files {
-        let f: ShardFile = serde_json::from_str(text)
-            .map_err(|e| format!("{label}: not a veer shard file: {e}"))?;
-        if f.format != SHARD_FORMAT || f.command != "experiment" {
-            return Err(format!(
-                "{label}: a `{}` shard of format {}, not an experiment shard of format {SHARD_FORMAT}",
-                f.command, f.format
-            ));
-        }
-        if f.fingerprint != work.fingerprint || f.units != work.len() {
-            return Err(format!(
-                "{label}: made from other inputs (configuration, seeds or course files differ)"
-            ));
-        }
-        let [i, n] = f.shard;
-        if *n_shards.get_or_insert(n) != n {
-            return Err(format!(
-                "{label}: shard {i}/{n}, but other shards are of {}",
-                n_shards.unwrap_or(0)
-            ));
-        }
-        if seen.contains(&i) {
-            return Err(format!("{label}: shard {i}/{n} is given twice"));
-        }
-        seen.push(i);
-        for (k, w) in f.done {
-            if k >= all.len() || k as u64 % n as u64 != i as u64 || all[k].is_some() {
-                return Err(format!(
-                    "{label}: unit {k} does not belong to shard {i}/{n}"
-                ));
-            }
-            all[k] = Some(match w {
+    let all: Vec<WireDone> = shard::read("experiment", &work.fingerprint, work.len(), files)?;
+    Ok(all
+        .into_iter()
+        .enumerate()
+        .map(|(k, w)| {
+            let d = match w {
                 WireDone::Drive(d) => Done::Drive(d.into_drive()),
                 WireDone::Cell(c) => Done::Cell(Box::new(Cell {
                     course: c.course,
@@ -407,19 +331,8 @@ pub fn merge(work: &Work, files: &[(String, String)]) -> Result<Vec<(usize, Done
                     assisted: c.assisted.into_drive(),
                     human_assisted: c.human_assisted.map(WireDrive::into_drive),
                 })),
-            });
-        }
-    }
-    let n = n_shards.ok_or("no shard files")?;
-    let missing: Vec<u32> = (0..n).filter(|i| !seen.contains(i)).collect();
-    if !missing.is_empty() {
-        return Err(format!("shards {missing:?} of {n} are missing"));
-    }
-    all.into_iter()
-        .enumerate()
-        .map(|(k, d)| {
-            d.map(|d| (k, d))
-                .ok_or(format!("unit {k} is missing (an interrupted shard?)"))
+            };
+            (k, d)
         })
-        .collect()
+        .collect())
 }

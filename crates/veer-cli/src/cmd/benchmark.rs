@@ -42,6 +42,102 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
+    /// Run only shard I of N of the benchmark's trials; writes `shard.json` to `--out` for
+    /// `veer merge` (not with `--tune`).
+    #[arg(long, value_name = "I/N", conflicts_with = "tune")]
+    pub shard: Option<String>,
+}
+
+/// What a benchmark runs: its configuration, courses, tuned contenders and operators.
+struct Setup {
+    cfg: BenchmarkConfig,
+    label: String,
+    scenarios: Vec<veer_sim::scenario::Scenario>,
+    tuning: Tuning,
+    contenders: Vec<Contender>,
+    drivers: Vec<Driver>,
+    fingerprint: String,
+}
+
+impl Setup {
+    fn field(&self) -> Field<'_> {
+        Field {
+            drivers: &self.drivers,
+            seeds: self.cfg.seeds,
+            master_seed: self.cfg.master_seed,
+            on_off_force_n: self.cfg.on_off_force_n,
+        }
+    }
+}
+
+/// The benchmark of a checked configuration `cfg` (from `label`, paths relative to `dir`).
+fn setup(cfg: BenchmarkConfig, label: String, dir: &Path) -> CliResult<Setup> {
+    let drivers: Vec<Driver> = cfg
+        .operators
+        .iter()
+        .map(|n| Driver::named(n).expect("validated"))
+        .collect();
+    let mut texts = vec![toml::to_string(&cfg).map_err(|e| CliError::run(e.to_string()))?];
+    let mut scenarios = Vec::new();
+    for c in &cfg.courses {
+        let path = super::common::course_path(dir, &label, c)?;
+        texts.push(std::fs::read_to_string(&path).unwrap_or_default());
+        scenarios.push(load_course(dir, &label, c)?);
+    }
+    let tuning_label = dir.join(&cfg.tuning).display().to_string();
+    let tuning_text = std::fs::read_to_string(dir.join(&cfg.tuning))
+        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
+    let tuning: Tuning = serde_json::from_str(&tuning_text)
+        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
+    texts.push(tuning_text);
+    let contenders = cfg
+        .assists
+        .iter()
+        .map(|name| {
+            let params = tuning
+                .params(name, &tuning_label)
+                .map_err(CliError::input)?;
+            Contender::new(name, &params, &scenarios).map_err(CliError::input)
+        })
+        .collect::<CliResult<Vec<_>>>()?;
+    Ok(Setup {
+        cfg,
+        label,
+        scenarios,
+        tuning,
+        contenders,
+        drivers,
+        fingerprint: veer_experiment::shard::fingerprint(texts.iter().map(String::as_str)),
+    })
+}
+
+/// `veer merge` for benchmark shards: the unsharded benchmark's files.
+pub fn merge(
+    files: &[(String, String)],
+    config: Option<&Path>,
+    assists: &[String],
+    seeds: Option<u32>,
+    out: &Path,
+) -> CliResult {
+    let started = Instant::now();
+    let (mut cfg, label, dir) = load(config)?;
+    if !assists.is_empty() {
+        cfg.assists = assists.to_vec();
+    }
+    if let Some(s) = seeds {
+        cfg.seeds = s;
+    }
+    cfg.validate()
+        .map_err(|e| CliError::input(format!("{label} with the command's options: {e}")))?;
+    let st = setup(cfg, label, &dir)?;
+    let field = st.field();
+    let n = benchmark::jobs(&st.contenders, &field).len();
+    let wires: Vec<veer_experiment::shard::WireDrive> =
+        veer_experiment::shard::read("benchmark", &st.fingerprint, n, files)
+            .map_err(CliError::input)?;
+    let drives = wires.into_iter().map(|w| w.into_drive()).collect();
+    let runs = benchmark::assemble(&st.contenders, &field, drives);
+    finish(&st, runs, seeds, out, false, started)
 }
 
 /// The configuration and the folder its paths are relative to.
@@ -89,40 +185,77 @@ pub fn run(args: &Args) -> CliResult {
     if args.tune {
         return tune(args, &cfg, &label, &dir, &drivers, &pool, started);
     }
-    let scenarios = cfg
-        .courses
-        .iter()
-        .map(|c| load_course(&dir, &label, c))
-        .collect::<CliResult<Vec<_>>>()?;
-    let tuning_label = dir.join(&cfg.tuning).display().to_string();
-    let tuning_text = std::fs::read_to_string(dir.join(&cfg.tuning))
-        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
-    let tuning: Tuning = serde_json::from_str(&tuning_text)
-        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
-    let contenders = cfg
-        .assists
-        .iter()
-        .map(|name| {
-            let params = tuning
-                .params(name, &tuning_label)
-                .map_err(CliError::input)?;
-            Contender::new(name, &params, &scenarios).map_err(CliError::input)
-        })
-        .collect::<CliResult<Vec<_>>>()?;
-    let field = Field {
-        drivers: &drivers,
-        seeds: cfg.seeds,
-        master_seed: cfg.master_seed,
-        on_off_force_n: cfg.on_off_force_n,
-    };
+    let shard = args
+        .shard
+        .as_deref()
+        .map(super::experiment::parse_shard)
+        .transpose()?;
+    let st = setup(cfg, label, &dir)?;
+    let field = st.field();
+    if let Some((i, n)) = shard {
+        return run_shard(&st, (i, n), &pool, &args.out);
+    }
     let pb = progress("benchmark");
-    let per = scenarios.len() as u64 * cfg.seeds as u64;
-    pb.set_length(
-        per * ((drivers.len() as u64 + 1) * contenders.len() as u64 + drivers.len() as u64),
-    );
+    pb.set_length(benchmark::jobs(&st.contenders, &field).len() as u64);
     let tick = || pb.inc(1);
-    let runs = pool.install(|| benchmark::run(&contenders, &field, &tick));
+    let runs = pool.install(|| benchmark::run(&st.contenders, &field, &tick));
     pb.finish_and_clear();
+    finish(&st, runs, args.seeds, &args.out, args.json, started)
+}
+
+/// Shard `i` of `n`: its trials, to `out/shard.json`.
+fn run_shard(st: &Setup, (i, n): (u32, u32), pool: &rayon::ThreadPool, out: &Path) -> CliResult {
+    use rayon::prelude::*;
+    use veer_experiment::shard::{self, WireDrive};
+    let field = st.field();
+    let jobs = benchmark::jobs(&st.contenders, &field);
+    let total = jobs.len();
+    let mine: Vec<(usize, benchmark::Job)> = jobs
+        .into_iter()
+        .enumerate()
+        .filter(|(k, _)| shard::mine(*k, Some((i, n))))
+        .collect();
+    let done: Vec<(usize, WireDrive)> = pool.install(|| {
+        mine.par_iter()
+            .map(|&(k, j)| {
+                (
+                    k,
+                    WireDrive::of(&benchmark::trial(&st.contenders, &field, j)),
+                )
+            })
+            .collect()
+    });
+    let count = done.len();
+    let text =
+        shard::write("benchmark", &st.fingerprint, (i, n), total, done).map_err(CliError::run)?;
+    let mut o = Outputs::new(out);
+    o.add("shard.json", text);
+    o.commit()?;
+    outln!(
+        "shard {i}/{n}: {count} of {total} trials; wrote {} (combine the shards with `veer merge`)",
+        out.join("shard.json").display()
+    );
+    Ok(())
+}
+
+/// Checks the runs, writes the benchmark's files and prints its table; the same bytes
+/// whether the trials ran here or came from shards.
+fn finish(
+    st: &Setup,
+    runs: benchmark::Runs,
+    seeds_arg: Option<u32>,
+    out_dir: &Path,
+    json_out: bool,
+    started: Instant,
+) -> CliResult {
+    let (scenarios, contenders, cfg, tuning, label) = (
+        &st.scenarios,
+        &st.contenders,
+        &st.cfg,
+        &st.tuning,
+        &st.label,
+    );
+    let field = st.field();
     let named = |c: usize, d| (format!("course {}", scenarios[c].name), d);
     veer_experiment::protocol::first_failure(
         runs.assisted
@@ -158,8 +291,7 @@ pub fn run(args: &Args) -> CliResult {
         produced_by: format!(
             "Configuration: {label}. Produced by `veer benchmark{}` (the same bytes for the same \
              inputs, on any machine and thread count).",
-            args.seeds
-                .map_or(String::new(), |s| format!(" --seeds {s}"))
+            seeds_arg.map_or(String::new(), |s| format!(" --seeds {s}"))
         ),
     };
     let json = serde_json::json!({
@@ -176,7 +308,7 @@ pub fn run(args: &Args) -> CliResult {
                     "master_seed": tuning.master_seed, "objective": tuning.objective },
     });
     let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::run(e.to_string()))?;
-    let mut out = Outputs::new(&args.out);
+    let mut out = Outputs::new(out_dir);
     out.add("benchmark.json", format!("{json}\n"));
     out.add(
         "benchmark.md",
@@ -200,7 +332,7 @@ pub fn run(args: &Args) -> CliResult {
         );
     }
     let written = out.commit()?;
-    if args.json {
+    if json_out {
         outln!("{json}");
     } else {
         outln!(
@@ -230,7 +362,7 @@ pub fn run(args: &Args) -> CliResult {
         outln!(
             "wrote {} files to {} ({elapsed:.1} s)",
             written.len(),
-            args.out.display()
+            out_dir.display()
         );
     }
     checks_verdict(checks.iter().all(|c| c.pass), "benchmark", "benchmark.md")

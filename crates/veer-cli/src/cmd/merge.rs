@@ -19,6 +19,9 @@ pub struct Args {
     /// The `--seeds` the shards ran with, if any.
     #[arg(long, allow_hyphen_values = true)]
     pub seeds: Option<u32>,
+    /// The `--assists` benchmark shards ran with, if any.
+    #[arg(long, value_delimiter = ',')]
+    pub assists: Vec<String>,
 }
 
 /// Runs `veer merge`.
@@ -54,8 +57,15 @@ pub fn run(args: &Args) -> CliResult {
         Some("experiment") => {
             super::experiment::merge(&files, args.config.as_deref(), args.seeds, &args.out)
         }
+        Some("benchmark") => super::benchmark::merge(
+            &files,
+            args.config.as_deref(),
+            &args.assists,
+            args.seeds,
+            &args.out,
+        ),
         Some(other) => Err(CliError::input(format!(
-            "`{other}` shards cannot be merged yet (only `veer experiment --shard`)"
+            "`{other}` shards cannot be merged (only `veer experiment` and `veer benchmark` shard)"
         ))),
         None => Err(CliError::input("no shard files")),
     }

@@ -283,15 +283,15 @@ impl Runs {
     }
 }
 
-/// Runs every contender on `field`, ticking `tick` once per trial. All contenders must
-/// hold the same courses (the first one's give the manual reference).
-pub fn run(contenders: &[Contender], field: &Field, tick: &(dyn Fn() + Sync)) -> Runs {
+/// One trial of a benchmark: contender (`None`: the manual reference), course, operator
+/// index, seed index.
+pub type Job = (Option<usize>, usize, usize, u32);
+
+/// The trials of a benchmark in their fixed order: every contender's (course, operator,
+/// seed), then the manual reference's (course, driver, seed).
+pub fn jobs(contenders: &[Contender], field: &Field) -> Vec<Job> {
     let Some(first) = contenders.first() else {
-        return Runs {
-            assisted: Vec::new(),
-            manual: Vec::new(),
-            limits_s: Vec::new(),
-        };
+        return Vec::new();
     };
     let ops = field.drivers.len() + 1;
     let mut jobs = Vec::new();
@@ -311,20 +311,44 @@ pub fn run(contenders: &[Contender], field: &Field, tick: &(dyn Fn() + Sync)) ->
             }
         }
     }
+    jobs
+}
+
+/// One job's trial.
+pub fn trial(contenders: &[Contender], field: &Field, (k, c, o, s): Job) -> Drive {
+    match k {
+        Some(k) => field.trial(&contenders[k].courses[c], true, o, s),
+        None => field.trial(&contenders[0].courses[c], false, o, s),
+    }
+}
+
+/// Runs every contender on `field`, ticking `tick` once per trial. All contenders must
+/// hold the same courses (the first one's give the manual reference).
+pub fn run(contenders: &[Contender], field: &Field, tick: &(dyn Fn() + Sync)) -> Runs {
+    let jobs = jobs(contenders, field);
     let drives: Vec<Drive> = jobs
         .par_iter()
-        .map(|&(k, c, o, s)| {
-            let d = match k {
-                Some(k) => field.trial(&contenders[k].courses[c], true, o, s),
-                None => field.trial(&first.courses[c], false, o, s),
-            };
+        .map(|&j| {
+            let d = trial(contenders, field, j);
             tick();
             d
         })
         .collect();
+    assemble(contenders, field, drives)
+}
+
+/// The runs from every job's trial, in [`jobs`] order (from one run, or merged shards).
+pub fn assemble(contenders: &[Contender], field: &Field, drives: Vec<Drive>) -> Runs {
+    let Some(first) = contenders.first() else {
+        return Runs {
+            assisted: Vec::new(),
+            manual: Vec::new(),
+            limits_s: Vec::new(),
+        };
+    };
     let mut assisted: Vec<Vec<Run>> = vec![Vec::new(); contenders.len()];
     let mut manual = Vec::new();
-    for (&(k, c, o, s), d) in jobs.iter().zip(drives) {
+    for (&(k, c, o, s), d) in jobs(contenders, field).iter().zip(drives) {
         match k {
             Some(k) => assisted[k].push(Run {
                 course: c,
