@@ -273,8 +273,8 @@ fn finish(
         .iter()
         .map(|s| tuning.courses.contains(&s.name))
         .collect();
-    let summaries = benchmark::summaries(&contenders, &runs, &field, &seen);
-    let rows = benchmark::course_rows(&contenders, &runs, &field);
+    let summaries = benchmark::summaries(contenders, &runs, &field, &seen);
+    let rows = benchmark::course_rows(contenders, &runs, &field);
     let checks = benchmark::checks(&summaries);
     let manual = benchmark::manual_measures(&runs);
     let elapsed = started.elapsed().as_secs_f64();
@@ -316,11 +316,11 @@ fn finish(
     );
     out.add(
         "runs.csv",
-        report::runs_csv(&contenders, &runs, &field).map_err(CliError::run)?,
+        report::runs_csv(contenders, &runs, &field).map_err(CliError::run)?,
     );
     for (name, fig) in [
         ("pareto", report::pareto(&summaries)),
-        ("clearance", report::clearance(&contenders, &runs)),
+        ("clearance", report::clearance(contenders, &runs)),
     ] {
         out.add(
             format!("{name}.svg"),
