@@ -19,6 +19,25 @@ fn tmp(name: &str) -> PathBuf {
     d
 }
 
+/// Asserts that folders `a` and `b` hold the same files, byte for byte; returns how many.
+fn same_files(a: &Path, b: &Path) -> usize {
+    let list = |d: &Path| {
+        let mut v: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        v.sort();
+        v
+    };
+    let names = list(a);
+    assert_eq!(names, list(b));
+    for f in &names {
+        let same = std::fs::read(a.join(f)).unwrap() == std::fs::read(b.join(f)).unwrap();
+        assert!(same, "{f:?} differs");
+    }
+    names.len()
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -746,22 +765,7 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
         "--out",
         &d("merged"),
     ]));
-    let list = |n: &str| {
-        let mut v: Vec<_> = std::fs::read_dir(dir.join(n))
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        v.sort();
-        v
-    };
-    let (whole, merged) = (list("whole"), list("merged"));
-    assert_eq!(whole, merged);
-    assert!(whole.len() > 10, "{whole:?}");
-    for f in &whole {
-        let a = std::fs::read(dir.join("whole").join(f)).unwrap();
-        let b = std::fs::read(dir.join("merged").join(f)).unwrap();
-        assert!(a == b, "{f:?} differs");
-    }
+    assert!(same_files(&dir.join("whole"), &dir.join("merged")) > 10);
     // A shard missing, given twice, or of other seeds: refused, nothing written.
     for (args, want) in [
         (vec![d("s0"), d("s1")], "shards [2] of 3 are missing"),
@@ -818,23 +822,38 @@ fn a_sharded_benchmark_merges_into_the_unsharded_files_byte_for_byte() {
     let mut a = vec!["merge", &s1, &s0, "--out", &merged];
     a.extend(common);
     ok(veer(&a));
-    let list = |n: &str| {
-        let mut v: Vec<_> = std::fs::read_dir(dir.join(n))
-            .unwrap()
-            .map(|e| e.unwrap().file_name())
-            .collect();
-        v.sort();
-        v
-    };
-    assert_eq!(list("whole"), list("merged"));
-    for f in list("whole") {
-        assert!(
-            std::fs::read(dir.join("whole").join(&f)).unwrap()
-                == std::fs::read(dir.join("merged").join(&f)).unwrap(),
-            "{f:?} differs"
-        );
-    }
+    assert!(same_files(&dir.join("whole"), &dir.join("merged")) >= 5);
     // Shards of a benchmark are not an experiment's.
     let o = veer(&["merge", &s0, &d("nothing"), "--out", &d("bad")]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn a_sharded_fault_campaign_merges_into_the_unsharded_files_byte_for_byte() {
+    let dir = tmp("fault-shards");
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let common = ["--seeds", "2", "--only", "sensor-bias,link-loss"];
+    let ok = |o: Output| assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+    let whole = d("whole");
+    let mut a = vec!["faults", "--out", &whole];
+    a.extend(common);
+    ok(veer(&a));
+    let (s0, s1, merged) = (d("s0"), d("s1"), d("merged"));
+    for (shard, out) in [("0/2", &s0), ("1/2", &s1)] {
+        let mut a = vec!["faults", "--shard", shard, "--out", out];
+        a.extend(common);
+        let o = veer(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let mut a = vec!["merge", &s0, &s1, "--out", &merged];
+    a.extend(common);
+    ok(veer(&a));
+    assert!(same_files(&dir.join("whole"), &dir.join("merged")) >= 4);
+    // Merged with other options, the shards are refused.
+    let o = veer(&["merge", &s0, &s1, "--out", &d("bad"), "--seeds", "2"]);
+    assert!(
+        stderr(&o).contains("made from other inputs"),
+        "{}",
+        stderr(&o)
+    );
 }

@@ -177,7 +177,7 @@ impl Operator for LinkLoss<'_> {
 }
 
 /// One run of the campaign.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct FaultRun {
     /// Whether the footprint touched the world.
     pub collided: bool,
@@ -302,6 +302,20 @@ impl Campaign<'_> {
     /// # Errors
     /// A run the simulator could not compute, named by fault, course, operator and seed.
     pub fn run(&self, tick: &(dyn Fn() + Sync)) -> Result<Vec<FaultSummary>, String> {
+        let results: Vec<(FaultRun, FaultRun)> = self
+            .jobs()
+            .par_iter()
+            .map(|&j| {
+                let out = self.pair(j);
+                tick();
+                out
+            })
+            .collect();
+        self.summarise(&results)
+    }
+
+    /// The campaign's jobs in their fixed order: fault, course, operator (0: on/off), seed.
+    pub fn jobs(&self) -> Vec<(usize, usize, usize, u32)> {
         let n_ops = self.drivers.len() + 1;
         let mut jobs = Vec::new();
         for (f, _) in self.faults.iter().enumerate() {
@@ -313,15 +327,26 @@ impl Campaign<'_> {
                 }
             }
         }
-        let results: Vec<(FaultRun, FaultRun)> = jobs
-            .par_iter()
-            .map(|&(f, c, o, s)| {
-                let out = self.job(self.faults[f], &self.courses[c], o, s);
-                tick();
-                out
-            })
-            .collect();
-        for (&(f, c, o, s), (a, b)) in jobs.iter().zip(&results) {
+        jobs
+    }
+
+    /// One job: the run with the fault and the same seed's run without it.
+    pub fn pair(&self, (f, c, o, s): (usize, usize, usize, u32)) -> (FaultRun, FaultRun) {
+        self.job(self.faults[f], &self.courses[c], o, s)
+    }
+
+    /// The summaries from every job's pair, in [`Campaign::jobs`] order (from one run or
+    /// merged shards).
+    ///
+    /// # Errors
+    /// As [`Campaign::run`].
+    pub fn summarise(&self, results: &[(FaultRun, FaultRun)]) -> Result<Vec<FaultSummary>, String> {
+        let n_ops = self.drivers.len() + 1;
+        let jobs = self.jobs();
+        if jobs.len() != results.len() {
+            return Err(format!("{} results for {} jobs", results.len(), jobs.len()));
+        }
+        for (&(f, c, o, s), (a, b)) in jobs.iter().zip(results) {
             if let Some(why) = a.failure.as_ref().or(b.failure.as_ref()) {
                 return Err(format!(
                     "fault {}, course {}, {}, seed index {s}: {why}",
@@ -338,7 +363,7 @@ impl Campaign<'_> {
             .map(|(f, fault)| {
                 let mine: Vec<_> = jobs
                     .iter()
-                    .zip(&results)
+                    .zip(results)
                     .filter(|((jf, ..), _)| *jf == f)
                     .collect();
                 let count = |p: &dyn Fn(&FaultRun, &FaultRun) -> bool| {

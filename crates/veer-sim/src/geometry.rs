@@ -782,17 +782,8 @@ impl World {
             }
         }
         for d in &self.discs {
-            let rr = Vec2::new(d.r, d.r);
-            if !r.aabb_overlaps(d.c.sub(rr), d.c.add(rr)) {
-                continue;
-            }
-            let p = r.localize(d.c);
-            let q = Vec2::new(
-                p.x.clamp(-r.half_length_m, r.half_length_m),
-                p.y.clamp(-r.half_width_m, r.half_width_m),
-            );
-            if p.sub(q).length_squared() <= d.r2 {
-                return Some(r.globalize(q));
+            if let Some(p) = disc_contact(r, d) {
+                return Some(p);
             }
         }
         // No edge touches the rectangle: it is either entirely inside or entirely outside each
@@ -886,6 +877,21 @@ fn seg_clearance(r: &PreparedRect, s: &Seg) -> f64 {
         best = best.min(point_segment_distance(c, a, b));
     }
     best
+}
+
+/// The point of the rectangle nearest disc `d`'s centre, if the two touch.
+#[inline]
+fn disc_contact(r: &PreparedRect, d: &Disc) -> Option<Vec2> {
+    let rr = Vec2::new(d.r, d.r);
+    if !r.aabb_overlaps(d.c.sub(rr), d.c.add(rr)) {
+        return None;
+    }
+    let p = r.localize(d.c);
+    let q = Vec2::new(
+        p.x.clamp(-r.half_length_m, r.half_length_m),
+        p.y.clamp(-r.half_width_m, r.half_width_m),
+    );
+    (p.sub(q).length_squared() <= d.r2).then(|| r.globalize(q))
 }
 
 /// Distance from the rectangle to disc `d`, m.

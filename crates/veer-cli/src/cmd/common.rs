@@ -175,3 +175,19 @@ impl AssistArgs {
         Ok(scenario.setup.assist.is_some())
     }
 }
+
+/// How a run ended, in words: `reached the goal at 9.99 s`, `collided at 3.20 s`, or
+/// neither in its time.
+pub fn outcome(summary: &veer_sim::episode::Summary) -> String {
+    match (summary.reached_goal, summary.collided) {
+        (true, _) => format!(
+            "reached the goal at {:.2} s",
+            summary.time_to_goal_s.unwrap_or(f64::NAN)
+        ),
+        (false, true) => format!(
+            "collided at {:.2} s",
+            summary.collision_time_s.unwrap_or(f64::NAN)
+        ),
+        _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
+    }
+}

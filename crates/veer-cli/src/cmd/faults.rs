@@ -39,24 +39,57 @@ pub struct Args {
     /// Worker threads (default: all cores). Results do not depend on it.
     #[arg(long, allow_hyphen_values = true)]
     pub threads: Option<usize>,
+    /// Run only shard I of N of the campaign's jobs; writes `shard.json` to `--out` for
+    /// `veer merge`.
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
 }
 
-/// Runs `veer faults`.
-pub fn run(args: &Args) -> CliResult {
-    let started = Instant::now();
-    let (cfg, source, dir) = load_config(args.config.as_deref())?;
-    if args.seeds == 0 || args.seeds > 10_000 {
+/// What a campaign runs.
+struct Setup {
+    source: String,
+    preset: String,
+    seeds: u32,
+    courses: Vec<veer_experiment::protocol::Course>,
+    drivers: Vec<Driver>,
+    list: Vec<faults::Fault>,
+    master_seed: u64,
+    on_off_force_n: f64,
+    fingerprint: String,
+}
+
+impl Setup {
+    fn campaign(&self) -> Campaign<'_> {
+        Campaign {
+            courses: &self.courses,
+            drivers: &self.drivers,
+            seeds: self.seeds,
+            master_seed: self.master_seed,
+            on_off_force_n: self.on_off_force_n,
+            faults: &self.list,
+        }
+    }
+}
+
+/// The campaign of `--config`, `--seeds`, `--assist-preset` and `--only`.
+fn setup(
+    config: Option<&std::path::Path>,
+    seeds: u32,
+    assist_preset: Option<&str>,
+    only: &[String],
+) -> CliResult<Setup> {
+    let (cfg, source, dir) = load_config(config)?;
+    if seeds == 0 || seeds > 10_000 {
         return Err(CliError::input("--seeds: must be 1 to 10000"));
     }
-    let preset = args.assist_preset.clone().unwrap_or(cfg.preset.clone());
-    let list = if args.only.is_empty() {
+    let preset = assist_preset.map_or(cfg.preset.clone(), str::to_string);
+    let list = if only.is_empty() {
         faults::ALL.to_vec()
     } else {
-        args.only
-            .iter()
+        only.iter()
             .map(|n| {
                 faults::Fault::by_name(n).ok_or_else(|| {
-                    let known: Vec<_> = faults::ALL.iter().map(|f| f.name()).collect();
+                    let known: Vec<&str> = faults::ALL.iter().map(|f| f.name()).collect();
                     CliError::input(format!(
                         "--only: unknown fault `{n}`; known: {}",
                         known.join(", ")
@@ -65,11 +98,19 @@ pub fn run(args: &Args) -> CliResult {
             })
             .collect::<CliResult<Vec<_>>>()?
     };
-    let scenarios = cfg
-        .courses
-        .iter()
-        .map(|c| load_course(&dir, &source, c))
-        .collect::<CliResult<Vec<_>>>()?;
+    let mut texts = vec![
+        toml::to_string(&cfg).map_err(|e| CliError::run(e.to_string()))?,
+        format!(
+            "{seeds} {preset} {:?}",
+            list.iter().map(|f| f.name()).collect::<Vec<_>>()
+        ),
+    ];
+    let mut scenarios = Vec::new();
+    for c in &cfg.courses {
+        let path = super::common::course_path(&dir, &source, c)?;
+        texts.push(std::fs::read_to_string(&path).unwrap_or_default());
+        scenarios.push(load_course(&dir, &source, c)?);
+    }
     let courses = with_preset(scenarios, &preset, 1.0, 1.0)
         .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
     let drivers: Vec<Driver> = cfg
@@ -80,15 +121,82 @@ pub fn run(args: &Args) -> CliResult {
                 .ok_or_else(|| CliError::input(format!("{source}: unknown operator `{n}`")))
         })
         .collect::<CliResult<_>>()?;
-    let campaign = Campaign {
-        courses: &courses,
-        drivers: &drivers,
-        seeds: args.seeds,
+    Ok(Setup {
+        source,
+        preset,
+        seeds,
+        courses,
+        drivers,
+        list,
         master_seed: cfg.master_seed,
         on_off_force_n: cfg.on_off_force_n,
-        faults: &list,
-    };
+        fingerprint: veer_experiment::shard::fingerprint(texts.iter().map(String::as_str)),
+    })
+}
+
+/// `veer merge` for fault-campaign shards.
+pub fn merge(
+    files: &[(String, String)],
+    config: Option<&std::path::Path>,
+    seeds: Option<u32>,
+    assist_preset: Option<&str>,
+    only: &[String],
+    out: &std::path::Path,
+) -> CliResult {
+    let started = Instant::now();
+    let st = setup(config, seeds.unwrap_or(10), assist_preset, only)?;
+    let campaign = st.campaign();
+    let n = campaign.jobs().len();
+    let results: Vec<(faults::FaultRun, faults::FaultRun)> =
+        veer_experiment::shard::read("faults", &st.fingerprint, n, files)
+            .map_err(CliError::input)?;
+    let summaries = campaign.summarise(&results).map_err(CliError::run)?;
+    finish(&st, &summaries, out, false, started)
+}
+
+/// Runs `veer faults`.
+pub fn run(args: &Args) -> CliResult {
+    let started = Instant::now();
+    let shard = args
+        .shard
+        .as_deref()
+        .map(super::experiment::parse_shard)
+        .transpose()?;
+    let st = setup(
+        args.config.as_deref(),
+        args.seeds,
+        args.assist_preset.as_deref(),
+        &args.only,
+    )?;
+    let campaign = st.campaign();
+    let (courses, drivers, list) = (&st.courses, &st.drivers, &st.list);
     let pool = pool(args.threads)?;
+    if let Some((i, n)) = shard {
+        use rayon::prelude::*;
+        let jobs = campaign.jobs();
+        let total = jobs.len();
+        let mine: Vec<(usize, (usize, usize, usize, u32))> = jobs
+            .into_iter()
+            .enumerate()
+            .filter(|(k, _)| veer_experiment::shard::mine(*k, shard))
+            .collect();
+        let done: Vec<(usize, (faults::FaultRun, faults::FaultRun))> = pool.install(|| {
+            mine.par_iter()
+                .map(|&(k, j)| (k, campaign.pair(j)))
+                .collect()
+        });
+        let count = done.len();
+        let text = veer_experiment::shard::write("faults", &st.fingerprint, (i, n), total, done)
+            .map_err(CliError::run)?;
+        let mut out = Outputs::new(&args.out);
+        out.add("shard.json", text);
+        out.commit()?;
+        outln!(
+            "shard {i}/{n}: {count} of {total} jobs; wrote {} (combine the shards with `veer merge`)",
+            args.out.join("shard.json").display()
+        );
+        return Ok(());
+    }
     let pb = progress("faults");
     pb.set_length((list.len() * courses.len() * (drivers.len() + 1)) as u64 * args.seeds as u64);
     let tick = || pb.inc(1);
@@ -96,14 +204,27 @@ pub fn run(args: &Args) -> CliResult {
         .install(|| campaign.run(&tick))
         .map_err(CliError::run)?;
     pb.finish_and_clear();
-    let checks = faults::checks(&summaries);
+    finish(&st, &summaries, &args.out, args.json, started)
+}
+
+/// Checks the summaries, writes the campaign's files and prints its table; the same bytes
+/// whether the jobs ran here or came from shards.
+fn finish(
+    st: &Setup,
+    summaries: &[FaultSummary],
+    out_dir: &std::path::Path,
+    json_out: bool,
+    started: Instant,
+) -> CliResult {
+    let (courses, drivers, preset, source) = (&st.courses, &st.drivers, &st.preset, &st.source);
+    let checks = faults::checks(summaries);
     let elapsed = started.elapsed().as_secs_f64();
 
     let json = serde_json::json!({
         "faults": summaries,
         "checks": checks,
         "preset": preset,
-        "seeds": args.seeds,
+        "seeds": st.seeds,
         "courses": courses.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
         "operators": std::iter::once(faults::ON_OFF.to_string())
             .chain(drivers.iter().map(|d| d.name.clone()))
@@ -113,9 +234,9 @@ pub fn run(args: &Args) -> CliResult {
     });
     let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::run(e.to_string()))?;
     let mut md = markdown(
-        &summaries,
-        &preset,
-        args.seeds,
+        summaries,
+        preset,
+        st.seeds,
         &courses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
     );
     md.push_str("\n## Checks\n\n");
@@ -126,12 +247,12 @@ pub fn run(args: &Args) -> CliResult {
         md,
         "\nConfiguration: {source}. Produced by `veer faults --seeds {}` (the same bytes for \
          the same inputs, on any machine and thread count).",
-        args.seeds
+        st.seeds
     );
-    let mut out = Outputs::new(&args.out);
+    let mut out = Outputs::new(out_dir);
     out.add("faults.json", format!("{json}\n"));
     out.add("faults.md", md);
-    let fig = figure(&summaries);
+    let fig = figure(summaries);
     out.add(
         "faults.svg",
         plot::svg(&fig, (900, 760)).map_err(CliError::run)?,
@@ -142,11 +263,11 @@ pub fn run(args: &Args) -> CliResult {
     );
     let written = out.commit()?;
 
-    if args.json {
+    if json_out {
         outln!("{json}");
     } else {
         outln!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
-        for f in &summaries {
+        for f in summaries {
             let [name, runs, with, without, goal, stopped, stop] = cells(f);
             outln!(
                 "{name:<16} {runs:>5} {with:>11} {without:>9} {goal:>8} {stopped:>8} {stop:>14}"
@@ -158,7 +279,7 @@ pub fn run(args: &Args) -> CliResult {
         outln!(
             "wrote {} files to {} ({elapsed:.1} s)",
             written.len(),
-            args.out.display()
+            out_dir.display()
         );
     }
     checks_verdict(checks.iter().all(|c| c.pass), "fault campaign", "faults.md")

@@ -368,17 +368,7 @@ pub fn run(args: &Args) -> CliResult {
         .map_err(|e| CliError::run(e.to_string()))?;
         outln!("{json}");
     } else {
-        let outcome = match (summary.reached_goal, summary.collided) {
-            (true, _) => format!(
-                "reached the goal at {:.2} s",
-                summary.time_to_goal_s.unwrap_or(f64::NAN)
-            ),
-            (false, true) => format!(
-                "collided at {:.2} s",
-                summary.collision_time_s.unwrap_or(f64::NAN)
-            ),
-            _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
-        };
+        let outcome = super::common::outcome(&summary);
         outln!(
             "{} with the board in the loop (seed {seed}): {outcome}",
             scenario.name

@@ -22,6 +22,12 @@ pub struct Args {
     /// The `--assists` benchmark shards ran with, if any.
     #[arg(long, value_delimiter = ',')]
     pub assists: Vec<String>,
+    /// The `--assist-preset` fault-campaign shards ran with, if any.
+    #[arg(long)]
+    pub assist_preset: Option<String>,
+    /// The `--only` fault-campaign shards ran with, if any.
+    #[arg(long, value_delimiter = ',')]
+    pub only: Vec<String>,
 }
 
 /// Runs `veer merge`.
@@ -64,8 +70,17 @@ pub fn run(args: &Args) -> CliResult {
             args.seeds,
             &args.out,
         ),
+        Some("faults") => super::faults::merge(
+            &files,
+            args.config.as_deref(),
+            args.seeds,
+            args.assist_preset.as_deref(),
+            &args.only,
+            &args.out,
+        ),
         Some(other) => Err(CliError::input(format!(
-            "`{other}` shards cannot be merged (only `veer experiment` and `veer benchmark` shard)"
+            "`{other}` shards cannot be merged (`veer experiment`, `veer benchmark` and `veer \
+             faults` shard)"
         ))),
         None => Err(CliError::input("no shard files")),
     }

@@ -231,17 +231,7 @@ pub fn run(args: &Args) -> CliResult {
     if args.json {
         outln!("{json}");
     } else {
-        let outcome = match (summary.reached_goal, summary.collided) {
-            (true, _) => format!(
-                "reached the goal at {:.2} s",
-                summary.time_to_goal_s.unwrap_or(f64::NAN)
-            ),
-            (false, true) => format!(
-                "collided at {:.2} s",
-                summary.collision_time_s.unwrap_or(f64::NAN)
-            ),
-            _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
-        };
+        let outcome = super::common::outcome(&summary);
         outln!(
             "{} (assist {}, operator {driver}, seed {seed}): {outcome}",
             scenario.name,

@@ -14,7 +14,9 @@
 //! minimum, so the answers are identical to the bit; the grid only skips primitives that
 //! cannot matter.
 
-use super::{Disc, PreparedRect, Ray, Region, Seg, Vec2, World, disc_clearance, seg_clearance};
+use super::{
+    Disc, PreparedRect, Ray, Region, Seg, Vec2, World, disc_clearance, disc_contact, seg_clearance,
+};
 
 /// Worlds with more primitives than this get a grid; below it a linear scan is as fast.
 pub const GRID_MIN_ITEMS: usize = 48;
@@ -289,18 +291,8 @@ impl Grid {
                     if first.is_some_and(|(f, _)| f <= i) {
                         continue;
                     }
-                    let d = &w.discs[i];
-                    let rr = Vec2::new(d.r, d.r);
-                    if !r.aabb_overlaps(d.c.sub(rr), d.c.add(rr)) {
-                        continue;
-                    }
-                    let p = r.localize(d.c);
-                    let q = Vec2::new(
-                        p.x.clamp(-r.half_length_m, r.half_length_m),
-                        p.y.clamp(-r.half_width_m, r.half_width_m),
-                    );
-                    if p.sub(q).length_squared() <= d.r2 {
-                        first = Some((i, r.globalize(q)));
+                    if let Some(p) = disc_contact(r, &w.discs[i]) {
+                        first = Some((i, p));
                     }
                 }
             }
