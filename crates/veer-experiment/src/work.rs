@@ -33,12 +33,13 @@ pub struct Work {
     pub fingerprint: String,
 }
 
-/// Which unit.
+/// Which unit: a main-plan job, a comparison's (preset, course, operator, seed), or a
+/// beside plan's job.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Unit {
-    Main(usize),
+    Main((usize, usize, u32)),
     Compare(usize, usize, usize, u32),
-    Beside(usize, usize),
+    Beside(usize, (usize, usize, u32)),
 }
 
 /// One unit's result.
@@ -89,7 +90,7 @@ impl Work {
     }
 
     fn units(&self) -> Vec<Unit> {
-        let mut v: Vec<Unit> = (0..jobs(&self.plan).len()).map(Unit::Main).collect();
+        let mut v: Vec<Unit> = jobs(&self.plan).into_iter().map(Unit::Main).collect();
         for (i, (_, _, _, courses)) in self.comparisons.iter().enumerate() {
             for c in 0..courses.len() {
                 for o in 0..self.cfg.operators.len() {
@@ -100,7 +101,7 @@ impl Work {
             }
         }
         for (b, (_, plan)) in self.beside.iter().enumerate() {
-            v.extend((0..jobs(plan).len()).map(|j| Unit::Beside(b, j)));
+            v.extend(jobs(plan).into_iter().map(|j| Unit::Beside(b, j)));
         }
         v
     }
@@ -117,7 +118,7 @@ impl Work {
 
     fn compute(&self, u: Unit) -> Done {
         match u {
-            Unit::Main(j) => Done::Cell(Box::new(protocol::cell(&self.plan, jobs(&self.plan)[j]))),
+            Unit::Main(j) => Done::Cell(Box::new(protocol::cell(&self.plan, j))),
             Unit::Compare(i, c, o, s) => {
                 let course = &self.comparisons[i].3[c];
                 let op = &self.cfg.operators[o];
@@ -127,10 +128,7 @@ impl Work {
                     trial_seed(self.cfg.master_seed, &course.name, op, s, 0),
                 ))
             }
-            Unit::Beside(b, j) => {
-                let plan = &self.beside[b].1;
-                Done::Cell(Box::new(protocol::cell(plan, jobs(plan)[j])))
-            }
+            Unit::Beside(b, j) => Done::Cell(Box::new(protocol::cell(&self.beside[b].1, j))),
         }
     }
 

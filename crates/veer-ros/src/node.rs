@@ -75,6 +75,40 @@ fn mtype((pkg, name): (&str, &str)) -> MessageTypeName {
     MessageTypeName::new(pkg, name)
 }
 
+/// A publisher of `ty` on topic `t`.
+///
+/// # Errors
+/// A name ROS 2 refuses, or the middleware's.
+pub fn publisher<M: serde::Serialize>(
+    node: &mut Node,
+    t: &str,
+    ty: (&str, &str),
+    qos: &QosProfile,
+) -> Result<Publisher<M>, String> {
+    let topic = node
+        .create_topic(&topic_name(t)?, mtype(ty), qos)
+        .map_err(|e| format!("topic `{t}`: {e:?}"))?;
+    node.create_publisher(&topic, None)
+        .map_err(|e| format!("publish `{t}`: {e:?}"))
+}
+
+/// A subscription to `ty` on topic `t`.
+///
+/// # Errors
+/// As [`publisher`].
+pub fn subscription<M: 'static>(
+    node: &mut Node,
+    t: &str,
+    ty: (&str, &str),
+    qos: &QosProfile,
+) -> Result<Subscription<M>, String> {
+    let topic = node
+        .create_topic(&topic_name(t)?, mtype(ty), qos)
+        .map_err(|e| format!("topic `{t}`: {e:?}"))?;
+    node.create_subscription(&topic, None)
+        .map_err(|e| format!("subscribe `{t}`: {e:?}"))
+}
+
 /// The operator's command, either type.
 pub enum CmdIn {
     /// Stamped Ackermann.
@@ -145,62 +179,43 @@ pub fn run<R: RangeMessage>(cfg: &NodeConfig, stop: Arc<AtomicBool>) -> Result<(
     running.store(true, Ordering::Relaxed);
 
     // Topics.
-    let mk = |node: &mut Node, t: &str, ty: (&str, &str), qos: &QosProfile| {
-        node.create_topic(&topic_name(t)?, mtype(ty), qos)
-            .map_err(|e| format!("topic `{t}`: {e:?}"))
-    };
-    let sqos = sensor_qos();
-    let rqos = reliable_qos();
-    let mut ranges: Vec<Subscription<R>> = Vec::new();
-    for t in &p.range_topics {
-        let topic = mk(&mut node, t, types::RANGE, &sqos)?;
-        ranges.push(
-            node.create_subscription(&topic, None)
-                .map_err(|e| format!("subscribe `{t}`: {e:?}"))?,
-        );
-    }
-    let odom_topic = mk(&mut node, &p.odom_topic, types::ODOMETRY, &sqos)?;
-    let odom: Subscription<Odometry> = node
-        .create_subscription(&odom_topic, None)
-        .map_err(|e| format!("subscribe `{}`: {e:?}", p.odom_topic))?;
+    let (sqos, rqos) = (sensor_qos(), reliable_qos());
+    let ranges: Vec<Subscription<R>> = p
+        .range_topics
+        .iter()
+        .map(|t| subscription(&mut node, t, types::RANGE, &sqos))
+        .collect::<Result<_, _>>()?;
+    let odom: Subscription<Odometry> =
+        subscription(&mut node, &p.odom_topic, types::ODOMETRY, &sqos)?;
     let (cmd_in, cmd_out) = match p.command_type {
-        CommandType::Ackermann => {
-            let tin = mk(&mut node, &p.cmd_in_topic, types::ACKERMANN, &rqos)?;
-            let tout = mk(&mut node, &p.cmd_out_topic, types::ACKERMANN, &rqos)?;
-            (
-                CmdIn::Ackermann(
-                    node.create_subscription(&tin, None)
-                        .map_err(|e| format!("{e:?}"))?,
-                ),
-                CmdOut::Ackermann(
-                    node.create_publisher(&tout, None)
-                        .map_err(|e| format!("{e:?}"))?,
-                ),
-            )
-        }
-        CommandType::Twist => {
-            let tin = mk(&mut node, &p.cmd_in_topic, types::TWIST, &rqos)?;
-            let tout = mk(&mut node, &p.cmd_out_topic, types::TWIST, &rqos)?;
-            (
-                CmdIn::Twist(
-                    node.create_subscription(&tin, None)
-                        .map_err(|e| format!("{e:?}"))?,
-                ),
-                CmdOut::Twist(
-                    node.create_publisher(&tout, None)
-                        .map_err(|e| format!("{e:?}"))?,
-                ),
-            )
-        }
+        CommandType::Ackermann => (
+            CmdIn::Ackermann(subscription(
+                &mut node,
+                &p.cmd_in_topic,
+                types::ACKERMANN,
+                &rqos,
+            )?),
+            CmdOut::Ackermann(publisher(
+                &mut node,
+                &p.cmd_out_topic,
+                types::ACKERMANN,
+                &rqos,
+            )?),
+        ),
+        CommandType::Twist => (
+            CmdIn::Twist(subscription(
+                &mut node,
+                &p.cmd_in_topic,
+                types::TWIST,
+                &rqos,
+            )?),
+            CmdOut::Twist(publisher(&mut node, &p.cmd_out_topic, types::TWIST, &rqos)?),
+        ),
     };
-    let state_topic = mk(&mut node, &p.state_topic, types::STATE, &rqos)?;
-    let state_pub: Publisher<AssistState> = node
-        .create_publisher(&state_topic, None)
-        .map_err(|e| format!("{e:?}"))?;
-    let diag_topic = mk(&mut node, &p.diagnostics_topic, types::DIAGNOSTICS, &rqos)?;
-    let diag_pub: Publisher<DiagnosticArray> = node
-        .create_publisher(&diag_topic, None)
-        .map_err(|e| format!("{e:?}"))?;
+    let state_pub: Publisher<AssistState> =
+        publisher(&mut node, &p.state_topic, types::STATE, &rqos)?;
+    let diag_pub: Publisher<DiagnosticArray> =
+        publisher(&mut node, &p.diagnostics_topic, types::DIAGNOSTICS, &rqos)?;
     let toggle = node
         .create_server::<SetBoolRequest, SetBoolResponse>(
             ServiceMapping::Enhanced,

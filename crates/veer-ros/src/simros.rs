@@ -18,11 +18,9 @@ use crate::msg::{
     Vector3,
 };
 use crate::net::Network;
-use crate::node::{reliable_qos, sensor_qos, topic_name, types, wall_s};
+use crate::node::{publisher, reliable_qos, sensor_qos, subscription, types, wall_s};
 use crate::params::{CommandType, Params};
-use ros2_client::{
-    MessageTypeName, Node, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
-};
+use ros2_client::{NodeName, NodeOptions, Publisher, Subscription};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -214,36 +212,6 @@ impl<R: RangeMessage> Operator for Bridge<R> {
             stamp_s: obs.t_s,
         }
     }
-}
-
-fn mtype((pkg, name): (&str, &str)) -> MessageTypeName {
-    MessageTypeName::new(pkg, name)
-}
-
-fn publisher<M: serde::Serialize>(
-    node: &mut Node,
-    t: &str,
-    ty: (&str, &str),
-    qos: &QosProfile,
-) -> Result<Publisher<M>, String> {
-    let topic = node
-        .create_topic(&topic_name(t)?, mtype(ty), qos)
-        .map_err(|e| format!("topic `{t}`: {e:?}"))?;
-    node.create_publisher(&topic, None)
-        .map_err(|e| format!("publish `{t}`: {e:?}"))
-}
-
-fn subscription<M: 'static>(
-    node: &mut Node,
-    t: &str,
-    ty: (&str, &str),
-    qos: &QosProfile,
-) -> Result<Subscription<M>, String> {
-    let topic = node
-        .create_topic(&topic_name(t)?, mtype(ty), qos)
-        .map_err(|e| format!("topic `{t}`: {e:?}"))?;
-    node.create_subscription(&topic, None)
-        .map_err(|e| format!("subscribe `{t}`: {e:?}"))
 }
 
 /// Runs the scenario once against the node; the summary is `veer run`'s.

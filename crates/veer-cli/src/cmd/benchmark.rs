@@ -188,7 +188,7 @@ pub fn run(args: &Args) -> CliResult {
     let shard = args
         .shard
         .as_deref()
-        .map(super::experiment::parse_shard)
+        .map(super::common::parse_shard)
         .transpose()?;
     let st = setup(cfg, label, &dir)?;
     let field = st.field();

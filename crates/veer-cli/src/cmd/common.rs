@@ -191,3 +191,38 @@ pub fn outcome(summary: &veer_sim::episode::Summary) -> String {
         _ => format!("neither goal nor collision in {:.1} s", summary.sim_time_s),
     }
 }
+
+/// Parses `--shard I/N`.
+///
+/// # Errors
+/// Not two numbers with `I < N <= 10000`.
+pub fn parse_shard(arg: &str) -> CliResult<(u32, u32)> {
+    let bad = || {
+        CliError::input(format!(
+            "--shard: `{arg}` is not I/N with 0 <= I < N <= 10000 (for example 0/4)"
+        ))
+    };
+    let (i, n) = arg.split_once('/').ok_or_else(bad)?;
+    let (i, n): (u32, u32) = (
+        i.trim().parse().map_err(|_| bad())?,
+        n.trim().parse().map_err(|_| bad())?,
+    );
+    if n == 0 || n > 10_000 || i >= n {
+        return Err(bad());
+    }
+    Ok((i, n))
+}
+
+/// A flag that Ctrl-C (or SIGTERM) sets: commands stop between units of work and keep what
+/// finished.
+///
+/// # Errors
+/// The handler cannot be installed (one per process).
+pub fn ctrl_c() -> CliResult<std::sync::Arc<std::sync::atomic::AtomicBool>> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let s = std::sync::Arc::clone(&stop);
+    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
+        .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
+    Ok(stop)
+}

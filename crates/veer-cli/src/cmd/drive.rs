@@ -7,8 +7,6 @@
 use super::common::{AssistArgs, load_scenario};
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use veer_drive::{Server, Session};
 
 /// Arguments of `veer drive`.
@@ -42,12 +40,7 @@ pub fn run(args: &Args) -> CliResult {
     let session = Session::new(&scenario, assist_on, seed);
     let server = Server::bind(args.port, session, args.record.clone())
         .map_err(|e| CliError::run(format!("cannot listen on 127.0.0.1:{}: {e}", args.port)))?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
-            .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
-    }
+    let stop = super::common::ctrl_c()?;
     outln!(
         "veer drive: {} with the assist {}; open {} (Ctrl-C to stop)",
         scenario.name,

@@ -6,8 +6,6 @@ use super::common::load_course;
 use crate::error::{CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 use veer_experiment::config::ExperimentConfig;
 use veer_experiment::plots;
@@ -37,27 +35,6 @@ pub struct Args {
     /// machine; writes `shard.json` to `--out` for `veer merge`.
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
-}
-
-/// Parses `--shard I/N`.
-///
-/// # Errors
-/// Not two numbers with `I < N <= 10000`.
-pub fn parse_shard(arg: &str) -> CliResult<(u32, u32)> {
-    let bad = || {
-        CliError::input(format!(
-            "--shard: `{arg}` is not I/N with 0 <= I < N <= 10000 (for example 0/4)"
-        ))
-    };
-    let (i, n) = arg.split_once('/').ok_or_else(bad)?;
-    let (i, n): (u32, u32) = (
-        i.trim().parse().map_err(|_| bad())?,
-        n.trim().parse().map_err(|_| bad())?,
-    );
-    if n == 0 || n > 10_000 || i >= n {
-        return Err(bad());
-    }
-    Ok((i, n))
 }
 
 /// The configuration: `--config`, else `experiments/paper.toml` here or beside the
@@ -283,17 +260,16 @@ pub fn work(
 /// Runs `veer experiment`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let shard = args
+        .shard
+        .as_deref()
+        .map(super::common::parse_shard)
+        .transpose()?;
     let (cfg, source, work) = work(args.config.as_deref(), args.seeds)?;
     let pool = pool(args.threads)?;
     let pb = progress("experiment");
     // Ctrl-C (or SIGTERM) stops the experiment between cells and keeps what finished.
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        ctrlc::set_handler(move || stop.store(true, Ordering::Relaxed))
-            .map_err(|e| CliError::run(format!("cannot handle Ctrl-C: {e}")))?;
-    }
+    let stop = super::common::ctrl_c()?;
     let (done, complete) = pool.install(|| work.run(shard, &pb, &stop));
     pb.finish_and_clear();
     if let Some((i, n)) = shard {

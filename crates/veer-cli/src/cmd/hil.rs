@@ -283,10 +283,7 @@ pub fn run(args: &Args) -> CliResult {
         .operator
         .build(&scenario.path_m)
         .map_err(|e| CliError::input(format!("{}: operator: {e}", scenario.name)))?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = Arc::clone(&stop);
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
-        .map_err(|e| CliError::run(format!("cannot install the Ctrl-C handler: {e}")))?;
+    let stop = super::common::ctrl_c()?;
     let period = Duration::from_secs_f64(scenario.setup.timing.control_dt_s);
     let mut robot = Robot {
         operator,

@@ -4,8 +4,6 @@
 use super::common::load_scenario;
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 use veer_ros::msg::{Distro, RangeHumble, RangeJazzy};
 use veer_ros::net::Network;
 use veer_ros::node::NodeConfig;
@@ -126,14 +124,6 @@ fn params(arg: &Option<PathBuf>) -> CliResult<Params> {
     }
 }
 
-fn ctrl_c() -> CliResult<Arc<AtomicBool>> {
-    let stop = Arc::new(AtomicBool::new(false));
-    let s = stop.clone();
-    ctrlc::set_handler(move || s.store(true, Ordering::Relaxed))
-        .map_err(|e| CliError::run(format!("cannot install the Ctrl-C handler: {e}")))?;
-    Ok(stop)
-}
-
 /// Runs `veer ros`.
 pub fn run(args: &Args) -> CliResult {
     if let Some(d) = args.duration_s
@@ -150,7 +140,7 @@ pub fn run(args: &Args) -> CliResult {
         duration_s: args.duration_s,
     };
     let d = distro(&args.distro)?;
-    let stop = ctrl_c()?;
+    let stop = super::common::ctrl_c()?;
     let r = match d {
         Distro::Humble => veer_ros::node::run::<RangeHumble>(&cfg, stop),
         Distro::Jazzy => veer_ros::node::run::<RangeJazzy>(&cfg, stop),
@@ -180,7 +170,7 @@ pub fn run_sim(args: &SimArgs) -> CliResult {
         wait_s: args.wait_s,
     };
     let d = distro(&args.distro)?;
-    let stop = ctrl_c()?;
+    let stop = super::common::ctrl_c()?;
     let summary = match d {
         Distro::Humble => veer_ros::simros::run::<RangeHumble>(&cfg, stop),
         Distro::Jazzy => veer_ros::simros::run::<RangeJazzy>(&cfg, stop),
