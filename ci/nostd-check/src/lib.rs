@@ -8,7 +8,7 @@ use veer_assist::{OperatorCommand, Reading, preset};
 /// returns the steering command in radians.
 #[unsafe(no_mangle)]
 pub extern "C" fn veer_step_demo(right_m: f64) -> f64 {
-    let Ok(mut assist) = preset::paper_table1().build::<4>() else {
+    let Ok(mut assist) = preset::PAPER_TABLE1.build::<4>() else {
         return 0.0;
     };
     let op = OperatorCommand {
@@ -25,11 +25,33 @@ pub extern "C" fn veer_step_demo(right_m: f64) -> f64 {
     assist.step(0.0, &op, &r, 0.3).steer_rad
 }
 
+/// The same step in single precision (`veer-assist-f32`), from the `const` preset.
+#[unsafe(no_mangle)]
+pub extern "C" fn veer_step_demo_f32(right_m: f32) -> f32 {
+    use veer_assist_f32 as a;
+    static PRESET: a::preset::Preset = a::preset::PAPER_TABLE1;
+    let Ok(mut assist) = PRESET.build::<4>() else {
+        return 0.0;
+    };
+    let op = a::OperatorCommand {
+        steer_rad: 0.0,
+        force_n: 0.3,
+        stamp_s: 0.0,
+    };
+    let r = [
+        a::Reading::NoReturn,
+        a::Reading::NoReturn,
+        a::Reading::from_distance_m(right_m),
+        a::Reading::NoReturn,
+    ];
+    assist.step(0.0, &op, &r, 0.3).steer_rad
+}
+
 /// The board's core on one frame: decodes `frame` (COBS, delimiter excluded), runs a
 /// cycle at `now_s` and encodes the answer into `out`; returns its length (0 on a bad frame).
 #[unsafe(no_mangle)]
 pub extern "C" fn veer_board_demo(frame: &[u8; 64], len: usize, now_s: f64, out: &mut [u8; 64]) -> usize {
-    let Ok(mut board) = veer_board::Board::new(&preset::lookahead()) else {
+    let Ok(mut board) = veer_board::Board::new(&veer_presets::LOOKAHEAD) else {
         return 0;
     };
     let Ok(veer_wire::Message::Sense(s)) = veer_wire::decode(&frame[..len.min(64)]) else {

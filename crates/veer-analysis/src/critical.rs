@@ -135,7 +135,7 @@ mod tests {
 
     #[test]
     fn open_loop_matches_veer_sim_critical_speed() {
-        let setup = Setup::from_preset(&preset::paper_table1(), 0.3, 0.35).with_steer_scale(0.0);
+        let setup = Setup::from_preset(&preset::PAPER_TABLE1, 0.3, 0.35).with_steer_scale(0.0);
         let found = critical_speed(&setup).speed_mps().unwrap();
         let expected = setup.vehicle.critical_speed_mps().unwrap();
         // At the crossing the open loop has a triple zero eigenvalue (two structural zeros
@@ -149,8 +149,7 @@ mod tests {
 
     #[test]
     fn understeering_open_loop_has_none() {
-        let mut setup =
-            Setup::from_preset(&preset::paper_table1(), 0.3, 0.35).with_steer_scale(0.0);
+        let mut setup = Setup::from_preset(&preset::PAPER_TABLE1, 0.3, 0.35).with_steer_scale(0.0);
         setup.vehicle.cr_n_per_rad = 30.0;
         assert_eq!(
             critical_speed(&setup),

@@ -25,7 +25,7 @@
 //! # Example
 //! ```
 //! use veer_analysis::{Setup, analyse};
-//! let setup = Setup::from_preset(&veer_assist::preset::paper_table1(), 0.3, 0.35);
+//! let setup = Setup::from_preset(&veer_assist::preset::PAPER_TABLE1, 0.3, 0.35);
 //! let r = analyse(&setup).unwrap();
 //! assert!(r.jacobian_max_abs_diff < 1e-6);
 //! assert_eq!(r.eigenvalues.len(), 4);

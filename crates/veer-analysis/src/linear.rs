@@ -266,7 +266,7 @@ mod tests {
                 (Shaping::Linear { p: 1.0, q: 5.0 }, Shaping::Off),
             )
             .to_vec(),
-            ..Setup::from_preset(&preset::paper_table1(), 0.3, 0.35)
+            ..Setup::from_preset(&preset::PAPER_TABLE1, 0.3, 0.35)
         };
         let g = steering_gains(&setup);
         // Both sides: 2 (2 + 1) = 6 rad/m; -2 (2 * 0.1 + 1 * 0.02) = -0.44.

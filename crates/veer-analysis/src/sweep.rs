@@ -361,7 +361,7 @@ mod tests {
 
     #[test]
     fn small_sweep_runs() {
-        let base = Setup::from_preset(&preset::paper_table1(), 0.3, 0.35);
+        let base = Setup::from_preset(&preset::PAPER_TABLE1, 0.3, 0.35);
         let spec: SweepSpec = "speed=0.1:0.5:0.2,gain=1:3:1".parse().unwrap();
         let sw = run(&base, &spec).unwrap();
         assert_eq!(sw.points.len(), 9);

@@ -14,7 +14,7 @@ use veer_sim::geometry::{Shape, Vec2, World};
 use veer_sim::vehicle::{VehicleInput, VehicleParams, rk4_step};
 
 fn table1(speed: f64, half_width: f64) -> Setup {
-    Setup::from_preset(&preset::paper_table1(), speed, half_width)
+    Setup::from_preset(&preset::PAPER_TABLE1, speed, half_width)
 }
 
 /// A strong, deliberately lopsided layout: linear laws, three sensors at different offsets
@@ -310,7 +310,7 @@ fn simulation_grows_at_the_predicted_rate_above_the_critical_speed() {
 /// (the gate made negligible) the loop grows, with the default gate it has no growing mode.
 #[test]
 fn reverse_is_analysed_and_the_gate_keeps_it_from_growing() {
-    let preset = veer_assist::preset::veer_calibrated();
+    let preset = veer_presets::VEER_CALIBRATED;
     for u in [-0.1, -0.3, -0.8] {
         let mut ungated = Setup::from_preset(&preset, u, 0.35);
         ungated.settings.reverse_gate_mps = 1e6; // corrections at full strength

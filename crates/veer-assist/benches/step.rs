@@ -9,7 +9,7 @@ fn main() {
 }
 
 fn sensors8() -> [SensorConfig; 8] {
-    let t = preset::paper_table1().sensors;
+    let t = preset::PAPER_TABLE1.sensors;
     let mut more = t;
     for s in &mut more {
         s.mount.offset_m -= 0.06;
@@ -19,7 +19,7 @@ fn sensors8() -> [SensorConfig; 8] {
 
 #[divan::bench]
 fn step_4_sensors_root(b: divan::Bencher) {
-    let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let mut assist: Assist<4> = preset::PAPER_TABLE1.build().unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),
@@ -43,7 +43,7 @@ fn step_4_sensors_root(b: divan::Bencher) {
 
 #[divan::bench]
 fn step_8_sensors_root(b: divan::Bencher) {
-    let mut assist: Assist<8> = Assist::new(&sensors8(), preset::paper_table1().settings).unwrap();
+    let mut assist: Assist<8> = Assist::new(&sensors8(), preset::PAPER_TABLE1.settings).unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),
@@ -71,7 +71,7 @@ fn step_8_sensors_root(b: divan::Bencher) {
 
 #[divan::bench]
 fn step_into_4_sensors_root(b: divan::Bencher) {
-    let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
+    let mut assist: Assist<4> = preset::PAPER_TABLE1.build().unwrap();
     let readings = [
         Reading::Distance(0.31),
         Reading::Distance(0.27),

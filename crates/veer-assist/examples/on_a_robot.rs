@@ -1,28 +1,43 @@
 //! The assist on a (pretend) robot: the four `hal` traits implemented the way a board
 //! support crate would (range sensors, the operator's radio, the wheel encoder, servo and
-//! motor), and a control loop that calls `Assist::run_cycle` at 50 Hz, as firmware would.
+//! motor, a wrapping 1 MHz timer), and a control loop that calls `Assist::run_cycle` at
+//! 50 Hz, as firmware would.
 //! The "board" is a stand-in: a wall on the right comes 1 cm nearer every cycle, and the
 //! radio stops delivering the operator's commands after one second.
 //!
 //! Run: `cargo run -p veer-assist --example on_a_robot`. It asserts what it shows: the
 //! assist steers away from the wall, and once the commands go stale it brakes the robot to
 //! rest and holds it there.
-use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
-use veer_assist::{Active, AssistOutput, OperatorCommand, Reading, preset};
+use core::convert::Infallible;
+use veer_assist::hal::{
+    Actuators, Clock, ErrorType, Odometry, OperatorInput, RangeSensors, Uptime,
+};
+use veer_assist::{Active, AssistOutput, OperatorCommand, Reading};
 
-/// The IR sensors. A real board reads an ADC and turns the voltage into a distance with
-/// the sensor's curve; a failed conversion is `Reading::Fault`, no echo `Reading::NoReturn`.
+/// The IR sensors on one ADC scan. A real board converts each channel's voltage to metres
+/// with the sensor's curve (the `veer-io` crate does); a failed scan is an error.
 struct IrSensors {
     wall_right_m: f64,
 }
 
+/// What the pretend ADC driver reports when a scan fails.
+#[derive(Debug)]
+struct AdcTimeout;
+
+impl ErrorType for IrSensors {
+    type Error = AdcTimeout;
+}
+
 impl RangeSensors for IrSensors {
-    fn read_range(&mut self, index: usize) -> Reading {
+    fn read_ranges(&mut self, out: &mut [Reading]) -> Result<(), AdcTimeout> {
         // The preset's order: left front, left rear, right front, right rear.
-        match index {
-            2 | 3 => Reading::Distance(self.wall_right_m),
-            _ => Reading::NoReturn,
+        for (i, r) in out.iter_mut().enumerate() {
+            *r = match i {
+                2 | 3 => Reading::from_distance_m(self.wall_right_m),
+                _ => Reading::NoReturn,
+            };
         }
+        Ok(())
     }
 }
 
@@ -31,9 +46,13 @@ struct Radio {
     last: OperatorCommand,
 }
 
+impl ErrorType for Radio {
+    type Error = Infallible;
+}
+
 impl OperatorInput for Radio {
-    fn operator_command(&mut self) -> OperatorCommand {
-        self.last
+    fn operator_command(&mut self) -> Result<OperatorCommand, Infallible> {
+        Ok(self.last)
     }
 }
 
@@ -42,9 +61,13 @@ struct Encoder {
     speed_mps: f64,
 }
 
+impl ErrorType for Encoder {
+    type Error = Infallible;
+}
+
 impl Odometry for Encoder {
-    fn forward_speed_mps(&mut self) -> f64 {
-        self.speed_mps
+    fn forward_speed_mps(&mut self) -> Result<Option<f64>, Infallible> {
+        Ok(Some(self.speed_mps))
     }
 }
 
@@ -54,15 +77,30 @@ struct Drive {
     force_n: f64,
 }
 
+impl ErrorType for Drive {
+    type Error = Infallible;
+}
+
 impl Actuators for Drive {
-    fn apply(&mut self, steer_rad: f64, force_n: f64) {
+    fn apply(&mut self, steer_rad: f64, force_n: f64) -> Result<(), Infallible> {
         self.steer_rad = steer_rad;
         self.force_n = force_n;
+        Ok(())
+    }
+}
+
+/// A 1 MHz timer that wraps at 2^32; started 0.5 s before its wrap, so the loop crosses it.
+struct Timer(u32);
+
+impl Clock for Timer {
+    const TICKS_PER_S: u32 = 1_000_000;
+    fn now_ticks(&mut self) -> u32 {
+        self.0
     }
 }
 
 fn main() {
-    let mut assist = preset::veer_calibrated()
+    let mut assist = veer_presets::VEER_CALIBRATED
         .build::<4>()
         .expect("a shipped preset is valid");
     let mut sensors = IrSensors { wall_right_m: 0.6 };
@@ -81,9 +119,19 @@ fn main() {
     // One output buffer for the robot's lifetime: the loop allocates nothing.
     let mut out = AssistOutput::<4>::empty();
     let dt = 0.02;
+    let mut timer = Timer(u32::MAX - 499_999);
+    let mut uptime = Uptime::start(&mut timer);
     let mut steered_left = false;
     for cycle in 0..150 {
-        let now_s = cycle as f64 * dt;
+        // The timer advanced 20 ms since the last cycle (an interrupt would do this).
+        if cycle > 0 {
+            timer.0 = timer.0.wrapping_add(20_000);
+        }
+        let now_s = uptime.update(timer.now_ticks());
+        assert!(
+            (now_s - cycle as f64 * dt).abs() < 1e-9,
+            "monotonic across the wrap"
+        );
         if now_s < 1.0 {
             // Straight on at 0.4 N, until the radio goes quiet.
             radio.last = OperatorCommand {
@@ -93,8 +141,9 @@ fn main() {
             };
         }
         sensors.wall_right_m = (0.6 - 0.01 * cycle as f64).max(0.12);
-        // The firmware's whole control step.
-        assist.run_cycle(
+        // The firmware's whole control step. Every read here succeeds; a failed one would
+        // be replaced by its fail-safe stand-in and reported in `failed`.
+        let Ok(failed) = assist.run_cycle(
             now_s,
             &mut sensors,
             &mut radio,
@@ -102,6 +151,7 @@ fn main() {
             &mut drive,
             &mut out,
         );
+        assert!(failed.none());
         steered_left |= drive.steer_rad > 0.0;
         // A crude stand-in for the robot: 1.33 kg with 1 N/(m/s) of drag.
         encoder.speed_mps += dt * (drive.force_n - encoder.speed_mps) / 1.33;

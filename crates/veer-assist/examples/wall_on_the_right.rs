@@ -3,7 +3,7 @@
 use veer_assist::{OperatorCommand, Reading, preset};
 
 fn main() {
-    let mut assist = preset::paper_table1()
+    let mut assist = preset::PAPER_TABLE1
         .build::<4>()
         .expect("Table 1 is a valid preset");
     // Operator drives straight at 0.4 N; the robot moves at 0.3 m/s.

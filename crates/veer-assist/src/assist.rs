@@ -6,6 +6,7 @@
 //! The step keeps a small fixed state (those safety functions' memory) and allocates
 //! nothing; it never panics and gives a finite, in-limit output for any input, NaN and
 //! infinities included.
+use crate::Real;
 
 use crate::baseline::{Beam, Inputs, RangeRate, Verdict};
 use crate::degraded::{Degraded, SensorHealth};
@@ -23,7 +24,7 @@ use crate::watchdog::Watchdog;
 
 /// `cos(30 deg)`: sensors whose beams differ by more are not partners for the silent-sensor
 /// check of the range guard.
-const PARTNER_COS: f64 = 0.866_025_403_784_438_6;
+const PARTNER_COS: Real = 0.866_025_403_784_438_6_f64 as Real;
 
 /// One sensor as the assist sees it: where it is and how its distance is shaped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,11 +79,11 @@ impl SensorStatus {
 pub struct Contribution {
     /// Signed steering contribution, radians, positive to the left: `+g` for a right sensor,
     /// `-g` for a left one (eq. 11), before the authority cap.
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Braking contribution `h`, newtons, `>= 0` (eq. 12), before the brake limit.
-    pub brake_n: f64,
+    pub brake_n: Real,
     /// The distance used in the laws, metres, if any.
-    pub distance_m: Option<f64>,
+    pub distance_m: Option<Real>,
     /// How the reading was classified.
     pub status: SensorStatus,
 }
@@ -198,17 +199,17 @@ impl Active {
 pub struct AssistOutput<const N: usize> {
     /// Steering command `delta` of eq. 11, radians, positive to the left, within
     /// `±steer_max_rad`.
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Rear drive force `f_xr` of eq. 12, newtons, forward positive, within
     /// `±(drive_force_max_n + brake_force_max_n)`. The braking part acts against the
     /// motion (at rest, against the operator's push) and never drives the robot the other
     /// way; so the force exceeds `drive_force_max_n` only when it slows a reversing robot.
-    pub force_n: f64,
+    pub force_n: Real,
     /// The correction added to the operator's steering after the authority cap, radians.
-    pub correction_rad: f64,
+    pub correction_rad: Real,
     /// The braking force applied after the brake limit and standstill hold, newtons, `>= 0`,
     /// acting against the motion.
-    pub brake_n: f64,
+    pub brake_n: Real,
     /// Each sensor's contribution; entries at and beyond `len` are unused (whatever an
     /// earlier step left there).
     pub contributions: [Contribution; N],
@@ -251,8 +252,8 @@ impl<const N: usize> AssistOutput<N> {
 struct Prepared {
     config: SensorConfig,
     /// `d_max^(-1/n)` of the steering and braking laws, for the continuous root law.
-    steer_inv_root_max: f64,
-    brake_inv_root_max: f64,
+    steer_inv_root_max: Real,
+    brake_inv_root_max: Real,
     /// The root both laws share (same degree), so one root serves both.
     shared_root: Option<RootPlan>,
 }
@@ -292,9 +293,9 @@ impl<const N: usize> State<N> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Deadlock {
     /// Summed braking with every sensor at its minimum range, after the brake limit, N.
-    pub brake_at_min_range_n: f64,
+    pub brake_at_min_range_n: Real,
     /// The operator's largest force, `drive_force_max_n`, N.
-    pub drive_force_max_n: f64,
+    pub drive_force_max_n: Real,
 }
 
 impl core::fmt::Display for Deadlock {
@@ -317,7 +318,7 @@ impl core::fmt::Display for Deadlock {
 /// # Example
 /// ```
 /// use veer_assist::{Assist, OperatorCommand, Reading, preset};
-/// let mut assist: Assist<4> = preset::paper_table1().build().unwrap();
+/// let mut assist: Assist<4> = preset::PAPER_TABLE1.build().unwrap();
 /// let operator = OperatorCommand { steer_rad: 0.0, force_n: 0.3, stamp_s: 0.0 };
 /// // Sensor order of the preset: left front, left rear, right front, right rear.
 /// let readings = [Reading::NoReturn, Reading::NoReturn, Reading::Distance(0.15), Reading::NoReturn];
@@ -405,7 +406,7 @@ impl<const N: usize> Assist<N> {
     /// The configuration's deadlock risk, if it has one (see [`Deadlock`]).
     pub fn deadlock(&self) -> Option<Deadlock> {
         let limits = &self.settings.limits;
-        let brake: f64 = self
+        let brake: Real = self
             .sensors
             .iter()
             .flatten()
@@ -435,10 +436,10 @@ impl<const N: usize> Assist<N> {
     /// within the limits whatever the inputs.
     pub fn step(
         &mut self,
-        now_s: f64,
+        now_s: Real,
         operator: &OperatorCommand,
         readings: &[Reading],
-        speed_mps: f64,
+        speed_mps: Real,
     ) -> AssistOutput<N> {
         // Built from a local array rather than through `step_into`: returning a filled
         // buffer cost a second copy of the whole output.
@@ -462,10 +463,10 @@ impl<const N: usize> Assist<N> {
     /// and would rather not move a few hundred bytes per step.
     pub fn step_into(
         &mut self,
-        now_s: f64,
+        now_s: Real,
         operator: &OperatorCommand,
         readings: &[Reading],
-        speed_mps: f64,
+        speed_mps: Real,
         out: &mut AssistOutput<N>,
     ) {
         let (steer_rad, force_n, correction_rad, brake_n, active, path) =
@@ -484,12 +485,12 @@ impl<const N: usize> Assist<N> {
     #[inline(always)]
     fn compute(
         &mut self,
-        now_s: f64,
+        now_s: Real,
         operator: &OperatorCommand,
         readings: &[Reading],
-        speed_mps: f64,
+        speed_mps: Real,
         contributions: &mut [Contribution; N],
-    ) -> (f64, f64, f64, f64, Active, Option<PathCheck>) {
+    ) -> (Real, Real, Real, Real, Active, Option<PathCheck>) {
         let Assist {
             sensors,
             settings,
@@ -519,7 +520,7 @@ impl<const N: usize> Assist<N> {
         let mut brake = 0.0;
         let mut fault_stop = false;
         // Each sensor's nearest same-side partner reading, for the silent-sensor check.
-        let mut partner_m = [f64::INFINITY; N];
+        let mut partner_m = [Real::INFINITY; N];
         for (i, (pi, slot)) in partner_m.iter_mut().zip(sensors.iter()).enumerate() {
             let Some(p) = slot else { break };
             for (j, other) in sensors.iter().enumerate() {
@@ -529,7 +530,7 @@ impl<const N: usize> Assist<N> {
                 let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
                 if j == i
                     || o.config.mount.side != p.config.mount.side
-                    || libm::cos(a - b) < PARTNER_COS
+                    || crate::real::cos(a - b) < PARTNER_COS
                 {
                     continue;
                 }
@@ -572,7 +573,7 @@ impl<const N: usize> Assist<N> {
             active.set(Active::SENSOR_SILENT, status == SensorStatus::Substituted);
             let raw_m = match reading {
                 Reading::Distance(d) => d,
-                _ => f64::NAN,
+                _ => Real::NAN,
             };
             degraded_signal |= health.degraded(&settings.degraded, now_s, raw_m, status, moving);
             frozen[i] = health.frozen(&settings.degraded, now_s);
@@ -606,9 +607,9 @@ impl<const N: usize> Assist<N> {
             // The perception: `lookahead`'s own, or its defaults on the baseline's body.
             let perception = match &settings.law {
                 Law::Lookahead(l) => Some(*l),
-                Law::Zones(z) => Some(Lookahead::default().with_footprint(z.body)),
-                Law::Barrier(b) => Some(Lookahead::default().with_footprint(b.body)),
-                Law::Window(w) => Some(Lookahead::default().with_footprint(w.body)),
+                Law::Zones(z) => Some(Lookahead::DEFAULT.with_footprint(z.body)),
+                Law::Barrier(b) => Some(Lookahead::DEFAULT.with_footprint(b.body)),
+                Law::Window(w) => Some(Lookahead::DEFAULT.with_footprint(w.body)),
                 Law::Shaped | Law::TtcBrake(_) => None,
             };
             let rear_axle_m = perception.map_or(0.0, |l| l.rear_axle_m);
@@ -632,12 +633,15 @@ impl<const N: usize> Assist<N> {
             {
                 let Some(p) = slot else { break };
                 let m = &p.config.mount;
-                let (sin_b, cos_b) = (libm::sin(m.beam_angle_rad), libm::cos(m.beam_angle_rad));
+                let (sin_b, cos_b) = (
+                    crate::real::sin(m.beam_angle_rad),
+                    crate::real::cos(m.beam_angle_rad),
+                );
                 let side = match m.side {
                     crate::mount::Side::Left => 1,
                     crate::mount::Side::Right => -1,
                 };
-                let side_looking = sin_b.abs() >= core::f64::consts::FRAC_1_SQRT_2;
+                let side_looking = sin_b.abs() >= crate::real::consts::FRAC_1_SQRT_2;
                 *ray = Ray {
                     x: m.offset_m + rear_axle_m,
                     y: m.lateral_m,
@@ -812,20 +816,20 @@ fn contribution(
     settings: &Settings,
     p: &Prepared,
     guard: &mut Guard,
-    now_s: f64,
+    now_s: Real,
     reading: Reading,
-    partner_m: f64,
+    partner_m: Real,
     stop: &mut bool,
-) -> (f64, f64, Option<f64>, SensorStatus) {
+) -> (Real, Real, Option<Real>, SensorStatus) {
     let mount = &p.config.mount;
     let reading = match reading {
         Reading::Distance(d) => Reading::from_distance_m(d),
         other => other,
     };
     let raw_m = match reading {
-        Reading::Distance(d) if d > mount.range_max_m => f64::INFINITY,
+        Reading::Distance(d) if d > mount.range_max_m => Real::INFINITY,
         Reading::Distance(d) => d,
-        Reading::NoReturn => f64::INFINITY,
+        Reading::NoReturn => Real::INFINITY,
         Reading::Fault(kind) => {
             guard.forget();
             let status = SensorStatus::Fault(kind);
@@ -847,7 +851,7 @@ fn contribution(
         partner_m,
     );
     let (d, status) = match guarded {
-        Guarded::Accepted(d) if d == f64::INFINITY => {
+        Guarded::Accepted(d) if d == Real::INFINITY => {
             return (0.0, 0.0, None, SensorStatus::NoReturn);
         }
         Guarded::Accepted(d) if d < mount.range_min_m => {
@@ -863,7 +867,7 @@ fn contribution(
 
 /// The shaping laws at distance `d` (within the sensor's window): `(signed g, h, d, status)`.
 #[inline]
-fn law(p: &Prepared, d: f64, status: SensorStatus) -> (f64, f64, Option<f64>, SensorStatus) {
+fn law(p: &Prepared, d: Real, status: SensorStatus) -> (Real, Real, Option<Real>, SensorStatus) {
     let mount = &p.config.mount;
     let (g, h) = match p.shared_root {
         Some(plan) => {

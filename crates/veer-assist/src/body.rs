@@ -4,6 +4,7 @@
 //!
 //! Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. Curvature
 //! `kappa = tan(delta) / wheelbase`, 1/m, positive turning left.
+use crate::Real;
 
 use crate::error::{ConfigError, Problem};
 
@@ -12,26 +13,31 @@ use crate::error::{ConfigError, Problem};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Footprint {
     /// Body extent ahead of the centre of gravity, m (default 0.15, veer's robot).
-    pub front_m: f64,
+    pub front_m: Real,
     /// Body extent behind the centre of gravity, m (default 0.11).
-    pub rear_m: f64,
+    pub rear_m: Real,
     /// Half the body's width, m (default 0.08).
-    pub half_width_m: f64,
+    pub half_width_m: Real,
     /// Wheelbase `a + b`, m (default 0.16, Table 1).
-    pub wheelbase_m: f64,
+    pub wheelbase_m: Real,
     /// Distance `b` of the rear axle behind the centre of gravity, m (default 0.07).
-    pub rear_axle_m: f64,
+    pub rear_axle_m: Real,
+}
+
+impl Footprint {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Footprint = Footprint {
+        front_m: 0.15,
+        rear_m: 0.11,
+        half_width_m: 0.08,
+        wheelbase_m: 0.16,
+        rear_axle_m: 0.07,
+    };
 }
 
 impl Default for Footprint {
     fn default() -> Self {
-        Footprint {
-            front_m: 0.15,
-            rear_m: 0.11,
-            half_width_m: 0.08,
-            wheelbase_m: 0.16,
-            rear_axle_m: 0.07,
-        }
+        Footprint::DEFAULT
     }
 }
 
@@ -76,15 +82,15 @@ impl Footprint {
     }
 
     /// Curvature of the path at steering `steer_rad`, 1/m (left positive).
-    pub fn curvature(&self, steer_rad: f64) -> f64 {
-        libm::tan(steer_rad) / self.wheelbase_m
+    pub fn curvature(&self, steer_rad: Real) -> Real {
+        crate::real::tan(steer_rad) / self.wheelbase_m
     }
 }
 
 /// Every value finite; `positive` ones above zero, `non_negative` ones at least zero.
 pub(crate) fn check_fields(
-    positive: &[(&'static str, f64)],
-    non_negative: &[(&'static str, f64)],
+    positive: &[(&'static str, Real)],
+    non_negative: &[(&'static str, Real)],
 ) -> Result<(), ConfigError> {
     let err = |field, problem| Err(ConfigError::Setting { field, problem });
     for &(field, v) in positive.iter().chain(non_negative) {
@@ -108,11 +114,11 @@ pub(crate) fn check_fields(
 /// The body rectangle in the rear-axle frame.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Body {
-    pub x_rear: f64,
-    pub x_front: f64,
-    pub half_width: f64,
+    pub x_rear: Real,
+    pub x_front: Real,
+    pub half_width: Real,
     /// Farthest body point from the rear axle, m.
-    pub reach: f64,
+    pub reach: Real,
 }
 
 impl Body {
@@ -121,7 +127,7 @@ impl Body {
         let x_rear = fp.rear_axle_m - fp.rear_m;
         let w = fp.half_width_m;
         let far = x_front.max(-x_rear);
-        let reach = libm::sqrt(far * far + w * w);
+        let reach = crate::real::sqrt(far * far + w * w);
         Body {
             x_rear,
             x_front,
@@ -132,11 +138,11 @@ impl Body {
 
     /// Distance from the point `(x, y)` to the body rectangle, m, and the unit vector from
     /// the rectangle's nearest point to it (`None` if the point is inside).
-    pub fn distance(&self, x: f64, y: f64) -> (f64, Option<(f64, f64)>) {
+    pub fn distance(&self, x: Real, y: Real) -> (Real, Option<(Real, Real)>) {
         let cx = x.clamp(self.x_rear, self.x_front);
         let cy = y.clamp(-self.half_width, self.half_width);
         let (dx, dy) = (x - cx, y - cy);
-        let d = libm::sqrt(dx * dx + dy * dy);
+        let d = crate::real::sqrt(dx * dx + dy * dy);
         if d > 0.0 {
             (d, Some((dx / d, dy / d)))
         } else {
@@ -145,7 +151,7 @@ impl Body {
     }
 
     /// Whether the body grown by `margin` holds the point `(x, y)`.
-    pub fn holds(&self, x: f64, y: f64, margin: f64) -> bool {
+    pub fn holds(&self, x: Real, y: Real, margin: Real) -> bool {
         Rect {
             x0: self.x_rear - margin,
             x1: self.x_front + margin,
@@ -157,7 +163,7 @@ impl Body {
     /// Arc length the rear axle travels at curvature `kappa` (1/m, left positive) before
     /// the body grown by `margin` reaches the point `(x, y)`; if the point is already inside
     /// the grown body, before the body itself does (0 if inside it). Infinite if never.
-    pub fn contact(&self, x: f64, y: f64, kappa: f64, margin: f64) -> f64 {
+    pub fn contact(&self, x: Real, y: Real, kappa: Real, margin: Real) -> Real {
         let grown = Rect {
             x0: self.x_rear - margin,
             x1: self.x_front + margin,
@@ -182,24 +188,24 @@ impl Body {
 /// An axis-aligned rectangle `x0..x1` by `-w..w` in the rear-axle frame.
 #[derive(Clone, Copy, Debug)]
 struct Rect {
-    x0: f64,
-    x1: f64,
-    w: f64,
+    x0: Real,
+    x1: Real,
+    w: Real,
 }
 
 impl Rect {
-    fn contains(&self, x: f64, y: f64) -> bool {
+    fn contains(&self, x: Real, y: Real) -> bool {
         x >= self.x0 && x <= self.x1 && y.abs() <= self.w
     }
 
     /// For a point outside: the arc length to first contact (infinite if none).
-    fn contact(&self, x: f64, y: f64, kappa: f64) -> f64 {
+    fn contact(&self, x: Real, y: Real, kappa: Real) -> Real {
         if kappa.abs() < 1e-6 {
             // Straight ahead: the point comes back along x.
             return if y.abs() <= self.w && x > self.x1 {
                 x - self.x1
             } else {
-                f64::INFINITY
+                Real::INFINITY
             };
         }
         // Mirror a right turn into a left one (the rectangle is symmetric).
@@ -214,11 +220,11 @@ impl Rect {
         let (qx, qy) = (x, y - r);
         let rho2 = qx * qx + qy * qy;
         let (y0, y1) = (-self.w - r, self.w - r);
-        let alpha = libm::atan2(qy, qx);
-        let mut first = f64::INFINITY;
-        let mut consider = |ex: f64, ey: f64| {
-            let theta = libm::atan2(ey, ex);
-            let tau = core::f64::consts::TAU;
+        let alpha = crate::real::atan2(qy, qx);
+        let mut first = Real::INFINITY;
+        let mut consider = |ex: Real, ey: Real| {
+            let theta = crate::real::atan2(ey, ex);
+            let tau = crate::real::consts::TAU;
             let mut turn = alpha - theta;
             while turn < 0.0 {
                 turn += tau;
@@ -233,7 +239,7 @@ impl Rect {
         for ex in [self.x0, self.x1] {
             let h = rho2 - ex * ex;
             if h >= 0.0 {
-                let ey = libm::sqrt(h);
+                let ey = crate::real::sqrt(h);
                 for ey in [ey, -ey] {
                     if ey >= y0 && ey <= y1 {
                         consider(ex, ey);
@@ -244,7 +250,7 @@ impl Rect {
         for ey in [y0, y1] {
             let h = rho2 - ey * ey;
             if h >= 0.0 {
-                let ex = libm::sqrt(h);
+                let ex = crate::real::sqrt(h);
                 for ex in [ex, -ex] {
                     if ex >= self.x0 && ex <= self.x1 {
                         consider(ex, ey);

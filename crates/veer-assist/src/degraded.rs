@@ -7,6 +7,7 @@
 //! changed by a single bit for `frozen_after_s` while the robot moves, or a sensor whose
 //! outward jumps the range guard held `flaky_holds` times within `hold_s` (one hold happens
 //! at every wall end; several in a second are lost samples).
+use crate::Real;
 
 use crate::assist::SensorStatus;
 use crate::settings::DegradedMode;
@@ -18,19 +19,19 @@ const HOLDS: usize = 8;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct SensorHealth {
     /// The last raw distance (bits compared), and since when it has not changed, s.
-    raw_last_m: f64,
-    same_since_s: f64,
+    raw_last_m: Real,
+    same_since_s: Real,
     /// Times at which the guard started holding this sensor's reading, newest last.
-    hold_onsets_s: [f64; HOLDS],
+    hold_onsets_s: [Real; HOLDS],
     was_held: bool,
 }
 
 impl SensorHealth {
     pub(crate) const fn new() -> SensorHealth {
         SensorHealth {
-            raw_last_m: f64::NAN,
-            same_since_s: f64::NAN,
-            hold_onsets_s: [f64::NEG_INFINITY; HOLDS],
+            raw_last_m: Real::NAN,
+            same_since_s: Real::NAN,
+            hold_onsets_s: [Real::NEG_INFINITY; HOLDS],
             was_held: false,
         }
     }
@@ -41,8 +42,8 @@ impl SensorHealth {
     pub(crate) fn degraded(
         &mut self,
         cfg: &DegradedMode,
-        now_s: f64,
-        raw_m: f64,
+        now_s: Real,
+        raw_m: Real,
         status: SensorStatus,
         moving: bool,
     ) -> bool {
@@ -75,7 +76,7 @@ impl SensorHealth {
     /// Whether the reading last given to [`SensorHealth::degraded`] is frozen at `now_s`
     /// (the same bits for `frozen_after_s` while moving): a stuck sensor, whose distance
     /// says nothing of where the wall is now.
-    pub(crate) fn frozen(&self, cfg: &DegradedMode, now_s: f64) -> bool {
+    pub(crate) fn frozen(&self, cfg: &DegradedMode, now_s: Real) -> bool {
         self.raw_last_m.is_finite() && now_s - self.same_since_s >= cfg.frozen_after_s
     }
 }
@@ -83,19 +84,19 @@ impl SensorHealth {
 /// The assist's degraded-mode state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Degraded {
-    until_s: f64,
+    until_s: Real,
 }
 
 impl Degraded {
     pub(crate) const fn new() -> Degraded {
         Degraded {
-            until_s: f64::NEG_INFINITY,
+            until_s: Real::NEG_INFINITY,
         }
     }
 
     /// One cycle at `now_s`; `signal` says whether anything signalled degraded sensing.
     /// Returns whether the degraded mode is in force.
-    pub(crate) fn update(&mut self, cfg: &DegradedMode, now_s: f64, signal: bool) -> bool {
+    pub(crate) fn update(&mut self, cfg: &DegradedMode, now_s: Real, signal: bool) -> bool {
         if !cfg.enabled {
             return false;
         }
@@ -103,7 +104,7 @@ impl Degraded {
             self.until_s = now_s + cfg.hold_s;
         }
         // A NaN clock keeps the mode on once it is on.
-        self.until_s > f64::NEG_INFINITY && (now_s < self.until_s || now_s.is_nan())
+        self.until_s > Real::NEG_INFINITY && (now_s < self.until_s || now_s.is_nan())
     }
 }
 
@@ -113,7 +114,7 @@ mod tests {
 
     #[test]
     fn a_frozen_reading_while_moving_signals() {
-        let cfg = DegradedMode::default(); // frozen after 0.2 s
+        let cfg = DegradedMode::DEFAULT; // frozen after 0.2 s
         let mut h = SensorHealth::new();
         let m = SensorStatus::Measured;
         assert!(!h.degraded(&cfg, 0.0, 0.3, m, true));
@@ -130,7 +131,7 @@ mod tests {
 
     #[test]
     fn repeated_holds_signal_and_a_single_one_does_not() {
-        let cfg = DegradedMode::default(); // 3 holds within 1 s
+        let cfg = DegradedMode::DEFAULT; // 3 holds within 1 s
         let mut h = SensorHealth::new();
         let (m, held) = (SensorStatus::Measured, SensorStatus::Held);
         let mut t = 0.0;
@@ -150,7 +151,7 @@ mod tests {
 
     #[test]
     fn the_mode_lasts_hold_s_after_the_last_signal() {
-        let cfg = DegradedMode::default(); // hold 1 s
+        let cfg = DegradedMode::DEFAULT; // hold 1 s
         let mut d = Degraded::new();
         assert!(!d.update(&cfg, 0.0, false));
         assert!(d.update(&cfg, 1.0, true));
@@ -158,7 +159,7 @@ mod tests {
         assert!(!d.update(&cfg, 2.0, false));
         let off = DegradedMode {
             enabled: false,
-            ..DegradedMode::default()
+            ..DegradedMode::DEFAULT
         };
         assert!(!d.update(&off, 3.0, true));
     }

@@ -16,35 +16,36 @@
 //! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
 //!
 //! Frame: the rear-axle frame of [`lookahead`](crate::lookahead), `x` forward, `y` left, m.
+use crate::Real;
 
 use crate::lookahead::Hit;
 
 /// Travel over which a carried wall overrides farther readings, m (0.3: about two body
 /// lengths; at the robot's 0.5 m/s, 0.6 s).
-pub const FOLD_HOLD_M: f64 = 0.3;
+pub const FOLD_HOLD_M: Real = 0.3;
 /// Longest time a carried wall overrides farther readings, s (0.6: twice the range guard's
 /// hold for a fold-back jump). Slow or at rest the robot cannot close much on a wall in that
 /// time, and a wall that was not straight (a pillar) stops holding it.
-pub const FOLD_HOLD_S: f64 = 0.6;
+pub const FOLD_HOLD_S: Real = 0.6;
 /// Below this sine of the angle between beam and carried wall the beam runs along the wall
 /// and says nothing of it (about 10 degrees).
-const GRAZING_SIN: f64 = 0.17;
+const GRAZING_SIN: Real = 0.17;
 
 /// One sensor's beam in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Ray {
     /// Where the beam starts, m.
-    pub x: f64,
-    pub y: f64,
+    pub x: Real,
+    pub y: Real,
     /// The beam's direction (unit).
-    pub ux: f64,
-    pub uy: f64,
+    pub ux: Real,
+    pub uy: Real,
     /// A distance at or below this is in the fold band: the minimum range plus the band, m.
-    pub fold_m: f64,
+    pub fold_m: Real,
     /// Fastest change of the reading that is not a jump, m/s, and the noise allowed on top
     /// of it, m (the range guard's `max_range_rate_mps` and `noise_margin_m`).
-    pub rate_mps: f64,
-    pub noise_m: f64,
+    pub rate_mps: Real,
+    pub noise_m: Real,
     pub side_looking: bool,
     pub side: i8,
 }
@@ -67,18 +68,18 @@ impl Ray {
 /// One sensor's carried wall: a point of it and its direction, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Carried {
-    x: f64,
-    y: f64,
-    ux: f64,
-    uy: f64,
+    x: Real,
+    y: Real,
+    ux: Real,
+    uy: Real,
     /// Travel since the wall entered the fold band, m; infinite: none carried.
-    travel_m: f64,
+    travel_m: Real,
     /// When the wall entered the fold band, s.
-    since_s: f64,
+    since_s: Real,
     /// The last distance measured, m (`+inf`: no return), and when it was first read, s
     /// (a sensor slower than the control loop repeats its reading).
-    last_m: f64,
-    last_s: f64,
+    last_m: Real,
+    last_s: Real,
 }
 
 impl Carried {
@@ -87,15 +88,15 @@ impl Carried {
         y: 0.0,
         ux: 1.0,
         uy: 0.0,
-        travel_m: f64::INFINITY,
-        since_s: f64::NAN,
-        last_m: f64::INFINITY,
-        last_s: f64::NAN,
+        travel_m: Real::INFINITY,
+        since_s: Real::NAN,
+        last_m: Real::INFINITY,
+        last_s: Real::NAN,
     };
 
     /// Moves the wall by the robot's motion: the rear axle moved `(dx, dy)` and the frame
     /// turned by the angle whose cosine and sine are `(c, s)`, over `travel_m` of travel.
-    pub(crate) fn moved(&mut self, dx: f64, dy: f64, c: f64, s: f64, travel_m: f64) {
+    pub(crate) fn moved(&mut self, dx: Real, dy: Real, c: Real, s: Real, travel_m: Real) {
         if self.travel_m.is_infinite() {
             return;
         }
@@ -112,12 +113,12 @@ impl Carried {
     /// it is held no longer, the beam runs along it, or the wall would be at or behind the
     /// beam's start: the robot would be touching it, so the carried line is wrong, as for a
     /// curved surface extended along its tangent).
-    fn along(&self, ray: &Ray, now_s: f64) -> Option<f64> {
+    fn along(&self, ray: &Ray, now_s: Real) -> Option<Real> {
         if !(self.travel_m <= FOLD_HOLD_M && now_s - self.since_s <= FOLD_HOLD_S) {
             return None;
         }
         let cross = ray.ux * self.uy - ray.uy * self.ux;
-        if cross.is_nan() || libm::fabs(cross) < GRAZING_SIN {
+        if cross.is_nan() || crate::real::fabs(cross) < GRAZING_SIN {
             return None;
         }
         let (px, py) = (self.x - ray.x, self.y - ray.y);
@@ -136,11 +137,11 @@ impl Carried {
     pub(crate) fn apply(
         &mut self,
         ray: &Ray,
-        now_s: f64,
+        now_s: Real,
         hit: Option<Hit>,
-        wall: impl FnOnce() -> Option<(f64, f64)>,
+        wall: impl FnOnce() -> Option<(Real, Real)>,
     ) -> Option<Hit> {
-        let measured = hit.map_or(f64::INFINITY, |h| {
+        let measured = hit.map_or(Real::INFINITY, |h| {
             (h.x - ray.x) * ray.ux + (h.y - ray.y) * ray.uy
         });
         // The rise since the last new reading, and the rise a wall could make in that time.
@@ -172,7 +173,7 @@ impl Carried {
                 });
             }
         }
-        self.travel_m = f64::INFINITY;
+        self.travel_m = Real::INFINITY;
         if let Some(h) = hit
             && measured <= ray.fold_m
         {
@@ -206,9 +207,9 @@ mod tests {
         side: 1,
     };
     /// Control period, s.
-    const DT: f64 = 0.02;
+    const DT: Real = 0.02;
 
-    fn hit(d: f64) -> Option<Hit> {
+    fn hit(d: Real) -> Option<Hit> {
         Some(Hit {
             x: 0.0,
             y: d,
@@ -221,22 +222,25 @@ mod tests {
     /// Steps a robot driving at `closing_rad` toward a straight left wall first `d0` away,
     /// 1 cm of travel per step, with the sensor folding back below 0.10 m; returns the
     /// distance used at each step and the true one.
-    fn closing(d0: f64, closing_rad: f64, steps: usize) -> ([f64; 64], [f64; 64]) {
+    fn closing(d0: Real, closing_rad: Real, steps: usize) -> ([Real; 64], [Real; 64]) {
         let (mut used, mut truth) = ([0.0; 64], [0.0; 64]);
         let mut c = Carried::NONE;
         let mut d = d0;
         // The wall's direction in the body frame: turned toward the robot.
-        let wall = (libm::cos(closing_rad), -libm::sin(closing_rad));
+        let wall = (
+            crate::real::cos(closing_rad),
+            -crate::real::sin(closing_rad),
+        );
         for k in 0..steps.min(64) {
             let read = if d < 0.10 { 0.01 / d.max(1e-6) } else { d };
             let seen = if read > 0.8 { None } else { hit(read) };
-            let got = c.apply(&LEFT, k as f64 * DT, seen, || Some(wall));
-            used[k] = got.map_or(f64::INFINITY, |h| h.y);
+            let got = c.apply(&LEFT, k as Real * DT, seen, || Some(wall));
+            used[k] = got.map_or(Real::INFINITY, |h| h.y);
             truth[k] = d;
             // Straight on, 1 cm forward: along the beam the wall comes nearer by
             // tan(angle) cm.
             c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-            d -= 0.01 * libm::tan(closing_rad);
+            d -= 0.01 * crate::real::tan(closing_rad);
         }
         (used, truth)
     }
@@ -331,7 +335,7 @@ mod tests {
         c.apply(&LEFT, 0.0, hit(0.12), || along);
         for k in 1..4 {
             assert!(
-                c.apply(&LEFT, 0.01 * k as f64, hit(0.12), || along)
+                c.apply(&LEFT, 0.01 * k as Real, hit(0.12), || along)
                     .is_some()
             );
         }
@@ -344,7 +348,7 @@ mod tests {
         // A line closing at 45 degrees from 0.12 m: after 12 cm of travel it would meet
         // the sensor, which means the robot would be touching a wall it has not hit: the
         // line was wrong (a pillar's tangent), and the reading is believed again.
-        let wall = Some((libm::sqrt(0.5), -libm::sqrt(0.5)));
+        let wall = Some((crate::real::sqrt(0.5), -crate::real::sqrt(0.5)));
         let mut c = Carried::NONE;
         c.apply(&LEFT, 0.0, hit(0.12), || wall);
         c.moved(0.06, 0.0, 1.0, 0.0, 0.06);
@@ -363,7 +367,7 @@ mod tests {
             side: 0,
             ..LEFT
         };
-        let at = |d: f64| {
+        let at = |d: Real| {
             Some(Hit {
                 x: d,
                 y: 0.0,

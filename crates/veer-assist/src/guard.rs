@@ -1,6 +1,7 @@
 //! The range guard: outward jumps of a reading that the robot's motion cannot explain are
 //! held, and a jump from near the minimum range (IR fold-back) is read as near, not far.
 //! Settings and rationale: [`RangeGuard`].
+use crate::Real;
 
 use crate::settings::RangeGuard;
 
@@ -8,37 +9,37 @@ use crate::settings::RangeGuard;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) enum Guarded {
     /// The reading stands: a distance in metres, or `+inf` for no return.
-    Accepted(f64),
+    Accepted(Real),
     /// An implausible outward jump, held at the last plausible distance, m.
-    Held(f64),
+    Held(Real),
     /// An outward jump from near the fold, read as the minimum range.
     FoldBack,
     /// Silent (no return) for too long while a sensor on the same side sees a wall: its
     /// distance, m, stands in.
-    Substituted(f64),
+    Substituted(Real),
 }
 
 /// One sensor's guard state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Guard {
     /// Last accepted distance, m (`+inf`: no return; NaN: none yet).
-    last_m: f64,
-    last_s: f64,
+    last_m: Real,
+    last_s: Real,
     /// Since when a jump is being held or read as fold-back, s (NaN: not).
-    since_s: f64,
+    since_s: Real,
     folded: bool,
     /// Since when the sensor has been silent while its side's partner saw a wall, s.
-    silent_since_s: f64,
+    silent_since_s: Real,
 }
 
 impl Guard {
     pub(crate) const fn new() -> Guard {
         Guard {
-            last_m: f64::NAN,
-            last_s: f64::NAN,
-            since_s: f64::NAN,
+            last_m: Real::NAN,
+            last_s: Real::NAN,
+            since_s: Real::NAN,
             folded: false,
-            silent_since_s: f64::NAN,
+            silent_since_s: Real::NAN,
         }
     }
 
@@ -53,12 +54,12 @@ impl Guard {
     pub(crate) fn apply(
         &mut self,
         cfg: &RangeGuard,
-        now_s: f64,
-        d_m: f64,
-        range_min_m: f64,
-        partner_m: f64,
+        now_s: Real,
+        d_m: Real,
+        range_min_m: Real,
+        partner_m: Real,
     ) -> Guarded {
-        if cfg.enabled && d_m == f64::INFINITY && partner_m <= cfg.silent_partner_m {
+        if cfg.enabled && d_m == Real::INFINITY && partner_m <= cfg.silent_partner_m {
             if self.silent_since_s.is_nan() {
                 self.silent_since_s = now_s;
             }
@@ -66,7 +67,7 @@ impl Guard {
                 return Guarded::Substituted(partner_m);
             }
         } else {
-            self.silent_since_s = f64::NAN;
+            self.silent_since_s = Real::NAN;
         }
         if !cfg.enabled || self.last_m.is_nan() || !now_s.is_finite() {
             return self.accept(now_s, d_m);
@@ -99,10 +100,10 @@ impl Guard {
         }
     }
 
-    fn accept(&mut self, now_s: f64, d_m: f64) -> Guarded {
+    fn accept(&mut self, now_s: Real, d_m: Real) -> Guarded {
         self.last_m = d_m;
         self.last_s = now_s;
-        self.since_s = f64::NAN;
+        self.since_s = Real::NAN;
         self.folded = false;
         Guarded::Accepted(d_m)
     }
@@ -112,101 +113,101 @@ impl Guard {
 mod tests {
     use super::*;
 
-    const MIN: f64 = 0.10;
+    const MIN: Real = 0.10;
 
     #[test]
     fn a_dropout_is_held_then_accepted() {
-        let cfg = RangeGuard::default(); // 1.5 m/s, 0.03 m margin, hold 0.2 s
+        let cfg = RangeGuard::DEFAULT; // 1.5 m/s, 0.03 m margin, hold 0.2 s
         let mut g = Guard::new();
         assert_eq!(
-            g.apply(&cfg, 0.0, 0.30, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY),
             Guarded::Accepted(0.30)
         );
         // A lost sample reads as no return 38 ms later: implausible, held at 0.30 m.
         assert_eq!(
-            g.apply(&cfg, 0.038, f64::INFINITY, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.038, Real::INFINITY, MIN, Real::INFINITY),
             Guarded::Held(0.30)
         );
         // The next good sample is accepted and ends the hold.
         assert_eq!(
-            g.apply(&cfg, 0.076, 0.31, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.076, 0.31, MIN, Real::INFINITY),
             Guarded::Accepted(0.31)
         );
         // A wall that really ends: held for 0.2 s, then believed.
         assert_eq!(
-            g.apply(&cfg, 0.1, f64::INFINITY, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.1, Real::INFINITY, MIN, Real::INFINITY),
             Guarded::Held(0.31)
         );
         assert_eq!(
-            g.apply(&cfg, 0.3, f64::INFINITY, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.3, Real::INFINITY, MIN, Real::INFINITY),
             Guarded::Held(0.31)
         );
         assert_eq!(
-            g.apply(&cfg, 0.31, f64::INFINITY, MIN, f64::INFINITY),
-            Guarded::Accepted(f64::INFINITY)
+            g.apply(&cfg, 0.31, Real::INFINITY, MIN, Real::INFINITY),
+            Guarded::Accepted(Real::INFINITY)
         );
     }
 
     #[test]
     fn plausible_changes_and_inward_jumps_pass_at_once() {
-        let cfg = RangeGuard::default();
+        let cfg = RangeGuard::DEFAULT;
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.30, MIN, f64::INFINITY);
+        g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY);
         // 0.3 + 1.5 * 0.04 + 0.03 = 0.39 m is the most that is plausible after 40 ms.
         assert_eq!(
-            g.apply(&cfg, 0.04, 0.385, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.04, 0.385, MIN, Real::INFINITY),
             Guarded::Accepted(0.385)
         );
         assert_eq!(
-            g.apply(&cfg, 0.05, 0.12, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.05, 0.12, MIN, Real::INFINITY),
             Guarded::Accepted(0.12)
         );
     }
 
     #[test]
     fn a_jump_from_the_fold_reads_near_until_it_comes_back() {
-        let cfg = RangeGuard::default(); // fold band 0.03 m, fold hold 0.3 s
+        let cfg = RangeGuard::DEFAULT; // fold band 0.03 m, fold hold 0.3 s
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN, f64::INFINITY);
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY);
         // Nearer than 0.10 m a Sharp sensor reads farther (0.01 / 0.04 = 0.25 m at 4 cm).
         assert_eq!(
-            g.apply(&cfg, 0.04, 0.25, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.04, 0.25, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 0.08, f64::INFINITY, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.08, Real::INFINITY, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 0.2, 0.2, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.2, 0.2, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         // Moving back out, the reading passes the fold again: believed from there on.
         assert_eq!(
-            g.apply(&cfg, 0.25, 0.105, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.25, 0.105, MIN, Real::INFINITY),
             Guarded::Accepted(0.105)
         );
         // A fold that never comes back (the wall really ended) is believed after the hold.
-        g.apply(&cfg, 1.0, 0.11, MIN, f64::INFINITY);
+        g.apply(&cfg, 1.0, 0.11, MIN, Real::INFINITY);
         assert_eq!(
-            g.apply(&cfg, 1.04, 0.5, MIN, f64::INFINITY),
+            g.apply(&cfg, 1.04, 0.5, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.33, 0.5, MIN, f64::INFINITY),
+            g.apply(&cfg, 1.33, 0.5, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.35, 0.5, MIN, f64::INFINITY),
+            g.apply(&cfg, 1.35, 0.5, MIN, Real::INFINITY),
             Guarded::Accepted(0.5)
         );
     }
 
     #[test]
     fn a_sensor_silent_beside_a_seen_wall_takes_its_partners_distance() {
-        let cfg = RangeGuard::default(); // silent after 0.5 s while the partner is within 0.4 m
+        let cfg = RangeGuard::DEFAULT; // silent after 0.5 s while the partner is within 0.4 m
         let mut g = Guard::new();
-        let inf = f64::INFINITY;
+        let inf = Real::INFINITY;
         // Silent from the start (a dead sensor) with the partner at 0.25 m.
         assert_eq!(g.apply(&cfg, 0.0, inf, MIN, 0.25), Guarded::Accepted(inf));
         assert_eq!(g.apply(&cfg, 0.49, inf, MIN, 0.25), Guarded::Accepted(inf));
@@ -226,24 +227,24 @@ mod tests {
     fn off_or_without_history_it_passes_everything() {
         let cfg = RangeGuard {
             enabled: false,
-            ..RangeGuard::default()
+            ..RangeGuard::DEFAULT
         };
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN, f64::INFINITY);
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY);
         assert_eq!(
-            g.apply(&cfg, 0.01, 0.7, MIN, f64::INFINITY),
+            g.apply(&cfg, 0.01, 0.7, MIN, Real::INFINITY),
             Guarded::Accepted(0.7)
         );
         let mut g = Guard::new();
         assert_eq!(
             g.apply(
-                &RangeGuard::default(),
+                &RangeGuard::DEFAULT,
                 0.0,
-                f64::INFINITY,
+                Real::INFINITY,
                 MIN,
-                f64::INFINITY
+                Real::INFINITY
             ),
-            Guarded::Accepted(f64::INFINITY)
+            Guarded::Accepted(Real::INFINITY)
         );
     }
 }

@@ -12,53 +12,54 @@
 //! The aim is pure pursuit (Coulter 1992) of a point `lane_preview_m` ahead on the lane's
 //! centre line: steering `atan(2 L sin(alpha) / l)`, `alpha` the angle to that point, `l`
 //! its distance. After `lane_hold_m` of travel without a wall, the lane is forgotten.
+use crate::Real;
 
 /// A side's wall as the `lookahead` law sees it this step: a line through the side's front
 /// sensor's newest point, in the direction its recent points run.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SideWall {
     /// Gap from the body's side to the wall line at the body's middle, m.
-    pub gap_m: f64,
+    pub gap_m: Real,
     /// Direction of the wall relative to the heading, rad, counter-clockwise.
-    pub angle_rad: f64,
+    pub angle_rad: Real,
 }
 
 /// Lane parameters, from [`Lookahead`](crate::Lookahead).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct LaneParams {
-    pub preview_m: f64,
-    pub max_rad: f64,
-    pub hold_m: f64,
-    pub wheelbase_m: f64,
+    pub preview_m: Real,
+    pub max_rad: Real,
+    pub hold_m: Real,
+    pub wheelbase_m: Real,
 }
 
 /// Two sides' walls are a corridor if their directions differ by less than this, rad.
-const PARALLEL_RAD: f64 = 0.15;
+const PARALLEL_RAD: Real = 0.15;
 /// A wall turning off the lane's direction by this or more is a bend (or an opening), not
 /// the sensors' noise, rad (about 14 degrees: three times the spread of a wall's fitted
 /// direction at the default robot's speed).
-const BEND_RAD: f64 = 0.25;
+const BEND_RAD: Real = 0.25;
 /// A wall turning off the lane's direction by this or more is an opening's edge or the face
 /// of something beside, not a bend to follow, rad (60 degrees).
-const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
+const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 
 /// The lane's memory: the half-width of the corridor last seen and the heading its walls
 /// had, in the odometry frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Lane {
     /// Gap to each side's wall at the lane's centre, m (NaN: no lane).
-    half_gap_m: f64,
+    half_gap_m: Real,
     /// Heading of the lane in the odometry frame, rad (NaN: no lane).
-    heading_rad: f64,
+    heading_rad: Real,
     /// Travel since a wall was last seen, m.
-    unseen_m: f64,
+    unseen_m: Real,
 }
 
 impl Lane {
     pub(crate) const fn new() -> Lane {
         Lane {
-            half_gap_m: f64::NAN,
-            heading_rad: f64::NAN,
+            half_gap_m: Real::NAN,
+            heading_rad: Real::NAN,
             unseen_m: 0.0,
         }
     }
@@ -70,9 +71,9 @@ impl Lane {
         p: &LaneParams,
         left: Option<SideWall>,
         right: Option<SideWall>,
-        heading_rad: f64,
-        travel_m: f64,
-    ) -> f64 {
+        heading_rad: Real,
+        travel_m: Real,
+    ) -> Real {
         // Lateral offset of the lane's centre from the robot, m, left positive, the lane's
         // direction relative to the heading, rad, and whether that direction is the lane's
         // from now on (not while a bend is being followed: the walls' directions are
@@ -81,7 +82,7 @@ impl Lane {
         // How far a wall turns off the lane's last direction, rad, positive away from the
         // robot (`side` +1 for the left wall).
         let turn =
-            |w: SideWall, side: f64| side * wrap(heading_rad + w.angle_rad - self.heading_rad);
+            |w: SideWall, side: Real| side * wrap(heading_rad + w.angle_rad - self.heading_rad);
         let centre = |l: SideWall, r: SideWall| {
             (
                 0.5 * (l.gap_m - r.gap_m),
@@ -90,7 +91,7 @@ impl Lane {
             )
         };
         // Keep the lane's half gap from one wall (`toward` +1: the left one).
-        let beside = |w: SideWall, toward: f64, half_gap_m: f64| {
+        let beside = |w: SideWall, toward: Real, half_gap_m: Real| {
             (toward * (w.gap_m - half_gap_m), w.angle_rad, true)
         };
         let aim = match (left, right) {
@@ -150,15 +151,15 @@ impl Lane {
         };
         // Pure pursuit of the lane's centre `preview_m` ahead.
         let (tx, ty) = (
-            p.preview_m * libm::cos(angle_rad) - offset_m * libm::sin(angle_rad),
-            p.preview_m * libm::sin(angle_rad) + offset_m * libm::cos(angle_rad),
+            p.preview_m * crate::real::cos(angle_rad) - offset_m * crate::real::sin(angle_rad),
+            p.preview_m * crate::real::sin(angle_rad) + offset_m * crate::real::cos(angle_rad),
         );
         let l2 = tx * tx + ty * ty;
         if !(l2.is_finite() && l2 > 0.0) {
             return 0.0;
         }
         // sin(alpha) / l = ty / l^2.
-        let delta = libm::atan(2.0 * p.wheelbase_m * ty / l2);
+        let delta = crate::real::atan(2.0 * p.wheelbase_m * ty / l2);
         if delta.is_finite() {
             delta.clamp(-p.max_rad, p.max_rad)
         } else {
@@ -168,12 +169,12 @@ impl Lane {
 }
 
 /// `a` wrapped to (-pi, pi].
-fn wrap(a: f64) -> f64 {
-    let tau = core::f64::consts::TAU;
+fn wrap(a: Real) -> Real {
+    let tau = crate::real::consts::TAU;
     let mut a = a % tau;
-    if a > core::f64::consts::PI {
+    if a > crate::real::consts::PI {
         a -= tau;
-    } else if a <= -core::f64::consts::PI {
+    } else if a <= -crate::real::consts::PI {
         a += tau;
     }
     a
@@ -190,7 +191,7 @@ mod tests {
         wheelbase_m: 0.16,
     };
 
-    fn wall(gap_m: f64) -> Option<SideWall> {
+    fn wall(gap_m: Real) -> Option<SideWall> {
         Some(SideWall {
             gap_m,
             angle_rad: 0.0,
@@ -228,7 +229,7 @@ mod tests {
         assert_eq!(lane.steer(&P, None, None, 0.5, 0.01), 0.0);
     }
 
-    fn at(gap_m: f64, angle_rad: f64) -> Option<SideWall> {
+    fn at(gap_m: Real, angle_rad: Real) -> Option<SideWall> {
         Some(SideWall { gap_m, angle_rad })
     }
 

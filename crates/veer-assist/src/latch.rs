@@ -9,6 +9,7 @@
 //! assumes standstill then: it brakes against the sign of the last valid speed, and
 //! estimates the speed from `brake_decel_mps2` so that the brake fades out when the robot
 //! should be at rest instead of driving it backward.
+use crate::Real;
 
 use crate::settings::Settings;
 
@@ -16,7 +17,7 @@ use crate::settings::Settings;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct StopLatch {
     latched: bool,
-    last_fault_s: f64,
+    last_fault_s: Real,
     clean_cycles: u32,
 }
 
@@ -24,14 +25,14 @@ impl StopLatch {
     pub(crate) const fn new() -> StopLatch {
         StopLatch {
             latched: false,
-            last_fault_s: f64::NEG_INFINITY,
+            last_fault_s: Real::NEG_INFINITY,
             clean_cycles: 0,
         }
     }
 
     /// One cycle at `now_s`; `fault` says whether a stop fault was seen in it. Returns
     /// whether the stop is in force.
-    pub(crate) fn update(&mut self, settings: &Settings, now_s: f64, fault: bool) -> bool {
+    pub(crate) fn update(&mut self, settings: &Settings, now_s: Real, fault: bool) -> bool {
         if fault {
             self.latched = true;
             self.last_fault_s = now_s;
@@ -52,15 +53,15 @@ impl StopLatch {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct OdometryCheck {
     /// The speed the assist works with, m/s: the measured one while valid, else the estimate.
-    speed_mps: f64,
-    last_s: f64,
+    speed_mps: Real,
+    last_s: Real,
 }
 
 impl OdometryCheck {
     pub(crate) const fn new() -> OdometryCheck {
         OdometryCheck {
             speed_mps: 0.0,
-            last_s: f64::NAN,
+            last_s: Real::NAN,
         }
     }
 
@@ -69,9 +70,9 @@ impl OdometryCheck {
     pub(crate) fn update(
         &mut self,
         settings: &Settings,
-        now_s: f64,
-        speed_mps: f64,
-    ) -> (f64, bool) {
+        now_s: Real,
+        speed_mps: Real,
+    ) -> (Real, bool) {
         let dt = now_s - self.last_s;
         let dt = if dt.is_finite() && dt > 0.0 { dt } else { 0.0 };
         if now_s.is_finite() {
@@ -96,7 +97,7 @@ mod tests {
 
     #[test]
     fn the_latch_holds_and_needs_clean_cycles() {
-        let s = Settings::default(); // hold 0.5 s, 10 clean cycles
+        let s = Settings::DEFAULT; // hold 0.5 s, 10 clean cycles
         let mut l = StopLatch::new();
         assert!(!l.update(&s, 0.0, false));
         assert!(l.update(&s, 1.0, true));
@@ -114,25 +115,25 @@ mod tests {
             assert!(t < 2.0);
         }
         assert!(t >= 1.8 - 1e-9, "{t}");
-        assert!(l.update(&s, f64::NAN, true));
+        assert!(l.update(&s, Real::NAN, true));
         assert!(l.update(&s, 10.0, false), "a NaN clock keeps the stop on");
     }
 
     #[test]
     fn invalid_odometry_is_never_standstill() {
-        let s = Settings::default();
+        let s = Settings::DEFAULT;
         let mut o = OdometryCheck::new();
         assert_eq!(o.update(&s, 0.0, 0.4), (0.4, false));
         // Lost: the estimate starts at the last valid speed and falls at brake_decel (2.25).
-        let (v, bad) = o.update(&s, 0.1, f64::NAN);
+        let (v, bad) = o.update(&s, 0.1, Real::NAN);
         assert!(bad && (v - (0.4 - 2.25 * 0.1)).abs() < 1e-12, "{v}");
         let (v, _) = o.update(&s, 0.15, 99.0); // beyond speed_max_mps: also invalid
         assert!((v - (0.175 - 2.25 * 0.05)).abs() < 1e-12, "{v}");
-        assert_eq!(o.update(&s, 1.0, f64::INFINITY), (0.0, true));
+        assert_eq!(o.update(&s, 1.0, Real::INFINITY), (0.0, true));
         // Reversing: the estimate keeps the sign.
         let mut o = OdometryCheck::new();
         o.update(&s, 0.0, -0.3);
-        let (v, _) = o.update(&s, 0.1, f64::NAN);
+        let (v, _) = o.update(&s, 0.1, Real::NAN);
         assert!((v + 0.075).abs() < 1e-12, "{v}");
     }
 }

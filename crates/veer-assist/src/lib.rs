@@ -16,7 +16,7 @@
 //! Frames and signs: body `x` forward, `y` left; steering positive to the left; force
 //! forward positive; distances in metres from each sensor along its beam.
 //!
-//! Besides the paper's law (`Law::Shaped`) and veer's own ([`lookahead`]), the
+//! Besides the paper's law (`Law::Shaped`) and veer's own ([`Lookahead`]), the
 //! [`baseline`] module holds the assists people use today (stop and slowdown zones, a
 //! time-to-collision brake, a control-barrier-function filter, a dynamic window), behind the
 //! same fail-safe layer, for comparison (`veer benchmark`).
@@ -27,30 +27,31 @@
 //! # Example
 //! ```
 //! use veer_assist::{preset, OperatorCommand, Reading};
-//! let mut assist = preset::paper_table1().build::<4>().unwrap();
+//! let mut assist = preset::PAPER_TABLE1.build::<4>().unwrap();
 //! let op = OperatorCommand { steer_rad: 0.0, force_n: 0.5, stamp_s: 1.0 };
 //! let out = assist.step(1.0, &op, &[Reading::NoReturn; 4], 0.3);
 //! assert_eq!((out.steer_rad, out.force_n), (0.0, 0.5)); // free space: the operator's command
 //! ```
 
-pub mod assist;
+mod assist;
 pub mod baseline;
-pub mod body;
-pub mod degraded;
-pub mod error;
-pub mod fold;
-pub mod guard;
+mod body;
+mod degraded;
+mod error;
+mod fold;
+mod guard;
 pub mod hal;
-pub mod lane;
-pub mod latch;
-pub mod lookahead;
-pub mod mount;
-pub mod operator;
+mod lane;
+mod latch;
+mod lookahead;
+mod mount;
+mod operator;
 pub mod preset;
-pub mod reading;
-pub mod settings;
-pub mod shaping;
-pub mod watchdog;
+mod reading;
+mod real;
+mod settings;
+mod shaping;
+mod watchdog;
 
 pub use assist::{
     Active, Assist, AssistOutput, Contribution, Deadlock, SensorConfig, SensorStatus,
@@ -58,9 +59,14 @@ pub use assist::{
 pub use baseline::{Barrier, SpeedMapping, TtcBrake, Window, Zones};
 pub use body::Footprint;
 pub use error::{ConfigError, Problem};
-pub use lookahead::{Lookahead, PathCheck};
-pub use mount::{SensorMount, Side};
+pub use fold::{FOLD_HOLD_M, FOLD_HOLD_S};
+pub use lane::SideWall;
+pub use lookahead::{BRIDGE_M, Lookahead, MEMORY_POINTS, PathCheck, TRACK_JUMP_M};
+pub use mount::{PAPER_RANGE_M, SensorMount, Side};
 pub use operator::{Joystick, OnOff, OperatorCommand, Stick};
 pub use reading::{FaultKind, Reading};
-pub use settings::{DegradedMode, FaultPolicy, Law, Limits, RangeGuard, Settings};
+pub use real::{Real, consts};
+pub use settings::{
+    DegradedMode, FaultPolicy, Law, Limits, RangeGuard, Settings, WATCHDOG_TIMEOUT_MAX_S,
+};
 pub use shaping::Shaping;

@@ -1,26 +1,5 @@
-//! veer's own law, `lookahead`: keep the operator's command unless the path it leads to
-//! comes too close to a wall the sensors have seen, and then change it as little as keeps the
-//! path clear; brake only as much as the free path ahead is short of the stopping distance.
-//!
-//! Where the paper's law (eq. 11-12) pushes away from every wall it sees, so that at a side
-//! opening the other wall's push is left unopposed, this law never acts on a wall that is not
-//! in the robot's way. It draws on:
-//! - the curvature-velocity method (Simmons 1996) and the dynamic window (Fox, Burgard and
-//!   Thrun 1997): the robot's motion over the next moments is an arc of constant curvature,
-//!   and the distance it can go along that arc before its body touches an obstacle is the
-//!   measure of danger;
-//! - shared-control minimal intervention (as in wheelchair assistance, and safety filters
-//!   generally): the command closest to the operator's that is still safe is the one sent;
-//! - occupancy from sparse range sensors by dead reckoning: each range reading is a point of
-//!   the wall in the body frame, kept and moved with the robot's odometry for a short
-//!   distance, so the walls beside and behind the sensors are known, and a wall the front
-//!   sensor of a side still sees is assumed to continue ahead in the direction its recent
-//!   points line up in.
-//!
-//! Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. The motion model
-//! is the kinematic bicycle, curvature `tan(delta) / wheelbase` about the rear axle; at the
-//! robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
-//! eq. 3-10 changes the arc little, and the margin covers the difference.
+//! veer's own law, `lookahead`: see [`Lookahead`].
+use crate::Real;
 
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
@@ -28,81 +7,112 @@ use crate::fold::{Carried, Ray};
 pub use crate::lane::SideWall;
 use crate::lane::{Lane, LaneParams};
 
-/// Parameters of the `lookahead` law (see the [module docs](self)). Lengths in metres,
+/// veer's own law, `lookahead`: keep the operator's command unless the path it leads to
+/// comes too close to a wall the sensors have seen, and then change it as little as keeps the
+/// path clear; brake only as much as the free path ahead is short of the stopping distance.
+///
+/// Where the paper's law (eq. 11-12) pushes away from every wall it sees, so that at a side
+/// opening the other wall's push is left unopposed, this law never acts on a wall that is not
+/// in the robot's way. It draws on:
+/// - the curvature-velocity method (Simmons 1996) and the dynamic window (Fox, Burgard and
+///   Thrun 1997): the robot's motion over the next moments is an arc of constant curvature,
+///   and the distance it can go along that arc before its body touches an obstacle is the
+///   measure of danger;
+/// - shared-control minimal intervention (as in wheelchair assistance, and safety filters
+///   generally): the command closest to the operator's that is still safe is the one sent;
+/// - occupancy from sparse range sensors by dead reckoning: each range reading is a point of
+///   the wall in the body frame, kept and moved with the robot's odometry for a short
+///   distance, so the walls beside and behind the sensors are known, and a wall the front
+///   sensor of a side still sees is assumed to continue ahead in the direction its recent
+///   points line up in.
+///
+/// Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. The motion model
+/// is the kinematic bicycle, curvature `tan(delta) / wheelbase` about the rear axle; at the
+/// robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
+/// eq. 3-10 changes the arc little, and the margin covers the difference.
+///
+/// # Parameters
+///
+/// Lengths in metres,
 /// times in seconds, body extents measured from the centre of gravity.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lookahead {
     /// Body extent ahead of the centre of gravity, m (default 0.15, veer's robot).
-    pub front_m: f64,
+    pub front_m: Real,
     /// Body extent behind the centre of gravity, m (default 0.11).
-    pub rear_m: f64,
+    pub rear_m: Real,
     /// Half the body's width, m (default 0.08).
-    pub half_width_m: f64,
+    pub half_width_m: Real,
     /// Wheelbase `a + b`, m (default 0.16, Table 1).
-    pub wheelbase_m: f64,
+    pub wheelbase_m: Real,
     /// Distance `b` of the rear axle behind the centre of gravity, m (default 0.07).
-    pub rear_axle_m: f64,
+    pub rear_axle_m: Real,
     /// Clearance the steering keeps between the body and any seen wall point when it can,
     /// m (default 0.12: the side sensors sit on the body's edge, and a Sharp GP2Y0A21 reads
     /// nothing true below 0.10 m, where it folds back; 2 cm more for noise and the servo's
     /// lag).
-    pub comfort_m: f64,
+    pub comfort_m: Real,
     /// Clearance kept when the comfort clearance cannot be (a narrow corridor), and the one
     /// braking works to, m (default 0.03: about eight times the IR noise at 0.3 m).
-    pub margin_m: f64,
+    pub margin_m: Real,
     /// Time headway: the free path wanted beyond the stopping distance, as time at the
     /// current speed, s (default 1.0: a steering change has room to act before braking is
     /// needed).
-    pub headway_s: f64,
+    pub headway_s: Real,
     /// Free path always wanted, even at rest, m (default 0.02).
-    pub stop_margin_m: f64,
+    pub stop_margin_m: Real,
     /// Travel over which seen wall points are kept, m (default 0.5: twice the body length,
     /// so the rear of the body knows the corner of an opening it turns past).
-    pub memory_m: f64,
+    pub memory_m: Real,
     /// Travel between two kept points of one sensor, m (default 0.02).
-    pub spacing_m: f64,
+    pub spacing_m: Real,
     /// Travel over which a side's front sensor's points are fitted to find its wall's
     /// direction, m
     /// (default 0.12: about six points of each side sensor, so a bend shows within a body
     /// length).
-    pub fit_m: f64,
+    pub fit_m: Real,
     /// How far a wall a side's front sensor still sees is assumed to continue ahead, m
     /// (default 0.5).
-    pub extrapolate_m: f64,
+    pub extrapolate_m: Real,
     /// Lane keeping: distance ahead of the point on the lane's centre line it aims at, m
     /// (default 0.6: about 1.3 s at the robot's speed, a gentle return).
-    pub lane_preview_m: f64,
+    pub lane_preview_m: Real,
     /// Largest lane-keeping steering either way, rad (default 0.25: enough to follow a 30
     /// degree bend at the robot's speed with the operator's hand still).
-    pub lane_max_rad: f64,
+    pub lane_max_rad: Real,
     /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
-    pub lane_hold_m: f64,
+    pub lane_hold_m: Real,
     /// Operator steering at and beyond which the operator means it (a turn, a swerve) and
     /// lane keeping is off, rad; it fades in linearly below (default 0.35, 20 degrees).
-    pub intent_rad: f64,
+    pub intent_rad: Real,
+}
+
+impl Lookahead {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Lookahead = Lookahead {
+        front_m: 0.15,
+        rear_m: 0.11,
+        half_width_m: 0.08,
+        wheelbase_m: 0.16,
+        rear_axle_m: 0.07,
+        comfort_m: 0.12,
+        margin_m: 0.03,
+        headway_s: 1.0,
+        stop_margin_m: 0.02,
+        memory_m: 0.5,
+        spacing_m: 0.02,
+        fit_m: 0.12,
+        extrapolate_m: 0.5,
+        lane_preview_m: 0.6,
+        lane_max_rad: 0.25,
+        lane_hold_m: 2.0,
+        intent_rad: 0.35,
+    };
 }
 
 impl Default for Lookahead {
     fn default() -> Self {
-        Lookahead {
-            front_m: 0.15,
-            rear_m: 0.11,
-            half_width_m: 0.08,
-            wheelbase_m: 0.16,
-            rear_axle_m: 0.07,
-            comfort_m: 0.12,
-            margin_m: 0.03,
-            headway_s: 1.0,
-            stop_margin_m: 0.02,
-            memory_m: 0.5,
-            spacing_m: 0.02,
-            fit_m: 0.12,
-            extrapolate_m: 0.5,
-            lane_preview_m: 0.6,
-            lane_max_rad: 0.25,
-            lane_hold_m: 2.0,
-            intent_rad: 0.35,
-        }
+        Lookahead::DEFAULT
     }
 }
 
@@ -184,36 +194,36 @@ pub const MEMORY_POINTS: usize = 128;
 /// Wall points assumed ahead per side.
 const AHEAD_POINTS: usize = 6;
 /// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
-const STEEP_RAD: f64 = 1.047_197_551_196_597_6;
+const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 /// With no clear path, another steering is sent only if its free path is longer than the
 /// operator's by this, m.
-const LONGER_M: f64 = 0.05;
+const LONGER_M: Real = 0.05;
 /// Below this speed a wall is extended ahead only in proportion, m/s.
-const CREEP_MPS: f64 = 0.1;
+const CREEP_MPS: Real = 0.1;
 /// Clearances tried, from the comfort clearance down to the hard margin.
 const TIERS: usize = 4;
 /// Points filled in between two forward-looking hits.
 const BRIDGE_POINTS: usize = 20;
 /// Two forward-looking hits at most this far apart are taken as one surface, m (a little
 /// more than twice the default robot's width: an obstacle the robot could not pass between).
-pub const BRIDGE_M: f64 = 0.4;
+pub const BRIDGE_M: Real = 0.4;
 /// Steering candidates tried across the servo's travel.
 const CANDIDATES: usize = 15;
 /// Most points of one sensor's track used for a wall's direction.
 const TRACK_POINTS: usize = 16;
 /// A gap between neighbouring points of one sensor's track beyond which they are taken to
 /// lie on different surfaces, m.
-pub const TRACK_JUMP_M: f64 = 0.05;
+pub const TRACK_JUMP_M: Real = 0.05;
 /// Halvings of the interval between the operator's steering and the nearest safe candidate.
 const REFINE: usize = 5;
 
 /// One seen wall point, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Point {
-    x: f64,
-    y: f64,
+    x: Real,
+    y: Real,
     /// Travel since it was seen, m; `>= memory_m` marks a free slot.
-    age_m: f64,
+    age_m: Real,
     /// The sensor that saw it.
     sensor: u8,
     /// Whether that sensor looks sideways (its points tell a wall's direction).
@@ -225,7 +235,7 @@ struct Point {
 const FREE: Point = Point {
     x: 0.0,
     y: 0.0,
-    age_m: f64::INFINITY,
+    age_m: Real::INFINITY,
     sensor: 0,
     side_looking: false,
     side: 0,
@@ -236,15 +246,15 @@ const FREE: Point = Point {
 pub(crate) struct Memory {
     points: [Point; MEMORY_POINTS],
     next: usize,
-    last_s: f64,
-    last_steer_rad: f64,
+    last_s: Real,
+    last_steer_rad: Real,
     /// Heading in the odometry frame (integrated from the motion model), rad.
-    heading_rad: f64,
+    heading_rad: Real,
     /// Travel over the last step, m.
-    step_m: f64,
+    step_m: Real,
     lane: Lane,
     /// Per sensor (up to 16), the travel since its last kept point.
-    since_kept_m: [f64; 16],
+    since_kept_m: [Real; 16],
     /// Per sensor (up to 16), the wall carried through fold-back (see [`crate::fold`]).
     carried: [Carried; 16],
 }
@@ -252,8 +262,8 @@ pub(crate) struct Memory {
 /// One sensor's use this step: where its beam hit, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Hit {
-    pub x: f64,
-    pub y: f64,
+    pub x: Real,
+    pub y: Real,
     /// Whether the distance is near enough the sensor's minimum range that it may be
     /// folded back (within 3 cm of it): too unsure to steer toward.
     pub near_fold: bool,
@@ -280,11 +290,11 @@ pub(crate) struct Seen {
 pub struct PathCheck {
     /// Free path along the operator's steering, m, capped at
     /// `required_m` (a value equal to `required_m` means nothing in the way).
-    pub operator_free_m: f64,
+    pub operator_free_m: Real,
     /// Free path along the chosen steering, m, capped likewise.
-    pub free_m: f64,
+    pub free_m: Real,
     /// Free path wanted: stopping distance plus headway plus the stop margin, m.
-    pub required_m: f64,
+    pub required_m: Real,
     /// The sensor whose point limited the path, if any.
     pub limiting_sensor: Option<usize>,
     /// The wall each side's front sensor follows, if its direction is known: left, right.
@@ -295,9 +305,9 @@ pub struct PathCheck {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Decision {
     /// Steering to command, rad (the operator's plus the correction, before the cap).
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Braking wanted as a share of the brake limit, 0..=1.
-    pub brake_share: f64,
+    pub brake_share: Real,
     pub check: PathCheck,
     /// The sensor the correction and braking are put down to: the one whose point limited
     /// the path.
@@ -307,7 +317,7 @@ pub(crate) struct Decision {
 impl Memory {
     /// Records the steering actually commanded this step (after the authority cap and
     /// the servo limit), for moving the points at the next step.
-    pub(crate) fn applied(&mut self, steer_rad: f64) {
+    pub(crate) fn applied(&mut self, steer_rad: Real) {
         if steer_rad.is_finite() {
             self.last_steer_rad = steer_rad;
         }
@@ -316,7 +326,7 @@ impl Memory {
     /// Forgets every kept point (the lane and the heading stay).
     pub(crate) fn forget(&mut self) {
         self.points = [FREE; MEMORY_POINTS];
-        self.since_kept_m = [f64::INFINITY; 16];
+        self.since_kept_m = [Real::INFINITY; 16];
         self.carried = [Carried::NONE; 16];
     }
 
@@ -324,9 +334,9 @@ impl Memory {
         Memory {
             points: [FREE; MEMORY_POINTS],
             next: 0,
-            last_s: f64::NAN,
+            last_s: Real::NAN,
             last_steer_rad: 0.0,
-            since_kept_m: [f64::INFINITY; 16],
+            since_kept_m: [Real::INFINITY; 16],
             carried: [Carried::NONE; 16],
             heading_rad: 0.0,
             step_m: 0.0,
@@ -336,7 +346,7 @@ impl Memory {
 
     /// Moves the kept points by the robot's motion since the last step (kinematic bicycle
     /// on the last commanded steering and `speed_mps`), ages them, and frees the old ones.
-    fn advance(&mut self, law: &Lookahead, now_s: f64, speed_mps: f64) {
+    fn advance(&mut self, law: &Lookahead, now_s: Real, speed_mps: Real) {
         let dt = now_s - self.last_s;
         self.last_s = now_s;
         self.step_m = 0.0;
@@ -354,7 +364,7 @@ impl Memory {
         if ds == 0.0 {
             return;
         }
-        let kappa = libm::tan(self.last_steer_rad) / law.wheelbase_m;
+        let kappa = crate::real::tan(self.last_steer_rad) / law.wheelbase_m;
         let dpsi = ds * kappa;
         self.heading_rad += dpsi;
         self.step_m = ds;
@@ -362,9 +372,12 @@ impl Memory {
         let (dx, dy) = if dpsi.abs() < 1e-9 {
             (ds, 0.0)
         } else {
-            (libm::sin(dpsi) / kappa, (1.0 - libm::cos(dpsi)) / kappa)
+            (
+                crate::real::sin(dpsi) / kappa,
+                (1.0 - crate::real::cos(dpsi)) / kappa,
+            )
         };
-        let (s, c) = (libm::sin(dpsi), libm::cos(dpsi));
+        let (s, c) = (crate::real::sin(dpsi), crate::real::cos(dpsi));
         let travel = ds.abs();
         for p in &mut self.points {
             if p.age_m >= law.memory_m {
@@ -422,13 +435,13 @@ impl Memory {
     pub(crate) fn step(
         &mut self,
         law: &Lookahead,
-        now_s: f64,
+        now_s: Real,
         hits: &[Option<Hit>],
         rays: &[Ray],
-        steer_op_rad: f64,
-        speed_mps: f64,
-        steer_max_rad: f64,
-        decel_mps2: f64,
+        steer_op_rad: Real,
+        speed_mps: Real,
+        steer_max_rad: Real,
+        decel_mps2: Real,
     ) -> Decision {
         let speed = if speed_mps.is_finite() {
             speed_mps
@@ -445,7 +458,7 @@ impl Memory {
         &self,
         law: &Lookahead,
         seen: &Seen,
-        out: &mut [(f64, f64, usize)],
+        out: &mut [(Real, Real, usize)],
     ) -> usize {
         let mut n = 0;
         for (p, slot) in self
@@ -468,10 +481,10 @@ impl Memory {
     pub(crate) fn perceive(
         &mut self,
         law: &Lookahead,
-        now_s: f64,
+        now_s: Real,
         measured: &[Option<Hit>],
         rays: &[Ray],
-        speed: f64,
+        speed: Real,
     ) -> Seen {
         self.advance(law, now_s, speed);
         let mut carried = [None; 16];
@@ -490,7 +503,7 @@ impl Memory {
                                 .iter()
                                 .flatten()
                                 .filter(|o| o.side_looking && o.side == h.side)
-                                .find(|o| libm::fabs(o.x - h.x) > 0.02)?;
+                                .find(|o| crate::real::fabs(o.x - h.x) > 0.02)?;
                             let (rear, front) = if other.x < h.x {
                                 (other, &h)
                             } else {
@@ -544,27 +557,27 @@ impl Memory {
                 // Left normal of the wall line; its distance from the body's middle.
                 let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
                 walls[k] = Some(SideWall {
-                    gap_m: across * f64::from(side) - law.half_width_m,
-                    angle_rad: libm::atan2(uy, ux),
+                    gap_m: across * Real::from(side) - law.half_width_m,
+                    angle_rad: crate::real::atan2(uy, ux),
                 });
             }
             // A wall of unknown direction is assumed to run along the heading. One that runs
             // across the heading (more than `STEEP_RAD` off it) is the face of something the
             // robot is passing, seen edge-on: it is not extended ahead.
             let (ux, uy) = known.unwrap_or((1.0, 0.0));
-            if libm::fabs(libm::atan2(uy, ux)) > STEEP_RAD {
+            if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
                 continue;
             }
             // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
             // shrinks with the speed, so a wall extended across the path cannot hold a
             // robot at rest for good.
             let reach = law.extrapolate_m * (speed / CREEP_MPS).clamp(0.0, 1.0);
-            let step = reach / AHEAD_POINTS as f64;
+            let step = reach / AHEAD_POINTS as Real;
             for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
                 .iter_mut()
                 .enumerate()
             {
-                let d = step * (j + 1) as f64;
+                let d = step * (j + 1) as Real;
                 *slot = Point {
                     x: anchor.x + ux * d,
                     y: anchor.y + uy * d,
@@ -585,7 +598,7 @@ impl Memory {
             for b in hits.iter().skip(i + 1).filter(forward) {
                 let (Some(a), Some(b)) = (a, b) else { continue };
                 let (dx, dy) = (b.x - a.x, b.y - a.y);
-                let gap = libm::sqrt(dx * dx + dy * dy);
+                let gap = crate::real::sqrt(dx * dx + dy * dy);
                 if gap > BRIDGE_M {
                     continue;
                 }
@@ -594,7 +607,7 @@ impl Memory {
                     if n == BRIDGE_POINTS {
                         break;
                     }
-                    let t = k as f64 / parts as f64;
+                    let t = k as Real / parts as Real;
                     bridge[n] = Point {
                         x: a.x + t * dx,
                         y: a.y + t * dy,
@@ -616,10 +629,10 @@ impl Memory {
         &mut self,
         law: &Lookahead,
         seen: &Seen,
-        steer_op_rad: f64,
-        speed: f64,
-        steer_max_rad: f64,
-        decel_mps2: f64,
+        steer_op_rad: Real,
+        speed: Real,
+        steer_max_rad: Real,
+        decel_mps2: Real,
     ) -> Decision {
         let Seen { ahead, walls } = seen;
         let (ahead, walls) = (&ahead[..], *walls);
@@ -651,7 +664,7 @@ impl Memory {
             (0..TIERS)
                 .find_map(|tier| {
                     let margin = law.comfort_m
-                        + (law.margin_m - law.comfort_m) * tier as f64 / (TIERS - 1) as f64;
+                        + (law.margin_m - law.comfort_m) * tier as Real / (TIERS - 1) as Real;
                     self.nearest_clear(law, ahead, preferred, required, margin, steer_max_rad)
                 })
                 .unwrap_or_else(|| self.longest(law, ahead, preferred, required, steer_max_rad))
@@ -697,18 +710,18 @@ impl Memory {
         &self,
         law: &Lookahead,
         ahead: &[Point],
-        preferred: f64,
-        required: f64,
-        margin: f64,
-        steer_max_rad: f64,
-    ) -> Option<f64> {
-        let clear = |delta: f64| self.free_path(law, ahead, delta, required, margin).0 >= required;
+        preferred: Real,
+        required: Real,
+        margin: Real,
+        steer_max_rad: Real,
+    ) -> Option<Real> {
+        let clear = |delta: Real| self.free_path(law, ahead, delta, required, margin).0 >= required;
         if clear(preferred) {
             return Some(preferred);
         }
-        let mut best: Option<f64> = None;
+        let mut best: Option<Real> = None;
         for c in 0..CANDIDATES {
-            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
+            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as Real / (CANDIDATES - 1) as Real;
             let nearer = best.is_none_or(|b| (delta - preferred).abs() < (b - preferred).abs());
             if nearer && clear(delta) {
                 best = Some(delta);
@@ -733,16 +746,16 @@ impl Memory {
         &self,
         law: &Lookahead,
         ahead: &[Point],
-        preferred: f64,
-        required: f64,
-        steer_max_rad: f64,
-    ) -> f64 {
+        preferred: Real,
+        required: Real,
+        steer_max_rad: Real,
+    ) -> Real {
         let own = self
             .free_path(law, ahead, preferred, required, law.margin_m)
             .0;
         let mut best = (preferred, own);
         for c in 0..CANDIDATES {
-            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as f64 / (CANDIDATES - 1) as f64;
+            let delta = -steer_max_rad + 2.0 * steer_max_rad * c as Real / (CANDIDATES - 1) as Real;
             let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
             let nearer = (delta - preferred).abs() < (best.0 - preferred).abs();
             if f > best.1 || (f == best.1 && nearer) {
@@ -762,8 +775,8 @@ impl Memory {
     /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
     /// an obstacle: what lies beyond it is another surface). `None` if the track has fewer
     /// than three points or spans under 5 cm.
-    fn direction(&self, law: &Lookahead, sensor: usize) -> Option<(f64, f64)> {
-        let mut track = [(0.0f64, 0.0f64, 0.0f64); TRACK_POINTS];
+    fn direction(&self, law: &Lookahead, sensor: usize) -> Option<(Real, Real)> {
+        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); TRACK_POINTS];
         let mut n = 0;
         for p in &self.points {
             if p.sensor as usize == sensor && p.age_m <= law.fit_m && n < TRACK_POINTS {
@@ -785,9 +798,9 @@ impl Memory {
         if track.len() < 3 {
             return None;
         }
-        let n = track.len() as f64;
-        let mx = track.iter().map(|t| t.1).sum::<f64>() / n;
-        let my = track.iter().map(|t| t.2).sum::<f64>() / n;
+        let n = track.len() as Real;
+        let mx = track.iter().map(|t| t.1).sum::<Real>() / n;
+        let my = track.iter().map(|t| t.2).sum::<Real>() / n;
         let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
         for &(_, x, y) in track {
             let (dx, dy) = (x - mx, y - my);
@@ -795,8 +808,8 @@ impl Memory {
             cxy += dx * dy;
             cyy += dy * dy;
         }
-        let angle = 0.5 * libm::atan2(2.0 * cxy, cxx - cyy);
-        let (ux, uy) = (libm::cos(angle), libm::sin(angle));
+        let angle = 0.5 * crate::real::atan2(2.0 * cxy, cxx - cyy);
+        let (ux, uy) = (crate::real::cos(angle), crate::real::sin(angle));
         // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
         let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
         if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
@@ -817,12 +830,12 @@ impl Memory {
         &self,
         law: &Lookahead,
         ahead: &[Point],
-        delta: f64,
-        cap: f64,
-        margin: f64,
-    ) -> (f64, Option<usize>) {
+        delta: Real,
+        cap: Real,
+        margin: Real,
+    ) -> (Real, Option<usize>) {
         let body = Body::of(&law.footprint());
-        let kappa = libm::tan(delta) / law.wheelbase_m;
+        let kappa = crate::real::tan(delta) / law.wheelbase_m;
         let reach = cap + body.reach + margin;
         let mut free = cap;
         let mut limit = None;
@@ -848,7 +861,7 @@ impl Memory {
 /// The direction (unit, forward) of the line from hit `rear` to hit `front` of one side,
 /// if neither is near the fold and the line runs within [`STEEP_RAD`] of the heading
 /// (steeper, the two hits are on two surfaces, as at the edge of an opening).
-fn pair_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
+fn pair_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
     if rear.near_fold || front.near_fold {
         return None;
     }
@@ -857,12 +870,12 @@ fn pair_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
 
 /// The direction (unit, forward) of the line from hit `rear` to hit `front`, if it runs
 /// within [`STEEP_RAD`] of the heading.
-fn line_direction(rear: &Hit, front: &Hit) -> Option<(f64, f64)> {
+fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
     let (dx, dy) = (front.x - rear.x, front.y - rear.y);
-    if dx.is_nan() || dx <= 0.0 || libm::fabs(libm::atan2(dy, dx)) > STEEP_RAD {
+    if dx.is_nan() || dx <= 0.0 || crate::real::fabs(crate::real::atan2(dy, dx)) > STEEP_RAD {
         return None;
     }
-    let d = libm::sqrt(dx * dx + dy * dy);
+    let d = crate::real::sqrt(dx * dx + dy * dy);
     Some((dx / d, dy / d))
 }
 
@@ -871,7 +884,7 @@ mod tests {
     use super::*;
 
     fn body() -> Body {
-        Body::of(&Lookahead::default().footprint())
+        Body::of(&Lookahead::DEFAULT.footprint())
     }
 
     #[test]
@@ -881,9 +894,9 @@ mod tests {
         let s = b.contact(0.72, 0.0, 0.0, 0.0);
         assert!((s - 0.5).abs() < 1e-12, "{s}");
         // Beside the body's path: never.
-        assert_eq!(b.contact(0.72, 0.1, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(b.contact(0.72, 0.1, 0.0, 0.0), Real::INFINITY);
         // Behind: never.
-        assert_eq!(b.contact(-0.3, 0.0, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(b.contact(-0.3, 0.0, 0.0, 0.0), Real::INFINITY);
     }
 
     #[test]
@@ -893,12 +906,12 @@ mod tests {
         // with the front axle is never touched turning toward it: it lies inside the circle
         // the body's inner side sweeps.)
         let (x, y) = (0.35, -0.12);
-        assert_eq!(b.contact(0.16, -0.13, -2.0, 0.0), f64::INFINITY);
-        assert_eq!(b.contact(x, y, 2.0, 0.0), f64::INFINITY);
+        assert_eq!(b.contact(0.16, -0.13, -2.0, 0.0), Real::INFINITY);
+        assert_eq!(b.contact(x, y, 2.0, 0.0), Real::INFINITY);
         let s = b.contact(x, y, -2.0, 0.0);
         assert!(s.is_finite() && s > 0.0 && s < 0.3, "{s}");
         // Straight on passes it.
-        assert_eq!(b.contact(x, y, 0.0, 0.0), f64::INFINITY);
+        assert_eq!(b.contact(x, y, 0.0, 0.0), Real::INFINITY);
     }
 
     #[test]
@@ -912,13 +925,16 @@ mod tests {
         ] {
             let s = b.contact(x, y, kappa, 0.0);
             // March the rear axle along the arc in 1 mm steps and test the point.
-            let mut marched = f64::INFINITY;
+            let mut marched = Real::INFINITY;
             let mut t = 0.0;
             while t < 3.0 {
                 let phi = t * kappa;
-                let (px, py) = (libm::sin(phi) / kappa, (1.0 - libm::cos(phi)) / kappa);
+                let (px, py) = (
+                    crate::real::sin(phi) / kappa,
+                    (1.0 - crate::real::cos(phi)) / kappa,
+                );
                 let (dx, dy) = (x - px, y - py);
-                let (c, sn) = (libm::cos(phi), libm::sin(phi));
+                let (c, sn) = (crate::real::cos(phi), crate::real::sin(phi));
                 let (bx, by) = (c * dx + sn * dy, -sn * dx + c * dy);
                 if bx >= b.x_rear && bx <= b.x_front && by.abs() <= b.half_width {
                     marched = t;
@@ -933,9 +949,9 @@ mod tests {
         }
     }
 
-    fn side_hits(left_m: f64, right_m: f64) -> [Option<Hit>; 4] {
-        let law = Lookahead::default();
-        let at = |x: f64, y: f64, side| {
+    fn side_hits(left_m: Real, right_m: Real) -> [Option<Hit>; 4] {
+        let law = Lookahead::DEFAULT;
+        let at = |x: Real, y: Real, side| {
             Some(Hit {
                 x: x + law.rear_axle_m,
                 y,
@@ -954,7 +970,7 @@ mod tests {
 
     #[test]
     fn parallel_walls_leave_the_operator_alone_and_a_lost_side_adds_no_push() {
-        let law = Lookahead::default();
+        let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
         let mut t = 0.0;
         let mut last = None;
@@ -977,7 +993,7 @@ mod tests {
 
     #[test]
     fn a_wall_closing_in_is_known_at_once_from_its_sides_two_sensors() {
-        let law = Lookahead::default();
+        let law = Lookahead::DEFAULT;
         // First step, no track yet: the left front sensor reads 0.14 m, the rear 0.20 m,
         // 8 cm behind it: a wall closing in at 37 degrees, and the right side open.
         let mut hits = side_hits(0.14, 0.3);
@@ -990,7 +1006,7 @@ mod tests {
         let d = Memory::new().step(&law, 0.0, &hits, &[], 0.0, 0.45, 0.61, 2.25);
         let wall = d.check.walls[0].expect("the left wall's direction");
         assert!(
-            (wall.angle_rad + libm::atan2(0.06, 0.08)).abs() < 1e-9,
+            (wall.angle_rad + crate::real::atan2(0.06, 0.08)).abs() < 1e-9,
             "{wall:?}"
         );
         // Extended ahead it crosses the path: the law turns right, away from it.
@@ -1007,7 +1023,7 @@ mod tests {
 
     #[test]
     fn forgotten_points_no_longer_limit_the_path() {
-        let law = Lookahead::default();
+        let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
         // A wall point straight ahead, seen once by a forward-looking sensor.
         let ahead = Hit {
@@ -1026,7 +1042,7 @@ mod tests {
 
     #[test]
     fn heading_for_a_close_wall_is_turned_away_and_braked_only_when_short() {
-        let law = Lookahead::default();
+        let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
         let mut t = 0.0;
         let mut d = None;

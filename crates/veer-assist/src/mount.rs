@@ -2,6 +2,7 @@
 //!
 //! Body frame (paper eq. 15-16; README, Conventions): `x` forward from the centre of
 //! gravity, `y` to the left. This module only describes mounts; it does not measure anything.
+use crate::Real;
 
 use crate::error::{ConfigError, Problem};
 
@@ -27,7 +28,7 @@ impl Side {
     }
 
     /// Sign of eq. 11 for this side: `+1` for right (steers left), `-1` for left.
-    pub const fn steer_sign(self) -> f64 {
+    pub const fn steer_sign(self) -> Real {
         match self {
             Side::Left => -1.0,
             Side::Right => 1.0,
@@ -45,7 +46,7 @@ impl Side {
 
 /// The measurable window of the paper's infrared sensors: 0.10 m (10 cm) to 0.80 m (80 cm),
 /// from the paper's "Experiments" section.
-pub const PAPER_RANGE_M: (f64, f64) = (0.10, 0.80);
+pub const PAPER_RANGE_M: (Real, Real) = (0.10, 0.80);
 
 /// One range sensor's pose on the body and its valid range.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -54,29 +55,29 @@ pub struct SensorMount {
     pub side: Side,
     /// `l_i` of eq. 15-16: offset along the body `x` axis from the centre of gravity, in
     /// metres, forward positive.
-    pub offset_m: f64,
+    pub offset_m: Real,
     /// Offset along the body `y` axis from the centre line, in metres, left positive.
     /// A left sensor on the body's side has `+B`, a right one `-B` (eq. 15-16).
-    pub lateral_m: f64,
+    pub lateral_m: Real,
     /// Beam direction in the body frame, radians counter-clockwise from the forward axis.
     /// Perpendicular to the side by default: `+pi/2` on the left, `-pi/2` on the right.
-    pub beam_angle_rad: f64,
+    pub beam_angle_rad: Real,
     /// Nearest distance the sensor resolves, metres. Nearer readings count as this.
-    pub range_min_m: f64,
+    pub range_min_m: Real,
     /// Farthest distance the sensor resolves, metres. Beyond it there is no return.
-    pub range_max_m: f64,
+    pub range_max_m: Real,
 }
 
 impl SensorMount {
     /// A sensor on the left side at `offset_m` ahead of the centre of gravity and
     /// `half_width_m` to the left of the centre line, looking straight left, with the
     /// paper's 0.10-0.80 m range.
-    pub const fn left(offset_m: f64, half_width_m: f64) -> SensorMount {
+    pub const fn left(offset_m: Real, half_width_m: Real) -> SensorMount {
         SensorMount {
             side: Side::Left,
             offset_m,
             lateral_m: half_width_m,
-            beam_angle_rad: core::f64::consts::FRAC_PI_2,
+            beam_angle_rad: crate::real::consts::FRAC_PI_2,
             range_min_m: PAPER_RANGE_M.0,
             range_max_m: PAPER_RANGE_M.1,
         }
@@ -85,25 +86,25 @@ impl SensorMount {
     /// A sensor on the right side at `offset_m` ahead of the centre of gravity and
     /// `half_width_m` to the right of the centre line (so `lateral_m = -half_width_m`),
     /// looking straight right, with the paper's 0.10-0.80 m range.
-    pub const fn right(offset_m: f64, half_width_m: f64) -> SensorMount {
+    pub const fn right(offset_m: Real, half_width_m: Real) -> SensorMount {
         SensorMount {
             side: Side::Right,
             offset_m,
             lateral_m: -half_width_m,
-            beam_angle_rad: -core::f64::consts::FRAC_PI_2,
+            beam_angle_rad: -crate::real::consts::FRAC_PI_2,
             range_min_m: PAPER_RANGE_M.0,
             range_max_m: PAPER_RANGE_M.1,
         }
     }
 
     /// The same mount with another beam angle (radians, counter-clockwise from forward).
-    pub const fn with_beam_angle_rad(mut self, beam_angle_rad: f64) -> SensorMount {
+    pub const fn with_beam_angle_rad(mut self, beam_angle_rad: Real) -> SensorMount {
         self.beam_angle_rad = beam_angle_rad;
         self
     }
 
     /// The same mount with another valid range, metres.
-    pub const fn with_range_m(mut self, range_min_m: f64, range_max_m: f64) -> SensorMount {
+    pub const fn with_range_m(mut self, range_min_m: Real, range_max_m: Real) -> SensorMount {
         self.range_min_m = range_min_m;
         self.range_max_m = range_max_m;
         self
@@ -159,7 +160,7 @@ impl SensorMount {
             Side::Right => -1.0,
         };
         // A beam straight ahead (or back) may serve either side.
-        if libm::sin(self.beam_angle_rad) * toward < -1e-12 {
+        if crate::real::sin(self.beam_angle_rad) * toward < -1e-12 {
             return err("beam_angle_rad", Problem::BeamAgainstSide);
         }
         if self.lateral_m * toward < 0.0 {

@@ -1,5 +1,6 @@
 //! The operator's command, and the input devices of the paper: a joystick read as voltages
 //! (eq. 30-31), a normalised stick, and the paper's worst-case on/off operator.
+use crate::Real;
 
 use crate::error::{ConfigError, Problem};
 
@@ -7,16 +8,16 @@ use crate::error::{ConfigError, Problem};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OperatorCommand {
     /// Desired steering angle `delta_d`, radians, positive to the left.
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Desired drive force `f_d`, newtons, forward positive (negative brakes or reverses).
-    pub force_n: f64,
+    pub force_n: Real,
     /// When the command was read, seconds on the controller's clock (for the watchdog).
-    pub stamp_s: f64,
+    pub stamp_s: Real,
 }
 
 impl OperatorCommand {
     /// No steering, no force, read at `stamp_s`.
-    pub const fn idle(stamp_s: f64) -> OperatorCommand {
+    pub const fn idle(stamp_s: Real) -> OperatorCommand {
         OperatorCommand {
             steer_rad: 0.0,
             force_n: 0.0,
@@ -30,21 +31,26 @@ impl OperatorCommand {
 /// Built by [`Joystick::new`], which validates; the default is the paper's stick.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Joystick {
-    v0_v: f64,
-    steer_gain_rad_per_v: f64,
-    force_gain_n_per_v: f64,
-    v_min_v: f64,
-    v_max_v: f64,
+    v0_v: Real,
+    steer_gain_rad_per_v: Real,
+    force_gain_n_per_v: Real,
+    v_min_v: Real,
+    v_max_v: Real,
+}
+
+impl Joystick {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Joystick = Joystick::PAPER;
 }
 
 impl Default for Joystick {
     fn default() -> Self {
-        Joystick::PAPER
+        Joystick::DEFAULT
     }
 }
 
-/// `x` limited to `[lo, hi]` for `lo <= hi`; never panics (unlike `f64::clamp`).
-fn limit(x: f64, lo: f64, hi: f64) -> f64 {
+/// `x` limited to `[lo, hi]` for `lo <= hi`; never panics (unlike `Real::clamp`).
+fn limit(x: Real, lo: Real, hi: Real) -> Real {
     if x < lo {
         lo
     } else if x > hi {
@@ -59,7 +65,7 @@ impl Joystick {
     /// range is assumed: a 5 V ADC; the paper is silent).
     pub const PAPER: Joystick = Joystick {
         v0_v: 2.65,
-        steer_gain_rad_per_v: core::f64::consts::PI / 180.0 * 16.2,
+        steer_gain_rad_per_v: crate::real::consts::PI / 180.0 * 16.2,
         force_gain_n_per_v: 0.23,
         v_min_v: 0.0,
         v_max_v: 5.0,
@@ -73,11 +79,11 @@ impl Joystick {
     /// [`ConfigError::Setting`] naming the field: every value must be finite, the gains
     /// positive, the range non-empty and `v0_v` inside it.
     pub fn new(
-        v0_v: f64,
-        steer_gain_rad_per_v: f64,
-        force_gain_n_per_v: f64,
-        v_min_v: f64,
-        v_max_v: f64,
+        v0_v: Real,
+        steer_gain_rad_per_v: Real,
+        force_gain_n_per_v: Real,
+        v_min_v: Real,
+        v_max_v: Real,
     ) -> Result<Joystick, ConfigError> {
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
         for (field, v) in [
@@ -121,23 +127,23 @@ impl Joystick {
     }
 
     /// Centre voltage `V_0`, volts.
-    pub const fn v0_v(&self) -> f64 {
+    pub const fn v0_v(&self) -> Real {
         self.v0_v
     }
     /// Steering gain, rad per volt.
-    pub const fn steer_gain_rad_per_v(&self) -> f64 {
+    pub const fn steer_gain_rad_per_v(&self) -> Real {
         self.steer_gain_rad_per_v
     }
     /// Force gain, N per volt.
-    pub const fn force_gain_n_per_v(&self) -> f64 {
+    pub const fn force_gain_n_per_v(&self) -> Real {
         self.force_gain_n_per_v
     }
     /// Lowest voltage the stick gives, volts.
-    pub const fn v_min_v(&self) -> f64 {
+    pub const fn v_min_v(&self) -> Real {
         self.v_min_v
     }
     /// Highest voltage the stick gives, volts.
-    pub const fn v_max_v(&self) -> f64 {
+    pub const fn v_max_v(&self) -> Real {
         self.v_max_v
     }
 
@@ -147,13 +153,13 @@ impl Joystick {
     /// # Example
     /// ```
     /// use veer_assist::Joystick;
-    /// let cmd = Joystick::default().command(3.65, 4.65, 0.0);
+    /// let cmd = Joystick::DEFAULT.command(3.65, 4.65, 0.0);
     /// // eq. 30: pi/180 * 16.2 * (3.65 - 2.65) = 0.2827 rad; eq. 31: 0.23 * 2.0 = 0.46 N
     /// assert!((cmd.steer_rad - 0.282743).abs() < 1e-6);
     /// assert!((cmd.force_n - 0.46).abs() < 1e-12);
     /// ```
-    pub fn command(&self, v_s: f64, v_f: f64, stamp_s: f64) -> OperatorCommand {
-        let clamp = |v: f64| {
+    pub fn command(&self, v_s: Real, v_f: Real, stamp_s: Real) -> OperatorCommand {
+        let clamp = |v: Real| {
             if v.is_finite() {
                 limit(v, self.v_min_v, self.v_max_v)
             } else {
@@ -169,8 +175,8 @@ impl Joystick {
 
     /// The inverse of eq. 30-31: the voltages `(v_s, v_f)` that give `cmd`, clamped to the
     /// stick's range (a non-finite value reads as `V_0`).
-    pub fn voltages(&self, cmd: &OperatorCommand) -> (f64, f64) {
-        let v = |x: f64, gain: f64| {
+    pub fn voltages(&self, cmd: &OperatorCommand) -> (Real, Real) {
+        let v = |x: Real, gain: Real| {
             let v = self.v0_v + x / gain;
             if v.is_nan() {
                 self.v0_v
@@ -185,7 +191,7 @@ impl Joystick {
     }
 
     /// The force at full forward stick, newtons (eq. 31 at `v_max_v`: 0.5405 N by default).
-    pub fn full_forward_n(&self) -> f64 {
+    pub const fn full_forward_n(&self) -> Real {
         self.force_gain_n_per_v * (self.v_max_v - self.v0_v)
     }
 }
@@ -193,8 +199,8 @@ impl Joystick {
 /// A normalised stick: axes in `[-1, 1]` scaled to configured maxima.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Stick {
-    steer_max_rad: f64,
-    force_max_n: f64,
+    steer_max_rad: Real,
+    force_max_n: Real,
 }
 
 impl Stick {
@@ -203,7 +209,7 @@ impl Stick {
     ///
     /// # Errors
     /// [`ConfigError::Setting`] naming a value that is not finite and positive.
-    pub fn new(steer_max_rad: f64, force_max_n: f64) -> Result<Stick, ConfigError> {
+    pub fn new(steer_max_rad: Real, force_max_n: Real) -> Result<Stick, ConfigError> {
         for (field, v) in [
             ("steer_max_rad", steer_max_rad),
             ("force_max_n", force_max_n),
@@ -224,17 +230,17 @@ impl Stick {
     }
 
     /// Steering at full left deflection, radians.
-    pub const fn steer_max_rad(&self) -> f64 {
+    pub const fn steer_max_rad(&self) -> Real {
         self.steer_max_rad
     }
     /// Force at full forward deflection, newtons.
-    pub const fn force_max_n(&self) -> f64 {
+    pub const fn force_max_n(&self) -> Real {
         self.force_max_n
     }
 
     /// Axis values (clamped to `[-1, 1]`, non-finite read as 0) to a command.
-    pub fn command(&self, steer_axis: f64, throttle_axis: f64, stamp_s: f64) -> OperatorCommand {
-        let axis = |v: f64| {
+    pub fn command(&self, steer_axis: Real, throttle_axis: Real, stamp_s: Real) -> OperatorCommand {
+        let axis = |v: Real| {
             if v.is_finite() {
                 limit(v, -1.0, 1.0)
             } else {
@@ -254,20 +260,25 @@ impl Stick {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OnOff {
     /// Force while on, newtons (default: full forward stick of eq. 31, 0.5405 N).
-    pub force_on_n: f64,
+    pub force_on_n: Real,
+}
+
+impl OnOff {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: OnOff = OnOff {
+        force_on_n: Joystick::DEFAULT.full_forward_n(),
+    };
 }
 
 impl Default for OnOff {
     fn default() -> Self {
-        OnOff {
-            force_on_n: Joystick::default().full_forward_n(),
-        }
+        OnOff::DEFAULT
     }
 }
 
 impl OnOff {
     /// The command for switch state `on`.
-    pub fn command(&self, on: bool, stamp_s: f64) -> OperatorCommand {
+    pub fn command(&self, on: bool, stamp_s: Real) -> OperatorCommand {
         OperatorCommand {
             steer_rad: 0.0,
             force_n: if on { self.force_on_n } else { 0.0 },
@@ -282,7 +293,7 @@ mod tests {
 
     #[test]
     fn joystick_by_hand() {
-        let j = Joystick::default();
+        let j = Joystick::DEFAULT;
         // Centred stick: V_0 on both axes gives nothing.
         let c = j.command(2.65, 2.65, 0.0);
         assert_eq!((c.steer_rad, c.force_n), (0.0, 0.0));
@@ -290,7 +301,7 @@ mod tests {
         assert!((j.command(1.65, 2.65, 0.0).steer_rad + 0.2827433).abs() < 1e-6);
         // eq. 31 at 5 V: 0.23 * 2.35 = 0.5405 N; beyond 5 V is clamped.
         assert!((j.command(2.65, 9.0, 0.0).force_n - 0.5405).abs() < 1e-12);
-        assert_eq!(j.command(f64::NAN, f64::INFINITY, 0.0).steer_rad, 0.0);
+        assert_eq!(j.command(Real::NAN, Real::INFINITY, 0.0).steer_rad, 0.0);
     }
 
     #[test]
@@ -301,14 +312,14 @@ mod tests {
         );
         // A reversed or NaN range is refused instead of panicking in `clamp` later.
         assert!(Joystick::new(2.65, 0.28, 0.23, 5.0, 0.0).is_err());
-        assert!(Joystick::new(2.65, 0.28, 0.23, f64::NAN, 5.0).is_err());
+        assert!(Joystick::new(2.65, 0.28, 0.23, Real::NAN, 5.0).is_err());
         assert!(Joystick::new(9.0, 0.28, 0.23, 0.0, 5.0).is_err());
         assert!(Joystick::new(2.65, -0.28, 0.23, 0.0, 5.0).is_err());
-        assert!(Stick::new(0.5, f64::INFINITY).is_err() && Stick::new(0.0, 1.0).is_err());
-        let j = Joystick::default();
+        assert!(Stick::new(0.5, Real::INFINITY).is_err() && Stick::new(0.0, 1.0).is_err());
+        let j = Joystick::DEFAULT;
         let (vs, vf) = j.voltages(&OperatorCommand {
-            steer_rad: f64::NAN,
-            force_n: f64::INFINITY,
+            steer_rad: Real::NAN,
+            force_n: Real::INFINITY,
             stamp_s: 0.0,
         });
         assert_eq!((vs, vf), (2.65, 5.0));
@@ -316,7 +327,7 @@ mod tests {
 
     #[test]
     fn joystick_inverse_round_trips() {
-        let j = Joystick::default();
+        let j = Joystick::DEFAULT;
         let c = j.command(3.1, 1.2, 0.0);
         let (vs, vf) = j.voltages(&c);
         assert!((vs - 3.1).abs() < 1e-12 && (vf - 1.2).abs() < 1e-12);
@@ -324,7 +335,7 @@ mod tests {
 
     #[test]
     fn on_off_never_steers() {
-        let o = OnOff::default();
+        let o = OnOff::DEFAULT;
         assert_eq!(o.command(true, 1.0).steer_rad, 0.0);
         assert!((o.command(true, 1.0).force_n - 0.5405).abs() < 1e-12);
         assert_eq!(o.command(false, 1.0).force_n, 0.0);

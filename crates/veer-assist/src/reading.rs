@@ -3,6 +3,7 @@
 //! A reading is one of three things: a distance, *no return* (nothing within the sensor's
 //! range: free space) or a *fault* (the value cannot be trusted). This module classifies raw
 //! values; how a fault changes the command is the assist's [`FaultPolicy`](crate::FaultPolicy).
+use crate::Real;
 
 /// Why a reading cannot be trusted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -25,7 +26,7 @@ pub enum FaultKind {
 pub enum Reading {
     /// A measured distance from the sensor along its beam, in metres. Build it with
     /// [`Reading::from_distance_m`] to classify bad values.
-    Distance(f64),
+    Distance(Real),
     /// Nothing within the sensor's maximum range: free space, no correction.
     NoReturn,
     /// The reading cannot be trusted.
@@ -37,8 +38,8 @@ impl Reading {
     /// "no echo"), NaN, `-inf` and negative values are faults, anything else a
     /// [`Reading::Distance`]. Range limits are applied by the assist, which knows each
     /// sensor's window.
-    pub fn from_distance_m(distance_m: f64) -> Reading {
-        if distance_m == f64::INFINITY {
+    pub fn from_distance_m(distance_m: Real) -> Reading {
+        if distance_m == Real::INFINITY {
             Reading::NoReturn
         } else if !distance_m.is_finite() {
             Reading::Fault(FaultKind::NonFinite)
@@ -50,7 +51,7 @@ impl Reading {
     }
 
     /// The distance in metres, if this is a distance.
-    pub fn distance_m(&self) -> Option<f64> {
+    pub fn distance_m(&self) -> Option<Real> {
         match *self {
             Reading::Distance(d) => Some(d),
             _ => None,

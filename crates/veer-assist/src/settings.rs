@@ -3,6 +3,7 @@
 //!
 //! Every field has a documented default; [`Settings::validate`] (called by
 //! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
+use crate::Real;
 
 use crate::baseline::{Barrier, TtcBrake, Window, Zones};
 use crate::body::Footprint;
@@ -66,6 +67,11 @@ impl Law {
 
 /// What the assist does with a faulted range reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "kebab-case")
+)]
 pub enum FaultPolicy {
     /// The sensor contributes nothing, as if it saw free space.
     Ignore,
@@ -81,32 +87,42 @@ pub enum FaultPolicy {
 
 /// Bounds on the command the assist emits.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct Limits {
     /// Largest steering command either way, radians (default 0.61 rad = 35 deg, a hobby
     /// servo's usual travel; the paper gives none).
-    pub steer_max_rad: f64,
+    pub steer_max_rad: Real,
     /// Largest correction the assist may add to the operator's steering either way,
     /// radians (default: as `steer_max_rad`, full authority, as in the paper).
-    pub correction_max_rad: f64,
+    pub correction_max_rad: Real,
     /// Largest operator drive force either way, newtons (default 0.6 N: just above the
     /// 0.54 N of eq. 31 at a 5 V stick).
-    pub drive_force_max_n: f64,
+    pub drive_force_max_n: Real,
     /// Largest braking force the assist applies, newtons: the cap on the summed braking of
     /// eq. 12 and the force of every fail-safe stop (default 3.0 N: 2.26 m/s^2 on the
     /// 1.33 kg robot of Table 1, so a stop from 0.5 m/s takes 0.22 s; within the rear tyres'
     /// grip, 0.6 of the 7.3 N static rear axle load. The paper's operator pushes with at most
     /// 0.54 N; the motor is assumed able to brake harder than that).
-    pub brake_force_max_n: f64,
+    pub brake_force_max_n: Real,
+}
+
+impl Limits {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Limits = Limits {
+        steer_max_rad: 0.61,
+        correction_max_rad: 0.61,
+        drive_force_max_n: 0.6,
+        brake_force_max_n: 3.0,
+    };
 }
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits {
-            steer_max_rad: 0.61,
-            correction_max_rad: 0.61,
-            drive_force_max_n: 0.6,
-            brake_force_max_n: 3.0,
-        }
+        Limits::DEFAULT
     }
 }
 
@@ -121,53 +137,68 @@ impl Default for Limits {
 /// never held: a wall coming nearer always counts at once. A sensor silent beside a wall its
 /// side's other sensor sees (a dead sensor reads as free space) takes that sensor's distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct RangeGuard {
     /// Whether the guard acts (default true).
     pub enabled: bool,
     /// Fastest plausible outward change of a reading, m/s (default 1.5: three times the
     /// default robot's top speed).
-    pub max_range_rate_mps: f64,
+    pub max_range_rate_mps: Real,
     /// Allowance for noise on top of the rate, m (default 0.03: twice the GP2Y0A21's noise at
     /// 0.8 m).
-    pub noise_margin_m: f64,
+    pub noise_margin_m: Real,
     /// Longest time an implausible outward jump is held at the last plausible distance, s
     /// (default 0.2: five samples of a GP2Y0A21).
-    pub hold_s: f64,
+    pub hold_s: Real,
     /// A reading within this of the minimum range, m, counts as "near the fold" (default
     /// 0.03).
-    pub fold_band_m: f64,
+    pub fold_band_m: Real,
     /// Longest time a jump from near the fold is read as the minimum range, s (default 0.3).
-    pub fold_hold_s: f64,
+    pub fold_hold_s: Real,
     /// A sensor that reports no return for this long, s, while another sensor on its side
     /// sees a wall within `silent_partner_m`, is taken as dead and reads that sensor's
     /// distance instead (default 0.5: at the default robot's speed the 8 cm between a
     /// side's two sensors pass an opening's edge in 0.16 s, so a real opening makes both
     /// silent long before).
-    pub silent_after_s: f64,
+    pub silent_after_s: Real,
     /// See `silent_after_s`, m (default 0.4: half the sensors' range).
-    pub silent_partner_m: f64,
+    pub silent_partner_m: Real,
+}
+
+impl RangeGuard {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: RangeGuard = RangeGuard {
+        enabled: true,
+        max_range_rate_mps: 1.5,
+        noise_margin_m: 0.03,
+        hold_s: 0.2,
+        fold_band_m: 0.03,
+        fold_hold_s: 0.3,
+        silent_after_s: 0.5,
+        silent_partner_m: 0.4,
+    };
 }
 
 impl Default for RangeGuard {
     fn default() -> Self {
-        RangeGuard {
-            enabled: true,
-            max_range_rate_mps: 1.5,
-            noise_margin_m: 0.03,
-            hold_s: 0.2,
-            fold_band_m: 0.03,
-            fold_hold_s: 0.3,
-            silent_after_s: 0.5,
-            silent_partner_m: 0.4,
-        }
+        RangeGuard::DEFAULT
     }
 }
 
 /// The degraded mode: slower while the sensing is known to be degraded (see
-/// [`degraded`](crate::degraded) for what counts). A safety function that cannot trust its
+/// `degraded.rs` for what counts). A safety function that cannot trust its
 /// sensors fully reduces speed, as mobile-robot safety standards ask of reduced sensing;
 /// the assist's corrections and braking stay as they are.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(default, deny_unknown_fields)
+)]
 pub struct DegradedMode {
     /// Whether the mode acts (default true).
     pub enabled: bool,
@@ -175,28 +206,33 @@ pub struct DegradedMode {
     /// the default robot's top speed falls from 0.49 to 0.40 m/s; 0.5 was slow enough that
     /// most runs with a dead sensor missed a 30 s course limit, 0.85 let a stuck sensor
     /// collide again in the fault campaign).
-    pub force_share: f64,
+    pub force_share: Real,
     /// The mode lasts this long after the last sign of degraded sensing, s (default 1.0);
     /// also the window in which `flaky_holds` holds make a sensor flaky.
-    pub hold_s: f64,
+    pub hold_s: Real,
     /// A distance unchanged to the bit for this long while the robot moves faster than
     /// 0.05 m/s is frozen, s (default 0.2: five GP2Y0A21 samples, whose noise changes
     /// every one).
-    pub frozen_after_s: f64,
+    pub frozen_after_s: Real,
     /// This many held outward jumps of one sensor within `hold_s` make it flaky (default 3;
     /// at most 8).
     pub flaky_holds: u32,
 }
 
+impl DegradedMode {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: DegradedMode = DegradedMode {
+        enabled: true,
+        force_share: 0.75,
+        hold_s: 1.0,
+        frozen_after_s: 0.2,
+        flaky_holds: 3,
+    };
+}
+
 impl Default for DegradedMode {
     fn default() -> Self {
-        DegradedMode {
-            enabled: true,
-            force_share: 0.75,
-            hold_s: 1.0,
-            frozen_after_s: 0.2,
-            flaky_holds: 3,
-        }
+        DegradedMode::DEFAULT
     }
 }
 
@@ -210,40 +246,40 @@ pub struct Settings {
     /// The operator's command counts only while its stamp is at most this old, seconds
     /// (default 0.25 s: 25 cycles at 100 Hz, 12 frames of a 50 Hz link). A command that goes
     /// stale trips the watchdog stop (see [`Settings::neutral_force_n`]).
-    pub watchdog_timeout_s: f64,
+    pub watchdog_timeout_s: Real,
     /// A stamp up to this far in the future, seconds, is accepted as clock skew between
     /// the operator's clock and the controller's (default 0.02 s); beyond it the command is
     /// stale.
-    pub clock_skew_s: f64,
+    pub clock_skew_s: Real,
     /// After a watchdog stop, the assist brakes to rest and holds until a fresh command with
     /// `|force_n|` at most this arrives (default 0.05 N: the 0.22 V dead band of eq. 31's
     /// stick around `V_0`), so a link that comes back does not lurch the robot forward.
-    pub neutral_force_n: f64,
+    pub neutral_force_n: Real,
     /// Below this speed, m/s, the part of the braking force that exceeds the operator's
     /// push fades out linearly to zero at standstill, so braking stops the robot and holds it
     /// but never drives it the other way (default 0.1 m/s). It must be well above what the
     /// full brake changes the speed by in one control period (3.0 N on 1.33 kg over 10 ms:
     /// 0.023 m/s) and above the encoder's resolution (9.4 mm/s at 10 ms), or the brake
     /// chatters through zero on a delayed, quantised speed.
-    pub brake_fade_speed_mps: f64,
+    pub brake_fade_speed_mps: Real,
     /// A latched stop (a fault under [`FaultPolicy::Stop`], or invalid odometry) lasts at
     /// least this long after the last fault, seconds (default 0.5 s).
-    pub fault_hold_s: f64,
+    pub fault_hold_s: Real,
     /// ... and releases only after this many consecutive clean cycles (default 10).
     pub fault_clear_cycles: u32,
     /// An odometry speed beyond this magnitude, m/s, is a fault (default 3.0 m/s: six times
     /// the default robot's top speed).
-    pub speed_max_mps: f64,
+    pub speed_max_mps: Real,
     /// Deceleration the brake limit gives the robot with nothing else resisting, m/s^2
     /// (default 2.25, just under 3.0 N / 1.33 kg). Used only while odometry is invalid: the assist then
     /// brakes against the last valid speed and estimates the speed from this.
-    pub brake_decel_mps2: f64,
+    pub brake_decel_mps2: Real,
     /// Reversing faster than this, m/s, the steering corrections are off; between it and
     /// standstill they fade out linearly (default 0.05). Why: with the side sensors ahead of
     /// the centre of gravity and front steering, the linearised loop of eq. 20-26 grows in
     /// reverse whether the corrections keep their sign or are mirrored (`veer stability
     /// --speed-mps -0.3`); braking still acts against the motion.
-    pub reverse_gate_mps: f64,
+    pub reverse_gate_mps: Real,
     /// Outward jumps of range readings (dropouts, fold-back).
     pub range_guard: RangeGuard,
     /// Slower while the sensing is degraded.
@@ -252,31 +288,36 @@ pub struct Settings {
     pub law: Law,
 }
 
+impl Settings {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Settings = Settings {
+        limits: Limits::DEFAULT,
+        fault_policy: FaultPolicy::ObstacleAtMinRange,
+        watchdog_timeout_s: 0.25,
+        clock_skew_s: 0.02,
+        neutral_force_n: 0.05,
+        brake_fade_speed_mps: 0.1,
+        fault_hold_s: 0.5,
+        fault_clear_cycles: 10,
+        speed_max_mps: 3.0,
+        brake_decel_mps2: 2.25,
+        reverse_gate_mps: 0.05,
+        range_guard: RangeGuard::DEFAULT,
+        degraded: DegradedMode::DEFAULT,
+        law: Law::Shaped,
+    };
+}
+
 impl Default for Settings {
     fn default() -> Self {
-        Settings {
-            limits: Limits::default(),
-            fault_policy: FaultPolicy::default(),
-            watchdog_timeout_s: 0.25,
-            clock_skew_s: 0.02,
-            neutral_force_n: 0.05,
-            brake_fade_speed_mps: 0.1,
-            fault_hold_s: 0.5,
-            fault_clear_cycles: 10,
-            speed_max_mps: 3.0,
-            brake_decel_mps2: 2.25,
-            reverse_gate_mps: 0.05,
-            range_guard: RangeGuard::default(),
-            degraded: DegradedMode::default(),
-            law: Law::Shaped,
-        }
+        Settings::DEFAULT
     }
 }
 
 impl Settings {
     /// The share of the steering corrections that applies at forward speed `speed_mps`:
     /// 1 at or above standstill, fading to 0 at `-reverse_gate_mps` and beyond.
-    pub fn correction_share(&self, speed_mps: f64) -> f64 {
+    pub fn correction_share(&self, speed_mps: Real) -> Real {
         (1.0 + speed_mps / self.reverse_gate_mps).clamp(0.0, 1.0)
     }
 
@@ -284,7 +325,7 @@ impl Settings {
     /// `now_s` (at most `watchdog_timeout_s` old and at most `clock_skew_s` in the future;
     /// a non-finite age never counts). For callers that bypass the assist but keep its rule,
     /// such as a driver with the assist switched off.
-    pub fn command_is_fresh(&self, now_s: f64, stamp_s: f64) -> bool {
+    pub fn command_is_fresh(&self, now_s: Real, stamp_s: Real) -> bool {
         let age_s = now_s - stamp_s;
         age_s.is_finite() && age_s <= self.watchdog_timeout_s && age_s >= -self.clock_skew_s
     }
@@ -360,7 +401,7 @@ impl Settings {
 
 /// The longest watchdog timeout [`Settings::validate`] accepts, seconds: a command older
 /// than 2 s (Nav2's default source timeout) says nothing about the operator's intent.
-pub const WATCHDOG_TIMEOUT_MAX_S: f64 = 2.0;
+pub const WATCHDOG_TIMEOUT_MAX_S: Real = 2.0;
 
 #[cfg(test)]
 mod tests {
@@ -368,8 +409,8 @@ mod tests {
 
     #[test]
     fn defaults_are_valid_and_each_bad_field_is_named() {
-        assert_eq!(Settings::default().validate(), Ok(()));
-        let mut s = Settings::default();
+        assert_eq!(Settings::DEFAULT.validate(), Ok(()));
+        let mut s = Settings::DEFAULT;
         s.range_guard.hold_s = -1.0;
         assert_eq!(
             s.validate(),
@@ -380,25 +421,25 @@ mod tests {
         );
         let s = Settings {
             fault_clear_cycles: 0,
-            ..Settings::default()
+            ..Settings::DEFAULT
         };
         assert!(s.validate().is_err());
         let s = Settings {
             watchdog_timeout_s: 10.0,
-            ..Settings::default()
+            ..Settings::DEFAULT
         };
         assert!(s.validate().is_err());
     }
 
     #[test]
     fn the_watchdog_rule_rejects_the_future_beyond_the_skew() {
-        let s = Settings::default();
+        let s = Settings::DEFAULT;
         assert!(s.command_is_fresh(1.0, 1.0));
         assert!(s.command_is_fresh(1.0, 0.75)); // exactly the timeout old
         assert!(!s.command_is_fresh(1.0, 0.7499));
         assert!(s.command_is_fresh(1.0, 1.015)); // within the 0.02 s skew
         assert!(!s.command_is_fresh(1.0, 1.03)); // a stamp from the future
-        assert!(!s.command_is_fresh(f64::NAN, 1.0));
-        assert!(!s.command_is_fresh(1.0, f64::INFINITY));
+        assert!(!s.command_is_fresh(Real::NAN, 1.0));
+        assert!(!s.command_is_fresh(1.0, Real::INFINITY));
     }
 }

@@ -13,6 +13,8 @@
 //!
 //! Units: `g` laws return radians, `h` laws newtons; the gain carries the unit
 //! (`rad m^(1/n)` or `N m^(1/n)`, as in Table 1). Distances are metres.
+use crate::Real;
+use crate::real::ROOT_DOMAIN;
 
 use crate::error::{ConfigError, Problem};
 
@@ -26,14 +28,14 @@ pub enum Shaping {
     /// pulls the robot toward it.
     Linear {
         /// Slope `p_i` (eq. 13) or `p-hat_i` (eq. 14), output unit per metre, `>= 0`.
-        p: f64,
+        p: Real,
         /// Offset `q_i` or `q-hat_i`, output unit, `>= 0`.
-        q: f64,
+        q: Real,
     },
     /// Eq. 28-29: `gain / d^(1/n)`.
     Root {
         /// `alpha_i` (rad m^(1/n)) or `beta_i` (N m^(1/n)), `>= 0`.
-        gain: f64,
+        gain: Real,
         /// Root degree `n >= 1`. `n = 1, 2, 3` use exact division, `sqrt` and `cbrt`.
         n: u32,
     },
@@ -41,7 +43,7 @@ pub enum Shaping {
     /// range, so it is continuous and zero where the wall leaves the beam.
     RootContinuous {
         /// As in [`Shaping::Root`].
-        gain: f64,
+        gain: Real,
         /// As in [`Shaping::Root`].
         n: u32,
     },
@@ -70,7 +72,7 @@ impl core::fmt::Display for Shaping {
 
 /// `d^(-1/n)` for `d > 0`: exact for the common degrees, `pow` otherwise.
 #[inline]
-pub(crate) fn inv_root(d: f64, n: u32) -> f64 {
+pub(crate) fn inv_root(d: Real, n: u32) -> Real {
     RootPlan::new(n).eval(d)
 }
 
@@ -81,36 +83,36 @@ pub(crate) fn inv_root(d: f64, n: u32) -> f64 {
 pub(crate) struct RootPlan {
     n: u32,
     /// First-guess constant: `(1 + 1/n)` times the bits of 1.0.
-    magic: u64,
+    magic: crate::real::Bits,
     /// Taylor coefficients of `(1 - e)^(-1/n)`, orders 1 to 4.
-    c: [f64; 4],
+    c: [Real; 4],
 }
 
 impl RootPlan {
     pub(crate) fn new(n: u32) -> RootPlan {
         let n = n.max(1);
-        let a = 1.0 / n as f64;
+        let a = 1.0 / n as Real;
         let c1 = a;
         let c2 = c1 * (a + 1.0) / 2.0;
         let c3 = c2 * (a + 2.0) / 3.0;
         let c4 = c3 * (a + 3.0) / 4.0;
-        let one = 1.0f64.to_bits();
+        let one = (1.0 as Real).to_bits();
         RootPlan {
             n,
-            magic: one + one / n as u64,
+            magic: one + one / n as crate::real::Bits,
             c: [c1, c2, c3, c4],
         }
     }
 
     #[inline]
-    pub(crate) fn eval(&self, x: f64) -> f64 {
+    pub(crate) fn eval(&self, x: Real) -> Real {
         match self.n {
             1 => 1.0 / x,
-            2 => 1.0 / libm::sqrt(x),
+            2 => 1.0 / crate::real::sqrt(x),
             3 => inv_cbrt(x),
-            4..=8 if (1e-300..=1e300).contains(&x) => {
+            4..=8 if (ROOT_DOMAIN.0..=ROOT_DOMAIN.1).contains(&x) => {
                 let [c1, c2, c3, c4] = self.c;
-                let mut r = f64::from_bits(self.magic - x.to_bits() / self.n as u64);
+                let mut r = Real::from_bits(self.magic - x.to_bits() / self.n as crate::real::Bits);
                 for _ in 0..3 {
                     let mut p = r;
                     for _ in 1..self.n {
@@ -121,14 +123,14 @@ impl RootPlan {
                 }
                 r
             }
-            n => libm::pow(x, -1.0 / n as f64),
+            n => crate::real::pow(x, -1.0 / n as Real),
         }
     }
 }
 
 /// `x^(-1/3)` for `x > 0`, within one ulp, without a division or a library call.
 ///
-/// Why not `1 / libm::cbrt(x)`: libm's cbrt is correctly rounded and calls out to a
+/// Why not `1 / crate::real::cbrt(x)`: libm's cbrt is correctly rounded and calls out to a
 /// software FMA; with the division it was half the cost of a whole control step. Here a
 /// bit-level first guess (the exponent divided by three, within 3.5 %) is refined by the
 /// expansion of `(1 - e)^(-1/3)` with `e = 1 - x r^3`: to second order (error about
@@ -136,13 +138,18 @@ impl RootPlan {
 /// (measured: at most 0.87 ulp over 1e-3..1e3). Outside 1e-300..1e300, where `r^3` would
 /// leave the normal range, it falls back to libm.
 #[inline]
-pub(crate) fn inv_cbrt(x: f64) -> f64 {
-    if !(1e-300..=1e300).contains(&x) {
-        return 1.0 / libm::cbrt(x);
+pub(crate) fn inv_cbrt(x: Real) -> Real {
+    if !(ROOT_DOMAIN.0..=ROOT_DOMAIN.1).contains(&x) {
+        return 1.0 / crate::real::cbrt(x);
     }
-    // 4/3 of the exponent bias, less a shift that balances the guess's error over an octave.
-    const MAGIC: u64 = 0x553e_f100_0000_0000;
-    let mut r = f64::from_bits(MAGIC - x.to_bits() / 3);
+    // 4/3 of the exponent bias, less a shift that balances the guess's error over an octave
+    // (for f32: the plain 4/3 of the bits of 1.0, whose larger first error the two passes
+    // still bring to rounding level at single precision).
+    #[cfg(not(feature = "f32"))]
+    const MAGIC: crate::real::Bits = 0x553e_f100_0000_0000;
+    #[cfg(feature = "f32")]
+    const MAGIC: crate::real::Bits = 0x3f80_0000 + 0x3f80_0000 / 3;
+    let mut r = Real::from_bits(MAGIC - x.to_bits() / 3);
     let e = 1.0 - x * (r * r * r);
     r += r * e * (1.0 / 3.0 + e * (2.0 / 9.0));
     let e = 1.0 - x * (r * r * r);
@@ -168,7 +175,7 @@ impl Shaping {
     /// let g = Shaping::Root { gain: 0.5, n: 2 };
     /// assert!((g.value(0.25, 0.8) - 1.0).abs() < 1e-12);
     /// ```
-    pub fn value(&self, d_m: f64, range_max_m: f64) -> f64 {
+    pub fn value(&self, d_m: Real, range_max_m: Real) -> Real {
         match *self {
             Shaping::Off => 0.0,
             Shaping::Linear { p, q } => (q - p * d_m).max(0.0),
@@ -182,7 +189,7 @@ impl Shaping {
     /// `value` given a precomputed `d^(-1/n)` (and `d_max^(-1/n)`), so steering and braking
     /// laws of the same degree share one root per sensor and step.
     #[inline]
-    pub(crate) fn value_with_root(&self, d_m: f64, inv_root_d: f64, inv_root_max: f64) -> f64 {
+    pub(crate) fn value_with_root(&self, d_m: Real, inv_root_d: Real, inv_root_max: Real) -> Real {
         match *self {
             Shaping::Off => 0.0,
             Shaping::Linear { p, q } => (q - p * d_m).max(0.0),
@@ -193,7 +200,7 @@ impl Shaping {
 
     /// Derivative of the output with respect to distance at `d_m` (output unit per metre).
     /// The linearisation of eq. 28-29 into eq. 13-14 uses `p = -slope`.
-    pub fn slope(&self, d_m: f64, range_max_m: f64) -> f64 {
+    pub fn slope(&self, d_m: Real, range_max_m: Real) -> Real {
         match *self {
             Shaping::Off => 0.0,
             Shaping::Linear { p, q } => {
@@ -208,7 +215,7 @@ impl Shaping {
                     return 0.0;
                 }
                 // d/dd [gain d^(-1/n)] = -(gain / n) d^(-1/n) / d
-                -(gain / n as f64) * inv_root(d_m, n) / d_m
+                -(gain / n as Real) * inv_root(d_m, n) / d_m
             }
         }
     }
@@ -246,7 +253,7 @@ impl Shaping {
     }
 
     /// The same law with its gain (or `p` and `q`) multiplied by `scale`.
-    pub fn scaled(&self, scale: f64) -> Shaping {
+    pub fn scaled(&self, scale: Real) -> Shaping {
         match *self {
             Shaping::Off => Shaping::Off,
             Shaping::Linear { p, q } => Shaping::Linear {
@@ -281,22 +288,31 @@ mod tests {
     }
 
     #[test]
+    #[cfg(not(feature = "f32"))] // its edge values are f64s
     fn inverse_cube_root_is_within_an_ulp_or_two() {
         // against libm's correctly rounded cbrt, over the sensor range and far beyond
         let mut x = 1e-6;
         while x < 1e6 {
-            let expected = 1.0 / libm::cbrt(x);
+            let expected = 1.0 / crate::real::cbrt(x);
             let got = inv_cbrt(x);
             assert!(
-                (got - expected).abs() <= 2.0 * f64::EPSILON * expected,
+                (got - expected).abs() <= 2.0 * Real::EPSILON * expected,
                 "{x}: {got} vs {expected}"
             );
             x *= 1.0137;
         }
-        for x in [f64::MIN_POSITIVE, 1e-310, 1e301, f64::MAX, 0.125, 1.0, 8.0] {
-            let expected = 1.0 / libm::cbrt(x);
+        for x in [
+            Real::MIN_POSITIVE,
+            1e-310,
+            1e301,
+            Real::MAX,
+            0.125,
+            1.0,
+            8.0,
+        ] {
+            let expected = 1.0 / crate::real::cbrt(x);
             assert!(
-                (inv_cbrt(x) - expected).abs() <= 2.0 * f64::EPSILON * expected,
+                (inv_cbrt(x) - expected).abs() <= 2.0 * Real::EPSILON * expected,
                 "{x}"
             );
         }
@@ -309,11 +325,11 @@ mod tests {
             let plan = RootPlan::new(n);
             let mut x = 1e-5;
             while x < 1e5 {
-                let expected = libm::pow(x, -1.0 / n as f64);
+                let expected = crate::real::pow(x, -1.0 / n as Real);
                 let got = plan.eval(x);
                 // pow itself is within about an ulp; allow two each side
                 assert!(
-                    (got - expected).abs() <= 4.0 * f64::EPSILON * expected,
+                    (got - expected).abs() <= 4.0 * Real::EPSILON * expected,
                     "n {n}, {x}: {got} vs {expected}"
                 );
                 x *= 1.0173;
@@ -368,7 +384,7 @@ mod tests {
         );
         assert!(
             Shaping::Linear {
-                p: f64::NAN,
+                p: Real::NAN,
                 q: 0.0
             }
             .validate(0, "brake")

@@ -10,6 +10,7 @@
 //! - during the stop ([`Active::WATCHDOG`]) the operator is ignored and the assist brakes
 //!   against the motion until at rest, then holds; it releases on the first fresh, valid
 //!   command whose force is within `neutral_force_n` of zero.
+use crate::Real;
 
 use crate::assist::Active;
 use crate::operator::OperatorCommand;
@@ -18,7 +19,7 @@ use crate::settings::Settings;
 /// Watchdog state: the time of the last valid, timely command and whether a stop is on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Watchdog {
-    last_fresh_s: f64,
+    last_fresh_s: Real,
     stopped: bool,
 }
 
@@ -26,9 +27,9 @@ pub(crate) struct Watchdog {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Gated {
     /// Operator steering to use, radians.
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Operator force to use, newtons.
-    pub force_n: f64,
+    pub force_n: Real,
     /// Whether the watchdog stop is in force.
     pub stop: bool,
 }
@@ -37,7 +38,7 @@ impl Watchdog {
     /// No command seen yet, no stop.
     pub(crate) const fn new() -> Watchdog {
         Watchdog {
-            last_fresh_s: f64::NEG_INFINITY,
+            last_fresh_s: Real::NEG_INFINITY,
             stopped: false,
         }
     }
@@ -46,7 +47,7 @@ impl Watchdog {
     pub(crate) fn gate(
         &mut self,
         settings: &Settings,
-        now_s: f64,
+        now_s: Real,
         cmd: &OperatorCommand,
         active: &mut Active,
     ) -> Gated {
@@ -85,7 +86,7 @@ impl Watchdog {
 mod tests {
     use super::*;
 
-    fn cmd(force_n: f64, stamp_s: f64) -> OperatorCommand {
+    fn cmd(force_n: Real, stamp_s: Real) -> OperatorCommand {
         OperatorCommand {
             steer_rad: 0.1,
             force_n,
@@ -95,7 +96,7 @@ mod tests {
 
     #[test]
     fn a_stale_command_stops_until_a_fresh_neutral_one() {
-        let s = Settings::default();
+        let s = Settings::DEFAULT;
         let mut w = Watchdog::new();
         let mut a = Active::empty();
         assert_eq!(w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a).force_n, 0.5);
@@ -114,14 +115,14 @@ mod tests {
 
     #[test]
     fn invalid_commands_are_idle_and_starve_the_watchdog() {
-        let s = Settings::default();
+        let s = Settings::DEFAULT;
         let mut w = Watchdog::new();
         let mut a = Active::empty();
         w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a);
         let mut t = 0.0;
         // NaN steering with a valid force: idle, not half-trusted.
         let nan = OperatorCommand {
-            steer_rad: f64::NAN,
+            steer_rad: Real::NAN,
             force_n: 0.5,
             stamp_s: 0.01,
         };
@@ -140,7 +141,7 @@ mod tests {
 
     #[test]
     fn stamps_from_the_future_are_stale() {
-        let s = Settings::default();
+        let s = Settings::DEFAULT;
         let mut w = Watchdog::new();
         assert!(!w.gate(&s, 1.0, &cmd(0.5, 1.01), &mut Active::empty()).stop);
         assert!(w.gate(&s, 1.0, &cmd(0.5, 1.5), &mut Active::empty()).stop);

@@ -71,7 +71,7 @@ fn close(a: f64, b: f64) -> bool {
 // ---------------------------------------------------------------- by hand
 #[test]
 fn table1_root_law_by_hand() {
-    let assist = preset::paper_table1().build::<4>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<4>().unwrap();
     // Right front sensor at 0.125 m: cbrt(0.125) = 0.5, so
     //   g = alpha_1 / 0.5 = 2.0e-3 / 0.5 = 4.0e-3 rad   (eq. 28, steers left: +)
     //   h = beta_1 / 0.5  = 0.4 / 0.5    = 0.8 N        (eq. 29)
@@ -141,7 +141,7 @@ fn linear_law_by_hand() {
 
 #[test]
 fn range_window_is_applied() {
-    let assist = preset::paper_table1().build::<4>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<4>().unwrap();
     // 0.05 m is below the 0.10 m minimum: used as 0.10 m.
     let mut r = free();
     r[RF] = Reading::Distance(0.05);
@@ -168,7 +168,7 @@ fn fault_policies() {
             fault_policy: policy,
             ..Settings::default()
         };
-        let assist = Assist::<4>::new(&preset::paper_table1().sensors, settings).unwrap();
+        let assist = Assist::<4>::new(&preset::PAPER_TABLE1.sensors, settings).unwrap();
         let out = once(&assist, 0.0, &op(0.0, 0.5), &r, 0.3);
         assert_eq!(
             out.contributions[RF].status,
@@ -183,7 +183,7 @@ fn fault_policies() {
         }
     }
     // Fewer readings than sensors: the missing ones are faults.
-    let assist = preset::paper_table1().build::<4>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<4>().unwrap();
     let out = once(&assist, 0.0, &op(0.0, 0.5), &[Reading::NoReturn; 2], 0.3);
     assert_eq!(
         out.contributions[RF].status,
@@ -193,7 +193,7 @@ fn fault_policies() {
 
 #[test]
 fn watchdog_drops_a_stale_command() {
-    let assist = preset::paper_table1().build::<4>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<4>().unwrap();
     let cmd = OperatorCommand {
         steer_rad: 0.2,
         force_n: 0.5,
@@ -212,7 +212,7 @@ fn watchdog_drops_a_stale_command() {
 
 #[test]
 fn braking_holds_at_standstill_but_never_reverses() {
-    let assist = preset::paper_table1().build::<4>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<4>().unwrap();
     let mut r = free();
     r[RF] = Reading::Distance(0.125); // h = 0.8 N
     // At rest with 0.3 N forward: the brake cancels the push, nothing more: f = 0.
@@ -265,7 +265,7 @@ fn a_stick_past_the_servo_limit_does_not_use_up_the_assists_authority() {
 
 #[test]
 fn invalid_parameters_are_refused_with_the_field() {
-    let table1 = preset::paper_table1();
+    let table1 = preset::PAPER_TABLE1;
     let mut bad = table1.sensors;
     bad[1].steer = Shaping::Root { gain: 1.0, n: 0 };
     let e = Assist::<4>::new(&bad, table1.settings).unwrap_err();
@@ -310,7 +310,7 @@ fn invalid_parameters_are_refused_with_the_field() {
 
 #[test]
 fn the_control_step_allocates_nothing() {
-    let assist = preset::paper_table1().build::<8>().unwrap();
+    let assist = preset::PAPER_TABLE1.build::<8>().unwrap();
     let r = [
         Reading::Distance(0.2),
         Reading::NoReturn,
@@ -356,7 +356,7 @@ fn coast(
 
 #[test]
 fn a_lost_link_brakes_to_rest_and_holds_until_a_fresh_neutral_command() {
-    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     // The operator pushes at 0.5 N; the link dies at t = 1 s (the last command keeps its
     // stamp); it comes back at t = 3 s still pushing, and goes neutral at t = 4 s.
     let log = coast(
@@ -402,7 +402,7 @@ fn op_at(steer_rad: f64, force_n: f64, stamp_s: f64) -> OperatorCommand {
 #[test]
 fn invalid_odometry_brakes_against_the_last_valid_motion() {
     for v0 in [0.4, -0.3] {
-        let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+        let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
         let first = assist.step(0.0, &op(0.0, 0.0), &free(), v0);
         assert!(!first.active.contains(Active::SPEED_INVALID));
         let out = assist.step(0.01, &op(0.0, 0.0), &free(), f64::NAN);
@@ -426,7 +426,7 @@ fn invalid_odometry_brakes_against_the_last_valid_motion() {
         assert_eq!(last.force_n, 0.0);
     }
     // A speed beyond speed_max_mps is as invalid as NaN.
-    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     assert!(
         assist
             .step(0.0, &op(0.0, 0.3), &free(), 50.0)
@@ -441,7 +441,7 @@ fn a_stop_fault_latches_and_needs_clean_cycles() {
         fault_policy: FaultPolicy::Stop,
         ..Settings::default()
     };
-    let mut assist = Assist::<4>::new(&preset::veer_calibrated().sensors, settings).unwrap();
+    let mut assist = Assist::<4>::new(&veer_presets::VEER_CALIBRATED.sensors, settings).unwrap();
     let mut faulty = free();
     faulty[RF] = Reading::from_distance_m(f64::NAN);
     // An intermittent NaN every 0.2 s: the stop never releases between them (no toggling
@@ -478,7 +478,7 @@ fn plus_infinity_is_no_return_and_nan_a_fault() {
         Reading::from_distance_m(-0.1),
         Reading::Fault(FaultKind::Negative)
     );
-    let assist = preset::veer_calibrated().build::<4>().unwrap();
+    let assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     let out = once(
         &assist,
         0.0,
@@ -493,7 +493,7 @@ fn plus_infinity_is_no_return_and_nan_a_fault() {
 
 #[test]
 fn a_dropout_next_to_a_wall_keeps_the_correction() {
-    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     let mut r = free();
     r[RF] = Reading::Distance(0.2);
     let before = assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
@@ -503,7 +503,7 @@ fn a_dropout_next_to_a_wall_keeps_the_correction() {
     assert!(close(during.steer_rad, before.steer_rad));
     assert!(during.active.contains(Active::RANGE_HELD));
     // Fold-back: from 0.11 m the reading jumps to 0.4 m; it is read as 0.10 m, near.
-    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     r[RF] = Reading::Distance(0.11);
     assist.step(0.0, &op(0.0, 0.5), &r, 0.3);
     r[RF] = Reading::Distance(0.4);
@@ -515,7 +515,7 @@ fn a_dropout_next_to_a_wall_keeps_the_correction() {
 
 #[test]
 fn reversing_gates_the_corrections_and_brakes_against_the_motion() {
-    let assist = preset::veer_calibrated().build::<4>().unwrap();
+    let assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     let mut r = free();
     r[RF] = Reading::Distance(0.3); // a correction below the authority cap
     let fwd = once(&assist, 0.0, &op(0.0, -0.3), &r, 0.2);
@@ -535,7 +535,7 @@ fn a_dead_sensor_slows_the_robot_until_it_recovers() {
     // The left front sensor never returns while the left rear sees a wall at 0.25 m: after
     // 0.5 s it reads its partner's distance, and the degraded mode limits the operator's
     // force to 0.75 of the 0.6 N limit (0.45 N) until 1 s after it last signalled.
-    let mut assist = preset::veer_calibrated().build::<4>().unwrap();
+    let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     let mut t = 0.0;
     let mut r = free();
     r[1] = Reading::Distance(0.25);
@@ -569,7 +569,7 @@ fn a_dead_sensor_slows_the_robot_until_it_recovers() {
 
 #[test]
 fn a_configuration_that_can_deadlock_is_reported() {
-    let table1 = preset::paper_table1().build::<4>().unwrap();
+    let table1 = preset::PAPER_TABLE1.build::<4>().unwrap();
     let d = table1.deadlock().expect("Table 1 brakes 3.9 N at 0.10 m");
     // 4 sensors at 0.10 m: 2 (0.4 + 0.5) / cbrt(0.1) = 3.878 N, capped at the 3.0 N limit.
     assert_eq!((d.brake_at_min_range_n, d.drive_force_max_n), (3.0, 0.6));
@@ -582,10 +582,16 @@ fn a_configuration_that_can_deadlock_is_reported() {
     // veer-calibrated (n = 5) brakes 2 (0.372384 + 0.072777) (0.1^-0.2 - 0.8^-0.2) = 0.480 N
     // at 0.10 m on both sides, under the operator's 0.6 N: it does not deadlock.
     assert_eq!(
-        preset::veer_calibrated().build::<4>().unwrap().deadlock(),
+        veer_presets::VEER_CALIBRATED
+            .build::<4>()
+            .unwrap()
+            .deadlock(),
         None
     );
-    let (b1, b2) = (preset::CALIBRATED_BETA_1, preset::CALIBRATED_BETA_2);
+    let (b1, b2) = (
+        veer_presets::CALIBRATED_BETA_1,
+        veer_presets::CALIBRATED_BETA_2,
+    );
     let at_min = 2.0 * (b1 + b2) * (0.1f64.powf(-0.2) - 0.8f64.powf(-0.2));
     assert!((at_min - 0.4801).abs() < 1e-3 && at_min < 0.6, "{at_min}");
 }
@@ -634,7 +640,7 @@ fn any_assist() -> impl Strategy<Value = Assist<4>> {
             fault_policy,
             ..Settings::default()
         };
-        let table1 = preset::paper_table1().scaled(scale, scale);
+        let table1 = preset::PAPER_TABLE1.scaled(scale, scale);
         let sensors = match law {
             0 => table1.sensors,
             1 => preset::default_layout(

@@ -14,7 +14,8 @@
 //! watchdog, which brakes the robot to rest. Late frames (an older `seq` after a newer one)
 //! and duplicates are counted and not used.
 
-use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
+use core::convert::Infallible;
+use veer_assist::hal::{Actuators, ErrorType, Odometry, OperatorInput, RangeSensors};
 use veer_assist::{Assist, AssistOutput, ConfigError, FaultKind, OperatorCommand, Reading};
 use veer_wire::{Command, MAX_SENSORS, Sense};
 
@@ -46,20 +47,26 @@ struct Frame<'a> {
     fresh: bool,
     rx_s: f64,
 }
+impl ErrorType for Frame<'_> {
+    type Error = Infallible;
+}
 impl RangeSensors for Frame<'_> {
-    fn read_range(&mut self, index: usize) -> Reading {
-        match self.sense {
-            Some(s) if self.fresh && index < s.n_sensors as usize => {
-                Reading::from_distance_m(s.ranges_m[index] as f64)
-            }
-            Some(_) if self.fresh => Reading::Fault(FaultKind::Missing),
-            _ => Reading::Fault(FaultKind::Stale),
+    fn read_ranges(&mut self, out: &mut [Reading]) -> Result<(), Infallible> {
+        for (index, r) in out.iter_mut().enumerate() {
+            *r = match self.sense {
+                Some(s) if self.fresh && index < s.n_sensors as usize => {
+                    Reading::from_distance_m(s.ranges_m[index] as f64)
+                }
+                Some(_) if self.fresh => Reading::Fault(FaultKind::Missing),
+                _ => Reading::Fault(FaultKind::Stale),
+            };
         }
+        Ok(())
     }
 }
 impl OperatorInput for Frame<'_> {
-    fn operator_command(&mut self) -> OperatorCommand {
-        match self.sense {
+    fn operator_command(&mut self) -> Result<OperatorCommand, Infallible> {
+        Ok(match self.sense {
             // Stamped when it arrived: the watchdog sees its age.
             Some(s) => OperatorCommand {
                 steer_rad: s.operator_steer_rad as f64,
@@ -67,25 +74,30 @@ impl OperatorInput for Frame<'_> {
                 stamp_s: self.rx_s,
             },
             None => OperatorCommand::idle(f64::NEG_INFINITY),
-        }
+        })
     }
 }
 impl Odometry for Frame<'_> {
-    fn forward_speed_mps(&mut self) -> f64 {
-        match self.sense {
-            Some(s) if self.fresh => s.speed_mps as f64,
-            _ => f64::NAN, // invalid odometry: the assist latches a stop
-        }
+    fn forward_speed_mps(&mut self) -> Result<Option<f64>, Infallible> {
+        // no fresh frame, no measurement: invalid odometry, the assist latches a stop
+        Ok(self
+            .sense
+            .filter(|_| self.fresh)
+            .map(|s| s.speed_mps as f64))
     }
 }
 struct Out {
     steer_rad: f64,
     force_n: f64,
 }
+impl ErrorType for Out {
+    type Error = Infallible;
+}
 impl Actuators for Out {
-    fn apply(&mut self, steer_rad: f64, force_n: f64) {
+    fn apply(&mut self, steer_rad: f64, force_n: f64) -> Result<(), Infallible> {
         self.steer_rad = steer_rad;
         self.force_n = force_n;
+        Ok(())
     }
 }
 
@@ -142,7 +154,7 @@ impl Board {
         // The operator and odometry come from the same frame as the ranges.
         let mut op = Frame { sense, fresh, rx_s };
         let mut odo = Frame { sense, fresh, rx_s };
-        self.assist.run_cycle(
+        let Ok(_) = self.assist.run_cycle(
             now_s,
             &mut frame,
             &mut op,
@@ -180,7 +192,7 @@ mod tests {
 
     #[test]
     fn frames_drive_the_assist_and_silence_stops_the_robot() {
-        let mut b = Board::new(&veer_assist::preset::by_name("recommended").unwrap()).unwrap();
+        let mut b = Board::new(&veer_presets::by_name("recommended").unwrap()).unwrap();
         // Before any frame: held (watchdog), zero drive.
         let c = b.cycle(0.0);
         assert!(c.force_n <= 0.0 && Active::WATCHDOG.bits() & c.active != 0);

@@ -58,7 +58,7 @@ impl Default for ExperimentConfig {
             on_off_force_n: veer_assist::OnOff::default().force_on_n,
             bootstrap_resamples: 2000,
             bootstrap_seed: 7,
-            beside: vec![veer_assist::preset::RECOMMENDED.into()],
+            beside: vec![veer_presets::RECOMMENDED.into()],
         }
     }
 }
@@ -123,10 +123,10 @@ impl ExperimentConfig {
             .chain(&self.compare_presets)
             .chain(&self.beside)
         {
-            if veer_assist::preset::by_name(p).is_none() {
+            if veer_presets::by_name(p).is_none() {
                 return Err(format!(
                     "unknown preset `{p}`; known: {}",
-                    veer_assist::preset::NAMES.join(", ")
+                    veer_presets::NAMES.join(", ")
                 ));
             }
         }

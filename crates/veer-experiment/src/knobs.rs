@@ -2,13 +2,13 @@
 //! its users tune, with the range the per-assist search draws from, and how a set of
 //! values is put on a course.
 //!
-//! Names are those of [`veer_assist::preset::NAMES`]. Parameters keep the names of the
+//! Names are those of [`veer_presets::NAMES`]. Parameters keep the names of the
 //! law's fields (`stop_margin_m`, `alpha_per_s`), except for the paper's shaped law, whose
 //! gains are tuned as two scales on its preset (`steer_scale`, `brake_scale`), as
 //! `veer tune` does.
 
 use std::collections::BTreeMap;
-use veer_assist::{Law, preset};
+use veer_assist::Law;
 use veer_sim::scenario::Scenario;
 
 /// One tunable parameter.
@@ -72,7 +72,7 @@ pub fn knobs(name: &str) -> Option<&'static [Knob]> {
     Some(match name {
         "paper-table1" => &[],
         "veer-calibrated" => CALIBRATED,
-        "lookahead" | preset::RECOMMENDED => LOOKAHEAD,
+        "lookahead" | veer_presets::RECOMMENDED => LOOKAHEAD,
         "zones" => ZONES,
         "ttc-brake" => TTC,
         "barrier" => BARRIER,
@@ -87,7 +87,7 @@ pub fn knobs(name: &str) -> Option<&'static [Knob]> {
 /// An unknown assist.
 pub fn defaults(name: &str) -> Result<Params, String> {
     let list = knobs(name).ok_or_else(|| unknown(name))?;
-    let law = preset::by_name(name)
+    let law = veer_presets::by_name(name)
         .ok_or_else(|| unknown(name))?
         .settings
         .law;
@@ -104,7 +104,7 @@ pub fn defaults(name: &str) -> Result<Params, String> {
 }
 
 fn unknown(name: &str) -> String {
-    let known: Vec<&str> = preset::NAMES
+    let known: Vec<&str> = veer_presets::NAMES
         .iter()
         .copied()
         .filter(|n| knobs(n).is_some())
@@ -195,7 +195,7 @@ mod tests {
 
     #[test]
     fn every_knob_has_a_default_within_its_range_and_configures_a_course() {
-        for name in preset::NAMES {
+        for name in veer_presets::NAMES {
             let list = knobs(name).unwrap();
             let d = defaults(name).unwrap();
             assert_eq!(d.len(), list.len(), "{name}");

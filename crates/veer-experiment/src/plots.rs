@@ -5,7 +5,7 @@
 
 use crate::protocol::{Cell, Plan};
 use crate::report::Results;
-use veer_assist::mount::PAPER_RANGE_M;
+use veer_assist::PAPER_RANGE_M;
 use veer_assist::{Joystick, OperatorCommand, SensorConfig, Side};
 use veer_report::plot::{Figure, Series, Style};
 use veer_sim::episode::Trajectory;

@@ -230,7 +230,7 @@ impl Beside {
         let firsts = cells.iter().filter_map(|c| c.manual.trials.first());
         Beside {
             preset: name.into(),
-            resolves_to: veer_assist::preset::by_name(name).map_or(name.into(), |p| p.name.into()),
+            resolves_to: veer_presets::by_name(name).map_or(name.into(), |p| p.name.into()),
             on_off_collisions: cells.iter().filter(|c| c.assisted.collided).count(),
             on_off_reached: cells.iter().filter(|c| c.assisted.reached_goal).count(),
             runs: cells.len(),
@@ -962,7 +962,7 @@ pub fn check_computed(plan: &Plan, cells: &[Cell]) -> Result<(), String> {
 /// Table 1's gains by hand, in SI units: the numbers the report's Table 1 section quotes.
 pub fn table1_notes() -> String {
     use veer_assist::preset;
-    let p = preset::paper_table1();
+    let p = preset::PAPER_TABLE1;
     let r = PAPER_RANGE_MAX_M;
     let g = |i: usize, d: f64| p.sensors[i].steer.value(d, r);
     let h = |i: usize, d: f64| p.sensors[i].brake.value(d, r);
@@ -995,11 +995,11 @@ pub fn table1_notes() -> String {
     )
 }
 
-const PAPER_RANGE_MAX_M: f64 = veer_assist::mount::PAPER_RANGE_M.1;
+const PAPER_RANGE_MAX_M: f64 = veer_assist::PAPER_RANGE_M.1;
 
 /// A description of a preset's laws at a few distances, for the report.
 pub fn preset_notes(name: &str) -> String {
-    let Some(p) = veer_assist::preset::by_name(name) else {
+    let Some(p) = veer_presets::by_name(name) else {
         return format!("`{name}` (unknown)");
     };
     let mut s = format!("`{name}`, left sensors (the right ones mirror them):\n\n");

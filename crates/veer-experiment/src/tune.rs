@@ -32,7 +32,7 @@ use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::cmp::Ordering;
-use veer_assist::mount::PAPER_RANGE_M;
+use veer_assist::PAPER_RANGE_M;
 use veer_assist::{SensorConfig, Shaping, preset};
 use veer_sim::scenario::Scenario;
 

@@ -163,18 +163,17 @@ fn a_recorded_trial_reproduces_the_series_trial() {
 /// six decimals: editing one without the other fails here.
 #[test]
 fn the_calibrated_preset_is_the_committed_tuning_winner() {
-    use veer_assist::preset;
     let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/tune-result.json");
     let doc: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let w = &doc["winner"]["candidate"];
     assert_eq!(w["law"], "root-continuous");
-    assert_eq!(w["n"].as_u64(), Some(u64::from(preset::CALIBRATED_N)));
+    assert_eq!(w["n"].as_u64(), Some(u64::from(veer_presets::CALIBRATED_N)));
     for (key, shipped) in [
-        ("alpha_front", preset::CALIBRATED_ALPHA_1),
-        ("alpha_rear", preset::CALIBRATED_ALPHA_2),
-        ("beta_front", preset::CALIBRATED_BETA_1),
-        ("beta_rear", preset::CALIBRATED_BETA_2),
+        ("alpha_front", veer_presets::CALIBRATED_ALPHA_1),
+        ("alpha_rear", veer_presets::CALIBRATED_ALPHA_2),
+        ("beta_front", veer_presets::CALIBRATED_BETA_1),
+        ("beta_rear", veer_presets::CALIBRATED_BETA_2),
     ] {
         let tuned = w[key].as_f64().unwrap();
         assert!(
@@ -182,10 +181,10 @@ fn the_calibrated_preset_is_the_committed_tuning_winner() {
             "{key}: tuned {tuned}, shipped {shipped}"
         );
     }
-    let cal = preset::veer_calibrated();
+    let cal = veer_presets::VEER_CALIBRATED;
     assert!(matches!(
         cal.sensors[0].steer,
-        veer_assist::Shaping::RootContinuous { gain, n } if gain == preset::CALIBRATED_ALPHA_1 && n == preset::CALIBRATED_N
+        veer_assist::Shaping::RootContinuous { gain, n } if gain == veer_presets::CALIBRATED_ALPHA_1 && n == veer_presets::CALIBRATED_N
     ));
 }
 

@@ -106,7 +106,7 @@ impl Filter {
         params
             .check()
             .map_err(|(k, e)| format!("parameter {k}: {e}"))?;
-        let preset = veer_assist::preset::by_name(&params.assist_preset).ok_or_else(|| {
+        let preset = veer_presets::by_name(&params.assist_preset).ok_or_else(|| {
             format!(
                 "parameter assist_preset: unknown `{}`",
                 params.assist_preset

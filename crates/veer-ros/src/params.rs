@@ -179,13 +179,13 @@ impl Params {
     /// # Errors
     /// `(parameter, problem)`.
     pub fn check(&self) -> Result<(), (&'static str, String)> {
-        if veer_assist::preset::by_name(&self.assist_preset).is_none() {
+        if veer_presets::by_name(&self.assist_preset).is_none() {
             return Err((
                 "assist_preset",
                 format!(
                     "unknown preset `{}`; known: {}",
                     self.assist_preset,
-                    veer_assist::preset::NAMES.join(", ")
+                    veer_presets::NAMES.join(", ")
                 ),
             ));
         }

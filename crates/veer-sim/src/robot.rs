@@ -81,7 +81,7 @@ pub enum Layout {
 impl Layout {
     /// The layout's sensors, named, with the sensor model `model`.
     pub fn sensors(self, model: IrModel) -> Vec<SensorSpec> {
-        let side = preset::paper_table1().sensors.map(|s| s.mount);
+        let side = preset::PAPER_TABLE1.sensors.map(|s| s.mount);
         let mut out: Vec<SensorSpec> = side
             .iter()
             .zip(DEFAULT_SENSOR_NAMES)

@@ -217,15 +217,6 @@ struct LawPairFile {
     brake: LawFile,
 }
 
-#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
-#[serde(rename_all = "kebab-case")]
-enum FaultPolicyFile {
-    Ignore,
-    #[default]
-    ObstacleAtMinRange,
-    Stop,
-}
-
 #[derive(Debug, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 struct AssistFile {
@@ -234,8 +225,8 @@ struct AssistFile {
     steer_scale: f64,
     brake_scale: f64,
     laws: Option<Vec<LawPairFile>>,
-    limits: LimitsFile,
-    fault_policy: FaultPolicyFile,
+    limits: Limits,
+    fault_policy: FaultPolicy,
     watchdog_timeout_s: f64,
     clock_skew_s: f64,
     neutral_force_n: f64,
@@ -245,8 +236,8 @@ struct AssistFile {
     speed_max_mps: f64,
     brake_decel_mps2: f64,
     reverse_gate_mps: f64,
-    range_guard: RangeGuardFile,
-    degraded: DegradedFile,
+    range_guard: RangeGuard,
+    degraded: DegradedMode,
     lookahead: Option<LookaheadFile>,
 }
 
@@ -298,58 +289,6 @@ impl LookaheadFile {
     }
 }
 
-#[derive(Debug, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct DegradedFile {
-    enabled: bool,
-    force_share: f64,
-    hold_s: f64,
-    frozen_after_s: f64,
-    flaky_holds: u32,
-}
-
-impl Default for DegradedFile {
-    fn default() -> Self {
-        let d = DegradedMode::default();
-        DegradedFile {
-            enabled: d.enabled,
-            force_share: d.force_share,
-            hold_s: d.hold_s,
-            frozen_after_s: d.frozen_after_s,
-            flaky_holds: d.flaky_holds,
-        }
-    }
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct RangeGuardFile {
-    enabled: bool,
-    max_range_rate_mps: f64,
-    noise_margin_m: f64,
-    hold_s: f64,
-    fold_band_m: f64,
-    fold_hold_s: f64,
-    silent_after_s: f64,
-    silent_partner_m: f64,
-}
-
-impl Default for RangeGuardFile {
-    fn default() -> Self {
-        let g = RangeGuard::default();
-        RangeGuardFile {
-            enabled: g.enabled,
-            max_range_rate_mps: g.max_range_rate_mps,
-            noise_margin_m: g.noise_margin_m,
-            hold_s: g.hold_s,
-            fold_band_m: g.fold_band_m,
-            fold_hold_s: g.fold_hold_s,
-            silent_after_s: g.silent_after_s,
-            silent_partner_m: g.silent_partner_m,
-        }
-    }
-}
-
 impl Default for AssistFile {
     fn default() -> Self {
         let s = Settings::default();
@@ -359,8 +298,8 @@ impl Default for AssistFile {
             steer_scale: 1.0,
             brake_scale: 1.0,
             laws: None,
-            limits: LimitsFile::default(),
-            fault_policy: FaultPolicyFile::default(),
+            limits: Limits::DEFAULT,
+            fault_policy: FaultPolicy::ObstacleAtMinRange,
             watchdog_timeout_s: s.watchdog_timeout_s,
             clock_skew_s: s.clock_skew_s,
             neutral_force_n: s.neutral_force_n,
@@ -370,30 +309,9 @@ impl Default for AssistFile {
             speed_max_mps: s.speed_max_mps,
             brake_decel_mps2: s.brake_decel_mps2,
             reverse_gate_mps: s.reverse_gate_mps,
-            range_guard: RangeGuardFile::default(),
-            degraded: DegradedFile::default(),
+            range_guard: RangeGuard::DEFAULT,
+            degraded: DegradedMode::DEFAULT,
             lookahead: None,
-        }
-    }
-}
-
-#[derive(Debug, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-struct LimitsFile {
-    steer_max_rad: f64,
-    correction_max_rad: f64,
-    drive_force_max_n: f64,
-    brake_force_max_n: f64,
-}
-
-impl Default for LimitsFile {
-    fn default() -> Self {
-        let l = Limits::default();
-        LimitsFile {
-            steer_max_rad: l.steer_max_rad,
-            correction_max_rad: l.correction_max_rad,
-            drive_force_max_n: l.drive_force_max_n,
-            brake_force_max_n: l.brake_force_max_n,
         }
     }
 }
@@ -714,11 +632,11 @@ impl Scenario {
         steer_scale: f64,
         brake_scale: f64,
     ) -> Result<(), String> {
-        let p = preset::by_name(name)
+        let p = veer_presets::by_name(name)
             .ok_or_else(|| {
                 format!(
                     "unknown preset `{name}`; known: {}",
-                    preset::NAMES.join(", ")
+                    veer_presets::NAMES.join(", ")
                 )
             })?
             .scaled(steer_scale, brake_scale);
@@ -1166,13 +1084,13 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
 
     // Assist
     let a = &f.assist;
-    let base = preset::by_name(&a.preset).ok_or_else(|| {
+    let base = veer_presets::by_name(&a.preset).ok_or_else(|| {
         (
             "assist.preset".to_string(),
             format!(
                 "unknown preset `{}`; known: {}",
                 a.preset,
-                preset::NAMES.join(", ")
+                veer_presets::NAMES.join(", ")
             ),
         )
     })?;
@@ -1259,17 +1177,8 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         })
         .collect();
     let settings = Settings {
-        limits: Limits {
-            steer_max_rad: a.limits.steer_max_rad,
-            correction_max_rad: a.limits.correction_max_rad,
-            drive_force_max_n: a.limits.drive_force_max_n,
-            brake_force_max_n: a.limits.brake_force_max_n,
-        },
-        fault_policy: match a.fault_policy {
-            FaultPolicyFile::Ignore => FaultPolicy::Ignore,
-            FaultPolicyFile::ObstacleAtMinRange => FaultPolicy::ObstacleAtMinRange,
-            FaultPolicyFile::Stop => FaultPolicy::Stop,
-        },
+        limits: a.limits,
+        fault_policy: a.fault_policy,
         watchdog_timeout_s: a.watchdog_timeout_s,
         clock_skew_s: a.clock_skew_s,
         neutral_force_n: a.neutral_force_n,
@@ -1279,23 +1188,8 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         speed_max_mps: a.speed_max_mps,
         brake_decel_mps2: a.brake_decel_mps2,
         reverse_gate_mps: a.reverse_gate_mps,
-        range_guard: RangeGuard {
-            enabled: a.range_guard.enabled,
-            max_range_rate_mps: a.range_guard.max_range_rate_mps,
-            noise_margin_m: a.range_guard.noise_margin_m,
-            hold_s: a.range_guard.hold_s,
-            fold_band_m: a.range_guard.fold_band_m,
-            fold_hold_s: a.range_guard.fold_hold_s,
-            silent_after_s: a.range_guard.silent_after_s,
-            silent_partner_m: a.range_guard.silent_partner_m,
-        },
-        degraded: DegradedMode {
-            enabled: a.degraded.enabled,
-            force_share: a.degraded.force_share,
-            hold_s: a.degraded.hold_s,
-            frozen_after_s: a.degraded.frozen_after_s,
-            flaky_holds: a.degraded.flaky_holds,
-        },
+        range_guard: a.range_guard,
+        degraded: a.degraded,
         law: law_setting,
     };
     let assist = SimAssist::new(&configs, settings).map_err(|e| match e {
@@ -1520,6 +1414,50 @@ mod tests {
         assert_eq!(e.line, Some(line), "{text:?}: {e}");
         assert!(e.to_string().starts_with(&format!("t.toml:{line}:")), "{e}");
         e
+    }
+
+    /// `[assist.limits]`, `[assist.range_guard]`, `[assist.degraded]` and `fault_policy`
+    /// are the assist's own types (its `serde` feature): any subset of fields over the
+    /// defaults, unknown keys refused by name and line.
+    #[test]
+    fn the_assist_tables_read_into_the_assist_types() {
+        let text = "[assist]\nfault_policy = \"stop\"\n[assist.limits]\nsteer_max_rad = 0.5\n\
+                    [assist.range_guard]\nfold_band_m = 0.03\n[assist.degraded]\nhold_s = 0.4\n";
+        let s = Scenario::parse(text, "t.toml", "t").unwrap();
+        let got = *s.assist.settings();
+        assert_eq!(got.fault_policy, FaultPolicy::Stop);
+        assert_eq!(
+            got.limits,
+            Limits {
+                steer_max_rad: 0.5,
+                ..Limits::DEFAULT
+            }
+        );
+        assert_eq!(
+            got.range_guard,
+            RangeGuard {
+                fold_band_m: 0.03,
+                ..RangeGuard::DEFAULT
+            }
+        );
+        assert_eq!(
+            got.degraded,
+            DegradedMode {
+                hold_s: 0.4,
+                ..DegradedMode::DEFAULT
+            }
+        );
+        let e = refused(
+            "[assist.limits]\nsteer_max = 0.5\n",
+            "assist.limits.steer_max",
+            2,
+        );
+        assert!(e.message.contains("unknown field"), "{e}");
+        refused(
+            "[assist]\nfault_policy = \"halt\"\n",
+            "assist.fault_policy",
+            2,
+        );
     }
 
     #[test]

@@ -13,10 +13,11 @@ use crate::odometry::OdometryState;
 use crate::robot::Robot;
 use crate::sensor::SensorState;
 use crate::vehicle::{SteeringActuator, VehicleInput, VehicleModel, VehicleState};
+use core::convert::Infallible;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
-use veer_assist::hal::{Actuators, Odometry, OperatorInput, RangeSensors};
+use veer_assist::hal::{Actuators, ErrorType, Odometry, OperatorInput, RangeSensors};
 use veer_assist::{Assist, AssistOutput, OperatorCommand, Reading};
 
 /// Most sensors a simulated robot may carry (the assist's fixed capacity).
@@ -227,25 +228,39 @@ pub struct Simulator {
     obs: Observation,
 }
 
-// The simulator as the assist's hardware: the hal traits over borrowed parts.
+// The simulator as the assist's hardware: the hal traits over borrowed parts. None of
+// them fails: the simulated faults arrive as the readings and speeds a failing part gives.
 struct SensorBus<'a>(&'a [SensorState]);
+impl ErrorType for SensorBus<'_> {
+    type Error = Infallible;
+}
 impl RangeSensors for SensorBus<'_> {
-    fn read_range(&mut self, index: usize) -> Reading {
-        self.0
-            .get(index)
-            .map_or(Reading::NoReturn, SensorState::reading)
+    fn read_ranges(&mut self, out: &mut [Reading]) -> Result<(), Infallible> {
+        for (i, r) in out.iter_mut().enumerate() {
+            *r = self
+                .0
+                .get(i)
+                .map_or(Reading::NoReturn, SensorState::reading);
+        }
+        Ok(())
     }
 }
 struct Stick(OperatorCommand);
+impl ErrorType for Stick {
+    type Error = Infallible;
+}
 impl OperatorInput for Stick {
-    fn operator_command(&mut self) -> OperatorCommand {
-        self.0
+    fn operator_command(&mut self) -> Result<OperatorCommand, Infallible> {
+        Ok(self.0)
     }
 }
 struct Encoders(f64);
+impl ErrorType for Encoders {
+    type Error = Infallible;
+}
 impl Odometry for Encoders {
-    fn forward_speed_mps(&mut self) -> f64 {
-        self.0
+    fn forward_speed_mps(&mut self) -> Result<Option<f64>, Infallible> {
+        Ok(Some(self.0))
     }
 }
 #[derive(Default)]
@@ -253,10 +268,14 @@ struct Drive {
     steer_rad: f64,
     force_n: f64,
 }
+impl ErrorType for Drive {
+    type Error = Infallible;
+}
 impl Actuators for Drive {
-    fn apply(&mut self, steer_rad: f64, force_n: f64) {
+    fn apply(&mut self, steer_rad: f64, force_n: f64) -> Result<(), Infallible> {
         self.steer_rad = steer_rad;
         self.force_n = force_n;
+        Ok(())
     }
 }
 
@@ -535,7 +554,7 @@ impl Simulator {
             Some(assist) => {
                 // The observation's buffer is reused from step to step.
                 let out = self.obs.assist.get_or_insert_with(AssistOutput::empty);
-                assist.run_cycle(
+                let Ok(_) = assist.run_cycle(
                     t0,
                     &mut SensorBus(&self.sensors),
                     &mut Stick(command),
@@ -545,7 +564,7 @@ impl Simulator {
                 );
             }
             None => {
-                drive.apply(command.steer_rad, command.force_n);
+                (drive.steer_rad, drive.force_n) = (command.steer_rad, command.force_n);
                 self.obs.assist = None;
             }
         }

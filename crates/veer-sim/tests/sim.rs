@@ -400,7 +400,7 @@ fn each_trajectory_row_obeys_the_law_on_its_own_readings() {
     let text = std::fs::read_to_string(&path).unwrap()
         + "\n[robot.sensor_model]\nbase = \"idealised\"\n[assist.range_guard]\nenabled = false\n";
     let sc = Scenario::parse(&text, "fig4", "fig4").unwrap();
-    let preset = veer_assist::preset::by_name("veer-calibrated").unwrap();
+    let preset = veer_presets::by_name("veer-calibrated").unwrap();
     let mut sim = Simulator::new(sc.setup.clone());
     let (_, t) =
         episode::run(&mut sim, &mut OnOff::default(), 5, true).expect("the run is computed");

@@ -15,45 +15,57 @@
 //!
 //! Speed is treated as an input (a kinematic barrier): the drive force reaches it through
 //! [`SpeedMapping`], and `alpha_per_s` sets how early the filter acts.
+use crate::Real;
 
 use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
 use crate::lookahead::SEEN_POINTS;
 
-/// Parameters of the `barrier` assist (see the [module docs](self)).
+/// Parameters of the `barrier` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Barrier {
     /// The robot's body.
     pub body: Footprint,
     /// Distance from the body the barrier keeps, m (default 0.03).
-    pub safe_distance_m: f64,
+    pub safe_distance_m: Real,
     /// The class-K gain: how fast a barrier may shrink, per second of its value, 1/s
     /// (default 2.0).
-    pub alpha_per_s: f64,
+    pub alpha_per_s: Real,
     /// Weight of a yaw-rate change against a speed change, both as shares of their full
     /// range (default 1.0; below 1 the filter prefers steering).
-    pub steer_weight: f64,
+    pub steer_weight: Real,
     /// How the allowed speed becomes braking.
     pub speed: SpeedMapping,
 }
 
+impl Barrier {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Barrier = Barrier {
+        body: Footprint::DEFAULT,
+        safe_distance_m: 0.03,
+        alpha_per_s: 2.0,
+        steer_weight: 1.0,
+        speed: SpeedMapping::DEFAULT,
+    };
+}
+
 impl Default for Barrier {
     fn default() -> Self {
-        Barrier {
-            body: Footprint::default(),
-            safe_distance_m: 0.03,
-            alpha_per_s: 2.0,
-            steer_weight: 1.0,
-            speed: SpeedMapping::default(),
-        }
+        Barrier::DEFAULT
     }
 }
 
 /// A linear constraint `g . z >= b` on the scaled `(speed, yaw rate)`.
-type Constraint = ([f64; 2], f64);
+type Constraint = ([Real; 2], Real);
 
-const FEASIBLE_TOL: f64 = 1e-12;
+/// How far a point may miss a constraint and count as keeping it (rounding of the 2-D
+/// solve: the unknowns are of order 1).
+const FEASIBLE_TOL: Real = crate::real::tol(1e-12, 1e-5);
+/// Below this determinant two constraints count as parallel.
+const PARALLEL_TOL: Real = crate::real::tol(1e-12, 1e-6);
+/// A working barrier within this of the answer is the one it sits on.
+const SITS_ON_TOL: Real = crate::real::tol(1e-9, 1e-4);
 
 /// Most barriers in the working set of [`Barrier::filter`].
 pub const WORKING_SET: usize = 12;
@@ -61,13 +73,13 @@ pub const WORKING_SET: usize = 12;
 /// The point nearest `z_ref` with `g . z >= b` for every constraint, exactly: the
 /// unconstrained optimum, a projection on one constraint or the meeting point of two,
 /// whichever is feasible and nearest. `None` if none is feasible.
-fn solve(z_ref: [f64; 2], set: &[Constraint]) -> Option<[f64; 2]> {
-    let feasible = |z: [f64; 2]| {
+fn solve(z_ref: [Real; 2], set: &[Constraint]) -> Option<[Real; 2]> {
+    let feasible = |z: [Real; 2]| {
         set.iter()
             .all(|(g, b)| g[0] * z[0] + g[1] * z[1] >= b - FEASIBLE_TOL)
     };
-    let mut best: Option<([f64; 2], f64)> = None;
-    let mut consider = |z: [f64; 2]| {
+    let mut best: Option<([Real; 2], Real)> = None;
+    let mut consider = |z: [Real; 2]| {
         if z[0].is_finite() && z[1].is_finite() && feasible(z) {
             let (a, b) = (z[0] - z_ref[0], z[1] - z_ref[1]);
             let c = a * a + b * b;
@@ -85,7 +97,7 @@ fn solve(z_ref: [f64; 2], set: &[Constraint]) -> Option<[f64; 2]> {
         }
         for &(q, c) in &set[j + 1..] {
             let det = g[0] * q[1] - g[1] * q[0];
-            if det.abs() > 1e-12 {
+            if det.abs() > PARALLEL_TOL {
                 consider([(b * q[1] - g[1] * c) / det, (g[0] * c - b * q[0]) / det]);
             }
         }
@@ -139,15 +151,15 @@ impl Barrier {
     pub(crate) fn filter(
         &self,
         inputs: &Inputs,
-        speed_ref_mps: f64,
-        omega_ref: f64,
-    ) -> Option<((f64, f64), Option<usize>)> {
+        speed_ref_mps: Real,
+        omega_ref: Real,
+    ) -> Option<((Real, Real), Option<usize>)> {
         let body = Body::of(&self.body);
         let s = self.speed.top_speed_mps;
         let k_max = self.body.curvature(inputs.steer_max_rad).abs();
         // Scaled unknowns: U = u / s, W = omega / (s * k_max); W is stretched by the
         // square root of the weight so that the cost is a plain distance.
-        let root_w = libm::sqrt(self.steer_weight);
+        let root_w = crate::real::sqrt(self.steer_weight);
         let z_ref = [speed_ref_mps / s, omega_ref / (s * k_max) * root_w];
         // |W| <= U (the car-like turning limit) and U <= U_ref (never faster).
         let mut set: [Constraint; WORKING_SET + 3] = [([0.0; 2], 0.0); WORKING_SET + 3];
@@ -156,7 +168,7 @@ impl Barrier {
         set[2] = ([-1.0, 0.0], -z_ref[0]);
         let mut sensor = [0usize; WORKING_SET + 3];
         let mut n = 3;
-        let barrier = |x: f64, y: f64| -> Option<Constraint> {
+        let barrier = |x: Real, y: Real| -> Option<Constraint> {
             let (d, normal) = body.distance(x, y);
             // A point inside the body: no direction to keep it off by.
             let (nx, ny) = normal?;
@@ -174,7 +186,7 @@ impl Barrier {
         }
         loop {
             let z = solve(z_ref, &set[..n])?;
-            let mut worst: Option<(f64, Constraint, usize)> = None;
+            let mut worst: Option<(Real, Constraint, usize)> = None;
             for &((g, b), i) in &all[..count] {
                 let violation = b - (g[0] * z[0] + g[1] * z[1]);
                 if violation > FEASIBLE_TOL && worst.is_none_or(|(v, _, _)| violation > v) {
@@ -188,7 +200,7 @@ impl Barrier {
                         let (g, b) = set[j];
                         (g[0] * z[0] + g[1] * z[1] - b, sensor[j])
                     })
-                    .filter(|(gap, _)| *gap < 1e-9)
+                    .filter(|(gap, _)| *gap < SITS_ON_TOL)
                     .min_by(|a, b| a.0.total_cmp(&b.0))
                     .map(|(_, i)| i);
                 return Some(((z[0] * s, z[1] / root_w * s * k_max), who));
@@ -220,7 +232,7 @@ impl Barrier {
         // Back to a steering angle: at (near) rest any angle gives no yaw rate, so the
         // operator's stays.
         let steer_rad = if u > 1e-3 {
-            libm::atan(omega / u * self.body.wheelbase_m)
+            crate::real::atan(omega / u * self.body.wheelbase_m)
                 .clamp(-inputs.steer_max_rad, inputs.steer_max_rad)
         } else {
             inputs.steer_op_rad
@@ -250,7 +262,7 @@ mod tests {
     use super::*;
 
     /// `dh/dt + alpha * h` of every barrier at (u, omega): all >= 0 when the barriers hold.
-    fn margins(b: &Barrier, hits: &[(f64, f64, usize)], u: f64, om: f64) -> f64 {
+    fn margins(b: &Barrier, hits: &[(Real, Real, usize)], u: Real, om: Real) -> Real {
         let body = Body::of(&b.body);
         hits.iter()
             .map(|&(x, y, _)| {
@@ -259,12 +271,12 @@ mod tests {
                 let dh = nx * (-u + om * y) + ny * (-om * x);
                 dh + b.alpha_per_s * (d - b.safe_distance_m)
             })
-            .fold(f64::INFINITY, f64::min)
+            .fold(Real::INFINITY, Real::min)
     }
 
     #[test]
     fn a_safe_command_passes_unchanged() {
-        let b = Barrier::default();
+        let b = Barrier::DEFAULT;
         // Walls 0.15 m either side, straight on at full push: nothing closes.
         let hits = [(0.1, 0.23, 0), (0.1, -0.23, 1)];
         let v = b.decide(&inputs(&hits, 0.0, 0.6, 0.4));
@@ -277,7 +289,7 @@ mod tests {
 
     #[test]
     fn a_closing_command_is_changed_just_enough_to_keep_every_barrier() {
-        let b = Barrier::default();
+        let b = Barrier::DEFAULT;
         // A wall point 0.06 m off the left edge and the operator steering hard left.
         let hits = [(0.2, 0.14, 0), (0.1, -0.3, 1)];
         let i = inputs(&hits, 0.5, 0.6, 0.4);
@@ -294,7 +306,7 @@ mod tests {
         let k = b.body.curvature(0.61) * 0.49;
         let d0 = ((u - reference) / 0.49).hypot((om - om_ref) / k);
         for step in 0..360 {
-            let a = (step as f64).to_radians();
+            let a = (step as Real).to_radians();
             let r = 0.999 * d0;
             let (pu, po) = (reference + r * a.cos() * 0.49, om_ref + r * a.sin() * k);
             let limits = pu <= reference + 1e-12 && po.abs() <= pu * b.body.curvature(0.61);
@@ -306,7 +318,7 @@ mod tests {
 
     #[test]
     fn a_point_inside_the_body_stops_the_robot() {
-        let b = Barrier::default();
+        let b = Barrier::DEFAULT;
         let hits = [(0.1, 0.0, 0)];
         let v = b.decide(&inputs(&hits, 0.0, 0.6, 0.4));
         assert_eq!(v.brake_n, 3.0);

@@ -19,6 +19,7 @@
 //! robot takes a drive force. The operator's push stands for the speed it leads to
 //! (`top_speed_mps` at the full push); a law that allows only a lower speed takes off the
 //! push in proportion, and brakes in proportion to how much faster than that the robot goes.
+use crate::Real;
 
 mod barrier;
 mod ttc;
@@ -39,18 +40,23 @@ use crate::error::ConfigError;
 pub struct SpeedMapping {
     /// The robot's steady speed at the operator's full push, m/s (default 0.49: veer's
     /// robot at 0.6 N).
-    pub top_speed_mps: f64,
+    pub top_speed_mps: Real,
     /// Braking per m/s the robot goes faster than allowed, N/(m/s) (default 30: the full
     /// 3 N brake at 0.1 m/s too fast).
-    pub gain_n_per_mps: f64,
+    pub gain_n_per_mps: Real,
+}
+
+impl SpeedMapping {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: SpeedMapping = SpeedMapping {
+        top_speed_mps: 0.49,
+        gain_n_per_mps: 30.0,
+    };
 }
 
 impl Default for SpeedMapping {
     fn default() -> Self {
-        SpeedMapping {
-            top_speed_mps: 0.49,
-            gain_n_per_mps: 30.0,
-        }
+        SpeedMapping::DEFAULT
     }
 }
 
@@ -71,13 +77,18 @@ impl SpeedMapping {
 
     /// The speed the operator's force asks for, m/s: `top_speed_mps` at the full push
     /// `drive_max_n`, in proportion below it, 0 for no push or a pull.
-    pub(crate) fn commanded_mps(&self, force_op_n: f64, drive_max_n: f64) -> f64 {
+    pub(crate) fn commanded_mps(&self, force_op_n: Real, drive_max_n: Real) -> Real {
         self.top_speed_mps * (force_op_n / drive_max_n).clamp(0.0, 1.0)
     }
 
     /// The speed a law filters, m/s: the commanded one, or the present forward speed if
     /// higher (a robot the operator lets coast keeps its speed for the moment).
-    pub(crate) fn reference_mps(&self, force_op_n: f64, drive_max_n: f64, speed_mps: f64) -> f64 {
+    pub(crate) fn reference_mps(
+        &self,
+        force_op_n: Real,
+        drive_max_n: Real,
+        speed_mps: Real,
+    ) -> Real {
         self.commanded_mps(force_op_n, drive_max_n)
             .max(speed_mps.max(0.0))
     }
@@ -89,12 +100,12 @@ impl SpeedMapping {
     /// brake for a NaN.
     pub(crate) fn brake_n(
         &self,
-        speed_mps: f64,
-        allowed_mps: f64,
-        commanded_mps: f64,
-        force_op_n: f64,
-        brake_max_n: f64,
-    ) -> f64 {
+        speed_mps: Real,
+        allowed_mps: Real,
+        commanded_mps: Real,
+        force_op_n: Real,
+        brake_max_n: Real,
+    ) -> Real {
         if allowed_mps.is_nan() {
             return brake_max_n;
         }
@@ -114,9 +125,9 @@ impl SpeedMapping {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Verdict {
     /// Steering to command, rad.
-    pub steer_rad: f64,
+    pub steer_rad: Real,
     /// Braking, N (the first part cancels the operator's push).
-    pub brake_n: f64,
+    pub brake_n: Real,
     /// The sensor whose reading decided it, if one did.
     pub responsible: Option<usize>,
 }
@@ -125,11 +136,11 @@ pub(crate) struct Verdict {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Beam {
     /// Guarded distance, m.
-    pub distance_m: f64,
+    pub distance_m: Real,
     /// Cosine of the beam's angle from the heading.
-    pub cos_beam: f64,
+    pub cos_beam: Real,
     /// Measured range rate, m/s, positive opening.
-    pub range_rate_mps: f64,
+    pub range_rate_mps: Real,
 }
 
 /// One step's inputs common to the baselines.
@@ -137,19 +148,19 @@ pub(crate) struct Beam {
 pub(crate) struct Inputs<'a> {
     /// The points seen, `(x, y, sensor)` in the rear-axle frame: the same perception as
     /// `lookahead`'s (kept points and walls assumed ahead).
-    pub points: &'a [(f64, f64, usize)],
+    pub points: &'a [(Real, Real, usize)],
     /// Each sensor's guarded distance and its rate (`None`: no return).
     pub beams: &'a [Option<Beam>],
     /// The operator's steering (within the servo's travel), rad.
-    pub steer_op_rad: f64,
+    pub steer_op_rad: Real,
     /// The operator's force (within the drive limit), N.
-    pub force_op_n: f64,
+    pub force_op_n: Real,
     /// Forward speed, m/s.
-    pub speed_mps: f64,
+    pub speed_mps: Real,
     /// Limits in force.
-    pub steer_max_rad: f64,
-    pub drive_max_n: f64,
-    pub brake_max_n: f64,
+    pub steer_max_rad: Real,
+    pub drive_max_n: Real,
+    pub brake_max_n: Real,
 }
 
 #[cfg(test)]
@@ -165,30 +176,30 @@ mod tests {
             other => panic!("{other:?}"),
         };
         for law in [
-            Law::Zones(Zones::default()),
-            Law::TtcBrake(TtcBrake::default()),
-            Law::Barrier(Barrier::default()),
-            Law::Window(Window::default()),
+            Law::Zones(Zones::DEFAULT),
+            Law::TtcBrake(TtcBrake::DEFAULT),
+            Law::Barrier(Barrier::DEFAULT),
+            Law::Window(Window::DEFAULT),
         ] {
             assert_eq!(law.validate(), Ok(()));
         }
         let zones = Zones {
             slowdown_margin_m: 0.01,
-            ..Zones::default()
+            ..Zones::DEFAULT
         };
         assert_eq!(
             refused(Law::Zones(zones)),
             ("zones.slowdown_margin_m", Problem::BelowStopMargin)
         );
         let ttc = TtcBrake {
-            ttc_threshold_s: f64::NAN,
-            ..TtcBrake::default()
+            ttc_threshold_s: Real::NAN,
+            ..TtcBrake::DEFAULT
         };
         assert_eq!(
             refused(Law::TtcBrake(ttc)),
             ("ttc_brake.ttc_threshold_s", Problem::NonFinite)
         );
-        let mut barrier = Barrier::default();
+        let mut barrier = Barrier::DEFAULT;
         barrier.speed.gain_n_per_mps = 0.0;
         assert_eq!(
             refused(Law::Barrier(barrier)),
@@ -196,13 +207,13 @@ mod tests {
         );
         let window = Window {
             steer_samples: 0,
-            ..Window::default()
+            ..Window::DEFAULT
         };
         assert_eq!(
             refused(Law::Window(window)),
             ("window.steer_samples", Problem::NotPositive)
         );
-        let mut window = Window::default();
+        let mut window = Window::DEFAULT;
         window.body.rear_axle_m = 0.5;
         assert_eq!(
             refused(Law::Window(window)),
@@ -212,7 +223,7 @@ mod tests {
 
     #[test]
     fn the_speed_mapping_takes_off_the_push_first_then_brakes_the_excess() {
-        let m = SpeedMapping::default();
+        let m = SpeedMapping::DEFAULT;
         // Allowed at or above the command: nothing.
         assert_eq!(m.brake_n(0.3, 0.5, 0.49, 0.6, 3.0), 0.0);
         // Half the commanded speed allowed, robot slower than that: half the push.
@@ -227,7 +238,7 @@ mod tests {
             0.3,
             "coasting keeps its speed"
         );
-        assert_eq!(m.brake_n(0.3, f64::NAN, 0.49, 0.6, 3.0), 3.0);
+        assert_eq!(m.brake_n(0.3, Real::NAN, 0.49, 0.6, 3.0), 3.0);
         assert_eq!(m.commanded_mps(0.3, 0.6), 0.245);
         assert_eq!(m.commanded_mps(-0.3, 0.6), 0.0);
     }
@@ -236,9 +247,15 @@ mod tests {
 #[cfg(test)]
 pub(crate) mod tests_support {
     use super::Inputs;
+    use crate::Real;
 
     /// Inputs with the default limits (0.61 rad, 0.6 N, 3 N) and no beams.
-    pub fn inputs(points: &[(f64, f64, usize)], steer: f64, force: f64, speed: f64) -> Inputs<'_> {
+    pub fn inputs(
+        points: &[(Real, Real, usize)],
+        steer: Real,
+        force: Real,
+        speed: Real,
+    ) -> Inputs<'_> {
         Inputs {
             points,
             beams: &[],

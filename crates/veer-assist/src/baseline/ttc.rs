@@ -8,50 +8,56 @@
 //! that way). Time to collision is the range over the closing rate, for beams that close.
 //! Below `ttc_threshold_s` on any beam: the operator's push is dropped and the full brake
 //! applied. Never steers.
+use crate::Real;
 
 use super::{Inputs, Verdict};
 use crate::body::check_fields;
 use crate::error::{ConfigError, Problem};
 
-/// Parameters of the `ttc-brake` assist (see the [module docs](self)).
+/// Parameters of the `ttc-brake` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TtcBrake {
     /// Brake when a beam's time to collision falls below this, s (default 0.4).
-    pub ttc_threshold_s: f64,
+    pub ttc_threshold_s: Real,
     /// Time constant of the low pass on the differenced range rate, s (default 0.1: a few
     /// GP2Y0A21 samples).
-    pub rate_filter_s: f64,
+    pub rate_filter_s: Real,
+}
+
+impl TtcBrake {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: TtcBrake = TtcBrake {
+        ttc_threshold_s: 0.4,
+        rate_filter_s: 0.1,
+    };
 }
 
 impl Default for TtcBrake {
     fn default() -> Self {
-        TtcBrake {
-            ttc_threshold_s: 0.4,
-            rate_filter_s: 0.1,
-        }
+        TtcBrake::DEFAULT
     }
 }
 
 /// One beam's measured range rate: the differenced distance, low-passed.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct RangeRate {
-    last_m: f64,
-    last_s: f64,
-    rate_mps: f64,
+    last_m: Real,
+    last_s: Real,
+    rate_mps: Real,
 }
 
 impl RangeRate {
     pub(crate) const fn new() -> RangeRate {
         RangeRate {
-            last_m: f64::NAN,
-            last_s: f64::NAN,
+            last_m: Real::NAN,
+            last_s: Real::NAN,
             rate_mps: 0.0,
         }
     }
 
     /// The filtered rate after `distance_m` at `now_s` (`None`: no distance, forgotten),
     /// m/s, positive opening.
-    pub(crate) fn update(&mut self, filter_s: f64, now_s: f64, distance_m: Option<f64>) -> f64 {
+    pub(crate) fn update(&mut self, filter_s: Real, now_s: Real, distance_m: Option<Real>) -> Real {
         let Some(d) = distance_m else {
             *self = RangeRate::new();
             return 0.0;
@@ -95,8 +101,8 @@ impl TtcBrake {
 
     /// The smallest time to collision over the beams, s, and its sensor (infinite if no
     /// beam closes).
-    pub(crate) fn ttc_s(&self, inputs: &Inputs) -> (f64, Option<usize>) {
-        let mut best = (f64::INFINITY, None);
+    pub(crate) fn ttc_s(&self, inputs: &Inputs) -> (Real, Option<usize>) {
+        let mut best = (Real::INFINITY, None);
         for (i, beam) in inputs.beams.iter().enumerate() {
             let Some(b) = *beam else { continue };
             let closing = (inputs.speed_mps * b.cos_beam).max(-b.range_rate_mps);
@@ -133,8 +139,8 @@ mod tests {
 
     #[test]
     fn brakes_fully_just_below_its_threshold_and_not_above() {
-        let b = TtcBrake::default();
-        let cos45 = core::f64::consts::FRAC_1_SQRT_2;
+        let b = TtcBrake::DEFAULT;
+        let cos45 = crate::real::consts::FRAC_1_SQRT_2;
         // A beam at 45 degrees reading 0.2 m; at 0.5 m/s it closes at 0.354 m/s: 0.566 s.
         let beam = |distance_m, cos_beam| {
             Some(Beam {
@@ -178,7 +184,7 @@ mod tests {
         let mut r = RangeRate::new();
         let mut rate = 0.0;
         for k in 0..50 {
-            let t = 0.02 * k as f64;
+            let t = 0.02 * k as Real;
             rate = r.update(0.1, t, Some(0.5 - 0.3 * t));
         }
         assert!((rate + 0.3).abs() < 1e-3, "{rate}");

@@ -11,59 +11,65 @@
 //! counted up to `clearance_cap_m`) weighed against the change of steering and of speed
 //! from the operator's. The operator's command scores best whenever its free path reaches
 //! the cap. No admissible candidate: stop.
+use crate::Real;
 
 use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
 
-/// Parameters of the `window` assist (see the [module docs](self)).
+/// Parameters of the `window` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Window {
     /// The robot's body.
     pub body: Footprint,
     /// The body is grown by this for the free path, m (default 0.02).
-    pub margin_m: f64,
+    pub margin_m: Real,
     /// The window's time: speeds reachable within it are tried, s (default 0.25).
-    pub window_s: f64,
+    pub window_s: Real,
     /// Acceleration the drive can give, m/s^2 (default 1.0).
-    pub accel_mps2: f64,
+    pub accel_mps2: Real,
     /// Deceleration the brake can give, m/s^2 (default 2.25: 3 N on 1.33 kg).
-    pub decel_mps2: f64,
+    pub decel_mps2: Real,
     /// Steering tried either side of the operator's, rad (default 0.3).
-    pub steer_window_rad: f64,
+    pub steer_window_rad: Real,
     /// Steering angles tried (default 9; odd, so the operator's is one).
     pub steer_samples: u32,
     /// Speeds tried (default 5).
     pub speed_samples: u32,
     /// Free path beyond which more clearance scores no better, m (default 0.5).
-    pub clearance_cap_m: f64,
+    pub clearance_cap_m: Real,
     /// Weight of clearance in the score (default 1.0).
-    pub clearance_weight: f64,
+    pub clearance_weight: Real,
     /// Weight of the steering change, per `steer_window_rad` (default 1.0).
-    pub heading_weight: f64,
+    pub heading_weight: Real,
     /// Weight of the speed change, per `top_speed_mps` (default 0.5).
-    pub speed_weight: f64,
+    pub speed_weight: Real,
     /// How the chosen speed becomes braking.
     pub speed: SpeedMapping,
 }
 
+impl Window {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Window = Window {
+        body: Footprint::DEFAULT,
+        margin_m: 0.02,
+        window_s: 0.25,
+        accel_mps2: 1.0,
+        decel_mps2: 2.25,
+        steer_window_rad: 0.3,
+        steer_samples: 9,
+        speed_samples: 5,
+        clearance_cap_m: 0.5,
+        clearance_weight: 1.0,
+        heading_weight: 1.0,
+        speed_weight: 0.5,
+        speed: SpeedMapping::DEFAULT,
+    };
+}
+
 impl Default for Window {
     fn default() -> Self {
-        Window {
-            body: Footprint::default(),
-            margin_m: 0.02,
-            window_s: 0.25,
-            accel_mps2: 1.0,
-            decel_mps2: 2.25,
-            steer_window_rad: 0.3,
-            steer_samples: 9,
-            speed_samples: 5,
-            clearance_cap_m: 0.5,
-            clearance_weight: 1.0,
-            heading_weight: 1.0,
-            speed_weight: 0.5,
-            speed: SpeedMapping::default(),
-        }
+        Window::DEFAULT
     }
 }
 
@@ -126,9 +132,9 @@ impl Window {
     }
 
     /// Free path along steering `steer_rad`, m, and the sensor whose point limits it.
-    fn free_m(&self, body: &Body, inputs: &Inputs, steer_rad: f64) -> (f64, Option<usize>) {
+    fn free_m(&self, body: &Body, inputs: &Inputs, steer_rad: Real) -> (Real, Option<usize>) {
         let kappa = self.body.curvature(steer_rad);
-        let mut best = (f64::INFINITY, None);
+        let mut best = (Real::INFINITY, None);
         for &(x, y, i) in inputs.points {
             let s = body.contact(x, y, kappa, self.margin_m);
             if s < best.0 {
@@ -143,8 +149,8 @@ impl Window {
     pub(crate) fn choose(
         &self,
         inputs: &Inputs,
-        reference_mps: f64,
-    ) -> Option<((f64, f64), Option<usize>)> {
+        reference_mps: Real,
+    ) -> Option<((Real, Real), Option<usize>)> {
         let body = Body::of(&self.body);
         let u = inputs.speed_mps.max(0.0);
         let lo = (u - self.decel_mps2 * self.window_s).max(0.0);
@@ -153,7 +159,7 @@ impl Window {
             .max(lo);
         let smax = inputs.steer_max_rad;
         let half = (self.steer_samples / 2) as i32;
-        let mut best: Option<((f64, f64), Option<usize>, f64)> = None;
+        let mut best: Option<((Real, Real), Option<usize>, Real)> = None;
         // The operator's steering first (j = 0), so that it wins ties.
         for jj in 0..self.steer_samples as i32 {
             let j = if jj == 0 {
@@ -167,7 +173,7 @@ impl Window {
                 continue;
             }
             let offset = if half > 0 {
-                self.steer_window_rad * j as f64 / half as f64
+                self.steer_window_rad * j as Real / half as Real
             } else {
                 0.0
             };
@@ -182,7 +188,7 @@ impl Window {
                 } else if n == 1 {
                     hi
                 } else {
-                    hi - (hi - lo) * (k - 1) as f64 / (n - 1) as f64
+                    hi - (hi - lo) * (k - 1) as Real / (n - 1) as Real
                 };
                 if speed * speed > 2.0 * self.decel_mps2 * free {
                     continue;
@@ -240,7 +246,7 @@ mod tests {
 
     #[test]
     fn the_operators_command_is_kept_when_it_is_safe() {
-        let w = Window::default();
+        let w = Window::DEFAULT;
         // A corridor 0.46 m wide and a left curve asked for: nothing within the arc.
         let hits = [(0.1, 0.23, 0), (0.1, -0.23, 1)];
         for steer in [0.0, 0.05, -0.05] {
@@ -251,7 +257,7 @@ mod tests {
 
     #[test]
     fn a_wall_ahead_on_the_operators_arc_is_avoided_or_braked_for() {
-        let w = Window::default();
+        let w = Window::DEFAULT;
         // A wall point 0.06 m ahead of the front, straight on: too near to stop from the
         // asked-for 0.49 m/s (0.04 m free with the margin, 0.053 m needed).
         let hits = [(0.28, 0.0, 0)];

@@ -7,42 +7,48 @@
 //! if the body would touch a point sooner than `time_before_collision_s`, scales the speed so
 //! that it would not. A zone counts once `min_points` points are in it. The smallest scale
 //! wins. Never steers.
+use crate::Real;
 
 use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
 
-/// Parameters of the `zones` assist (see the [module docs](self)).
+/// Parameters of the `zones` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Zones {
     /// The robot's body.
     pub body: Footprint,
     /// How far the stop zone reaches beyond the footprint, m (default 0.03).
-    pub stop_margin_m: f64,
+    pub stop_margin_m: Real,
     /// How far the slowdown zone reaches beyond the footprint, m (default 0.10).
-    pub slowdown_margin_m: f64,
+    pub slowdown_margin_m: Real,
     /// Share of the asked-for speed allowed in the slowdown zone (default 0.5).
-    pub slowdown_ratio: f64,
+    pub slowdown_ratio: Real,
     /// The approach mode keeps at least this much time before a collision on the current
     /// command, s (default 1.0; 0 turns the mode off).
-    pub time_before_collision_s: f64,
+    pub time_before_collision_s: Real,
     /// Points a zone needs before it acts (default 1: four IR sensors give few).
     pub min_points: u32,
     /// How the allowed speed becomes braking.
     pub speed: SpeedMapping,
 }
 
+impl Zones {
+    /// The defaults, as `Default` gives them, for `const` configuration.
+    pub const DEFAULT: Zones = Zones {
+        body: Footprint::DEFAULT,
+        stop_margin_m: 0.03,
+        slowdown_margin_m: 0.10,
+        slowdown_ratio: 0.5,
+        time_before_collision_s: 1.0,
+        min_points: 1,
+        speed: SpeedMapping::DEFAULT,
+    };
+}
+
 impl Default for Zones {
     fn default() -> Self {
-        Zones {
-            body: Footprint::default(),
-            stop_margin_m: 0.03,
-            slowdown_margin_m: 0.10,
-            slowdown_ratio: 0.5,
-            time_before_collision_s: 1.0,
-            min_points: 1,
-            speed: SpeedMapping::default(),
-        }
+        Zones::DEFAULT
     }
 }
 
@@ -97,11 +103,11 @@ impl Zones {
     }
 
     /// The share of the asked-for speed allowed (0 = stop), and the sensor that set it.
-    pub(crate) fn scale(&self, inputs: &Inputs) -> (f64, Option<usize>) {
+    pub(crate) fn scale(&self, inputs: &Inputs) -> (Real, Option<usize>) {
         let body = Body::of(&self.body);
         let kappa = self.body.curvature(inputs.steer_op_rad);
         let (mut stop, mut slow) = (0u32, 0u32);
-        let mut scale = 1.0_f64;
+        let mut scale: Real = 1.0;
         let mut who = None;
         let mut first_stop = None;
         let mut first_slow = None;
@@ -175,7 +181,7 @@ mod tests {
     fn a_point_in_the_stop_zone_stops_and_one_in_the_slowdown_zone_halves_the_speed() {
         let z = Zones {
             time_before_collision_s: 0.0,
-            ..Zones::default()
+            ..Zones::DEFAULT
         };
         // Rear-axle frame: the body's left edge is at y = 0.08.
         let stop = [(0.1, 0.08 + 0.02, 0)];
@@ -196,7 +202,7 @@ mod tests {
 
     #[test]
     fn the_approach_mode_slows_for_a_point_ahead_on_the_current_command() {
-        let z = Zones::default();
+        let z = Zones::DEFAULT;
         // 0.3 m ahead of the front (x_front = 0.22 in the rear-axle frame), at 0.4 m/s: 0.75 s.
         let ahead = [(0.52, 0.0, 0)];
         let (scale, who) = z.scale(&inputs(&ahead, 0.0, 0.6, 0.4));

@@ -53,11 +53,11 @@ fn run(args: Args) -> Result<(), String> {
             args.rate_hz
         ));
     }
-    let preset = veer_assist::preset::by_name(&args.preset).ok_or_else(|| {
+    let preset = veer_presets::by_name(&args.preset).ok_or_else(|| {
         format!(
             "--preset: unknown `{}`; known: {}",
             args.preset,
-            veer_assist::preset::NAMES.join(", ")
+            veer_presets::NAMES.join(", ")
         )
     })?;
     let mut board = Board::new(&preset).map_err(|e| format!("--preset {}: {e:?}", args.preset))?;

@@ -386,8 +386,8 @@ fn write(
         "config.toml",
         toml::to_string(&cfg).map_err(|e| CliError::run(e.to_string()))?,
     );
-    let used = veer_assist::preset::by_name(&cfg.preset).expect("validated");
-    let table1 = veer_assist::preset::paper_table1();
+    let used = veer_presets::by_name(&cfg.preset).expect("validated");
+    let table1 = veer_assist::preset::PAPER_TABLE1;
     // Fig. 5 plots shaping laws; a preset of the lookahead law has none.
     let mut fig5_presets: Vec<(&str, &[veer_assist::SensorConfig])> = Vec::new();
     if used.settings.law == veer_assist::Law::Shaped {

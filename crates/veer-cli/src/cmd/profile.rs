@@ -5,7 +5,7 @@
 use crate::error::{CliError, CliResult};
 use std::fmt::Write as _;
 use std::path::PathBuf;
-use veer_assist::{Shaping, mount::PAPER_RANGE_M, preset};
+use veer_assist::{PAPER_RANGE_M, Shaping, preset};
 use veer_report::output::Outputs;
 use veer_report::plot::{self, Figure, Series, Style};
 
@@ -31,7 +31,7 @@ struct Curve {
 
 fn curves(name: &str) -> CliResult<Vec<Curve>> {
     if name == "paper-fig5" {
-        return Ok(preset::paper_fig5()
+        return Ok(preset::PAPER_FIG5
             .iter()
             .map(|&law| {
                 let n = law.root_degree().unwrap_or(0);
@@ -44,10 +44,10 @@ fn curves(name: &str) -> CliResult<Vec<Curve>> {
             })
             .collect());
     }
-    let p = preset::by_name(name).ok_or_else(|| {
+    let p = veer_presets::by_name(name).ok_or_else(|| {
         CliError::input(format!(
             "--preset: unknown preset `{name}`; known: paper-fig5, {}",
-            preset::NAMES.join(", ")
+            veer_presets::NAMES.join(", ")
         ))
     })?;
     // The presets are symmetric: the left sensors (first half) carry every distinct law.

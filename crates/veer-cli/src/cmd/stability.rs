@@ -11,7 +11,6 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use veer_analysis::sweep::{self, Axis, Sweep, SweepSpec};
 use veer_analysis::{AnalysisError, CriticalSpeed, Report, Setup, analyse};
-use veer_assist::preset;
 use veer_report::output::Outputs;
 use veer_report::plot::{self, Figure, Heatmap, Series, Style};
 
@@ -83,7 +82,7 @@ fn setup(args: &Args) -> CliResult<Setup> {
     let unknown = |name: &str| {
         CliError::input(format!(
             "--preset: unknown preset `{name}`; known: {}",
-            preset::NAMES.join(", ")
+            veer_presets::NAMES.join(", ")
         ))
     };
     let base = match &args.scenario {
@@ -104,7 +103,7 @@ fn setup(args: &Args) -> CliResult<Setup> {
         }
         None => {
             let name = args.preset.as_deref().unwrap_or("paper-table1");
-            let p = preset::by_name(name).ok_or_else(|| unknown(name))?;
+            let p = veer_presets::by_name(name).ok_or_else(|| unknown(name))?;
             Setup::from_preset(&p, args.speed_mps, args.half_width_m)
         }
     };

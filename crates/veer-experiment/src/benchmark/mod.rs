@@ -33,7 +33,7 @@ pub const ON_OFF: &str = "on-off";
 /// The assists of the benchmark by default: the six families, the paper's law both as
 /// printed and as calibrated.
 pub const ASSISTS: [&str; 7] = [
-    veer_assist::preset::RECOMMENDED,
+    veer_presets::RECOMMENDED,
     "veer-calibrated",
     "paper-table1",
     "zones",
@@ -770,7 +770,7 @@ pub const MOVING_GOAL_RATE: f64 = 0.5;
 /// [`MOVING_GOAL_RATE`] of their trials; no assist at all with both as few collisions and a
 /// lower time ratio.
 pub fn checks(summaries: &[AssistSummary]) -> Vec<Check> {
-    let rec = veer_assist::preset::RECOMMENDED;
+    let rec = veer_presets::RECOMMENDED;
     let families = [
         ("zones", &["zones"][..]),
         ("ttc-brake", &["ttc-brake"][..]),
