@@ -828,6 +828,103 @@ fn a_sharded_benchmark_merges_into_the_unsharded_files_byte_for_byte() {
     assert_eq!(o.status.code(), Some(2));
 }
 
+/// `veer tune` in two rounds of shards (stage 1, merge, stage 2 from the merged stage-1
+/// file, merge) writes the unsharded result byte for byte; a shard missing, shards of other
+/// inputs and a wrong stage-1 file are refused by name, with nothing written.
+#[test]
+fn a_sharded_tune_merges_in_two_rounds_into_the_unsharded_result_byte_for_byte() {
+    let dir = tmp("tune-shards");
+    let d = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let flags = |budget| {
+        [
+            "--budget",
+            budget,
+            "--top",
+            "2",
+            "--seeds",
+            "1",
+            "--final-seeds",
+            "1",
+            "--human-seeds",
+            "1",
+            "--courses",
+            "suite-s-bend",
+        ]
+    };
+    let veer_ok = |args: &[&str]| {
+        let o = veer(args);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let refused = |args: &[&str], want: &str| {
+        let o = veer(args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{args:?}: {}", stderr(&o));
+    };
+    let whole = d("whole.json");
+    veer_ok(&[&["tune", "--out", &whole][..], &flags("3")].concat());
+    let (s0, s1) = (d("s0.json"), d("s1.json"));
+    for (shard, out) in [("0/2", &s0), ("1/2", &s1)] {
+        let threads = if shard == "0/2" { "1" } else { "2" };
+        let a = ["tune", "--shard", shard, "--threads", threads, "--out", out];
+        veer_ok(&[&a[..], &flags("3")].concat());
+    }
+    let m1 = d("m1");
+    let said = veer_ok(&["merge", &s1, &s0, "--out", &m1]);
+    let stage1 = dir.join("m1/stage1.json").to_str().unwrap().to_string();
+    assert!(
+        said.contains(&format!("veer tune --stage1 {stage1} --shard I/N")),
+        "{said}"
+    );
+    let t: Vec<String> = (0..3).map(|i| d(&format!("t{i}.json"))).collect();
+    for (i, out) in t.iter().enumerate() {
+        let shard = format!("{i}/3");
+        veer_ok(&["tune", "--stage1", &stage1, "--shard", &shard, "--out", out]);
+    }
+    let m2 = d("m2");
+    veer_ok(&[
+        "merge", &t[2], &t[0], &t[1], "--stage1", &stage1, "--out", &m2,
+    ]);
+    let merged = std::fs::read(dir.join("m2/tune-result.json")).unwrap();
+    assert!(
+        merged == std::fs::read(&whole).unwrap(),
+        "tune-result.json differs"
+    );
+
+    let bad = d("bad");
+    // A stage-2 shard missing; stage 2 without its stage-1 file, or with a stage-1 shard.
+    refused(
+        &["merge", &t[0], &t[1], "--stage1", &stage1, "--out", &bad],
+        "shards [2] of 3 are missing",
+    );
+    refused(
+        &["merge", &t[0], &t[1], &t[2], "--out", &bad],
+        "--stage1: give",
+    );
+    refused(
+        &["merge", &t[0], &t[1], &t[2], "--stage1", &s0, "--out", &bad],
+        &format!("{s0}: shards [1] of 2 are missing"),
+    );
+    refused(
+        &["tune", "--stage1", &s0, "--out", &bad],
+        &format!("{s0}: shards [1] of 2 are missing"),
+    );
+    // Stage-1 shards of another budget do not merge with these.
+    let other = d("other.json");
+    let a = ["tune", "--shard", "1/2", "--out", &other];
+    veer_ok(&[&a[..], &flags("4")].concat());
+    refused(
+        &["merge", &s0, &other, "--out", &bad],
+        "made from other inputs",
+    );
+    // With --stage1 the configuration is the file's.
+    refused(
+        &["tune", "--stage1", &stage1, "--budget", "4", "--out", &bad],
+        "--budget: with --stage1",
+    );
+    assert!(!dir.join("bad").exists());
+}
+
 #[test]
 fn a_sharded_fault_campaign_merges_into_the_unsharded_files_byte_for_byte() {
     let dir = tmp("fault-shards");

@@ -15,6 +15,11 @@ pub fn mine(k: usize, shard: Option<(u32, u32)>) -> bool {
     shard.is_none_or(|(i, n)| k as u64 % n as u64 == i as u64)
 }
 
+/// How many of `units` units are in `shard` (all are without one).
+pub fn count(units: usize, shard: Option<(u32, u32)>) -> usize {
+    (0..units).filter(|&k| mine(k, shard)).count()
+}
+
 /// A fingerprint (FNV-1a, 64 bits) of the texts that determine a run.
 pub fn fingerprint<'a>(parts: impl IntoIterator<Item = &'a str>) -> String {
     let mut h = 0xcbf2_9ce4_8422_2325u64;
@@ -33,6 +38,10 @@ struct File<T> {
     fingerprint: String,
     shard: [u32; 2],
     units: usize,
+    /// What the command needs besides its files to merge (`veer tune`'s configuration);
+    /// absent for commands that take their inputs on the merge's command line.
+    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
+    inputs: serde_json::Value,
     done: Vec<(usize, T)>,
 }
 
@@ -43,9 +52,32 @@ struct File<T> {
 pub fn write<T: Serialize>(
     command: &str,
     fingerprint: &str,
+    shard: (u32, u32),
+    units: usize,
+    done: Vec<(usize, T)>,
+) -> Result<String, String> {
+    write_with_inputs(
+        command,
+        fingerprint,
+        shard,
+        units,
+        done,
+        serde_json::Value::Null,
+    )
+}
+
+/// [`write`], carrying `inputs` (read back by [`inputs_of`]): what the merge needs to know
+/// of the run besides the shard files, so that it takes no flags (`Null`: none).
+///
+/// # Errors
+/// Serialisation.
+pub fn write_with_inputs<T: Serialize>(
+    command: &str,
+    fingerprint: &str,
     (i, n): (u32, u32),
     units: usize,
     done: Vec<(usize, T)>,
+    inputs: serde_json::Value,
 ) -> Result<String, String> {
     serde_json::to_string(&File {
         format: FORMAT,
@@ -53,9 +85,19 @@ pub fn write<T: Serialize>(
         fingerprint: fingerprint.into(),
         shard: [i, n],
         units,
+        inputs,
         done,
     })
     .map_err(|e| e.to_string())
+}
+
+/// The inputs a shard file carries ([`write_with_inputs`]); `Null` if none or not a shard
+/// file.
+pub fn inputs_of(text: &str) -> serde_json::Value {
+    serde_json::from_str::<serde_json::Value>(text)
+        .ok()
+        .and_then(|mut v| v.get_mut("inputs").map(serde_json::Value::take))
+        .unwrap_or_default()
 }
 
 /// The command a shard file is of, if it is one.
@@ -151,5 +193,42 @@ impl WireDrive {
             failure: self.failure,
             ..self.drive
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_unit_is_in_exactly_one_shard() {
+        for n in 1..8 {
+            for k in 0..50 {
+                let owners = (0..n).filter(|&i| mine(k, Some((i, n)))).count();
+                assert_eq!(owners, 1, "unit {k} of {n} shards");
+                assert!(mine(k, None));
+            }
+            let per: Vec<usize> = (0..n).map(|i| count(50, Some((i, n)))).collect();
+            assert_eq!(per.iter().sum::<usize>(), 50);
+        }
+    }
+
+    #[test]
+    fn inputs_are_carried_and_left_out_when_none() {
+        let plain = write("x", "f", (0, 1), 1, vec![(0, 1.5)]).unwrap();
+        assert!(!plain.contains("inputs"), "{plain}");
+        assert!(inputs_of(&plain).is_null());
+        let with = write_with_inputs(
+            "x",
+            "f",
+            (0, 1),
+            1,
+            vec![(0, 1.5)],
+            serde_json::json!({"a": 1}),
+        )
+        .unwrap();
+        assert_eq!(inputs_of(&with)["a"], 1);
+        let back: Vec<f64> = read("x", "f", 1, &[("w".into(), with)]).unwrap();
+        assert_eq!(back, [1.5]);
     }
 }

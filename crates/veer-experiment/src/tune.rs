@@ -16,7 +16,9 @@
 //! each human-like operator driving with the assist on; (3) stage 2: the best `top` of
 //! stage 1 again with more seeds of both; the best of stage 2 wins. Tuning seeds come
 //! from their own master seed, not the experiment's, so the experiment is not scored on
-//! the seeds it was tuned on.
+//! the seeds it was tuned on. Each stage is a fixed list of units of work (a manual
+//! reference series, a candidate's run), run in parallel and scored in a fixed order, so
+//! that the search can also be split across machines ([`units`], `veer tune --shard`).
 //!
 //! Objective, lexicographic: failures (collisions plus runs that do not reach the goal in
 //! the scenario's time), then time lost (the mean of `max(0, t_assisted - t_manual)` over
@@ -24,10 +26,14 @@
 //! third key can decide between near-equal times), then intervention (the mean over runs
 //! of mean `|steering correction|` in rad plus mean braking force in N).
 
+pub mod units;
+
+pub use units::{Outcome, Ranking, RunSummary, Search};
+
 use crate::protocol::{self, Course, Driver, trial_seed};
 use crate::statistics::mean;
 use indicatif::ProgressBar;
-use rand::{RngExt, SeedableRng};
+use rand::RngExt;
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -284,44 +290,77 @@ pub struct TuneResult {
     pub winner: Scored,
 }
 
-fn courses_with(cand: &Candidate, scenarios: &[Scenario]) -> Vec<Course> {
-    scenarios
-        .iter()
-        .map(|s| {
-            let mut s = s.clone();
-            cand.apply(&mut s).expect("candidates have four valid laws");
-            Course::new(s)
-        })
-        .collect()
+/// Most trials of a manual series behind a reference time.
+pub const REFERENCE_MAX_TRIALS: u32 = 10;
+
+/// `scenario` with the candidate's laws, as a course.
+fn course_with(cand: &Candidate, scenario: &Scenario) -> Course {
+    let mut s = scenario.clone();
+    cand.apply(&mut s).expect("candidates have four valid laws");
+    Course::new(s)
 }
 
-/// Scores runs: `drives` with the course index of each and whether a human drove.
-fn score(drives: &[(usize, bool, protocol::Drive)], manual_ref: &[f64]) -> Score {
+/// One run of a candidate: the course's index, the human-like driver's index (`None`: the
+/// on/off worst case) and the seed index.
+pub type Job = (usize, Option<usize>, u32);
+
+/// A candidate's runs in their fixed order: per course, `seeds` on/off runs, then
+/// `human_seeds` per driver.
+pub fn jobs(courses: usize, drivers: usize, seeds: u32, human_seeds: u32) -> Vec<Job> {
+    let mut v = Vec::new();
+    for c in 0..courses {
+        for s in 0..seeds {
+            v.push((c, None, s));
+        }
+        for d in 0..drivers {
+            for s in 0..human_seeds {
+                v.push((c, Some(d), s));
+            }
+        }
+    }
+    v
+}
+
+/// Runs job `(_, d, s)` on `course` (the candidate's laws on the job's course).
+fn run_job(course: &Course, drivers: &[Driver], (_, d, s): Job, master_seed: u64) -> RunSummary {
+    let drive = match d {
+        None => {
+            let seed = trial_seed(master_seed, &course.name, "on-off", s, 0);
+            protocol::on_off_trial(course, veer_assist::OnOff::default().force_on_n, seed)
+        }
+        Some(d) => {
+            let driver = &drivers[d];
+            let seed = trial_seed(master_seed, &course.name, &driver.name, s, 0);
+            protocol::human_assisted_trial(course, driver, seed)
+        }
+    };
+    RunSummary::of(&drive)
+}
+
+/// Scores runs: `runs` with the course index of each and whether a human drove.
+fn score(runs: &[(usize, bool, RunSummary)], manual_ref: &[f64]) -> Score {
     let failed = |human: bool| {
-        drives
-            .iter()
-            .filter(|(_, h, d)| *h == human && !d.reached_goal)
+        runs.iter()
+            .filter(|(_, h, r)| *h == human && !r.reached_goal)
             .count() as u32
     };
-    let drives: Vec<(usize, protocol::Drive)> =
-        drives.iter().map(|(c, _, d)| (*c, d.clone())).collect();
-    let collisions = drives.iter().filter(|(_, d)| d.collided).count() as u32;
-    let timeouts = drives
+    let collisions = runs.iter().filter(|(_, _, r)| r.collided).count() as u32;
+    let timeouts = runs
         .iter()
-        .filter(|(_, d)| !d.collided && !d.reached_goal)
+        .filter(|(_, _, r)| !r.collided && !r.reached_goal)
         .count() as u32;
-    let reached: Vec<(usize, f64)> = drives
+    let reached: Vec<(usize, f64)> = runs
         .iter()
-        .filter_map(|(c, d)| d.time_to_goal_s.map(|t| (*c, t)))
+        .filter_map(|(c, _, r)| r.time_to_goal_s.map(|t| (*c, t)))
         .collect();
     let lost: Vec<f64> = reached
         .iter()
         .map(|&(c, t)| (t - manual_ref[c]).max(0.0))
         .collect();
     let times: Vec<f64> = reached.iter().map(|&(_, t)| t).collect();
-    let effort: Vec<f64> = drives
+    let effort: Vec<f64> = runs
         .iter()
-        .map(|(_, d)| d.mean_abs_correction_rad + d.mean_brake_n)
+        .map(|(_, _, r)| r.mean_abs_correction_rad + r.mean_brake_n)
         .collect();
     let or_inf = |v: f64| if v.is_nan() { f64::INFINITY } else { v };
     Score {
@@ -330,7 +369,7 @@ fn score(drives: &[(usize, bool, protocol::Drive)], manual_ref: &[f64]) -> Score
         failures: collisions + timeouts,
         collisions,
         timeouts,
-        runs: drives.len() as u32,
+        runs: runs.len() as u32,
         time_lost_s: or_inf(mean(&lost)),
         mean_time_s: or_inf(mean(&times)),
         intervention: or_inf(mean(&effort)),
@@ -348,37 +387,50 @@ pub fn evaluate(
     master_seed: u64,
     manual_ref: &[f64],
 ) -> Score {
-    let courses = courses_with(cand, scenarios);
-    let mut jobs: Vec<(usize, Option<usize>, u32)> = Vec::new();
-    for c in 0..courses.len() {
-        for s in 0..seeds {
-            jobs.push((c, None, s));
-        }
-        for d in 0..drivers.len() {
-            for s in 0..human_seeds {
-                jobs.push((c, Some(d), s));
-            }
-        }
-    }
-    let drives: Vec<(usize, bool, protocol::Drive)> = jobs
-        .par_iter()
-        .map(|&(c, d, s)| {
-            let course = &courses[c];
-            let drive = match d {
-                None => {
-                    let seed = trial_seed(master_seed, &course.name, "on-off", s, 0);
-                    protocol::on_off_trial(course, veer_assist::OnOff::default().force_on_n, seed)
-                }
-                Some(d) => {
-                    let driver = &drivers[d];
-                    let seed = trial_seed(master_seed, &course.name, &driver.name, s, 0);
-                    protocol::human_assisted_trial(course, driver, seed)
-                }
-            };
-            (c, d.is_some(), drive)
+    let courses: Vec<Course> = scenarios.iter().map(|s| course_with(cand, s)).collect();
+    let runs: Vec<(usize, bool, RunSummary)> =
+        jobs(courses.len(), drivers.len(), seeds, human_seeds)
+            .par_iter()
+            .map(|&j| {
+                let r = run_job(&courses[j.0], drivers, j, master_seed);
+                (j.0, j.1.is_some(), r)
+            })
+            .collect();
+    score(&runs, manual_ref)
+}
+
+/// The manual reference series in their fixed order: per course, per driver, `seeds` seed
+/// indices (course, driver, seed index).
+fn reference_jobs(courses: usize, drivers: usize, seeds: u32) -> Vec<(usize, usize, u32)> {
+    (0..courses)
+        .flat_map(|c| (0..drivers).flat_map(move |d| (0..seeds).map(move |s| (c, d, s))))
+        .collect()
+}
+
+/// The time of the manual protocol's last trial, s, if it reached the goal.
+fn reference_time(
+    course: &Course,
+    driver: &Driver,
+    seed_index: u32,
+    max_trials: u32,
+    master_seed: u64,
+) -> Option<f64> {
+    protocol::manual_series(course, driver, seed_index, max_trials, master_seed).time_to_goal_s()
+}
+
+/// The mean reference time per course of `courses`, s, from `(course index, time)` in the
+/// order of [`reference_jobs`] (series that never reached the goal left out).
+fn reference_means(courses: usize, times: &[(usize, Option<f64>)]) -> Vec<f64> {
+    (0..courses)
+        .map(|c| {
+            let t: Vec<f64> = times
+                .iter()
+                .filter(|(k, _)| *k == c)
+                .filter_map(|(_, t)| *t)
+                .collect();
+            mean(&t)
         })
-        .collect();
-    score(&drives, manual_ref)
+        .collect()
 }
 
 /// Mean time of the manual protocol's last trial per course, s, over `drivers` and
@@ -391,29 +443,22 @@ pub fn manual_reference(
     max_trials: u32,
 ) -> Vec<f64> {
     let courses: Vec<Course> = scenarios.iter().cloned().map(Course::new).collect();
-    courses
-        .iter()
-        .map(|course| {
-            let jobs: Vec<(usize, u32)> = (0..drivers.len())
-                .flat_map(|d| (0..seeds).map(move |s| (d, s)))
-                .collect();
-            let times: Vec<f64> = jobs
-                .par_iter()
-                .filter_map(|&(d, s)| {
-                    protocol::manual_series(course, &drivers[d], s, max_trials, master_seed)
-                        .time_to_goal_s()
-                })
-                .collect();
-            mean(&times)
+    let times: Vec<(usize, Option<f64>)> = reference_jobs(courses.len(), drivers.len(), seeds)
+        .par_iter()
+        .map(|&(c, d, s)| {
+            let t = reference_time(&courses[c], &drivers[d], s, max_trials, master_seed);
+            (c, t)
         })
-        .collect()
+        .collect();
+    reference_means(courses.len(), &times)
 }
 
 fn sort(v: &mut [Scored]) {
     v.sort_by(|a, b| a.score.cmp_key(&b.score));
 }
 
-/// Runs the search. `progress` ticks once per candidate evaluation.
+/// Runs the search, every unit of a stage in parallel ([`Search`]). `progress` ticks once
+/// per unit (a manual reference series or a candidate's run).
 ///
 /// # Errors
 /// A course the paper's law cannot drive (its robot has sensors beyond the four sides).
@@ -423,83 +468,23 @@ pub fn search(
     drivers: &[Driver],
     progress: &ProgressBar,
 ) -> Result<TuneResult, String> {
-    // The paper's law has laws for the four side sensors only: a course whose robot has
-    // others cannot take a candidate.
-    for s in scenarios {
-        let mut probe = s.clone();
-        Candidate::table1()
-            .apply(&mut probe)
-            .map_err(|e| format!("course {}: the paper's law cannot drive it: {e}", s.name))?;
-    }
-    let manual_ref = manual_reference(scenarios, drivers, cfg.reference_seeds, cfg.master_seed, 10);
-    let mut rng = Pcg64Mcg::seed_from_u64(cfg.search_seed);
-    let candidates: Vec<Candidate> = (0..cfg.budget)
-        .map(|_| Candidate::sample(&mut rng))
-        .collect();
-    progress.set_length((cfg.budget + 1 + cfg.top) as u64);
-    let stage1_score = |c: &Candidate| {
-        let s = evaluate(
-            c,
-            scenarios,
-            drivers,
-            cfg.seeds,
-            cfg.stage1_human_seeds,
-            cfg.master_seed,
-            &manual_ref,
-        );
-        progress.inc(1);
-        s
-    };
-    let table1 = Scored {
-        candidate: Candidate::table1(),
-        score: stage1_score(&Candidate::table1()),
-    };
-    // Candidates one after another; each evaluation is parallel inside, so the order of
-    // evaluation (and of the progress bar) does not affect any result.
-    let mut stage1: Vec<Scored> = candidates
-        .iter()
-        .map(|c| Scored {
-            candidate: *c,
-            score: stage1_score(c),
-        })
-        .collect();
-    sort(&mut stage1);
-    let mut stage2: Vec<Scored> = stage1
-        .iter()
-        .take(cfg.top as usize)
-        .map(|s| {
-            let score = evaluate(
-                &s.candidate,
-                scenarios,
-                drivers,
-                cfg.final_seeds,
-                cfg.human_seeds,
-                cfg.master_seed ^ 0x2,
-                &manual_ref,
-            );
-            progress.inc(1);
-            Scored {
-                candidate: s.candidate,
-                score,
-            }
-        })
-        .collect();
-    sort(&mut stage2);
-    let winner = stage2.first().copied().unwrap_or(table1);
-    Ok(TuneResult {
-        schema: "veer-tune/1".into(),
-        config: cfg.clone(),
-        manual_reference_s: manual_ref,
-        table1,
-        stage1,
-        stage2,
-        winner,
-    })
+    let search = Search::new(cfg, scenarios, drivers)?;
+    progress.set_length((search.stage1_units() + search.stage2_units()) as u64);
+    let stage1 = search.run_stage1(None, progress);
+    let ranking = search.rank(&outcomes(stage1))?;
+    let stage2 = search.run_stage2(&ranking, None, progress);
+    search.result(ranking, &outcomes(stage2))
+}
+
+/// The outcomes of `(unit index, outcome)` in unit order, without the indices.
+fn outcomes(done: Vec<(usize, Outcome)>) -> Vec<Outcome> {
+    done.into_iter().map(|(_, o)| o).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::SeedableRng;
 
     #[test]
     fn sampled_strength_is_the_drawn_value() {

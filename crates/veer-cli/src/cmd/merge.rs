@@ -1,5 +1,9 @@
 //! `veer merge DIR... --out DIR`: the shards of a sharded run (`--shard I/N`, each with its
-//! `shard.json`) combined into exactly the files of the unsharded run.
+//! `shard.json`) combined into exactly the files of the unsharded run, dispatched by the
+//! shard files' `command`: `experiment`, `benchmark` and `faults` (one round), and `veer
+//! tune`'s two rounds: `tune` shards (stage 1) merge into `DIR/stage1.json`, `tune-stage2`
+//! shards with `--stage1 FILE` into `DIR/tune-result.json`. Tune shard files carry their
+//! configuration, so their merges take no other flags.
 
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
@@ -7,7 +11,8 @@ use std::path::PathBuf;
 /// Arguments of `veer merge`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The shards' output folders (each with a `shard.json`), or the shard files.
+    /// The shards' output folders (each with a `shard.json`), or the shard files (`veer
+    /// tune`'s shards are files).
     #[arg(required = true)]
     pub shards: Vec<PathBuf>,
     /// Output folder.
@@ -28,6 +33,9 @@ pub struct Args {
     /// The `--only` fault-campaign shards ran with, if any.
     #[arg(long, value_delimiter = ',')]
     pub only: Vec<String>,
+    /// The stage-1 file `veer tune` stage-2 shards ran from (`--stage1` of `veer tune`).
+    #[arg(long, value_name = "FILE")]
+    pub stage1: Option<PathBuf>,
 }
 
 /// Runs `veer merge`.
@@ -43,13 +51,7 @@ pub fn run(args: &Args) -> CliResult {
         let label = file.display().to_string();
         let text =
             std::fs::read_to_string(&file).map_err(|e| CliError::input(format!("{label}: {e}")))?;
-        let kind = serde_json::from_str::<serde_json::Value>(&text)
-            .ok()
-            .and_then(|v| {
-                v.get("command")
-                    .and_then(|c| c.as_str())
-                    .map(str::to_string)
-            })
+        let kind = veer_experiment::shard::command_of(&text)
             .ok_or_else(|| CliError::input(format!("{label}: not a veer shard file")))?;
         if *command.get_or_insert(kind.clone()) != kind {
             return Err(CliError::input(format!(
@@ -59,7 +61,29 @@ pub fn run(args: &Args) -> CliResult {
         }
         files.push((label, text));
     }
+    let tune = matches!(command.as_deref(), Some("tune" | "tune-stage2"));
+    if args.stage1.is_some() && command.as_deref() != Some("tune-stage2") {
+        return Err(CliError::input(
+            "--stage1: only for the stage-2 shards of `veer tune --stage1 FILE --shard I/N`",
+        ));
+    }
+    if let Some(flag) = [
+        ("--config", args.config.is_some()),
+        ("--seeds", args.seeds.is_some()),
+        ("--assists", !args.assists.is_empty()),
+        ("--assist-preset", args.assist_preset.is_some()),
+        ("--only", !args.only.is_empty()),
+    ]
+    .into_iter()
+    .find_map(|(flag, given)| (tune && given).then_some(flag))
+    {
+        return Err(CliError::input(format!(
+            "{flag}: `veer tune` shards carry their configuration; leave it out"
+        )));
+    }
     match command.as_deref() {
+        Some("tune") => super::tune::merge_stage1(&files, &args.out),
+        Some("tune-stage2") => super::tune::merge_stage2(&files, args.stage1.as_deref(), &args.out),
         Some("experiment") => {
             super::experiment::merge(&files, args.config.as_deref(), args.seeds, &args.out)
         }
@@ -79,8 +103,8 @@ pub fn run(args: &Args) -> CliResult {
             &args.out,
         ),
         Some(other) => Err(CliError::input(format!(
-            "`{other}` shards cannot be merged (`veer experiment`, `veer benchmark` and `veer \
-             faults` shard)"
+            "`{other}` shards cannot be merged (`veer experiment`, `veer benchmark`, `veer \
+             faults` and `veer tune` shard)"
         ))),
         None => Err(CliError::input("no shard files")),
     }
