@@ -1,6 +1,7 @@
 #!/bin/bash
 # The paper's experiment as a Slurm array job: one shard per array task, then a merge.
 #
+#   mkdir -p out/shards                                   # Slurm opens the log there first
 #   sbatch --array=0-7 cluster/experiment.slurm            # 8 shards
 #   # when all have finished:
 #   target/release/veer merge out/shards/* --out out/experiment

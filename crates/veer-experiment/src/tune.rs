@@ -322,7 +322,15 @@ pub fn jobs(courses: usize, drivers: usize, seeds: u32, human_seeds: u32) -> Vec
 }
 
 /// Runs job `(_, d, s)` on `course` (the candidate's laws on the job's course).
-fn run_job(course: &Course, drivers: &[Driver], (_, d, s): Job, master_seed: u64) -> RunSummary {
+///
+/// # Errors
+/// The simulator could not compute the run (a result not computed is not scored).
+fn run_job(
+    course: &Course,
+    drivers: &[Driver],
+    (_, d, s): Job,
+    master_seed: u64,
+) -> Result<RunSummary, String> {
     let drive = match d {
         None => {
             let seed = trial_seed(master_seed, &course.name, "on-off", s, 0);
@@ -334,7 +342,14 @@ fn run_job(course: &Course, drivers: &[Driver], (_, d, s): Job, master_seed: u64
             protocol::human_assisted_trial(course, driver, seed)
         }
     };
-    RunSummary::of(&drive)
+    match &drive.failure {
+        Some(f) => Err(format!(
+            "course {}, {} seed {s}: the simulator could not compute the run: {f}",
+            course.name,
+            d.map_or("on-off", |d| drivers[d].name.as_str())
+        )),
+        None => Ok(RunSummary::of(&drive)),
+    }
 }
 
 /// Scores runs: `runs` with the course index of each and whether a human drove.
@@ -378,6 +393,9 @@ fn score(runs: &[(usize, bool, RunSummary)], manual_ref: &[f64]) -> Score {
 
 /// Scores a candidate: on/off runs with `seeds` per course, and human-like operators with
 /// the assist on, `human_seeds` per course and operator.
+///
+/// # Errors
+/// A run the simulator could not compute (the first in job order).
 pub fn evaluate(
     cand: &Candidate,
     scenarios: &[Scenario],
@@ -386,17 +404,18 @@ pub fn evaluate(
     human_seeds: u32,
     master_seed: u64,
     manual_ref: &[f64],
-) -> Score {
+) -> Result<Score, String> {
     let courses: Vec<Course> = scenarios.iter().map(|s| course_with(cand, s)).collect();
-    let runs: Vec<(usize, bool, RunSummary)> =
+    let runs: Vec<Result<(usize, bool, RunSummary), String>> =
         jobs(courses.len(), drivers.len(), seeds, human_seeds)
             .par_iter()
             .map(|&j| {
-                let r = run_job(&courses[j.0], drivers, j, master_seed);
-                (j.0, j.1.is_some(), r)
+                let r = run_job(&courses[j.0], drivers, j, master_seed)?;
+                Ok((j.0, j.1.is_some(), r))
             })
             .collect();
-    score(&runs, manual_ref)
+    let runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
+    Ok(score(&runs, manual_ref))
 }
 
 /// The manual reference series in their fixed order: per course, per driver, `seeds` seed
@@ -470,9 +489,9 @@ pub fn search(
 ) -> Result<TuneResult, String> {
     let search = Search::new(cfg, scenarios, drivers)?;
     progress.set_length((search.stage1_units() + search.stage2_units()) as u64);
-    let stage1 = search.run_stage1(None, progress);
+    let stage1 = search.run_stage1(None, progress)?;
     let ranking = search.rank(&outcomes(stage1))?;
-    let stage2 = search.run_stage2(&ranking, None, progress);
+    let stage2 = search.run_stage2(&ranking, None, progress)?;
     search.result(ranking, &outcomes(stage2))
 }
 

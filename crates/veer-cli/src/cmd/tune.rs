@@ -230,7 +230,9 @@ pub fn run(args: &Args) -> CliResult {
         let search = st.search("--courses")?;
         let total = search.stage1_units();
         pb.set_length(shard::count(total, shard) as u64);
-        let done = pool.install(|| search.run_stage1(shard, &pb));
+        let done = pool
+            .install(|| search.run_stage1(shard, &pb))
+            .map_err(CliError::run)?;
         pb.finish_and_clear();
         let count = done.len();
         let text =
@@ -270,7 +272,9 @@ fn stage2(args: &Args, file: &Path, shard: Option<(u32, u32)>, started: Instant)
     let pb = progress("tune stage 2");
     let total = search.stage2_units();
     pb.set_length(shard::count(total, shard) as u64);
-    let done = pool.install(|| search.run_stage2(&ranking, shard, &pb));
+    let done = pool
+        .install(|| search.run_stage2(&ranking, shard, &pb))
+        .map_err(CliError::run)?;
     pb.finish_and_clear();
     if let Some((i, n)) = shard {
         let count = done.len();

@@ -224,6 +224,9 @@ impl<'a> Search<'a> {
     /// Runs `units`' units of shard `shard` (every unit with `None`), candidates indexed
     /// into `candidates`, runs seeded from `master_seed`, in parallel; `(unit index,
     /// outcome)` in unit order. `progress` ticks per unit.
+    ///
+    /// # Errors
+    /// A run the simulator could not compute (the first in unit order).
     fn run(
         &self,
         units: Vec<Unit>,
@@ -231,7 +234,7 @@ impl<'a> Search<'a> {
         master_seed: u64,
         shard: Option<(u32, u32)>,
         progress: &ProgressBar,
-    ) -> Vec<(usize, Outcome)> {
+    ) -> Result<Vec<(usize, Outcome)>, String> {
         let mine: Vec<(usize, Unit)> = units
             .into_iter()
             .enumerate()
@@ -249,12 +252,17 @@ impl<'a> Search<'a> {
                     )),
                     Unit::Run(i, j) => {
                         let course = course_with(&candidates[i], &self.scenarios[j.0]);
-                        Outcome::Run(run_job(&course, self.drivers, j, master_seed))
+                        match run_job(&course, self.drivers, j, master_seed) {
+                            Ok(r) => Outcome::Run(r),
+                            Err(e) => return Err(e),
+                        }
                     }
                 };
                 progress.inc(1);
-                (k, o)
+                Ok((k, o))
             })
+            .collect::<Vec<_>>()
+            .into_iter()
             .collect()
     }
 
@@ -263,7 +271,7 @@ impl<'a> Search<'a> {
         &self,
         shard: Option<(u32, u32)>,
         progress: &ProgressBar,
-    ) -> Vec<(usize, Outcome)> {
+    ) -> Result<Vec<(usize, Outcome)>, String> {
         self.run(
             self.stage1(),
             &self.candidates,
@@ -315,7 +323,7 @@ impl<'a> Search<'a> {
         ranking: &Ranking,
         shard: Option<(u32, u32)>,
         progress: &ProgressBar,
-    ) -> Vec<(usize, Outcome)> {
+    ) -> Result<Vec<(usize, Outcome)>, String> {
         self.run(
             self.stage2(),
             &self.top(ranking),
@@ -567,7 +575,7 @@ mod tests {
         let search = Search::new(&cfg, &scenarios, &drivers).unwrap();
         let fp = fingerprint(&cfg, &["course text".into()]).unwrap();
         let stage1 = files(2, |s| {
-            stage1_file(&search, &fp, s, search.run_stage1(Some(s), &pb)).unwrap()
+            stage1_file(&search, &fp, s, search.run_stage1(Some(s), &pb).unwrap()).unwrap()
         });
         assert_eq!(config_of(&stage1[1].1).unwrap(), cfg);
         let outcomes = read_stage1(&search, &fp, &stage1).unwrap();
@@ -583,7 +591,7 @@ mod tests {
             .rank(&read_stage1(&search, &fp, &stage1_files).unwrap())
             .unwrap();
         let stage2 = files(3, |s| {
-            let done = search.run_stage2(&ranking, Some(s), &pb);
+            let done = search.run_stage2(&ranking, Some(s), &pb).unwrap();
             stage2_file(&search, &fp, &merged, s, done).unwrap()
         });
         let outcomes = read_stage2(&search, &fp, ("stage1", &merged), &stage2).unwrap();
