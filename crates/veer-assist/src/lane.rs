@@ -53,6 +53,10 @@ pub(crate) struct Lane {
     heading_rad: Real,
     /// Travel since a wall was last seen, m.
     unseen_m: Real,
+    /// Lateral offset of the lane's centre line from the robot, m, left positive, measured
+    /// across the lane's direction: set whenever walls give an aim, carried by odometry
+    /// between (NaN: no lane).
+    centre_m: Real,
 }
 
 impl Lane {
@@ -61,6 +65,7 @@ impl Lane {
             half_gap_m: Real::NAN,
             heading_rad: Real::NAN,
             unseen_m: 0.0,
+            centre_m: Real::NAN,
         }
     }
 
@@ -79,6 +84,10 @@ impl Lane {
         // from now on (not while a bend is being followed: the walls' directions are
         // judged against the lane's before the bend until they agree again).
         let known = !self.half_gap_m.is_nan() && !self.heading_rad.is_nan();
+        if known {
+            // The robot moved across the lane by `travel sin(heading - lane heading)`.
+            self.centre_m -= travel_m * crate::real::sin(wrap(heading_rad - self.heading_rad));
+        }
         // How far a wall turns off the lane's last direction, rad, positive away from the
         // robot (`side` +1 for the left wall).
         let turn =
@@ -120,9 +129,21 @@ impl Lane {
                     centre(l, r)
                 })
             }
+            // One wall, in a known lane: the lane's distance from it (an opening on the
+            // other side), or the lane's centre line carried by odometry, whichever aims
+            // nearer the seen wall: the unseen side is where nothing can be checked. Where
+            // the corridor narrows on the seen side while the other wall is out of sight (as
+            // below an IR sensor's minimum range), the old distance from the near wall would
+            // push the robot into that unseen wall; the centre line does not.
             (Some(w), None) | (None, Some(w)) if known => {
                 let toward = if left.is_some() { 1.0 } else { -1.0 };
-                Some(beside(w, toward, self.half_gap_m))
+                let (offset, angle, settled) = beside(w, toward, self.half_gap_m);
+                let offset = if self.centre_m.is_finite() {
+                    toward * (toward * offset).max(toward * self.centre_m)
+                } else {
+                    offset
+                };
+                Some((offset, angle, settled))
             }
             // No lane yet: the walls' direction keeps the heading, but gives no aim.
             (Some(w), _) | (_, Some(w)) => {
@@ -135,6 +156,7 @@ impl Lane {
         let (offset_m, angle_rad) = match aim {
             Some((offset, angle, settled)) => {
                 self.unseen_m = 0.0;
+                self.centre_m = offset;
                 if settled {
                     self.heading_rad = heading_rad + angle;
                 }
@@ -216,6 +238,25 @@ mod tests {
         assert!(s.abs() < 1e-12, "{s}");
         // Drifting toward the opening, it steers back toward the right wall's lane.
         assert!(lane.steer(&P, None, wall(0.32), 0.0, 0.01) < 0.0);
+    }
+
+    #[test]
+    fn a_corridor_narrowing_on_the_seen_side_keeps_the_centre_line() {
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        // The left wall drops out of sight and the right one comes 0.1 m nearer (the
+        // corridor narrows on both sides): the robot is still on the centre line, so no
+        // push away from the right wall toward the unseen left one.
+        let s = lane.steer(&P, None, wall(0.17), 0.0, 0.01);
+        assert!(s.abs() < 1e-12, "{s}");
+        // Heading 0.1 rad left of the wall over 0.5 m carries the robot 5 cm left of the
+        // centre line: steer back right, although the right wall is nearer than the lane's
+        // half gap (keeping that gap would aim 0.1 m left, and steer left).
+        let mut s = 0.0;
+        for _ in 0..50 {
+            s = lane.steer(&P, None, at(0.17, -0.1), 0.1, 0.01);
+        }
+        assert!(s < 0.0, "{s}");
     }
 
     #[test]
