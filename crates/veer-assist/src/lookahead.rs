@@ -189,6 +189,10 @@ impl Lookahead {
     }
 }
 
+/// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
+/// the lane.
+const FOLD_AMBIGUOUS_M: Real = 0.03;
+
 /// Points the law keeps: enough for six sensors over the default memory and spacing.
 pub const MEMORY_POINTS: usize = 128;
 /// Wall points assumed ahead per side.
@@ -553,7 +557,12 @@ impl Memory {
                     .max_by(|a, b| a.x.total_cmp(&b.x))?;
                 pair_direction(rear, &anchor)
             });
-            if let (Some((ux, uy)), false) = (known, anchor.near_fold) {
+            // A reading just above the fold band may be a folded one (a wall nearer than
+            // the minimum range reads farther): it does not place the lane.
+            let ambiguous = rays.get(i).is_some_and(|r| {
+                (anchor.x - r.x) * r.ux + (anchor.y - r.y) * r.uy <= r.fold_m + FOLD_AMBIGUOUS_M
+            });
+            if let (Some((ux, uy)), false) = (known, anchor.near_fold || ambiguous) {
                 // Left normal of the wall line; its distance from the body's middle.
                 let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
                 walls[k] = Some(SideWall {
@@ -1019,6 +1028,51 @@ mod tests {
         });
         let d = Memory::new().step(&law, 0.0, &hits, &[], 0.0, 0.45, 0.61, 2.25);
         assert!(d.check.walls[0].is_none(), "{d:?}");
+    }
+
+    /// The four side sensors' beams of [`side_hits`], minimum range 0.10 m, fold band 3 cm.
+    fn side_rays() -> [Ray; 4] {
+        let law = Lookahead::DEFAULT;
+        let ray = |x: Real, side: i8| Ray {
+            x: x + law.rear_axle_m,
+            y: 0.08 * Real::from(side),
+            ux: 0.0,
+            uy: Real::from(side),
+            fold_m: 0.13,
+            rate_mps: 1.5,
+            noise_m: 0.03,
+            side_looking: true,
+            side,
+        };
+        [ray(0.10, 1), ray(0.02, 1), ray(0.10, -1), ray(0.02, -1)]
+    }
+
+    #[test]
+    fn a_reading_just_above_the_fold_band_does_not_place_the_lane() {
+        let law = Lookahead::DEFAULT;
+        let run = |left_m: Real, right_m: Real| {
+            let mut m = Memory::new();
+            let mut d = None;
+            for k in 0..30 {
+                let t = k as Real * 0.01;
+                d = Some(m.step(
+                    &law,
+                    t,
+                    &side_hits(left_m, right_m),
+                    &side_rays(),
+                    0.0,
+                    0.3,
+                    0.61,
+                    2.25,
+                ));
+            }
+            d.unwrap().check.walls
+        };
+        // 0.14 m may be a wall folded from below the 0.10 m minimum range: no lane from it.
+        assert_eq!(run(0.14, 0.14), [None, None]);
+        assert!(matches!(run(0.14, 0.30), [None, Some(_)]));
+        // 0.17 m is beyond the ambiguous 3 cm: both walls place the lane.
+        assert!(matches!(run(0.17, 0.17), [Some(_), Some(_)]));
     }
 
     #[test]
