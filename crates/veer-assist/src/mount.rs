@@ -11,6 +11,11 @@ use crate::error::{ConfigError, Problem};
 /// In eq. 11 a sensor on the right steers the robot left (positive) and a sensor on the
 /// left steers it right (negative).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[cfg_attr(
+    feature = "serde",
+    derive(serde::Serialize, serde::Deserialize),
+    serde(rename_all = "lowercase")
+)]
 pub enum Side {
     /// Left side: looks toward `+y` of the body frame.
     Left,
@@ -50,6 +55,7 @@ pub const PAPER_RANGE_M: (Real, Real) = (0.10, 0.80);
 
 /// One range sensor's pose on the body and its valid range.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct SensorMount {
     /// Which side the sensor serves in eq. 11-12.
     pub side: Side,

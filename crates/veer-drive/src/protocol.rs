@@ -249,21 +249,17 @@ pub enum ShapeMsg {
     },
 }
 
-/// One range sensor's mount, body frame (`x` forward, `y` left, from the centre of gravity).
+/// One range sensor: its name and the assist's own mount type, flattened (`side`,
+/// `offset_m` ahead of the centre of gravity, `lateral_m` left of the centre line,
+/// `beam_angle_rad` counter-clockwise from forward, `range_min_m`, `range_max_m`; body frame,
+/// `x` forward, `y` left).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SensorMsg {
     /// Name (`lf`, `lr`, `rf`, `rr` by default).
     pub name: String,
-    /// Ahead of the centre of gravity, m.
-    pub offset_m: f64,
-    /// To the left of the centre line, m.
-    pub lateral_m: f64,
-    /// Beam direction, rad counter-clockwise from forward.
-    pub beam_angle_rad: f64,
-    /// Nearest resolved distance, m.
-    pub range_min_m: f64,
-    /// Farthest resolved distance, m (beyond: no return).
-    pub range_max_m: f64,
+    /// Where it sits, where it looks and what it resolves.
+    #[serde(flatten)]
+    pub mount: veer_assist::SensorMount,
 }
 
 /// The course and the robot, sent once per connection.

@@ -438,11 +438,7 @@ impl Session {
                 .iter()
                 .map(|s| SensorMsg {
                     name: s.name.clone(),
-                    offset_m: s.mount.offset_m,
-                    lateral_m: s.mount.lateral_m,
-                    beam_angle_rad: s.mount.beam_angle_rad,
-                    range_min_m: s.mount.range_min_m,
-                    range_max_m: s.mount.range_max_m,
+                    mount: s.mount,
                 })
                 .collect(),
             steer_max_rad: self.stick.steer_max_rad(),

@@ -442,6 +442,14 @@ fn server_streams_state_takes_input_rejects_junk_and_has_one_driver() {
     assert_eq!(world["type"], "world");
     assert_eq!(world["name"], "course-fig4");
     assert_eq!(world["sensors"].as_array().unwrap().len(), 4);
+    // Each sensor is the assist's own mount type, flattened beside its name.
+    let lf = &world["sensors"][0];
+    assert_eq!(
+        (lf["name"].as_str(), lf["side"].as_str()),
+        (Some("lf"), Some("left"))
+    );
+    assert_eq!(world["sensors"][2]["side"], "right");
+    assert!(lf["lateral_m"].as_f64().unwrap() > 0.0 && lf["range_max_m"].as_f64() == Some(0.8));
     let first: StateMsg = serde_json::from_value(wait_for(&mut a, "state", |_| true)).unwrap();
     assert!(first.assist);
 
