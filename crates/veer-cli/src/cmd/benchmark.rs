@@ -185,11 +185,7 @@ pub fn run(args: &Args) -> CliResult {
     if args.tune {
         return tune(args, &cfg, &label, &dir, &drivers, &pool, started);
     }
-    let shard = args
-        .shard
-        .as_deref()
-        .map(super::common::parse_shard)
-        .transpose()?;
+    let shard = super::common::parse_shard(args.shard.as_deref())?;
     let st = setup(cfg, label, &dir)?;
     let field = st.field();
     if let Some((i, n)) = shard {

@@ -192,11 +192,15 @@ pub fn outcome(summary: &veer_sim::episode::Summary) -> String {
     }
 }
 
-/// Parses `--shard I/N`.
+/// Parses an optional `--shard I/N` (`None`: the whole run).
 ///
 /// # Errors
 /// Not two numbers with `I < N <= 10000`.
-pub fn parse_shard(arg: &str) -> CliResult<(u32, u32)> {
+pub fn parse_shard(arg: Option<&str>) -> CliResult<Option<(u32, u32)>> {
+    arg.map(parse_one_shard).transpose()
+}
+
+fn parse_one_shard(arg: &str) -> CliResult<(u32, u32)> {
     let bad = || {
         CliError::input(format!(
             "--shard: `{arg}` is not I/N with 0 <= I < N <= 10000 (for example 0/4)"

@@ -260,11 +260,7 @@ pub fn work(
 /// Runs `veer experiment`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let shard = args
-        .shard
-        .as_deref()
-        .map(super::common::parse_shard)
-        .transpose()?;
+    let shard = super::common::parse_shard(args.shard.as_deref())?;
     let (cfg, source, work) = work(args.config.as_deref(), args.seeds)?;
     let pool = pool(args.threads)?;
     let pb = progress("experiment");

@@ -157,11 +157,7 @@ pub fn merge(
 /// Runs `veer faults`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let shard = args
-        .shard
-        .as_deref()
-        .map(super::common::parse_shard)
-        .transpose()?;
+    let shard = super::common::parse_shard(args.shard.as_deref())?;
     let st = setup(
         args.config.as_deref(),
         args.seeds,

@@ -213,7 +213,7 @@ fn tune_flag(args: &Args) -> Option<&'static str> {
 /// Runs `veer tune`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
-    let shard = args.shard.as_deref().map(parse_shard).transpose()?;
+    let shard = parse_shard(args.shard.as_deref())?;
     if let Some(file) = &args.stage1 {
         if let Some(flag) = tune_flag(args) {
             return Err(CliError::input(format!(
