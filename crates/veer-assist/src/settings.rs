@@ -97,7 +97,9 @@ pub struct Limits {
     /// servo's usual travel; the paper gives none).
     pub steer_max_rad: Real,
     /// Largest correction the assist may add to the operator's steering either way,
-    /// radians (default: as `steer_max_rad`, full authority, as in the paper).
+    /// radians (default 1.22, twice `steer_max_rad`: full authority, as in the paper, whose
+    /// eq. 11 caps only the sum; the assist can turn the robot away against a full stick,
+    /// where a cap at `steer_max_rad` could at most hold it straight).
     pub correction_max_rad: Real,
     /// Largest operator drive force either way, newtons (default 0.6 N: just above the
     /// 0.54 N of eq. 31 at a 5 V stick).
@@ -114,7 +116,7 @@ impl Limits {
     /// The defaults, as `Default` gives them, for `const` configuration.
     pub const DEFAULT: Limits = Limits {
         steer_max_rad: 0.61,
-        correction_max_rad: 0.61,
+        correction_max_rad: 1.22,
         drive_force_max_n: 0.6,
         brake_force_max_n: 3.0,
     };

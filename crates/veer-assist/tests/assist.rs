@@ -264,6 +264,21 @@ fn a_stick_past_the_servo_limit_does_not_use_up_the_assists_authority() {
 }
 
 #[test]
+fn the_default_authority_turns_the_robot_away_against_a_full_stick() {
+    let assist = linear_assist(Settings::default());
+    let mut r = free();
+    // Both right sensors at 0.1 m: g = 0.4 rad each, 0.8 rad to the left in all.
+    r[RF] = Reading::Distance(0.1);
+    r[RR] = Reading::Distance(0.1);
+    // The operator holds the stick fully right (-0.61 rad, into the wall). A cap at the
+    // steering limit would leave -0.61 + 0.61 = 0 (straight on, into the wall); the default
+    // cap, twice the limit, passes the whole correction: -0.61 + 0.8 = +0.19 rad, away.
+    let out = once(&assist, 0.0, &op(-0.61, 0.0), &r, 0.3);
+    assert!(close(out.steer_rad, 0.19), "{}", out.steer_rad);
+    assert!(!out.active.contains(Active::CORRECTION_LIMIT));
+}
+
+#[test]
 fn invalid_parameters_are_refused_with_the_field() {
     let table1 = preset::PAPER_TABLE1;
     let mut bad = table1.sensors;

@@ -90,7 +90,7 @@ pub const BOUNDS: &[Bound] = &[
     b("assist.laws[].brake.p", 0.0, 1.0e4),
     b("assist.laws[].brake.q", 0.0, 1.0e4),
     b("assist.limits.steer_max_rad", 0.0, 1.2),
-    b("assist.limits.correction_max_rad", 0.0, 1.2),
+    b("assist.limits.correction_max_rad", 0.0, 2.5),
     b("assist.limits.drive_force_max_n", 0.0, 5000.0),
     b("assist.limits.brake_force_max_n", 0.0, 5000.0),
     b("assist.watchdog_timeout_s", 0.001, 2.0),
