@@ -22,9 +22,10 @@ use crate::settings::{FaultPolicy, Law, Settings};
 use crate::shaping::{RootPlan, Shaping, inv_root};
 use crate::watchdog::Watchdog;
 
-/// `cos(30 deg)`: sensors whose beams differ by more are not partners for the silent-sensor
-/// check of the range guard.
-const PARTNER_COS: Real = 0.866_025_403_784_438_6_f64 as Real;
+/// `cos(10 deg)`: sensors whose beams differ by more are not partners for the silent-sensor
+/// check of the range guard. Partners look the same way, so they see the same wall: beams
+/// 15 degrees apart (a fan across the front) see a side wall and the open way ahead.
+const PARTNER_COS: Real = 0.984_807_753_012_208_f64 as Real;
 
 /// One sensor as the assist sees it: where it is and how its distance is shaped.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -525,7 +526,7 @@ impl<const N: usize> Assist<N> {
             let Some(p) = slot else { break };
             for (j, other) in sensors.iter().enumerate() {
                 let Some(o) = other else { break };
-                // A partner is on the same side and looks the same way (within 30 degrees):
+                // A partner is on the same side and looks the same way (within 10 degrees):
                 // a forward-looking sensor's silence says nothing of the side wall.
                 let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
                 if j == i
@@ -642,12 +643,18 @@ impl<const N: usize> Assist<N> {
                     crate::mount::Side::Right => -1,
                 };
                 let side_looking = sin_b.abs() >= crate::real::consts::FRAC_1_SQRT_2;
+                let fold_m = m.range_min_m + settings.range_guard.fold_band_m;
                 *ray = Ray {
                     x: m.offset_m + rear_axle_m,
                     y: m.lateral_m,
                     ux: cos_b,
                     uy: sin_b,
-                    fold_m: m.range_min_m + settings.range_guard.fold_band_m,
+                    // Walls are carried through fold-back only while the range guard acts.
+                    fold_m: if settings.range_guard.enabled {
+                        fold_m
+                    } else {
+                        Real::NEG_INFINITY
+                    },
                     rate_mps: settings.range_guard.max_range_rate_mps,
                     noise_m: settings.range_guard.noise_margin_m,
                     side_looking,
@@ -664,18 +671,13 @@ impl<const N: usize> Assist<N> {
                 *hit = Some(Hit {
                     x: m.offset_m + d * cos_b + rear_axle_m,
                     y: m.lateral_m + d * sin_b,
-                    near_fold: d <= ray.fold_m,
+                    near_fold: d <= fold_m,
                     side_looking,
                     side,
                 });
             }
             let n = self_len.min(N);
-            // Walls are carried through fold-back only while the range guard acts.
-            let rays = if settings.range_guard.enabled {
-                &rays[..n]
-            } else {
-                &[]
-            };
+            let rays = &rays[..n];
             let steer_op = gated.steer_rad.clamp(-smax, smax);
             let finite_speed = if speed.is_finite() { speed } else { 0.0 };
             let verdict = match &settings.law {

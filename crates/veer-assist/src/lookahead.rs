@@ -598,35 +598,54 @@ impl Memory {
             }
         }
 
-        // Forward-looking sensors sample a surface ahead at a few points only: two hits near
-        // each other are taken as one surface between them.
+        // Forward-looking sensors sample a surface ahead at a few points only: the hits of
+        // two sensors next to each other in beam direction, if near each other, are taken
+        // as one surface between them. Only neighbours, and a beam with no return between
+        // two breaks the surface: with many forward sensors, the two walls of a narrow
+        // corridor are near each other with the open corridor between them. Beam
+        // directions come from `rays`; without them (none given), from where the hits are.
+        let mut order = [(0usize, 0.0 as Real); 16];
+        let mut m = 0;
+        for (i, &hit) in hits.iter().enumerate() {
+            let bearing = match (rays.get(i), hit) {
+                (Some(r), _) if !r.side_looking => crate::real::atan2(r.uy, r.ux),
+                (None, Some(h)) if !h.side_looking => {
+                    crate::real::atan2(h.y, h.x - law.rear_axle_m - law.front_m)
+                }
+                _ => continue,
+            };
+            order[m] = (i, bearing);
+            m += 1;
+        }
+        let order = &mut order[..m];
+        order.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
         let bridge = &mut ahead[2 * AHEAD_POINTS..];
         let mut n = 0;
-        let forward = |h: &&Option<Hit>| h.is_some_and(|h| !h.side_looking);
-        for (i, a) in hits.iter().enumerate().filter(|(_, h)| forward(h)) {
-            for b in hits.iter().skip(i + 1).filter(forward) {
-                let (Some(a), Some(b)) = (a, b) else { continue };
-                let (dx, dy) = (b.x - a.x, b.y - a.y);
-                let gap = crate::real::sqrt(dx * dx + dy * dy);
-                if gap > BRIDGE_M {
-                    continue;
+        for pair in order.windows(2) {
+            let (i, j) = (pair[0].0.min(pair[1].0), pair[0].0.max(pair[1].0));
+            let (Some(a), Some(b)) = (hits[i], hits[j]) else {
+                continue;
+            };
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let gap = crate::real::sqrt(dx * dx + dy * dy);
+            if gap > BRIDGE_M {
+                continue;
+            }
+            let parts = ((gap / 0.02) as usize).clamp(1, BRIDGE_POINTS);
+            for k in 1..parts {
+                if n == BRIDGE_POINTS {
+                    break;
                 }
-                let parts = ((gap / 0.02) as usize).clamp(1, BRIDGE_POINTS);
-                for k in 1..parts {
-                    if n == BRIDGE_POINTS {
-                        break;
-                    }
-                    let t = k as Real / parts as Real;
-                    bridge[n] = Point {
-                        x: a.x + t * dx,
-                        y: a.y + t * dy,
-                        age_m: 0.0,
-                        sensor: i as u8,
-                        side_looking: false,
-                        side: 0,
-                    };
-                    n += 1;
-                }
+                let t = k as Real / parts as Real;
+                bridge[n] = Point {
+                    x: a.x + t * dx,
+                    y: a.y + t * dy,
+                    age_m: 0.0,
+                    sensor: i as u8,
+                    side_looking: false,
+                    side: 0,
+                };
+                n += 1;
             }
         }
 
@@ -1092,6 +1111,59 @@ mod tests {
         m.forget();
         let d = m.step(&law, 0.01, &[None], &[], 0.0, 0.3, 0.61, 2.25);
         assert_eq!(d.check.operator_free_m, d.check.required_m, "{d:?}");
+    }
+
+    #[test]
+    fn forward_hits_are_one_surface_only_between_neighbouring_beams() {
+        let law = Lookahead::DEFAULT;
+        let front = law.rear_axle_m + law.front_m;
+        // Three beams from the front edge: 30 degrees left, straight ahead, 30 degrees
+        // right. The outer two meet the walls of a 0.36 m corridor 0.24 m ahead, 0.36 m
+        // apart (within `BRIDGE_M`).
+        let ray = |y: Real, angle: Real| Ray {
+            x: front,
+            y,
+            ux: crate::real::cos(angle),
+            uy: crate::real::sin(angle),
+            fold_m: Real::NEG_INFINITY,
+            rate_mps: 1.5,
+            noise_m: 0.03,
+            side_looking: false,
+            side: if angle >= 0.0 { 1 } else { -1 },
+        };
+        let a = 30f64.to_radians() as Real;
+        let rays = [ray(0.04, a), ray(0.0, 0.0), ray(-0.04, -a)];
+        let hit = |x: Real, y: Real, side| {
+            Some(Hit {
+                x,
+                y,
+                near_fold: false,
+                side_looking: false,
+                side,
+            })
+        };
+        let walls = |middle: Option<Hit>| {
+            [
+                hit(front + 0.24, 0.18, 1),
+                middle,
+                hit(front + 0.24, -0.18, -1),
+            ]
+        };
+        let free = |middle: Option<Hit>, rays: &[Ray]| {
+            let mut m = Memory::new();
+            let d = m.step(&law, 0.0, &walls(middle), rays, 0.0, 0.3, 0.61, 2.25);
+            (d.check.operator_free_m, d.check.required_m)
+        };
+        // The beam between them has no return: the corridor is open, nothing is bridged.
+        let (f, r) = free(None, &rays);
+        assert_eq!(f, r, "the way ahead must be free");
+        // It sees a face 0.3 m ahead: left, middle and right are one surface across.
+        let (f, r) = free(hit(front + 0.3, 0.0, 1), &rays);
+        assert!(f < r - 0.1, "the face must block: {f} of {r}");
+        // Without the beams' directions (no rays), neighbours are taken by where the hits
+        // are, and the two wall hits are neighbours: bridged, as with two sensors.
+        let (f, r) = free(None, &[]);
+        assert!(f < r - 0.1, "{f} of {r}");
     }
 
     #[test]

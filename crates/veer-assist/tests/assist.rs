@@ -583,6 +583,42 @@ fn a_dead_sensor_slows_the_robot_until_it_recovers() {
 }
 
 #[test]
+fn a_silent_sensor_takes_only_a_partner_looking_the_same_way() {
+    // Three left sensors on the front edge: straight ahead, 15 degrees out, and a second
+    // one straight ahead 2 cm to its left. Down an open corridor the straight-ahead ones
+    // see nothing while the 15 degree one sees the side wall at 0.3 m: that wall is not
+    // ahead, so it never stands in for them; a silent sensor beside a live parallel one
+    // does take its distance.
+    let off = (Shaping::Off, Shaping::Off);
+    let ahead = SensorMount::left(0.15, 0.0).with_beam_angle_rad(0.0);
+    let out = SensorMount::left(0.15, 0.02).with_beam_angle_rad(15f64.to_radians());
+    let parallel = SensorMount::left(0.15, 0.02).with_beam_angle_rad(0.0);
+    let cfg = |m: SensorMount| SensorConfig {
+        mount: m,
+        steer: off.0,
+        brake: off.1,
+    };
+    let mut fan = Assist::<2>::new(&[cfg(ahead), cfg(out)], Settings::default()).unwrap();
+    let mut pair = Assist::<2>::new(&[cfg(ahead), cfg(parallel)], Settings::default()).unwrap();
+    let mut t: f64 = 0.0;
+    let (mut a, mut b) = (None, None);
+    while t < 1.0 {
+        let live = Reading::Distance(0.3 + 1e-4 * (t * 100.0).sin());
+        a = Some(fan.step(t, &op_at(0.0, 0.3, t), &[Reading::NoReturn, live], 0.3));
+        b = Some(pair.step(t, &op_at(0.0, 0.3, t), &[Reading::NoReturn, live], 0.3));
+        t += 0.01;
+    }
+    let (a, b) = (a.unwrap(), b.unwrap());
+    assert_eq!(a.contributions[0].status, SensorStatus::NoReturn, "{a:?}");
+    assert!(!a.active.contains(Active::SENSOR_SILENT));
+    assert_eq!(
+        b.contributions[0].status,
+        SensorStatus::Substituted,
+        "{b:?}"
+    );
+}
+
+#[test]
 fn a_configuration_that_can_deadlock_is_reported() {
     let table1 = preset::PAPER_TABLE1.build::<4>().unwrap();
     let d = table1.deadlock().expect("Table 1 brakes 3.9 N at 0.10 m");
