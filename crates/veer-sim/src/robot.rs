@@ -67,6 +67,31 @@ pub fn forward_mounts() -> [SensorMount; 2] {
     [left, left.mirrored()]
 }
 
+/// Beam angles of the `paper-fan` layout's front sensors, degrees from straight ahead
+/// (left positive): every 15 degrees across the front.
+pub const FAN_ANGLES_DEG: [i32; 11] = [-75, -60, -45, -30, -15, 0, 15, 30, 45, 60, 75];
+
+/// The front sensors of the `paper-fan` layout, named: on the front edge (0.15 m ahead of
+/// the centre of gravity), one beam every 15 degrees from 75 degrees right to 75 degrees
+/// left ([`FAN_ANGLES_DEG`]), each at `0.08 sin(angle)` m across (so the outer ones sit at
+/// the front corners), with the paper's 0.10-0.80 m range. Names: `f0` straight ahead,
+/// `fl15` .. `fl75` to the left, `fr15` .. `fr75` to the right.
+pub fn fan_mounts() -> Vec<(String, SensorMount)> {
+    FAN_ANGLES_DEG
+        .iter()
+        .map(|&deg| {
+            let a = (deg as f64).to_radians();
+            let left = SensorMount::left(0.15, 0.08 * a.abs().sin()).with_beam_angle_rad(a.abs());
+            let (name, mount) = match deg {
+                0 => ("f0".to_string(), left),
+                d if d > 0 => (format!("fl{d}"), left),
+                d => (format!("fr{}", -d), left.mirrored()),
+            };
+            (name, mount)
+        })
+        .collect()
+}
+
 /// The sensor layouts a scenario can name in `robot.layout`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -76,6 +101,9 @@ pub enum Layout {
     Paper,
     /// The paper's four and two forward-looking ones ([`forward_mounts`]).
     PaperForward,
+    /// The paper's four and eleven across the front ([`fan_mounts`]): what the side
+    /// sensors cannot see, a fan of the same sensors does (docs/suite.md).
+    PaperFan,
 }
 
 impl Layout {
@@ -91,6 +119,13 @@ impl Layout {
                 model,
             })
             .collect();
+        if self == Layout::PaperFan {
+            out.extend(fan_mounts().into_iter().map(|(name, mount)| SensorSpec {
+                name,
+                mount,
+                model,
+            }));
+        }
         if self == Layout::PaperForward {
             out.extend(
                 forward_mounts()
@@ -162,5 +197,31 @@ mod tests {
             assert_eq!(spec.mount.validate(i), Ok(()));
         }
         assert!(s[4].mount.beam_angle_rad.cos() > 0.9);
+    }
+
+    #[test]
+    fn the_fan_layout_covers_the_front_every_15_degrees_with_valid_sensors() {
+        let s = Layout::PaperFan.sensors(IrModel::default());
+        assert_eq!(s.len(), 15);
+        assert!(s.len() <= crate::sim::MAX_SENSORS);
+        for (i, spec) in s.iter().enumerate() {
+            assert_eq!(spec.mount.validate(i), Ok(()), "{}", spec.name);
+        }
+        let mut names: Vec<&str> = s.iter().map(|x| x.name.as_str()).collect();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), 15, "names must differ");
+        // The front ones: from 75 degrees right to 75 left, on the front edge, each on the
+        // side it looks to.
+        for (spec, deg) in s[4..].iter().zip(FAN_ANGLES_DEG) {
+            let m = spec.mount;
+            assert!(
+                (m.beam_angle_rad - (deg as f64).to_radians()).abs() < 1e-12,
+                "{}",
+                spec.name
+            );
+            assert_eq!(m.offset_m, 0.15);
+            assert!(m.lateral_m * deg as f64 >= 0.0 && m.lateral_m.abs() <= 0.08);
+        }
     }
 }
