@@ -39,6 +39,10 @@ pub struct ExperimentConfig {
     /// Presets run on the same plan beside the main one (every mode), reported after it.
     /// Default `["recommended"]`: the paper's law and, beside it, the recommended assist.
     pub beside: Vec<String>,
+    /// Every course's robot with this sensor layout instead of its own (the sensors'
+    /// behaviour, `robot.sensor_model`, stays the course's). Default: none, each course's
+    /// robot as it is.
+    pub robot_layout: Option<veer_sim::robot::Layout>,
 }
 
 impl Default for ExperimentConfig {
@@ -59,6 +63,7 @@ impl Default for ExperimentConfig {
             bootstrap_resamples: 2000,
             bootstrap_seed: 7,
             beside: vec![veer_presets::RECOMMENDED.into()],
+            robot_layout: None,
         }
     }
 }
@@ -194,5 +199,18 @@ mod tests {
                 .unwrap_err();
             assert!(e.contains("bootstrap_resamples"), "{e}");
         }
+    }
+
+    #[test]
+    fn a_robot_layout_is_read_by_name_and_an_unknown_one_names_its_line() {
+        let cfg =
+            ExperimentConfig::parse("seeds = 2\nrobot_layout = \"paper-fan\"\n", "f.toml").unwrap();
+        assert_eq!(cfg.robot_layout, Some(veer_sim::robot::Layout::PaperFan));
+        let e =
+            ExperimentConfig::parse("seeds = 2\nrobot_layout = \"fan\"\n", "f.toml").unwrap_err();
+        assert!(
+            e.contains("f.toml") && e.contains(":2:") && e.contains("robot_layout"),
+            "{e}"
+        );
     }
 }

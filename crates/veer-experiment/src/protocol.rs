@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 use veer_sim::episode::{self, Trajectory};
 use veer_sim::operator::human::{Human, HumanParams};
 use veer_sim::operator::{OnOff, Operator};
+use veer_sim::robot::Layout;
 use veer_sim::scenario::Scenario;
 use veer_sim::sim::{Setup, Simulator};
 
@@ -130,6 +131,19 @@ impl Plan {
             human_assisted: cfg.human_assisted,
         })
     }
+}
+
+/// `scenarios` with every robot's sensors replaced by `layout`'s (each with the model of
+/// the robot's first sensor, the course's `robot.sensor_model`); unchanged for `None`.
+pub fn with_layout(mut scenarios: Vec<Scenario>, layout: Option<Layout>) -> Vec<Scenario> {
+    if let Some(layout) = layout {
+        for s in &mut scenarios {
+            let robot = &mut s.setup.robot;
+            let model = robot.sensors.first().map(|x| x.model).unwrap_or_default();
+            robot.sensors = layout.sensors(model);
+        }
+    }
+    scenarios
 }
 
 /// Courses from `scenarios` with preset `name`'s laws (scaled) on each.
@@ -578,5 +592,25 @@ mod tests {
         }
         // pinned: the hash is part of the results' reproducibility
         assert_eq!(mix(0), 0xe220_a839_7b1d_cdaf);
+    }
+
+    #[test]
+    fn a_layout_replaces_every_robots_sensors_and_keeps_their_model() {
+        let text = "name = \"t\"\n[robot.sensor_model]\nnear = \"clamp\"\n\
+                    [world]\n[[world.walls]]\npoints = [[0, 1], [5, 1]]\n";
+        let s = Scenario::parse(text, "t.toml", "t").unwrap();
+        assert_eq!(s.setup.robot.sensors.len(), 4);
+        let model = s.setup.robot.sensors[0].model;
+        let same = with_layout(vec![s.clone()], None);
+        assert_eq!(same[0].setup.robot.sensors, s.setup.robot.sensors);
+        let fan = with_layout(vec![s], Some(Layout::PaperFan));
+        let sensors = fan[0].setup.robot.sensors.clone();
+        assert_eq!(sensors.len(), 15);
+        assert!(sensors.iter().all(|x| x.model == model));
+        // And the assist a preset then puts on it has a law slot for each.
+        let courses = with_preset(fan, "recommended", 1.0, 1.0).unwrap();
+        let assist = courses[0].setup(true).assist.as_ref().expect("assist on");
+        assert_eq!(assist.len(), 15);
+        assert_eq!(assist.sensor(14).map(|c| c.mount), Some(sensors[14].mount));
     }
 }

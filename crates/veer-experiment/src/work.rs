@@ -62,6 +62,7 @@ impl Work {
         scenarios: Vec<veer_sim::scenario::Scenario>,
         texts: &[String],
     ) -> Result<Work, String> {
+        let scenarios = protocol::with_layout(scenarios, cfg.robot_layout);
         let plan = Plan::from_config(cfg, scenarios.clone())?;
         let mut comparisons = Vec::new();
         for p in &cfg.compare_presets {
