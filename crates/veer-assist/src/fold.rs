@@ -40,7 +40,8 @@ pub(crate) struct Ray {
     /// The beam's direction (unit).
     pub ux: Real,
     pub uy: Real,
-    /// A distance at or below this is in the fold band: the minimum range plus the band, m.
+    /// A distance at or below this is in the fold band: the minimum range plus the band, m
+    /// (`-inf` while the range guard is off: no fold band, so no wall is carried).
     pub fold_m: Real,
     /// Fastest change of the reading that is not a jump, m/s, and the noise allowed on top
     /// of it, m (the range guard's `max_range_rate_mps` and `noise_margin_m`).

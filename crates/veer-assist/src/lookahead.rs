@@ -622,6 +622,8 @@ impl Memory {
         let bridge = &mut ahead[2 * AHEAD_POINTS..];
         let mut n = 0;
         for pair in order.windows(2) {
+            // The lower index first, so the bridged points are put down to the same sensor
+            // as before for two forward sensors.
             let (i, j) = (pair[0].0.min(pair[1].0), pair[0].0.max(pair[1].0));
             let (Some(a), Some(b)) = (hits[i], hits[j]) else {
                 continue;
