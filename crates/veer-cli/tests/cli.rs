@@ -954,3 +954,48 @@ fn a_sharded_fault_campaign_merges_into_the_unsharded_files_byte_for_byte() {
         stderr(&o)
     );
 }
+
+#[test]
+fn a_fault_campaign_runs_on_the_robot_its_configuration_names() {
+    let dir = tmp("fault-layout");
+    let run = |layout: &str| {
+        let cfg = dir.join(format!("{layout}.toml"));
+        let mut text =
+            "courses = [\"corridor-straight\"]\noperators = [\"operator-1\"]\n".to_string();
+        if layout != "default" {
+            text.push_str(&format!("robot_layout = \"{layout}\"\n"));
+        }
+        std::fs::write(&cfg, text).unwrap();
+        let out = dir.join(layout);
+        let o = veer(&[
+            "faults",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--seeds",
+            "1",
+            "--only",
+            "link-loss",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
+        let md = std::fs::read_to_string(out.join("faults.md")).unwrap();
+        (json["sensors"].as_array().unwrap().len(), md)
+    };
+    // The paper's four side sensors, unless `robot_layout` says otherwise; the campaign
+    // once ignored the key and ran the paper's robot whatever the file said.
+    let (four, md) = run("default");
+    assert_eq!(four, 4);
+    assert!(
+        md.contains("a robot with 4 sensors (lf, lr, rf, rr)"),
+        "{md}"
+    );
+    let (fan, md) = run("paper-fan");
+    assert_eq!(fan, 15);
+    assert!(
+        md.contains("a robot with 15 sensors") && md.contains("f0"),
+        "{md}"
+    );
+}

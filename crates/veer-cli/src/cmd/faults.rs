@@ -111,6 +111,8 @@ fn setup(
         texts.push(std::fs::read_to_string(&path).unwrap_or_default());
         scenarios.push(load_course(&dir, &source, c)?);
     }
+    // The robot the configuration names (`robot_layout`), as the experiment runs it.
+    let scenarios = veer_experiment::protocol::with_layout(scenarios, cfg.robot_layout);
     let courses = with_preset(scenarios, &preset, 1.0, 1.0)
         .map_err(|e| CliError::input(format!("--assist-preset: {e}")))?;
     let drivers: Vec<Driver> = cfg
@@ -216,6 +218,16 @@ fn finish(
     let checks = faults::checks(summaries);
     let elapsed = started.elapsed().as_secs_f64();
 
+    // The robot's sensors, by name (`robot_layout` in the configuration changes them).
+    let sensors: Vec<&str> = courses.first().map_or(Vec::new(), |c| {
+        c.scenario
+            .setup
+            .robot
+            .sensors
+            .iter()
+            .map(|x| x.name.as_str())
+            .collect()
+    });
     let json = serde_json::json!({
         "faults": summaries,
         "checks": checks,
@@ -225,6 +237,7 @@ fn finish(
         "operators": std::iter::once(faults::ON_OFF.to_string())
             .chain(drivers.iter().map(|d| d.name.clone()))
             .collect::<Vec<_>>(),
+        "sensors": sensors,
         "rest_speed_mps": faults::REST_SPEED_MPS,
         "onset_s": faults::ONSET_S,
     });
@@ -234,6 +247,7 @@ fn finish(
         preset,
         st.seeds,
         &courses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
+        &sensors,
     );
     md.push_str("\n## Checks\n\n");
     for c in &checks {
@@ -296,13 +310,19 @@ fn cells(f: &FaultSummary) -> [String; 7] {
     ]
 }
 
-fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&str]) -> String {
+fn markdown(
+    summaries: &[FaultSummary],
+    preset: &str,
+    seeds: u32,
+    courses: &[&str],
+    sensors: &[&str],
+) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Fault campaign\n");
     let _ = writeln!(
         md,
-        "Assist `{preset}`, courses {}, the on/off operator and the human-like operators, {seeds} \
-         seeds each; every run with the fault is paired with the same seed without it. \
+        "Assist `{preset}`, courses {}, a robot with {} sensors ({}), the on/off operator and \
+         the human-like operators, {seeds} seeds each; every run with the fault is paired with the same seed without it. \
          Stopped: ended at rest (below {} m/s) before the goal without a collision; the stop \
          time runs from the fault's onset ({} s for the timed faults, 0 for the others).\n",
         courses
@@ -310,6 +330,8 @@ fn markdown(summaries: &[FaultSummary], preset: &str, seeds: u32, courses: &[&st
             .map(|c| format!("`{c}`"))
             .collect::<Vec<_>>()
             .join(", "),
+        sensors.len(),
+        sensors.join(", "),
         faults::REST_SPEED_MPS,
         faults::ONSET_S,
     );
