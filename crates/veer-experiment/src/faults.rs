@@ -251,6 +251,13 @@ pub struct FaultSummary {
     /// Collisions with the fault in runs whose twin without the fault did not collide:
     /// the collisions the fault caused.
     pub caused_collisions: usize,
+    /// Collisions without the fault in runs whose twin with the fault did not collide.
+    pub prevented_collisions: usize,
+    /// Two-sided exact sign test over the runs that collided on one side only
+    /// (`caused_collisions` against `prevented_collisions`): how likely so uneven a split
+    /// is if the fault made no difference (1: no such run). A small runs' flip either way
+    /// is the closed loop's sensitivity to any change; a small p is the fault's effect.
+    pub sign_test_p: f64,
     /// Runs with the fault that reached the goal.
     pub reached_goal: usize,
     /// Runs with the fault that ended at rest before the goal.
@@ -392,6 +399,11 @@ impl Campaign<'_> {
                     baseline_collisions: count(&|_, b| b.collided),
                     collisions_before_onset: count(&|a, _| a.collided_before_onset),
                     caused_collisions: count(&|a, b| a.collided && !b.collided),
+                    prevented_collisions: count(&|a, b| !a.collided && b.collided),
+                    sign_test_p: crate::statistics::sign_test_p(
+                        count(&|a, b| a.collided && !b.collided),
+                        count(&|a, b| !a.collided && b.collided),
+                    ),
                     reached_goal: count(&|a, _| a.reached_goal),
                     stopped: count(&|a, _| a.stopped),
                     max_stop_time_s: mine

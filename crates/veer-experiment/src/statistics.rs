@@ -141,6 +141,32 @@ pub fn wilson95(k: usize, n: usize) -> Option<[f64; 2]> {
     Some([(centre - half).max(0.0), (centre + half).min(1.0)])
 }
 
+/// Two-sided exact sign test (McNemar's exact test) of paired outcomes: the chance, if
+/// neither side of each pair were likelier to be the one that fails, of a split of the
+/// `a + b` discordant pairs at least as uneven as `a` against `b`. 1 when there are none.
+///
+/// Used where runs are paired by seed (a fault against none): the pairs that collided on
+/// one side only are what tell the two apart; the rest say nothing.
+///
+/// # Example
+/// ```
+/// // 13 runs collided only with the fault, 1 only without it.
+/// let p = veer_experiment::statistics::sign_test_p(13, 1);
+/// assert!((p - 0.001831).abs() < 1e-6);
+/// ```
+pub fn sign_test_p(a: usize, b: usize) -> f64 {
+    let n = a + b;
+    let k = a.min(b);
+    // Binomial(n, 1/2) terms in logarithms, so that no term underflows before summing.
+    let mut ln_term = -(n as f64) * core::f64::consts::LN_2;
+    let mut tail = ln_term.exp();
+    for i in 1..=k {
+        ln_term += ((n - i + 1) as f64 / i as f64).ln();
+        tail += ln_term.exp();
+    }
+    (2.0 * tail).min(1.0)
+}
+
 /// Percentile bootstrap 95 % interval of the mean of `xs` (`resamples` resamples, a PCG
 /// generator seeded with `seed`): always within the values' range, so a mean of counts
 /// never gets a negative bound. `None` if empty; the mean itself for `resamples = 0`.
@@ -152,6 +178,29 @@ pub fn mean_ci_bootstrap(xs: &[f64], resamples: u32, seed: u64) -> Option<[f64; 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_sign_test_matches_exact_binomial_sums() {
+        // References: 2 * sum_{i <= min} C(n, i) / 2^n in exact integer arithmetic.
+        for (a, b, p) in [
+            (5, 0, 0.0625),
+            (6, 4, 0.75390625),
+            (41, 23, 0.0327657590988232),
+            (13, 1, 0.0018310546875),
+            (57, 40, 0.10376938287271786),
+            (700, 650, 0.18231034946700564),
+        ] {
+            let got = sign_test_p(a, b);
+            assert!((got - p).abs() <= 1e-9 * p, "{a} vs {b}: {got} against {p}");
+            assert_eq!(got, sign_test_p(b, a), "symmetric");
+        }
+        // No discordant pair, or one: nothing to tell the sides apart.
+        assert_eq!(sign_test_p(0, 0), 1.0);
+        assert_eq!(sign_test_p(1, 0), 1.0);
+        // Thousands of pairs: no underflow to 0 or overflow to NaN.
+        let p = sign_test_p(3000, 2000);
+        assert!(p > 0.0 && p < 1e-40, "{p}");
+    }
 
     #[test]
     fn wilson_intervals_match_the_formula_and_stay_in_range() {

@@ -276,11 +276,13 @@ fn finish(
     if json_out {
         outln!("{json}");
     } else {
-        outln!("fault             runs  collisions  baseline  at goal  stopped  max stop time");
+        outln!(
+            "fault             runs  collisions  baseline  only with / without  sign test p  at goal  stopped  max stop time"
+        );
         for f in summaries {
-            let [name, runs, with, without, goal, stopped, stop] = cells(f);
+            let [name, runs, with, without, only, p, goal, stopped, stop] = cells(f);
             outln!(
-                "{name:<16} {runs:>5} {with:>11} {without:>9} {goal:>8} {stopped:>8} {stop:>14}"
+                "{name:<16} {runs:>5} {with:>11} {without:>9} {only:>20} {p:>12} {goal:>8} {stopped:>8} {stop:>14}"
             );
         }
         for c in &checks {
@@ -296,13 +298,20 @@ fn finish(
 }
 
 /// One fault's row, as the console table and `faults.md` both show it: name, runs,
-/// collisions with and without the fault, at the goal, stopped, longest stop time.
-fn cells(f: &FaultSummary) -> [String; 7] {
+/// collisions with and without the fault, those only with it and only without it, the
+/// sign test over those, at the goal, stopped, longest stop time.
+fn cells(f: &FaultSummary) -> [String; 9] {
     [
         f.name.clone(),
         f.runs.to_string(),
         f.collisions.to_string(),
         f.baseline_collisions.to_string(),
+        format!("{} / {}", f.caused_collisions, f.prevented_collisions),
+        if f.sign_test_p < 0.001 {
+            "< 0.001".to_string()
+        } else {
+            format!("{:.3}", f.sign_test_p)
+        },
         f.reached_goal.to_string(),
         f.stopped.to_string(),
         f.max_stop_time_s
@@ -324,7 +333,12 @@ fn markdown(
         "Assist `{preset}`, courses {}, a robot with {} sensors ({}), the on/off operator and \
          the human-like operators, {seeds} seeds each; every run with the fault is paired with the same seed without it. \
          Stopped: ended at rest (below {} m/s) before the goal without a collision; the stop \
-         time runs from the fault's onset ({} s for the timed faults, 0 for the others).\n",
+         time runs from the fault's onset ({} s for the timed faults, 0 for the others). \
+         Only with / only without: the pairs that collided on one side only; the sign test \
+         (exact, two-sided) says how likely so uneven a split is if the fault changed \
+         nothing. The check is the count itself, collisions with the fault at most those \
+         without it; a small p says that the difference, whichever way the two columns \
+         before show it, is more than chance.\n",
         courses
             .iter()
             .map(|c| format!("`{c}`"))
@@ -335,8 +349,10 @@ fn markdown(
         faults::REST_SPEED_MPS,
         faults::ONSET_S,
     );
-    md.push_str("| fault | runs | collisions | without the fault | at the goal | stopped | longest stop time |\n");
-    md.push_str("|---|---:|---:|---:|---:|---:|---:|\n");
+    md.push_str(
+        "| fault | runs | collisions | without the fault | only with / only without | sign test p | at the goal | stopped | longest stop time |\n",
+    );
+    md.push_str("|---|---:|---:|---:|---:|---:|---:|---:|---:|\n");
     for f in summaries {
         let [name, rest @ ..] = cells(f);
         let _ = writeln!(md, "| `{name}` | {} |", rest.join(" | "));
