@@ -999,3 +999,45 @@ fn a_fault_campaign_runs_on_the_robot_its_configuration_names() {
         "{md}"
     );
 }
+
+#[test]
+fn a_fault_campaign_counts_the_runs_each_side_alone_collides_in_and_tests_the_split() {
+    // Link loss on the frictionless robot: without the loss it runs into the Fig. 4 jog,
+    // with it the watchdog stops it first.
+    let dir = tmp("fault-split");
+    let cfg = dir.join("c.toml");
+    std::fs::write(
+        &cfg,
+        "courses = [\"course-fig4\"]\noperators = [\"operator-6\"]\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let o = veer(&[
+        "faults",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--seeds",
+        "3",
+        "--only",
+        "link-loss",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
+    let f = &json["faults"][0];
+    let n = |k: &str| f[k].as_u64().unwrap_or_else(|| panic!("{k}: {f}"));
+    // The runs that collided on both sides, counted from either side.
+    assert_eq!(
+        n("collisions") - n("caused_collisions"),
+        n("baseline_collisions") - n("prevented_collisions"),
+        "{f}"
+    );
+    assert!(n("prevented_collisions") >= 2, "{f}");
+    // With one side at 0 the exact two-sided test is 2 * 0.5^(the other side).
+    assert_eq!(n("caused_collisions"), 0, "{f}");
+    let want = 2.0 * 0.5f64.powi(n("prevented_collisions") as i32);
+    let p = f["sign_test_p"].as_f64().unwrap();
+    assert!((p - want.min(1.0)).abs() < 1e-12, "{p} against {want}: {f}");
+}
