@@ -255,8 +255,9 @@ pub struct FaultSummary {
     pub prevented_collisions: usize,
     /// Two-sided exact sign test over the runs that collided on one side only
     /// (`caused_collisions` against `prevented_collisions`): how likely so uneven a split
-    /// is if the fault made no difference (1: no such run). A small runs' flip either way
-    /// is the closed loop's sensitivity to any change; a small p is the fault's effect.
+    /// is if the fault made no difference (1: no such run). Runs that flip either way in
+    /// about equal numbers show the closed loop's sensitivity to any change; a small p
+    /// shows the fault's effect.
     pub sign_test_p: f64,
     /// Runs with the fault that reached the goal.
     pub reached_goal: usize,
