@@ -955,33 +955,46 @@ fn a_sharded_fault_campaign_merges_into_the_unsharded_files_byte_for_byte() {
     );
 }
 
+/// Runs `veer faults --only link-loss` with `seeds` seeds on configuration `text` (written
+/// to `dir/name.toml`); its `faults.json` and `faults.md`.
+fn link_loss_campaign(
+    dir: &Path,
+    name: &str,
+    text: &str,
+    seeds: &str,
+) -> (serde_json::Value, String) {
+    let cfg = dir.join(format!("{name}.toml"));
+    std::fs::write(&cfg, text).unwrap();
+    let out = dir.join(name);
+    let o = veer(&[
+        "faults",
+        "--config",
+        cfg.to_str().unwrap(),
+        "--seeds",
+        seeds,
+        "--only",
+        "link-loss",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json = serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
+    (
+        json,
+        std::fs::read_to_string(out.join("faults.md")).unwrap(),
+    )
+}
+
 #[test]
 fn a_fault_campaign_runs_on_the_robot_its_configuration_names() {
     let dir = tmp("fault-layout");
     let run = |layout: &str| {
-        let cfg = dir.join(format!("{layout}.toml"));
         let mut text =
             "courses = [\"corridor-straight\"]\noperators = [\"operator-1\"]\n".to_string();
         if layout != "default" {
             text.push_str(&format!("robot_layout = \"{layout}\"\n"));
         }
-        std::fs::write(&cfg, text).unwrap();
-        let out = dir.join(layout);
-        let o = veer(&[
-            "faults",
-            "--config",
-            cfg.to_str().unwrap(),
-            "--seeds",
-            "1",
-            "--only",
-            "link-loss",
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", stderr(&o));
-        let json: serde_json::Value =
-            serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
-        let md = std::fs::read_to_string(out.join("faults.md")).unwrap();
+        let (json, md) = link_loss_campaign(&dir, layout, &text, "1");
         (json["sensors"].as_array().unwrap().len(), md)
     };
     // The paper's four side sensors, unless `robot_layout` says otherwise; the campaign
@@ -1005,27 +1018,8 @@ fn a_fault_campaign_counts_the_runs_each_side_alone_collides_in_and_tests_the_sp
     // Link loss on the frictionless robot: without the loss it runs into the Fig. 4 jog,
     // with it the watchdog stops it first.
     let dir = tmp("fault-split");
-    let cfg = dir.join("c.toml");
-    std::fs::write(
-        &cfg,
-        "courses = [\"course-fig4\"]\noperators = [\"operator-6\"]\n",
-    )
-    .unwrap();
-    let out = dir.join("out");
-    let o = veer(&[
-        "faults",
-        "--config",
-        cfg.to_str().unwrap(),
-        "--seeds",
-        "3",
-        "--only",
-        "link-loss",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let json: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
+    let text = "courses = [\"course-fig4\"]\noperators = [\"operator-6\"]\n";
+    let (json, _) = link_loss_campaign(&dir, "fig4", text, "3");
     let f = &json["faults"][0];
     let n = |k: &str| f[k].as_u64().unwrap_or_else(|| panic!("{k}: {f}"));
     // The runs that collided on both sides, counted from either side.
