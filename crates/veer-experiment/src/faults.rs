@@ -393,18 +393,17 @@ impl Campaign<'_> {
                         ));
                     }
                 }
+                let caused = count(&|a, b| a.collided && !b.collided);
+                let prevented = count(&|a, b| !a.collided && b.collided);
                 FaultSummary {
                     name: fault.name().to_string(),
                     runs: mine.len(),
                     collisions: count(&|a, _| a.collided),
                     baseline_collisions: count(&|_, b| b.collided),
                     collisions_before_onset: count(&|a, _| a.collided_before_onset),
-                    caused_collisions: count(&|a, b| a.collided && !b.collided),
-                    prevented_collisions: count(&|a, b| !a.collided && b.collided),
-                    sign_test_p: crate::statistics::sign_test_p(
-                        count(&|a, b| a.collided && !b.collided),
-                        count(&|a, b| !a.collided && b.collided),
-                    ),
+                    caused_collisions: caused,
+                    prevented_collisions: prevented,
+                    sign_test_p: crate::statistics::sign_test_p(caused, prevented),
                     reached_goal: count(&|a, _| a.reached_goal),
                     stopped: count(&|a, _| a.stopped),
                     max_stop_time_s: mine
