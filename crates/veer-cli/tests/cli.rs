@@ -995,7 +995,13 @@ fn a_fault_campaign_runs_on_the_robot_its_configuration_names() {
             text.push_str(&format!("robot_layout = \"{layout}\"\n"));
         }
         let (json, md) = link_loss_campaign(&dir, layout, &text, "1");
-        (json["sensors"].as_array().unwrap().len(), md)
+        (
+            json["sensors"]["corridor-straight"]
+                .as_array()
+                .unwrap()
+                .len(),
+            md,
+        )
     };
     // The paper's four side sensors, unless `robot_layout` says otherwise; the campaign
     // once ignored the key and ran the paper's robot whatever the file said.
@@ -1009,6 +1015,22 @@ fn a_fault_campaign_runs_on_the_robot_its_configuration_names() {
     assert_eq!(fan, 15);
     assert!(
         md.contains("a robot with 15 sensors") && md.contains("f0"),
+        "{md}"
+    );
+    // Courses whose robots differ are each named with their own.
+    let text =
+        "courses = [\"corridor-straight\", \"suite-forward-box\"]\noperators = [\"operator-1\"]\n";
+    let (json, md) = link_loss_campaign(&dir, "mixed", text, "1");
+    assert_eq!(
+        json["sensors"]["suite-forward-box"]
+            .as_array()
+            .unwrap()
+            .len(),
+        6
+    );
+    assert!(
+        md.contains("robots with 4 sensors (lf, lr, rf, rr) on `corridor-straight`; 6 sensors")
+            && md.contains("on `suite-forward-box`"),
         "{md}"
     );
 }

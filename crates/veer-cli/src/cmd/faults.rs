@@ -218,16 +218,25 @@ fn finish(
     let checks = faults::checks(summaries);
     let elapsed = started.elapsed().as_secs_f64();
 
-    // The robot's sensors, by name (`robot_layout` in the configuration changes them).
-    let sensors: Vec<&str> = courses.first().map_or(Vec::new(), |c| {
-        c.scenario
-            .setup
-            .robot
-            .sensors
-            .iter()
-            .map(|x| x.name.as_str())
-            .collect()
-    });
+    // Each course's robot's sensors, by name (courses may differ; `robot_layout` in the
+    // configuration makes them all one robot).
+    fn names(c: &veer_experiment::protocol::Course) -> Vec<&str> {
+        let robot = &c.scenario.setup.robot;
+        robot.sensors.iter().map(|x| x.name.as_str()).collect()
+    }
+    let sensors: serde_json::Map<String, serde_json::Value> = courses
+        .iter()
+        .map(|c| (c.name.clone(), serde_json::json!(names(c))))
+        .collect();
+    // The robots, each with the courses it runs on, in the courses' order.
+    let mut robots: Vec<(Vec<&str>, Vec<&str>)> = Vec::new();
+    for c in courses {
+        let n = names(c);
+        match robots.iter_mut().find(|(r, _)| *r == n) {
+            Some((_, on)) => on.push(&c.name),
+            None => robots.push((n, vec![&c.name])),
+        }
+    }
     let json = serde_json::json!({
         "faults": summaries,
         "checks": checks,
@@ -247,7 +256,7 @@ fn finish(
         preset,
         st.seeds,
         &courses.iter().map(|c| c.name.as_str()).collect::<Vec<_>>(),
-        &sensors,
+        &robots,
     );
     md.push_str("\n## Checks\n\n");
     for c in &checks {
@@ -324,13 +333,27 @@ fn markdown(
     preset: &str,
     seeds: u32,
     courses: &[&str],
-    sensors: &[&str],
+    robots: &[(Vec<&str>, Vec<&str>)],
 ) -> String {
+    let robot = |r: &[&str]| format!("{} sensors ({})", r.len(), r.join(", "));
+    let robots = match robots {
+        [(r, _)] => format!("a robot with {}", robot(r)),
+        _ => {
+            let each: Vec<String> = robots
+                .iter()
+                .map(|(r, on)| {
+                    let on: Vec<String> = on.iter().map(|c| format!("`{c}`")).collect();
+                    format!("{} on {}", robot(r), on.join(", "))
+                })
+                .collect();
+            format!("robots with {}", each.join("; "))
+        }
+    };
     let mut md = String::new();
     let _ = writeln!(md, "# Fault campaign\n");
     let _ = writeln!(
         md,
-        "Assist `{preset}`, courses {}, a robot with {} sensors ({}), the on/off operator and \
+        "Assist `{preset}`, courses {}, {robots}, the on/off operator and \
          the human-like operators, {seeds} seeds each; every run with the fault is paired with the same seed without it. \
          Stopped: ended at rest (below {} m/s) before the goal without a collision; the stop \
          time runs from the fault's onset ({} s for the timed faults, 0 for the others). \
@@ -344,8 +367,6 @@ fn markdown(
             .map(|c| format!("`{c}`"))
             .collect::<Vec<_>>()
             .join(", "),
-        sensors.len(),
-        sensors.join(", "),
         faults::REST_SPEED_MPS,
         faults::ONSET_S,
     );
