@@ -668,6 +668,12 @@ impl Memory {
         let (ahead, walls) = (&ahead[..], *walls);
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
+        // A steering is judged over at least the body's length: over less, the arc of any
+        // steering stays within a few millimetres of the straight line, so slowly (at the
+        // start, braking to a stop) a hard turn would pass a clearance that the straight
+        // line, alongside a wall just inside it, does not: the law then swung the wheels to
+        // a lock for a few cycles and left the robot pointing at a wall (DESIGN.md).
+        let judged = required.max(law.front_m + law.rear_m);
         let lane = self.lane.steer(
             &LaneParams {
                 preview_m: law.lane_preview_m,
@@ -695,9 +701,9 @@ impl Memory {
                 .find_map(|tier| {
                     let margin = law.comfort_m
                         + (law.margin_m - law.comfort_m) * tier as Real / (TIERS - 1) as Real;
-                    self.nearest_clear(law, ahead, preferred, required, margin, steer_max_rad)
+                    self.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
                 })
-                .unwrap_or_else(|| self.longest(law, ahead, preferred, required, steer_max_rad))
+                .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
         };
         let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
         let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
@@ -1017,6 +1023,24 @@ mod tests {
         for _ in 0..50 {
             let d = m.step(&law, t, &hits, &[], 0.0, 0.45, 0.61, 2.25);
             assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
+            t += 0.01;
+        }
+    }
+
+    #[test]
+    fn starting_slowly_between_walls_inside_the_comfort_clearance_the_law_keeps_straight() {
+        // A 0.36 m corridor: 0.10 m each side of the body, inside the 0.12 m comfort
+        // clearance, which the straight line therefore cannot keep for long. At a crawl
+        // (the free path wanted is under 3 cm beyond the stop margin) a hard turn keeps it
+        // that far; judged over the body's length it does not, and straight on keeps the
+        // next clearance down.
+        let law = Lookahead::DEFAULT;
+        let mut m = Memory::new();
+        let mut t = 0.0;
+        for k in 0..40 {
+            let speed = 0.002 * k as Real;
+            let d = m.step(&law, t, &side_hits(0.10, 0.10), &[], 0.0, speed, 0.61, 2.25);
+            assert!(d.steer_rad.abs() < 1e-9, "at {speed} m/s: {d:?}");
             t += 0.01;
         }
     }
