@@ -57,7 +57,8 @@ pub struct Lookahead {
     pub margin_m: Real,
     /// Time headway: the free path wanted beyond the stopping distance, as time at the
     /// current speed, s (default 1.0: a steering change has room to act before braking is
-    /// needed).
+    /// needed). A steering is judged over that free path or the body's length
+    /// (`front_m + rear_m`), whichever is longer; braking works to the free path.
     pub headway_s: Real,
     /// Free path always wanted, even at rest, m (default 0.02).
     pub stop_margin_m: Real,
