@@ -1032,9 +1032,9 @@ mod tests {
     fn starting_slowly_between_walls_inside_the_comfort_clearance_the_law_keeps_straight() {
         // A 0.36 m corridor: 0.10 m each side of the body, inside the 0.12 m comfort
         // clearance, which the straight line therefore cannot keep for long. At a crawl
-        // (the free path wanted is under 3 cm beyond the stop margin) a hard turn keeps it
-        // that far; judged over the body's length it does not, and straight on keeps the
-        // next clearance down.
+        // (below 0.08 m/s the free path wanted is under 0.1 m) a hard turn keeps it that
+        // far; judged over the body's length it does not, and straight on keeps the next
+        // clearance down.
         let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
         let mut t = 0.0;
