@@ -42,6 +42,9 @@ const BEND_RAD: Real = 0.25;
 /// A wall turning off the lane's direction by this or more is an opening's edge or the face
 /// of something beside, not a bend to follow, rad (60 degrees).
 const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
+/// Travel over which the lane's direction follows the walls', m (0.1: about the span of
+/// one fit of a wall's direction, `fit_m`).
+const SETTLE_M: Real = 0.1;
 
 /// The lane's memory: the half-width of the corridor last seen and the heading its walls
 /// had, in the odometry frame.
@@ -113,9 +116,13 @@ impl Lane {
             // (the inner wall of a bend turns first, the outer one is seen only once the
             // robot is in the bend): keep the lane's half gap from it. One turning away
             // steeper is the edge of an opening or the face of something beside: keep to
-            // the other. A wall turning toward the robot is the path check's; both near the
-            // lane's direction (the sensors' noise), or both turned (well into a bend, or a
-            // corridor that widens or narrows): the middle.
+            // the other. One turning toward the robot while the other runs on is a
+            // narrowing: the middle between them, along the wall that runs on (the closing
+            // wall is the path check's; its direction holds only as far as the taper goes,
+            // and seen on one side first, the taper of a narrowing on both would steer the
+            // robot at the other side's). Both near the lane's direction (the sensors'
+            // noise), or both turned (well into a bend, or a corridor that widens or
+            // narrows on both sides): the middle.
             (Some(l), Some(r)) if known => {
                 let (tl, tr) = (turn(l, 1.0), turn(r, -1.0));
                 let (bend, other, toward) = if tl >= tr { (l, r, 1.0) } else { (r, l, -1.0) };
@@ -125,6 +132,9 @@ impl Lane {
                 } else if most >= BEND_RAD && least.abs() < BEND_RAD {
                     let (offset, angle, _) = beside(bend, toward, self.half_gap_m);
                     (offset, angle, false)
+                } else if least <= -BEND_RAD && most.abs() < BEND_RAD {
+                    let runs_on = if tl >= tr { l } else { r };
+                    (0.5 * (l.gap_m - r.gap_m), runs_on.angle_rad, false)
                 } else {
                     centre(l, r)
                 })
@@ -157,10 +167,20 @@ impl Lane {
             Some((offset, angle, settled)) => {
                 self.unseen_m = 0.0;
                 self.centre_m = offset;
-                if settled {
+                if !settled {
+                    (offset, angle)
+                } else if known {
+                    // The walls' direction moves the lane's by the share of `SETTLE_M`
+                    // travelled: one fit's noise (a tenth of a radian and more for a wall
+                    // 0.5 m off) does not turn the lane, a bend's walls do within a body
+                    // length.
+                    let k = (travel_m.abs() / SETTLE_M).min(1.0);
+                    self.heading_rad += k * wrap(heading_rad + angle - self.heading_rad);
+                    (offset, wrap(self.heading_rad - heading_rad))
+                } else {
                     self.heading_rad = heading_rad + angle;
+                    (offset, angle)
                 }
-                (offset, angle)
             }
             None => {
                 self.unseen_m += travel_m.abs();
@@ -295,19 +315,40 @@ mod tests {
             heading -= 0.05;
         }
         // A turn toward the robot (the right wall closing in by 0.3 rad, a narrowing) is the
-        // path check's, not a bend to follow: the lane aims at the middle, along the walls'
-        // mean direction (0.15 rad), which steers about 0.08 rad; following the closing wall
-        // (0.3 rad) would steer twice that, to the 0.15 rad limit, and no aim would be 0.
+        // path check's, not a bend to follow: the lane aims at the middle, along the wall
+        // that runs on. Centred, that is no steering; the walls' mean direction (0.15 rad)
+        // would steer about 0.08 rad left, and following the closing wall twice that. Once
+        // the closing wall is nearer, the middle is to the left.
         let mut lane = Lane::new();
         lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
         let s = lane.steer(&P, at(0.27, 0.0), at(0.27, 0.3), 0.0, 0.01);
-        assert!(s > 0.05 && s < 0.12, "{s}");
+        assert!(s.abs() < 1e-9, "{s}");
+        let s = lane.steer(&P, at(0.27, 0.0), at(0.17, 0.3), 0.0, 0.01);
+        assert!(s > 0.03, "{s}");
         // Both walls turning away (a corridor widening on both sides): the middle, straight
         // on.
         let mut lane = Lane::new();
         lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
         let s = lane.steer(&P, at(0.27, 0.6), at(0.27, -0.6), 0.0, 0.01);
         assert!(s.abs() < 1e-9, "{s}");
+    }
+
+    #[test]
+    fn the_lane_turns_with_its_walls_over_travel_not_at_one_fit() {
+        let mut lane = Lane::new();
+        lane.steer(&P, wall(0.27), wall(0.27), 0.0, 0.01);
+        // One step (5 mm) on which both walls' fits read 0.35 rad to the right, as the noise
+        // of a wall 0.6 m off can: the lane hardly turns (taking the fit as the lane's
+        // direction would steer about -0.18 rad, past the 0.15 rad limit).
+        let s = lane.steer(&P, at(0.27, -0.35), at(0.27, -0.35), 0.0, 0.005);
+        assert!(s < 0.0 && s > -0.02, "{s}");
+        // Walls that keep that direction over 0.3 m of travel are the corridor's: the lane
+        // turns with them.
+        let mut s = 0.0;
+        for _ in 0..60 {
+            s = lane.steer(&P, at(0.27, -0.35), at(0.27, -0.35), 0.0, 0.005);
+        }
+        assert!(s < -0.14, "{s}");
     }
 
     #[test]
