@@ -133,8 +133,9 @@ impl Lane {
                     let (offset, angle, _) = beside(bend, toward, self.half_gap_m);
                     (offset, angle, false)
                 } else if least <= -BEND_RAD && most.abs() < BEND_RAD {
-                    let runs_on = if tl >= tr { l } else { r };
-                    (0.5 * (l.gap_m - r.gap_m), runs_on.angle_rad, false)
+                    // `bend` is the wall that turned the most: here, the one that runs on.
+                    let (offset, _, _) = centre(l, r);
+                    (offset, bend.angle_rad, false)
                 } else {
                     centre(l, r)
                 })
