@@ -83,8 +83,10 @@ pub struct Lookahead {
     pub lane_max_rad: Real,
     /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
     pub lane_hold_m: Real,
-    /// Operator steering at and beyond which the operator means it (a turn, a swerve) and
-    /// lane keeping is off, rad; it fades in linearly below (default 0.35, 20 degrees).
+    /// Operator steering at and beyond which the operator means it (a turn, a swerve), rad
+    /// (default 0.7, 40 degrees, near the joystick's full 0.75 rad of eq. 30). Below it, the more the
+    /// operator steers, the less lane keeping is added and the nearer the clearance the
+    /// steering must keep comes down from `comfort_m` to `margin_m`, both linearly.
     pub intent_rad: Real,
 }
 
@@ -107,7 +109,7 @@ impl Lookahead {
         lane_preview_m: 0.6,
         lane_max_rad: 0.25,
         lane_hold_m: 2.0,
-        intent_rad: 0.35,
+        intent_rad: 0.7,
     };
 }
 
@@ -687,12 +689,16 @@ impl Memory {
             self.heading_rad,
             self.step_m,
         );
-        // Lane keeping fades out as the operator's steering grows toward `intent_rad`.
+        // The assist's share of the say: all of it with the stick centred, none at
+        // `intent_rad`. Lane keeping fades with it, and so does the clearance kept beyond
+        // the hard margin: a driver who steers means to pass closer than comfort, and is
+        // stopped only short of contact (DESIGN.md).
         let share = (1.0 - steer_op_rad.abs() / law.intent_rad).clamp(0.0, 1.0);
+        let comfort_m = law.margin_m + (law.comfort_m - law.margin_m) * share;
         let lane = if speed > 0.0 { lane * share } else { 0.0 };
         let preferred = (steer_op_rad + lane).clamp(-steer_max_rad, steer_max_rad);
-        // The steering: the operator's if its path keeps the comfort clearance, else the
-        // nearest that does; failing that, the same with clearances stepped down to the hard
+        // The steering: the operator's if its path keeps that clearance, else the nearest
+        // that does; failing that, the same with clearances stepped down to the hard
         // margin (the most clearance that can be had, nearest the operator); failing that,
         // the one with the longest free path. Reversing it is left alone (the arcs are forward).
         let steer = if speed < 0.0 {
@@ -700,8 +706,8 @@ impl Memory {
         } else {
             (0..TIERS)
                 .find_map(|tier| {
-                    let margin = law.comfort_m
-                        + (law.margin_m - law.comfort_m) * tier as Real / (TIERS - 1) as Real;
+                    let margin =
+                        comfort_m + (law.margin_m - comfort_m) * tier as Real / (TIERS - 1) as Real;
                     self.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
                 })
                 .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
@@ -709,9 +715,7 @@ impl Memory {
         let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
         let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
         let limit = if steer != preferred {
-            limit.or(self
-                .free_path(law, ahead, preferred, required, law.comfort_m)
-                .1)
+            limit.or(self.free_path(law, ahead, preferred, required, comfort_m).1)
         } else {
             limit
         };
@@ -1029,6 +1033,38 @@ mod tests {
     }
 
     #[test]
+    fn a_driver_who_steers_toward_a_wall_may_pass_inside_the_comfort_clearance_not_into_it() {
+        // A wall 0.10 m right of the body: inside the 0.12 m comfort clearance, outside the
+        // 0.03 m hard margin. With the stick still the law steers away from it, to keep
+        // comfort. A driver steering right (a swerve toward the wall, as through a gap whose
+        // other side the side sensors have not seen) is not turned away from the wall, and
+        // not let into it either: the steering keeps the hard margin.
+        let law = Lookahead::DEFAULT;
+        let run = |op: Real| {
+            let mut m = Memory::new();
+            let mut t = 0.0;
+            let mut last = None;
+            for _ in 0..30 {
+                last = Some(m.step(&law, t, &side_hits(0.6, 0.10), &[], op, 0.45, 0.61, 2.25));
+                t += 0.01;
+            }
+            let d = last.unwrap();
+            let kept = m.free_path(&law, &[], d.steer_rad, d.check.required_m, law.margin_m);
+            (d, kept.0)
+        };
+        let (still, _) = run(0.0);
+        assert!(still.steer_rad > 0.0, "{still:?}");
+        for op in [-0.3, -0.5] {
+            let (d, free_m) = run(op);
+            assert!(d.steer_rad <= 0.0, "operator {op}: {d:?}");
+            assert!(
+                free_m >= d.check.required_m,
+                "operator {op}: {free_m} {d:?}"
+            );
+        }
+    }
+
+    #[test]
     fn starting_slowly_between_walls_inside_the_comfort_clearance_the_law_keeps_straight() {
         // A 0.36 m corridor: 0.10 m each side of the body, inside the 0.12 m comfort
         // clearance, which the straight line therefore cannot keep for long. At a crawl
@@ -1199,7 +1235,9 @@ mod tests {
         let mut m = Memory::new();
         let mut t = 0.0;
         let mut d = None;
-        for _ in 0..60 {
+        // For 0.1 s: the readings are fixed to the body, so once the law has turned the
+        // robot by a tenth of a radian they describe a wall that turns with it, closing in.
+        for _ in 0..10 {
             // A right wall 4 cm from the body, and the operator steering into it.
             d = Some(m.step(&law, t, &side_hits(0.5, 0.04), &[], -0.3, 0.45, 0.61, 2.25));
             t += 0.01;
