@@ -84,9 +84,10 @@ pub struct Lookahead {
     /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
     pub lane_hold_m: Real,
     /// Operator steering at and beyond which the operator means it (a turn, a swerve), rad
-    /// (default 0.7, 40 degrees, near the joystick's full 0.75 rad of eq. 30). Below it, the more the
-    /// operator steers, the less lane keeping is added and the nearer the clearance the
-    /// steering must keep comes down from `comfort_m` to `margin_m`, both linearly.
+    /// (default 0.7, 40 degrees: about full stick, 0.66 rad one way and 0.75 the other by
+    /// eq. 30 with `V_0` = 2.65 V on a 0-5 V stick). Below it, the more the operator
+    /// steers, the less lane keeping is added and the nearer the clearance the steering
+    /// must keep comes down from `comfort_m` to `margin_m`, both linearly.
     pub intent_rad: Real,
 }
 
