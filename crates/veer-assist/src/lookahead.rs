@@ -695,10 +695,10 @@ impl Memory {
         // the hard margin: a driver who steers means to pass closer than comfort, and is
         // stopped only short of contact (DESIGN.md).
         let share = (1.0 - steer_op_rad.abs() / law.intent_rad).clamp(0.0, 1.0);
-        let comfort_m = law.margin_m + (law.comfort_m - law.margin_m) * share;
+        let top_m = law.margin_m + (law.comfort_m - law.margin_m) * share;
         let lane = if speed > 0.0 { lane * share } else { 0.0 };
         let preferred = (steer_op_rad + lane).clamp(-steer_max_rad, steer_max_rad);
-        // The steering: the operator's if its path keeps that clearance, else the nearest
+        // The steering: the operator's if its path keeps `top_m`, else the nearest
         // that does; failing that, the same with clearances stepped down to the hard
         // margin (the most clearance that can be had, nearest the operator); failing that,
         // the one with the longest free path. Reversing it is left alone (the arcs are forward).
@@ -708,7 +708,7 @@ impl Memory {
             (0..TIERS)
                 .find_map(|tier| {
                     let margin =
-                        comfort_m + (law.margin_m - comfort_m) * tier as Real / (TIERS - 1) as Real;
+                        top_m + (law.margin_m - top_m) * tier as Real / (TIERS - 1) as Real;
                     self.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
                 })
                 .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
@@ -716,7 +716,7 @@ impl Memory {
         let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
         let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
         let limit = if steer != preferred {
-            limit.or(self.free_path(law, ahead, preferred, required, comfort_m).1)
+            limit.or(self.free_path(law, ahead, preferred, required, top_m).1)
         } else {
             limit
         };
@@ -1049,19 +1049,15 @@ mod tests {
                 last = Some(m.step(&law, t, &side_hits(0.6, 0.10), &[], op, 0.45, 0.61, 2.25));
                 t += 0.01;
             }
-            let d = last.unwrap();
-            let kept = m.free_path(&law, &[], d.steer_rad, d.check.required_m, law.margin_m);
-            (d, kept.0)
+            last.unwrap()
         };
-        let (still, _) = run(0.0);
+        let still = run(0.0);
         assert!(still.steer_rad > 0.0, "{still:?}");
         for op in [-0.3, -0.5] {
-            let (d, free_m) = run(op);
+            // `free_m` is the free path along the sent steering at the hard margin.
+            let d = run(op);
             assert!(d.steer_rad <= 0.0, "operator {op}: {d:?}");
-            assert!(
-                free_m >= d.check.required_m,
-                "operator {op}: {free_m} {d:?}"
-            );
+            assert!(d.check.free_m >= d.check.required_m, "operator {op}: {d:?}");
         }
     }
 
