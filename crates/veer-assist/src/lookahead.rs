@@ -89,6 +89,16 @@ pub struct Lookahead {
     /// steers, the less lane keeping is added and the nearer the clearance the steering
     /// must keep comes down from `comfort_m` to `margin_m`, both linearly.
     pub intent_rad: Real,
+    /// Braking for overruling a driver who means to steer, rad (default 0.3). The conflict
+    /// is the law's steering minus the operator's, in size, times the operator's intent
+    /// (`|steer| / intent_rad`, at most 1): braking is full when it reaches this. The
+    /// driver may see what the sensors do not, and a slower robot gives both time; a
+    /// large value turns it off.
+    pub conflict_rad: Real,
+    /// Speed a conflict slows the robot to, m/s (default 0.2, about 40 % of the robot's
+    /// speed): its braking fades out from twice this speed down to it, so a conflict slows
+    /// the robot and never holds it at rest.
+    pub conflict_speed_mps: Real,
 }
 
 impl Lookahead {
@@ -111,6 +121,8 @@ impl Lookahead {
         lane_max_rad: 0.25,
         lane_hold_m: 2.0,
         intent_rad: 0.7,
+        conflict_rad: 0.3,
+        conflict_speed_mps: 0.2,
     };
 }
 
@@ -147,6 +159,8 @@ impl Lookahead {
                 ("lookahead.lane_preview_m", self.lane_preview_m),
                 ("lookahead.lane_hold_m", self.lane_hold_m),
                 ("lookahead.intent_rad", self.intent_rad),
+                ("lookahead.conflict_rad", self.conflict_rad),
+                ("lookahead.conflict_speed_mps", self.conflict_speed_mps),
             ],
             &[("lookahead.lane_max_rad", self.lane_max_rad)],
         )?;
@@ -307,6 +321,10 @@ pub struct PathCheck {
     pub limiting_sensor: Option<usize>,
     /// The wall each side's front sensor follows, if its direction is known: left, right.
     pub walls: [Option<SideWall>; 2],
+    /// Braking asked for overruling a driver who means to steer, as a share of the brake
+    /// limit, 0..=1 ([`Lookahead::conflict_rad`]); the braking sent is the larger of this
+    /// and the free path's.
+    pub conflict_share: Real,
 }
 
 /// The outcome of one step of the law.
@@ -725,11 +743,18 @@ impl Memory {
         // Braking: none while the free path covers the stopping distance, the headway and
         // the stop margin; full once it is down to the stopping distance and the margin.
         let band = (u * law.headway_s).max(law.stop_margin_m);
+        // Overruling a driver who means to steer, the law slows the robot as well: the
+        // more it overrules and the more the driver means it, the harder, fading out as
+        // the robot comes down to `conflict_speed_mps` (DESIGN.md).
+        let slow = law.conflict_speed_mps;
+        let conflict = ((steer - steer_op_rad).abs() * (1.0 - share) / law.conflict_rad).min(1.0)
+            * ((u - slow) / slow).clamp(0.0, 1.0);
         // Reversing, the forward arcs say nothing: no braking from them.
-        let brake_share = if speed < 0.0 {
-            0.0
+        let (brake_share, conflict) = if speed < 0.0 {
+            (0.0, 0.0)
         } else {
-            ((required - free_m.max(0.0)) / band).clamp(0.0, 1.0)
+            let path = ((required - free_m.max(0.0)) / band).clamp(0.0, 1.0);
+            (path.max(conflict), conflict)
         };
         Decision {
             responsible: limit,
@@ -741,6 +766,7 @@ impl Memory {
                 required_m: required,
                 limiting_sensor: limit,
                 walls,
+                conflict_share: conflict,
             },
         }
     }
@@ -1226,22 +1252,64 @@ mod tests {
         assert!(f < r - 0.1, "{f} of {r}");
     }
 
-    #[test]
-    fn heading_for_a_close_wall_is_turned_away_and_braked_only_when_short() {
+    /// Ten steps (0.1 s) beside a right wall 4 cm from the body, the operator steering
+    /// `steer_op_rad` at `speed_mps`. The readings are fixed to the body, so once the law
+    /// has turned the robot by a tenth of a radian they describe a wall that turns with it,
+    /// closing in: longer, they would no longer be a wall.
+    fn beside_a_close_right_wall(steer_op_rad: Real, speed_mps: Real) -> Decision {
         let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
-        let mut t = 0.0;
         let mut d = None;
-        // For 0.1 s: the readings are fixed to the body, so once the law has turned the
-        // robot by a tenth of a radian they describe a wall that turns with it, closing in.
-        for _ in 0..10 {
-            // A right wall 4 cm from the body, and the operator steering into it.
-            d = Some(m.step(&law, t, &side_hits(0.5, 0.04), &[], -0.3, 0.45, 0.61, 2.25));
-            t += 0.01;
+        for k in 0..10 {
+            let hits = side_hits(0.5, 0.04);
+            let t = k as Real * 0.01;
+            d = Some(m.step(&law, t, &hits, &[], steer_op_rad, speed_mps, 0.61, 2.25));
         }
-        let d = d.unwrap();
+        d.unwrap()
+    }
+
+    #[test]
+    fn heading_for_a_close_wall_is_turned_away_and_braked_only_for_overruling_the_driver() {
+        let d = beside_a_close_right_wall(-0.3, 0.45);
         assert!(d.steer_rad > -0.3, "{d:?}");
+        // The turned path is clear: the free path asks no braking; all of it is the
+        // conflict's.
         assert!(d.check.free_m >= d.check.required_m - 1e-9, "{d:?}");
-        assert_eq!(d.brake_share, 0.0, "{d:?}");
+        assert!(d.check.conflict_share > 0.0, "{d:?}");
+        assert_eq!(d.brake_share, d.check.conflict_share, "{d:?}");
+    }
+
+    #[test]
+    fn overruling_a_driver_slows_the_robot_the_more_the_driver_means_it_and_never_holds_it() {
+        let law = Lookahead::DEFAULT;
+        // The share by the rule: the override times the intent, over `conflict_rad`.
+        let d = beside_a_close_right_wall(-0.3, 0.45);
+        let intent = 0.3 / law.intent_rad;
+        let expected = ((d.steer_rad + 0.3) * intent / law.conflict_rad).min(1.0);
+        assert!((d.check.conflict_share - expected).abs() < 1e-12, "{d:?}");
+        // The more the driver means it, the harder, up to full braking.
+        let harder = beside_a_close_right_wall(-0.6, 0.45);
+        assert!(
+            harder.check.conflict_share > d.check.conflict_share,
+            "{harder:?}"
+        );
+        // With the stick centred the law still turns away from the wall, and does not brake.
+        let centred = beside_a_close_right_wall(0.0, 0.45);
+        assert!(centred.steer_rad > 0.0, "{centred:?}");
+        assert_eq!(centred.brake_share, 0.0, "{centred:?}");
+        // At `conflict_speed_mps` and below, a conflict brakes no more: it slows the robot
+        // and cannot hold it at rest.
+        for speed in [law.conflict_speed_mps, 0.5 * law.conflict_speed_mps, 0.0] {
+            let slow = beside_a_close_right_wall(-0.6, speed);
+            assert!(slow.steer_rad > -0.6, "{slow:?}");
+            assert_eq!(slow.check.conflict_share, 0.0, "{slow:?}");
+        }
+        // Halfway down the fade, half the braking.
+        let half = beside_a_close_right_wall(-0.6, 1.5 * law.conflict_speed_mps);
+        let full = ((half.steer_rad + 0.6) * (0.6 / law.intent_rad) / law.conflict_rad).min(1.0);
+        assert!(
+            (half.check.conflict_share - 0.5 * full).abs() < 1e-12,
+            "{half:?}"
+        );
     }
 }

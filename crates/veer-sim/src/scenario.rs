@@ -262,6 +262,8 @@ struct LookaheadFile {
     lane_max_rad: Option<f64>,
     lane_hold_m: Option<f64>,
     intent_rad: Option<f64>,
+    conflict_rad: Option<f64>,
+    conflict_speed_mps: Option<f64>,
 }
 
 impl LookaheadFile {
@@ -285,6 +287,8 @@ impl LookaheadFile {
             lane_max_rad: pick(self.lane_max_rad, base.lane_max_rad),
             lane_hold_m: pick(self.lane_hold_m, base.lane_hold_m),
             intent_rad: pick(self.intent_rad, base.intent_rad),
+            conflict_rad: pick(self.conflict_rad, base.conflict_rad),
+            conflict_speed_mps: pick(self.conflict_speed_mps, base.conflict_speed_mps),
         }
     }
 }

@@ -130,6 +130,8 @@ pub const BOUNDS: &[Bound] = &[
     b("assist.lookahead.lane_max_rad", 0.0, 1.2),
     b("assist.lookahead.lane_hold_m", 0.0, 100.0),
     b("assist.lookahead.intent_rad", 0.001, 1.2),
+    b("assist.lookahead.conflict_rad", 0.001, 1.0e6),
+    b("assist.lookahead.conflict_speed_mps", 0.001, 10.0),
     b("world.walls[].points[][]", -WORLD_M, WORLD_M),
     b("world.polygons[].points[][]", -WORLD_M, WORLD_M),
     b("world.rects[].centre[]", -WORLD_M, WORLD_M),
