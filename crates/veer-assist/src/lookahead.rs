@@ -1280,6 +1280,30 @@ mod tests {
     }
 
     #[test]
+    fn the_conflict_parameters_are_refused_by_name_unless_positive_and_finite() {
+        let refused = |law: Lookahead| match law.validate() {
+            Err(ConfigError::Setting { field, problem }) => Some((field, problem)),
+            _ => None,
+        };
+        let d = Lookahead::DEFAULT;
+        for bad in [0.0, -0.3, Real::NAN, Real::INFINITY] {
+            let law = Lookahead {
+                conflict_rad: bad,
+                ..d
+            };
+            let (field, _) = refused(law).expect("conflict_rad refused");
+            assert_eq!(field, "lookahead.conflict_rad");
+            let law = Lookahead {
+                conflict_speed_mps: bad,
+                ..d
+            };
+            let (field, _) = refused(law).expect("conflict_speed_mps refused");
+            assert_eq!(field, "lookahead.conflict_speed_mps");
+        }
+        assert!(d.validate().is_ok());
+    }
+
+    #[test]
     fn overruling_a_driver_slows_the_robot_the_more_the_driver_means_it_and_never_holds_it() {
         let law = Lookahead::DEFAULT;
         // The share by the rule: the override times the intent, over `conflict_rad`.

@@ -794,7 +794,7 @@ mod totality {
             any::<u32>(),
             any::<bool>(),
             0u8..3,
-            (0u8..7, prop::array::uniform6(raw())),
+            (0u8..7, prop::array::uniform8(raw())),
         )
             .prop_map(|(v, clear, guard_on, policy, (law, w))| Settings {
                 law: match law {
@@ -844,6 +844,8 @@ mod totality {
                         spacing_m: w[3],
                         extrapolate_m: w[4],
                         fit_m: w[5],
+                        conflict_rad: w[6],
+                        conflict_speed_mps: w[7],
                         ..Lookahead::default()
                     }),
                 },
