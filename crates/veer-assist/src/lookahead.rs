@@ -91,9 +91,9 @@ pub struct Lookahead {
     pub intent_rad: Real,
     /// Braking for overruling a driver who means to steer, rad (default 0.3). The conflict
     /// is the law's steering minus the operator's, in size, times the operator's intent
-    /// (`|steer| / intent_rad`, at most 1): braking is full when it reaches this. The
-    /// driver may see what the sensors do not, and a slower robot gives both time; a
-    /// large value turns it off.
+    /// (the operator's steering, in size, over `intent_rad`, at most 1): braking is full
+    /// when it reaches this. The driver may see what the sensors do not, and a slower
+    /// robot gives both time; a large value turns it off.
     pub conflict_rad: Real,
     /// Speed a conflict slows the robot to, m/s (default 0.2, about 40 % of the robot's
     /// speed): its braking fades out from twice this speed down to it, so a conflict slows
@@ -743,17 +743,18 @@ impl Memory {
         // Braking: none while the free path covers the stopping distance, the headway and
         // the stop margin; full once it is down to the stopping distance and the margin.
         let band = (u * law.headway_s).max(law.stop_margin_m);
-        // Overruling a driver who means to steer, the law slows the robot as well: the
-        // more it overrules and the more the driver means it, the harder, fading out as
-        // the robot comes down to `conflict_speed_mps` (DESIGN.md).
-        let slow = law.conflict_speed_mps;
-        let conflict = ((steer - steer_op_rad).abs() * (1.0 - share) / law.conflict_rad).min(1.0)
-            * ((u - slow) / slow).clamp(0.0, 1.0);
         // Reversing, the forward arcs say nothing: no braking from them.
         let (brake_share, conflict) = if speed < 0.0 {
             (0.0, 0.0)
         } else {
             let path = ((required - free_m.max(0.0)) / band).clamp(0.0, 1.0);
+            // Overruling a driver who means to steer, the law slows the robot as well: the
+            // more it overrules and the more the driver means it, the harder, fading out
+            // as the robot comes down to `conflict_speed_mps` (DESIGN.md).
+            let slow = law.conflict_speed_mps;
+            let conflict = ((steer - steer_op_rad).abs() * (1.0 - share) / law.conflict_rad)
+                .min(1.0)
+                * ((u - slow) / slow).clamp(0.0, 1.0);
             (path.max(conflict), conflict)
         };
         Decision {
