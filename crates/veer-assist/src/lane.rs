@@ -72,6 +72,13 @@ impl Lane {
         }
     }
 
+    /// The direction the lane runs in relative to the robot's heading `heading_rad` (in the
+    /// odometry frame), rad, counter-clockwise; `None` while there is no lane.
+    pub(crate) fn direction_rad(&self, heading_rad: Real) -> Option<Real> {
+        let a = wrap(self.heading_rad - heading_rad);
+        a.is_finite().then_some(a)
+    }
+
     /// The lane-keeping steering, rad (left positive), given each side's wall (left, right),
     /// the robot's heading in the odometry frame and the travel since the last step.
     pub(crate) fn steer(

@@ -523,7 +523,7 @@ impl Memory {
                     // sensor (near the fold or not: a reading coming down into the band is
                     // still true).
                     let wall = || {
-                        self.direction(law, i).or_else(|| {
+                        let own = self.direction(law, i).or_else(|| {
                             let h = measured[i]?;
                             let other = measured
                                 .iter()
@@ -536,7 +536,16 @@ impl Memory {
                                 (&h, other)
                             };
                             line_direction(rear, front)
-                        })
+                        });
+                        // The lane's direction too, and of the two the one that closes on
+                        // the robot's side the faster: a track that crosses a taper's end
+                        // or a pillar's edge mixes two surfaces (DESIGN.md).
+                        let lane = self.lane_direction();
+                        let side = Real::from(ray.side);
+                        match (own, lane) {
+                            (Some(o), Some(l)) => Some(if side * l.1 < side * o.1 { l } else { o }),
+                            (o, l) => o.or(l),
+                        }
                     };
                     // A copy: the closure reads the kept points while the carry changes.
                     let mut carry = self.carried[i];
@@ -559,6 +568,7 @@ impl Memory {
         let mut ahead = [FREE; ASSUMED_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
         let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
+        let lane = self.lane_direction();
 
         for (k, side) in [1i8, -1].into_iter().enumerate() {
             let front = hits
@@ -599,6 +609,21 @@ impl Memory {
             if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
                 continue;
             }
+            // A surface the sensor came on by a jump nearer stands apart from the wall it
+            // followed (a pillar, a box, the wall beyond an opening): its near edge's
+            // direction says little of where it goes (a disc's tangent turns away at once),
+            // so it is extended no more toward the robot than the lane runs, or than the
+            // heading without a lane (DESIGN.md).
+            let (ux, uy) = if self.jumped_nearer(law, i, side) {
+                let (lx, ly) = lane.unwrap_or((1.0, 0.0));
+                if Real::from(side) * ly > Real::from(side) * uy {
+                    (lx, ly)
+                } else {
+                    (ux, uy)
+                }
+            } else {
+                (ux, uy)
+            };
             // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
             // shrinks with the speed, so a wall extended across the path cannot hold a
             // robot at rest for good.
@@ -893,6 +918,38 @@ impl Memory {
         Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
     }
 
+    /// The direction (unit, forward) the lane runs in relative to the heading, if there is a
+    /// lane and it runs within [`STEEP_RAD`] of the heading.
+    fn lane_direction(&self) -> Option<(Real, Real)> {
+        self.lane
+            .direction_rad(self.heading_rad)
+            .filter(|a| crate::real::fabs(*a) < STEEP_RAD)
+            .map(|a| (crate::real::cos(a), crate::real::sin(a)))
+    }
+
+    /// Whether wall sensor `sensor` (on `side`, +1 left) came on the surface it sees now by
+    /// a jump nearer: walking its points kept within `memory_m` from the newest, the first
+    /// step across the heading of more than [`TRACK_JUMP_M`] leads out, away from the
+    /// robot.
+    fn jumped_nearer(&self, law: &Lookahead, sensor: usize, side: i8) -> bool {
+        let mut track = [(0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
+        let mut n = 0;
+        for p in &self.points {
+            if p.sensor as usize == sensor && p.age_m < law.memory_m && n < track.len() {
+                track[n] = (p.age_m, p.y);
+                n += 1;
+            }
+        }
+        let track = &mut track[..n];
+        track.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let side = Real::from(side);
+        track
+            .windows(2)
+            .map(|w| side * (w[1].1 - w[0].1))
+            .find(|d| crate::real::fabs(*d) > TRACK_JUMP_M)
+            .is_some_and(|d| d > 0.0)
+    }
+
     /// The free path along steering `delta` (m, capped at `cap`) and the sensor whose point
     /// limits it.
     fn free_path(
@@ -1134,6 +1191,113 @@ mod tests {
         });
         let d = Memory::new().step(&law, 0.0, &hits, &[], 0.0, 0.45, 0.61, 2.25);
         assert!(d.check.walls[0].is_none(), "{d:?}");
+    }
+
+    /// How much nearer the robot's axis than `hit` the ahead points put down on its side
+    /// this step come, at most, m (0: none nearer).
+    fn closes_in_m(seen: &Seen, hit: &Hit) -> Real {
+        let side = Real::from(hit.side);
+        seen.ahead[..2 * AHEAD_POINTS]
+            .iter()
+            .filter(|p| p.age_m == 0.0 && p.side == hit.side)
+            .map(|p| side * (hit.y - p.y))
+            .fold(0.0, Real::max)
+    }
+
+    #[test]
+    fn a_surface_met_by_a_jump_nearer_is_extended_along_the_lane_not_toward_the_robot() {
+        // A corridor 0.40 m each side; then the right front sensor's reading closes in at
+        // 0.6 rad, either smoothly from the wall (a taper) or after a jump to 0.155 m (the
+        // face of a pillar standing apart from the wall). The rear sensor still sees the wall.
+        let law = Lookahead::DEFAULT;
+        let (speed, dt) = (0.45, 0.01);
+        let ds = speed * dt;
+        let run = |jump: bool| {
+            let mut m = Memory::new();
+            let mut out = 0.0;
+            for k in 0..51 {
+                let s = (k as Real - 40.0) * ds;
+                let right = if s < 0.0 {
+                    0.40
+                } else if jump {
+                    0.155 - s * crate::real::tan(0.6)
+                } else {
+                    0.40 - s * crate::real::tan(0.6)
+                };
+                let mut hits = side_hits(0.40, 0.40);
+                hits[2] = side_hits(0.40, right)[2];
+                let seen = m.perceive(&law, k as Real * dt, &hits, &[], speed);
+                // The lane is the decision's to keep: this step's walls.
+                m.lane.steer(
+                    &LaneParams {
+                        preview_m: law.lane_preview_m,
+                        max_rad: law.lane_max_rad,
+                        hold_m: law.lane_hold_m,
+                        wheelbase_m: law.wheelbase_m,
+                    },
+                    seen.walls[0],
+                    seen.walls[1],
+                    m.heading_rad,
+                    m.step_m,
+                );
+                out = closes_in_m(&seen, &hits[2].unwrap());
+            }
+            out
+        };
+        // The taper, 4.5 cm on, is extended ahead as it runs (along the line from the rear
+        // sensor's hit, as the front one's track bends): closing in by a tenth of a metre.
+        let taper = run(false);
+        assert!(taper > 0.1, "{taper}");
+        // The pillar's face is extended along the lane, which the corridor's walls set.
+        let pillar = run(true);
+        assert!(pillar < 0.01, "{pillar}");
+    }
+
+    #[test]
+    fn a_wall_entering_the_fold_band_without_a_track_of_its_own_is_carried_along_the_lane() {
+        // A corridor learnt at heading 0; then the robot is 0.39 rad right of it, closing on
+        // a right wall that it first sees inside the fold band (after an opening: no track
+        // of its own, the rear sensor sees nothing). Below 0.10 m the reading folds back
+        // (0.01 / d). The wall carried through the fold must close in as the lane's wall
+        // does, not run along the robot.
+        let law = Lookahead::DEFAULT;
+        let (speed, dt) = (0.45, 0.01);
+        let ds = speed * dt;
+        let rays = side_rays();
+        let mut m = Memory::new();
+        let mut t = 0.0;
+        for _ in 0..60 {
+            m.step(&law, t, &side_hits(0.3, 0.3), &rays, 0.0, speed, 0.61, 2.25);
+            m.applied(0.0);
+            t += dt;
+        }
+        let angle: Real = 0.39;
+        m.heading_rad -= angle;
+        m.forget();
+        let mut used = Real::NAN;
+        let mut truth = Real::NAN;
+        for k in 0..26 {
+            let s = k as Real * ds;
+            truth = 0.115 - s * crate::real::tan(angle);
+            let read = if truth < 0.10 { 0.01 / truth } else { truth };
+            let mut hits = [None; 4];
+            hits[2] = side_hits(0.3, read)[2];
+            m.step(&law, t, &hits, &rays, 0.0, speed, 0.61, 2.25);
+            m.applied(0.0);
+            t += dt;
+            used = -0.08
+                - m.points
+                    .iter()
+                    .filter(|p| p.sensor == 2 && p.age_m < law.spacing_m)
+                    .map(|p| p.y)
+                    .fold(Real::NAN, Real::max);
+        }
+        // 11 cm on, the wall is 7 cm off and reads 14.5 cm; the law uses where it is.
+        assert!(truth < 0.07 && 0.01 / truth > 0.14, "{truth}");
+        assert!(
+            (used - truth).abs() < 0.01,
+            "used {used} m, wall at {truth} m"
+        );
     }
 
     /// The four side sensors' beams of [`side_hits`], minimum range 0.10 m, fold band 3 cm.
