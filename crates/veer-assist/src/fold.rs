@@ -10,8 +10,10 @@
 //! reading beyond it is taken as folded, and the sensor reads the carried wall instead.
 //!
 //! The carried wall is a line through the hit that entered the fold band: along the wall
-//! direction the sensor's own track gave (side sensors; along the heading if none), or
-//! across the beam (forward sensors, which see a face). It is dropped when odometry says
+//! direction [`lookahead`](crate::lookahead) gives for it (side sensors: the sensor's own
+//! track, the line to its side's other sensor, or the lane's direction where that closes
+//! on the robot faster; along the heading if none), or across the beam (forward sensors,
+//! which see a face). It is dropped when odometry says
 //! the robot has moved back out of the band, when the beam runs along it, or after
 //! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
 //!

@@ -521,7 +521,7 @@ impl Memory {
                     // The wall's direction if the sensor's hit enters the fold band now (only
                     // then worked out): its own track, or the line to the side's other
                     // sensor (near the fold or not: a reading coming down into the band is
-                    // still true).
+                    // still true), or the lane's (below).
                     let wall = || {
                         let own = self.direction(law, i).or_else(|| {
                             let h = measured[i]?;
