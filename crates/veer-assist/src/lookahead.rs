@@ -183,6 +183,16 @@ impl Lookahead {
         Ok(())
     }
 
+    /// The lane-keeping parameters (`lane.rs`) of this law.
+    pub(crate) fn lane_params(&self) -> LaneParams {
+        LaneParams {
+            preview_m: self.lane_preview_m,
+            max_rad: self.lane_max_rad,
+            hold_m: self.lane_hold_m,
+            wheelbase_m: self.wheelbase_m,
+        }
+    }
+
     /// The body these parameters describe.
     pub fn footprint(&self) -> Footprint {
         Footprint {
@@ -513,6 +523,8 @@ impl Memory {
         speed: Real,
     ) -> Seen {
         self.advance(law, now_s, speed);
+        // The lane's direction, for walls whose own direction is in doubt (below).
+        let lane = self.lane_direction();
         let mut carried = [None; 16];
         let n = measured.len().min(16);
         for (i, slot) in carried.iter_mut().enumerate().take(n) {
@@ -540,7 +552,6 @@ impl Memory {
                         // The lane's direction too, and of the two the one that closes on
                         // the robot's side the faster: a track that crosses a taper's end
                         // or a pillar's edge mixes two surfaces (DESIGN.md).
-                        let lane = self.lane_direction();
                         let side = Real::from(ray.side);
                         match (own, lane) {
                             (Some(o), Some(l)) => Some(if side * l.1 < side * o.1 { l } else { o }),
@@ -568,7 +579,6 @@ impl Memory {
         let mut ahead = [FREE; ASSUMED_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
         let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
-        let lane = self.lane_direction();
 
         for (k, side) in [1i8, -1].into_iter().enumerate() {
             let front = hits
@@ -722,12 +732,7 @@ impl Memory {
         // a lock for a few cycles and left the robot pointing at a wall (DESIGN.md).
         let judged = required.max(law.front_m + law.rear_m);
         let lane = self.lane.steer(
-            &LaneParams {
-                preview_m: law.lane_preview_m,
-                max_rad: law.lane_max_rad,
-                hold_m: law.lane_hold_m,
-                wheelbase_m: law.wheelbase_m,
-            },
+            &law.lane_params(),
             walls[0],
             walls[1],
             self.heading_rad,
@@ -871,15 +876,8 @@ impl Memory {
     /// than three points or spans under 5 cm.
     fn direction(&self, law: &Lookahead, sensor: usize) -> Option<(Real, Real)> {
         let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); TRACK_POINTS];
-        let mut n = 0;
-        for p in &self.points {
-            if p.sensor as usize == sensor && p.age_m <= law.fit_m && n < TRACK_POINTS {
-                track[n] = (p.age_m, p.x, p.y);
-                n += 1;
-            }
-        }
-        let track = &mut track[..n];
-        track.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let n = self.track(sensor, |age| age <= law.fit_m, &mut track);
+        let track = &track[..n];
         let mut len = track.len().min(1);
         for k in 1..track.len() {
             let (dx, dy) = (track[k].1 - track[k - 1].1, track[k].2 - track[k - 1].2);
@@ -918,6 +916,25 @@ impl Memory {
         Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
     }
 
+    /// Sensor `sensor`'s kept points whose age (m of travel) passes `within`, as `(age, x,
+    /// y)`, newest first, in `out` (as many as fit); returns how many.
+    fn track(
+        &self,
+        sensor: usize,
+        within: impl Fn(Real) -> bool,
+        out: &mut [(Real, Real, Real)],
+    ) -> usize {
+        let mut n = 0;
+        for p in &self.points {
+            if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
+                out[n] = (p.age_m, p.x, p.y);
+                n += 1;
+            }
+        }
+        out[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        n
+    }
+
     /// The direction (unit, forward) the lane runs in relative to the heading, if there is a
     /// lane and it runs within [`STEEP_RAD`] of the heading.
     fn lane_direction(&self) -> Option<(Real, Real)> {
@@ -932,20 +949,12 @@ impl Memory {
     /// step across the heading of more than [`TRACK_JUMP_M`] leads out, away from the
     /// robot.
     fn jumped_nearer(&self, law: &Lookahead, sensor: usize, side: i8) -> bool {
-        let mut track = [(0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
-        let mut n = 0;
-        for p in &self.points {
-            if p.sensor as usize == sensor && p.age_m < law.memory_m && n < track.len() {
-                track[n] = (p.age_m, p.y);
-                n += 1;
-            }
-        }
-        let track = &mut track[..n];
-        track.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
+        let n = self.track(sensor, |age| age < law.memory_m, &mut track);
         let side = Real::from(side);
-        track
+        track[..n]
             .windows(2)
-            .map(|w| side * (w[1].1 - w[0].1))
+            .map(|w| side * (w[1].2 - w[0].2))
             .find(|d| crate::real::fabs(*d) > TRACK_JUMP_M)
             .is_some_and(|d| d > 0.0)
     }
@@ -1229,12 +1238,7 @@ mod tests {
                 let seen = m.perceive(&law, k as Real * dt, &hits, &[], speed);
                 // The lane is the decision's to keep: this step's walls.
                 m.lane.steer(
-                    &LaneParams {
-                        preview_m: law.lane_preview_m,
-                        max_rad: law.lane_max_rad,
-                        hold_m: law.lane_hold_m,
-                        wheelbase_m: law.wheelbase_m,
-                    },
+                    &law.lane_params(),
                     seen.walls[0],
                     seen.walls[1],
                     m.heading_rad,
