@@ -95,14 +95,13 @@ impl OdometryState {
         true_mps: f64,
         rng: &mut R,
     ) -> f64 {
-        if enc
+        // An invalid window only hides the reading: the encoder counts and the noise is drawn
+        // as without it, so the run shares its draws with the same seed's run without it.
+        let invalid = enc
             .invalid_from_s
-            .is_some_and(|from| t_s >= from && t_s < from + enc.invalid_for_s)
-        {
-            return f64::NAN;
-        }
+            .is_some_and(|from| t_s >= from && t_s < from + enc.invalid_for_s);
         if enc.ideal {
-            return true_mps;
+            return if invalid { f64::NAN } else { true_mps };
         }
         let count = (self.travel_m / enc.metres_per_count()).floor() as i64;
         let dt = t_s - self.last_read_s;
@@ -115,6 +114,9 @@ impl OdometryState {
         self.last_read_s = t_s;
         // One draw per read whatever the speed, so runs stay comparable seed by seed.
         let z: f64 = StandardNormal.sample(rng);
+        if invalid {
+            return f64::NAN;
+        }
         speed * (1.0 + enc.slip_noise_fraction * z)
     }
 }

@@ -285,6 +285,7 @@ impl SensorState {
         cos_h: f64,
         sin_h: f64,
         rng: &mut R,
+        fault_rng: &mut R,
     ) {
         let model = &spec.model;
         // Publish samples whose latency has passed.
@@ -308,7 +309,7 @@ impl SensorState {
             // Far behind (a long step): resynchronise rather than sample many times.
             self.next_update_s = t_s + period;
         }
-        let sample = self.sample(spec, world, t_s, x_m, y_m, cos_h, sin_h, rng);
+        let sample = self.sample(spec, world, t_s, x_m, y_m, cos_h, sin_h, rng, fault_rng);
         if model.latency_s <= 0.0 {
             self.held = sample;
         } else {
@@ -341,18 +342,32 @@ impl SensorState {
         cos_h: f64,
         sin_h: f64,
         rng: &mut R,
+        fault_rng: &mut R,
     ) -> Reading {
         let model = &spec.model;
-        let mount = &spec.mount;
         let faults = &model.faults;
-        // Faults first, with random draws in a fixed order for determinism.
+        // Faults draw from their own stream, in a fixed order, and the live reading below is
+        // measured (its noise drawn) whatever they do: a faulted run shares every other
+        // draw with the same seed's run without the fault (DESIGN.md, common random numbers).
         if faults.stuck_rate_per_s > 0.0 && t_s >= self.stuck_until_s {
             let p = 1.0 - (-faults.stuck_rate_per_s * model.update_period_s).exp();
-            if rng.random::<f64>() < p {
+            if fault_rng.random::<f64>() < p {
                 self.stuck_until_s = t_s + faults.stuck_duration_s;
                 self.stuck_value = self.held;
             }
         }
+        let dropped = faults.dropout_probability > 0.0
+            && fault_rng.random::<f64>() < faults.dropout_probability;
+        let live = Self::measure(
+            spec,
+            &self.rays_body[..self.n_rays],
+            world,
+            x_m,
+            y_m,
+            cos_h,
+            sin_h,
+            rng,
+        );
         if t_s < self.stuck_until_s {
             return if faults.stuck_reports_fault {
                 Reading::Fault(FaultKind::Stale)
@@ -360,12 +375,28 @@ impl SensorState {
                 self.stuck_value
             };
         }
-        if faults.dead
-            || (faults.dropout_probability > 0.0
-                && rng.random::<f64>() < faults.dropout_probability)
-        {
+        if faults.dead || dropped {
             return Reading::NoReturn;
         }
+        live
+    }
+
+    /// The live reading: the nearest hit over the beam's rays (directions in the body
+    /// frame), the near behaviour, noise and bias.
+    #[allow(clippy::too_many_arguments)]
+    fn measure<R: Rng + ?Sized>(
+        spec: &SensorSpec,
+        rays_body: &[(f64, f64)],
+        world: &World,
+        x_m: f64,
+        y_m: f64,
+        cos_h: f64,
+        sin_h: f64,
+        rng: &mut R,
+    ) -> Reading {
+        let model = &spec.model;
+        let mount = &spec.mount;
+        let faults = &model.faults;
         // The beam: nearest hit over the rays, out to the maximum range.
         let ox = x_m + cos_h * mount.offset_m - sin_h * mount.lateral_m;
         let oy = y_m + sin_h * mount.offset_m + cos_h * mount.lateral_m;
@@ -373,7 +404,7 @@ impl SensorState {
         let mut nearest = f64::INFINITY;
         // Cast a little beyond the window so noise can still bring a far wall into range.
         let reach = mount.range_max_m * 1.25;
-        for &(c, s) in &self.rays_body[..self.n_rays] {
+        for &(c, s) in rays_body {
             let dir = Vec2::new(cos_h * c - sin_h * s, sin_h * c + cos_h * s);
             if let Some(d) = world.cast_ray(origin, dir, reach.min(nearest)) {
                 nearest = nearest.min(d);
@@ -435,7 +466,10 @@ mod tests {
         state: &mut SensorState,
         rng: &mut Pcg64Mcg,
     ) -> Reading {
-        state.advance(spec, world, t, 0.0, 0.0, 1.0, 0.0, rng);
+        // Faults draw from a stream of their own, as in the simulator (here seeded anew from
+        // the test's one stream at every read).
+        let mut fault_rng = Pcg64Mcg::seed_from_u64(rng.random());
+        state.advance(spec, world, t, 0.0, 0.0, 1.0, 0.0, rng, &mut fault_rng);
         state.reading()
     }
 

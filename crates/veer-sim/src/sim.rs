@@ -209,6 +209,10 @@ impl Observation {
     }
 }
 
+/// Mixed into the seed for the fault stream (`Simulator::fault_rng`): any fixed value
+/// apart from 0 serves; this one is the 64-bit golden ratio.
+const FAULT_STREAM: u64 = 0x9e37_79b9_7f4a_7c15;
+
 /// The simulator.
 #[derive(Clone, Debug)]
 pub struct Simulator {
@@ -217,7 +221,12 @@ pub struct Simulator {
     actuator: SteeringActuator,
     sensors: Vec<SensorState>,
     odometry: OdometryState,
+    /// Sensor noise, update jitter and odometry noise.
     rng: Pcg64Mcg,
+    /// Injected faults' draws (dropouts, stuck onsets, late control cycles), apart from
+    /// `rng` so that a faulted run shares every other draw with the same seed's run
+    /// without the fault.
+    fault_rng: Pcg64Mcg,
     state: VehicleState,
     step_count: u64,
     physics_steps: u64,
@@ -370,6 +379,7 @@ impl Simulator {
             model,
             actuator,
             rng: Pcg64Mcg::seed_from_u64(0),
+            fault_rng: Pcg64Mcg::seed_from_u64(FAULT_STREAM),
             state: VehicleState::default(),
             step_count: 0,
             physics_steps: 0,
@@ -432,6 +442,7 @@ impl Simulator {
         };
         self.actuator.reset(0.0);
         self.rng = Pcg64Mcg::seed_from_u64(seed);
+        self.fault_rng = Pcg64Mcg::seed_from_u64(seed ^ FAULT_STREAM);
         self.sensors = self
             .setup
             .robot
@@ -516,6 +527,7 @@ impl Simulator {
                 cos,
                 sin,
                 &mut self.rng,
+                &mut self.fault_rng,
             );
         }
     }
@@ -584,7 +596,7 @@ impl Simulator {
         let mut substeps = timing.substeps();
         if timing.control_late_max_s > 0.0 {
             let late_max = (timing.control_late_max_s / dt).round() as usize;
-            substeps += (self.rng.random::<f64>() * (late_max + 1) as f64) as usize;
+            substeps += (self.fault_rng.random::<f64>() * (late_max + 1) as f64) as usize;
         }
         let mut touching = false;
         let mut t = t0;

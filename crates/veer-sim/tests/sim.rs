@@ -479,3 +479,58 @@ fn the_motor_saturates_with_the_assist_off() {
         "{fastest} vs {top}"
     );
 }
+
+#[test]
+fn a_faulted_run_shares_every_other_random_draw_with_the_run_without_the_fault() {
+    // Assist off and a constant command: the path does not depend on the readings, so a
+    // reading that differs between the two runs can only come from a shifted random stream.
+    let corridor = [wall(-1.0, 0.25, 10.0, 0.25), wall(-1.0, -0.3, 10.0, -0.3)];
+    let base = open_ground(&corridor, Pose::default());
+    let mut faulted = base.clone();
+    faulted.robot.sensors[0].model.faults.dropout_probability = 0.2;
+    faulted.robot.sensors[1].model.faults.stuck_rate_per_s = 0.5;
+    faulted.robot.sensors[1].model.faults.stuck_duration_s = 1.0;
+    faulted.robot.sensors[2].model.faults.dead = true;
+    faulted.robot.odometry.invalid_from_s = Some(1.0);
+    faulted.robot.odometry.invalid_for_s = 1.0;
+    let run = |setup: Setup| {
+        let mut sim = Simulator::new(setup);
+        sim.reset(7);
+        let mut rows = Vec::new();
+        for _ in 0..400 {
+            let t = sim.observation().t_s;
+            let o = sim.step(OperatorCommand {
+                steer_rad: 0.0,
+                force_n: 0.3,
+                stamp_s: t,
+            });
+            rows.push((t, o.readings, o.odometry_mps));
+        }
+        rows
+    };
+    let (a, b) = (run(base), run(faulted));
+    let (mut dropped, mut stuck, mut hidden) = (0, 0, 0);
+    for ((t, ra, va), (_, rb, vb)) in a.iter().zip(&b) {
+        // The fault-free sensor reads the very same bits.
+        assert_eq!(ra[3], rb[3], "t = {t}");
+        // The dropping sensor: the same reading or a lost one.
+        if ra[0] != rb[0] {
+            assert_eq!(rb[0], veer_assist::Reading::NoReturn, "t = {t}");
+            dropped += 1;
+        }
+        stuck += usize::from(ra[1] != rb[1]);
+        assert_eq!(rb[2], veer_assist::Reading::NoReturn, "t = {t}");
+        // Odometry (read at the step's start): hidden in its window, the same outside it.
+        if (1.0..2.0).contains(t) {
+            assert!(vb.is_nan(), "t = {t}");
+            hidden += 1;
+        } else {
+            assert_eq!(va.to_bits(), vb.to_bits(), "t = {t}");
+        }
+    }
+    // Each fault acted (the test is not vacuous).
+    assert!(
+        dropped > 10 && stuck > 10 && hidden > 90,
+        "{dropped} {stuck} {hidden}"
+    );
+}
