@@ -88,7 +88,11 @@ impl Guard {
         }
         if self.since_s.is_nan() {
             self.since_s = now_s;
-            if self.last_m <= range_min_m + cfg.fold_band_m {
+            // Near the fold, or nearer than the pair band with the side's other sensor
+            // still on the same wall: a face nearer than the minimum range, read as near.
+            let pair_wall = self.last_m <= range_min_m + cfg.pair_fold_band_m
+                && (partner_m - self.last_m).abs() <= cfg.pair_fold_match_m;
+            if self.last_m <= range_min_m + cfg.fold_band_m || pair_wall {
                 self.folded = true;
                 return Guarded::FoldBack;
             }
@@ -166,7 +170,7 @@ mod tests {
 
     #[test]
     fn a_jump_from_the_fold_reads_near_until_it_comes_back() {
-        let cfg = RangeGuard::DEFAULT; // fold band 0.03 m, fold hold 0.3 s
+        let cfg = RangeGuard::DEFAULT; // fold band 0.03 m, fold hold 0.6 s
         let mut g = Guard::new();
         g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY);
         // Nearer than 0.10 m a Sharp sensor reads farther (0.01 / 0.04 = 0.25 m at 4 cm).
@@ -194,13 +198,39 @@ mod tests {
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.33, 0.5, MIN, Real::INFINITY),
+            g.apply(&cfg, 1.63, 0.5, MIN, Real::INFINITY),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.35, 0.5, MIN, Real::INFINITY),
+            g.apply(&cfg, 1.65, 0.5, MIN, Real::INFINITY),
             Guarded::Accepted(0.5)
         );
+    }
+
+    #[test]
+    fn a_jump_from_beside_a_wall_the_partner_still_sees_reads_near() {
+        // The experiment's box: the left front sensor 0.147 m from the wall passes the
+        // leading edge of a face 0.12 m nearer, 3 cm away, and reads 0.01 / 0.03 = 0.33 m;
+        // the rear sensor, 8 cm behind, still reads the wall at 0.162 m.
+        let cfg = RangeGuard::DEFAULT; // pair band 0.07 m, match 0.05 m
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.147, MIN, 0.162);
+        assert_eq!(g.apply(&cfg, 0.04, 0.33, MIN, 0.162), Guarded::FoldBack);
+        assert_eq!(g.apply(&cfg, 0.5, 0.30, MIN, 0.25), Guarded::FoldBack);
+        // The same jump with the rear sensor on no wall near (it reads 0.25 m, or nothing):
+        // an opening or a wall turning away, held as any other jump.
+        for partner in [0.25, Real::INFINITY] {
+            let mut g = Guard::new();
+            g.apply(&cfg, 0.0, 0.147, MIN, partner);
+            assert_eq!(
+                g.apply(&cfg, 0.04, 0.33, MIN, partner),
+                Guarded::Held(0.147)
+            );
+        }
+        // And from farther out than the pair band (0.18 m > 0.17 m), held as well.
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.18, MIN, 0.18);
+        assert_eq!(g.apply(&cfg, 0.04, 0.40, MIN, 0.18), Guarded::Held(0.18));
     }
 
     #[test]

@@ -13,7 +13,7 @@ use crate::Real;
 use crate::assist::{Assist, SensorConfig};
 use crate::error::ConfigError;
 use crate::mount::SensorMount;
-use crate::settings::{Law, Settings};
+use crate::settings::{Law, RangeGuard, Settings};
 use crate::shaping::Shaping;
 
 /// Half-width `B` of veer's default robot body, metres (assumed; see the module docs).
@@ -136,11 +136,13 @@ pub const PAPER_FIG5: [Shaping; 3] = [
 ];
 
 /// A point-based law (veer's own or a baseline, see [`baseline`](crate::baseline)) on
-/// veer's default layout, its sensors' shaping laws off, default limits: how the
+/// veer's default layout, its sensors' shaping laws off, default limits and the range
+/// guard of [`RangeGuard::POINT_LAW`]: how the
 /// application presets (the `veer-presets` crate) put those laws on veer's robot.
 pub const fn point_law(name: &'static str, law: Law) -> Preset {
     let off = (Shaping::Off, Shaping::Off);
     let mut settings = Settings::DEFAULT;
+    settings.range_guard = RangeGuard::for_law(&law);
     settings.law = law;
     Preset {
         name,

@@ -45,7 +45,7 @@ impl Law {
     }
 
     /// Whether the law uses the sensors' shaping laws (only [`Law::Shaped`] does).
-    pub fn is_shaped(&self) -> bool {
+    pub const fn is_shaped(&self) -> bool {
         matches!(self, Law::Shaped)
     }
 
@@ -135,7 +135,11 @@ impl Default for Limits {
 /// Sharp sensor's voltage falls again for nearer objects, so a very near wall reads far). An
 /// outward change faster than `max_range_rate_mps` allows is held: at the last plausible
 /// distance for up to `hold_s`, or, if that distance was within `fold_band_m` of the minimum
-/// range, at the minimum range (near, not far) for up to `fold_hold_s`. Inward changes are
+/// range, at the minimum range (near, not far) for up to `fold_hold_s`. A jump from farther
+/// out, within `pair_fold_band_m`, is read the same way while another sensor on that side
+/// still reads within `pair_fold_match_m` of the jumping sensor's last distance: one wall
+/// on that side, so the jump is a face nearer than the minimum range or an opening, and
+/// near is the safe reading of the two. Inward changes are
 /// never held: a wall coming nearer always counts at once. A sensor silent beside a wall its
 /// side's other sensor sees (a dead sensor reads as free space) takes that sensor's distance.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -159,8 +163,16 @@ pub struct RangeGuard {
     /// A reading within this of the minimum range, m, counts as "near the fold" (default
     /// 0.03).
     pub fold_band_m: Real,
-    /// Longest time a jump from near the fold is read as the minimum range, s (default 0.3).
+    /// Longest time a jump from near the fold is read as the minimum range, s (default 0.6:
+    /// at the default robot's top speed of 0.5 m/s, 0.3 m, about the body's length).
     pub fold_hold_s: Real,
+    /// A jump from within this of the minimum range, m, reads as fold-back when a same-side
+    /// partner confirms the wall (default 0.07: a body edge 3-4 cm from a face that stands
+    /// 0.12 m out of a wall 0.15-0.17 m away, as the experiment's box).
+    pub pair_fold_band_m: Real,
+    /// How close the partner's reading must be to the jumping sensor's last distance, m
+    /// (default 0.05).
+    pub pair_fold_match_m: Real,
     /// A sensor that reports no return for this long, s, while another sensor on its side
     /// sees a wall within `silent_partner_m`, is taken as dead and reads that sensor's
     /// distance instead (default 0.5: at the default robot's speed the 8 cm between a
@@ -179,10 +191,34 @@ impl RangeGuard {
         noise_margin_m: 0.03,
         hold_s: 0.2,
         fold_band_m: 0.03,
-        fold_hold_s: 0.3,
+        fold_hold_s: 0.6,
+        pair_fold_band_m: 0.07,
+        pair_fold_match_m: 0.05,
         silent_after_s: 0.5,
         silent_partner_m: 0.4,
     };
+
+    /// For a point-based law (`lookahead` and the baselines that share its perception),
+    /// which carries a wall through fold-back by odometry itself: a jump from near the fold
+    /// reads as the minimum range for 0.3 s, and the pair rule is off. Measured on the
+    /// suite's swerve, the 0.6 s hold made `lookahead` collide in 30 of 76 runs against 14
+    /// (DESIGN.md, "Why does a jump beside a wall the other sensor still sees read as
+    /// near?").
+    pub const POINT_LAW: RangeGuard = RangeGuard {
+        fold_hold_s: 0.3,
+        pair_fold_band_m: 0.0,
+        ..RangeGuard::DEFAULT
+    };
+
+    /// The guard a preset of `law` starts from: [`RangeGuard::DEFAULT`] for the shaped law,
+    /// [`RangeGuard::POINT_LAW`] for a point-based one.
+    pub const fn for_law(law: &Law) -> RangeGuard {
+        if law.is_shaped() {
+            RangeGuard::DEFAULT
+        } else {
+            RangeGuard::POINT_LAW
+        }
+    }
 }
 
 impl Default for RangeGuard {
@@ -359,6 +395,8 @@ impl Settings {
             ("range_guard.hold_s", g.hold_s),
             ("range_guard.fold_band_m", g.fold_band_m),
             ("range_guard.fold_hold_s", g.fold_hold_s),
+            ("range_guard.pair_fold_band_m", g.pair_fold_band_m),
+            ("range_guard.pair_fold_match_m", g.pair_fold_match_m),
             ("range_guard.silent_after_s", g.silent_after_s),
             ("range_guard.silent_partner_m", g.silent_partner_m),
             ("degraded.hold_s", self.degraded.hold_s),

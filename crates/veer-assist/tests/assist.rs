@@ -876,6 +876,8 @@ mod totality {
                     hold_s: v[13],
                     fold_band_m: v[14],
                     fold_hold_s: v[15],
+                    pair_fold_band_m: v[14] * 2.0,
+                    pair_fold_match_m: v[13],
                     silent_after_s: v[4].abs(),
                     silent_partner_m: v[5].abs(),
                 },

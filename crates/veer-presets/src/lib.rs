@@ -124,6 +124,24 @@ mod tests {
         }
         assert_eq!(by_name(RECOMMENDED), Some(LOOKAHEAD));
         assert!(matches!(LOOKAHEAD.settings.law, Law::Lookahead(_)));
+        // The point-based laws carry walls through fold-back themselves; the shaped laws
+        // lean on the range guard's longer hold and its pair rule.
+        for p in [LOOKAHEAD, ZONES, TTC_BRAKE, BARRIER, WINDOW] {
+            assert_eq!(
+                p.settings.range_guard,
+                veer_assist::RangeGuard::POINT_LAW,
+                "{}",
+                p.name
+            );
+        }
+        for p in [PAPER_TABLE1, VEER_CALIBRATED] {
+            assert_eq!(
+                p.settings.range_guard,
+                veer_assist::RangeGuard::DEFAULT,
+                "{}",
+                p.name
+            );
+        }
         assert_eq!(by_name("paper-table1"), Some(PAPER_TABLE1));
         assert_eq!(by_name("nope"), None);
     }

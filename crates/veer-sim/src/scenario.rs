@@ -236,9 +236,44 @@ struct AssistFile {
     speed_max_mps: f64,
     brake_decel_mps2: f64,
     reverse_gate_mps: f64,
-    range_guard: RangeGuard,
+    range_guard: RangeGuardFile,
     degraded: DegradedMode,
     lookahead: Option<LookaheadFile>,
+}
+
+/// `[assist.range_guard]`: any field of [`RangeGuard`]; those not given are the preset's
+/// (the point-based laws' guard differs from the shaped laws', [`RangeGuard::POINT_LAW`]).
+#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[serde(default, deny_unknown_fields)]
+struct RangeGuardFile {
+    enabled: Option<bool>,
+    max_range_rate_mps: Option<f64>,
+    noise_margin_m: Option<f64>,
+    hold_s: Option<f64>,
+    fold_band_m: Option<f64>,
+    fold_hold_s: Option<f64>,
+    pair_fold_band_m: Option<f64>,
+    pair_fold_match_m: Option<f64>,
+    silent_after_s: Option<f64>,
+    silent_partner_m: Option<f64>,
+}
+
+impl RangeGuardFile {
+    fn over(&self, base: RangeGuard) -> RangeGuard {
+        let pick = |v: Option<f64>, d: f64| v.unwrap_or(d);
+        RangeGuard {
+            enabled: self.enabled.unwrap_or(base.enabled),
+            max_range_rate_mps: pick(self.max_range_rate_mps, base.max_range_rate_mps),
+            noise_margin_m: pick(self.noise_margin_m, base.noise_margin_m),
+            hold_s: pick(self.hold_s, base.hold_s),
+            fold_band_m: pick(self.fold_band_m, base.fold_band_m),
+            fold_hold_s: pick(self.fold_hold_s, base.fold_hold_s),
+            pair_fold_band_m: pick(self.pair_fold_band_m, base.pair_fold_band_m),
+            pair_fold_match_m: pick(self.pair_fold_match_m, base.pair_fold_match_m),
+            silent_after_s: pick(self.silent_after_s, base.silent_after_s),
+            silent_partner_m: pick(self.silent_partner_m, base.silent_partner_m),
+        }
+    }
 }
 
 /// `[assist.lookahead]`: any field of [`Lookahead`]; the body fields default to the robot's.
@@ -313,7 +348,7 @@ impl Default for AssistFile {
             speed_max_mps: s.speed_max_mps,
             brake_decel_mps2: s.brake_decel_mps2,
             reverse_gate_mps: s.reverse_gate_mps,
-            range_guard: RangeGuard::DEFAULT,
+            range_guard: RangeGuardFile::default(),
             degraded: DegradedMode::DEFAULT,
             lookahead: None,
         }
@@ -529,6 +564,9 @@ pub struct Scenario {
     pub path_m: Vec<[f64; 2]>,
     /// The world as shapes (for drawing).
     pub shapes: Vec<Shape>,
+    /// The `[assist.range_guard]` keys the file gave: they stay over the guard of whichever
+    /// law [`Scenario::use_preset`] and its kin put in.
+    range_guard_keys: RangeGuardFile,
 }
 
 impl Scenario {
@@ -712,11 +750,19 @@ impl Scenario {
         self.use_laws_with(laws, settings)
     }
 
+    /// The assist with `laws` and `settings`, whose range guard is the law's
+    /// ([`RangeGuard::for_law`]) under the file's `[assist.range_guard]` keys.
     fn use_laws_with(
         &mut self,
         laws: &[(Shaping, Shaping)],
         settings: Settings,
     ) -> Result<(), String> {
+        let settings = Settings {
+            range_guard: self
+                .range_guard_keys
+                .over(RangeGuard::for_law(&settings.law)),
+            ..settings
+        };
         let sensors = &self.setup.robot.sensors;
         if sensors.len() != laws.len() {
             return Err(format!(
@@ -1088,6 +1134,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
 
     // Assist
     let a = &f.assist;
+    let range_guard_keys = a.range_guard;
     let base = veer_presets::by_name(&a.preset).ok_or_else(|| {
         (
             "assist.preset".to_string(),
@@ -1192,7 +1239,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         speed_max_mps: a.speed_max_mps,
         brake_decel_mps2: a.brake_decel_mps2,
         reverse_gate_mps: a.reverse_gate_mps,
-        range_guard: a.range_guard,
+        range_guard: a.range_guard.over(RangeGuard::for_law(&law_setting)),
         degraded: a.degraded,
         law: law_setting,
     };
@@ -1400,6 +1447,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         operator: f.operator,
         path_m: f.course.path,
         shapes,
+        range_guard_keys,
     })
 }
 
@@ -1420,9 +1468,38 @@ mod tests {
         e
     }
 
+    /// A preset put in later brings its law's range guard, under the file's own keys.
+    #[test]
+    fn the_range_guard_follows_the_law_under_the_files_keys() {
+        let text = "[assist]\npreset = \"veer-calibrated\"\n[assist.range_guard]\nhold_s = 0.1\n";
+        let mut s = Scenario::parse(text, "t.toml", "t").unwrap();
+        let with_hold = |g: RangeGuard| RangeGuard { hold_s: 0.1, ..g };
+        assert_eq!(
+            s.assist.settings().range_guard,
+            with_hold(RangeGuard::DEFAULT)
+        );
+        s.use_preset("recommended", 1.0, 1.0).unwrap();
+        assert_eq!(
+            s.assist.settings().range_guard,
+            with_hold(RangeGuard::POINT_LAW)
+        );
+        s.use_laws(&[(Shaping::Off, Shaping::Off); 4]).unwrap();
+        assert_eq!(
+            s.assist.settings().range_guard,
+            with_hold(RangeGuard::DEFAULT)
+        );
+        s.use_point_law(Law::Zones(veer_assist::Zones::DEFAULT))
+            .unwrap();
+        assert_eq!(
+            s.assist.settings().range_guard,
+            with_hold(RangeGuard::POINT_LAW)
+        );
+    }
+
     /// `[assist.limits]`, `[assist.range_guard]`, `[assist.degraded]` and `fault_policy`
     /// are the assist's own types (its `serde` feature): any subset of fields over the
-    /// defaults, unknown keys refused by name and line.
+    /// defaults (the range guard's over the preset's), unknown keys refused by name and
+    /// line.
     #[test]
     fn the_assist_tables_read_into_the_assist_types() {
         let text = "[assist]\nfault_policy = \"stop\"\n[assist.limits]\nsteer_max_rad = 0.5\n\
@@ -1451,6 +1528,24 @@ mod tests {
                 ..DegradedMode::DEFAULT
             }
         );
+        // The range guard's fields not given are the preset's: a point-based law's.
+        let text = "[assist]\npreset = \"lookahead\"\n[assist.range_guard]\nhold_s = 0.1\n";
+        let got = Scenario::parse(text, "t.toml", "t").unwrap();
+        assert_eq!(
+            got.assist.settings().range_guard,
+            RangeGuard {
+                hold_s: 0.1,
+                ..RangeGuard::POINT_LAW
+            }
+        );
+        let got = Scenario::parse("[assist]\npreset = \"lookahead\"\n", "t.toml", "t").unwrap();
+        assert_eq!(got.assist.settings().range_guard, RangeGuard::POINT_LAW);
+        let e = refused(
+            "[assist.range_guard]\nfold_hold = 0.5\n",
+            "assist.range_guard.fold_hold",
+            2,
+        );
+        assert!(e.message.contains("unknown field"), "{e}");
         let e = refused(
             "[assist.limits]\nsteer_max = 0.5\n",
             "assist.limits.steer_max",
