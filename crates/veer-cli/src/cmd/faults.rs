@@ -451,12 +451,23 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
             },
         )
     };
+    let max_c = shown
+        .iter()
+        .map(|s| s.collisions.max(s.baseline_collisions))
+        .max()
+        .unwrap_or(0);
+    // With no bar to draw, the title says so, lest an empty panel look like a lost plot.
+    let what = if max_c == 0 {
+        "Collisions with and without each fault: none"
+    } else {
+        "Collisions with and without each fault"
+    };
     let title = match summaries.iter().find(|s| s.name == link) {
         Some(l) => format!(
-            "Collisions with and without each fault (link-loss, frictionless robot: {} with, {} without)",
+            "{what} (link-loss, frictionless robot: {} with, {} without)",
             l.collisions, l.baseline_collisions
         ),
-        None => "Collisions with and without each fault".into(),
+        None => what.into(),
     };
     let x_label = "fault (sensor faults without the `sensor-` prefix)".to_string();
     let mut collisions = Figure::new(title, x_label.clone(), "collisions (same seeds)");
@@ -470,11 +481,6 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
         ..bars(&|s| s.baseline_collisions as f64, 1, 0.2)
     });
     collisions.x_range = Some((0.4, shown.len() as f64 + 0.6));
-    let max_c = shown
-        .iter()
-        .map(|s| s.collisions.max(s.baseline_collisions))
-        .max()
-        .unwrap_or(0);
     // Head room above the tallest bar for the legend.
     collisions.y_range = Some((0.0, (max_c as f64 * 1.6).max(4.0)));
     let mut stops = Figure::new(
