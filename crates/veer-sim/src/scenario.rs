@@ -241,8 +241,9 @@ struct AssistFile {
     lookahead: Option<LookaheadFile>,
 }
 
-/// `[assist.range_guard]`: any field of [`RangeGuard`]; those not given are the preset's
-/// (the point-based laws' guard differs from the shaped laws', [`RangeGuard::POINT_LAW`]).
+/// `[assist.range_guard]`: any field of [`RangeGuard`]; those not given are those of the
+/// law that runs ([`RangeGuard::for_law`]: the point-based laws' guard differs from the
+/// shaped laws').
 #[derive(Debug, Deserialize, Default, Clone, Copy)]
 #[serde(default, deny_unknown_fields)]
 struct RangeGuardFile {
