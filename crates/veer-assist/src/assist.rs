@@ -568,6 +568,7 @@ impl<const N: usize> Assist<N> {
                 now_s,
                 reading,
                 partner_m[i],
+                speed,
                 &mut fault_stop,
             );
             active.set(Active::RANGE_HELD, status == SensorStatus::Held);
@@ -814,6 +815,7 @@ impl<const N: usize> Assist<N> {
 /// One sensor's contribution after the range guard; sets `stop` for a fault under
 /// [`FaultPolicy::Stop`].
 #[inline]
+#[allow(clippy::too_many_arguments)]
 fn contribution(
     settings: &Settings,
     p: &Prepared,
@@ -821,6 +823,7 @@ fn contribution(
     now_s: Real,
     reading: Reading,
     partner_m: Real,
+    speed_mps: Real,
     stop: &mut bool,
 ) -> (Real, Real, Option<Real>, SensorStatus) {
     let mount = &p.config.mount;
@@ -851,6 +854,7 @@ fn contribution(
         raw_m,
         mount.range_min_m,
         partner_m,
+        speed_mps,
     );
     let (d, status) = match guarded {
         Guarded::Accepted(d) if d == Real::INFINITY => {

@@ -28,6 +28,10 @@ pub(crate) struct Guard {
     /// Since when a jump is being held or read as fold-back, s (NaN: not).
     since_s: Real,
     folded: bool,
+    /// Distance the robot travelled since the fold-back began, m.
+    fold_travel_m: Real,
+    /// When the guard last ran, s (NaN: never).
+    seen_s: Real,
     /// Since when the sensor has been silent while its side's partner saw a wall, s.
     silent_since_s: Real,
 }
@@ -39,6 +43,8 @@ impl Guard {
             last_s: Real::NAN,
             since_s: Real::NAN,
             folded: false,
+            fold_travel_m: 0.0,
+            seen_s: Real::NAN,
             silent_since_s: Real::NAN,
         }
     }
@@ -50,7 +56,9 @@ impl Guard {
 
     /// One cycle at `now_s` with distance `d_m` (`+inf` for no return), for a sensor whose
     /// minimum range is `range_min_m`; `partner_m` is the nearest distance another sensor
-    /// on the same side reads now (`+inf` if none).
+    /// on the same side reads now (`+inf` if none); `speed_mps` is the robot's speed (its
+    /// magnitude counts the distance a fold-back is held over).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn apply(
         &mut self,
         cfg: &RangeGuard,
@@ -58,7 +66,10 @@ impl Guard {
         d_m: Real,
         range_min_m: Real,
         partner_m: Real,
+        speed_mps: Real,
     ) -> Guarded {
+        let step_s = now_s - self.seen_s; // NaN on the first call
+        self.seen_s = now_s;
         if cfg.enabled && d_m == Real::INFINITY && partner_m <= cfg.silent_partner_m {
             if self.silent_since_s.is_nan() {
                 self.silent_since_s = now_s;
@@ -74,9 +85,16 @@ impl Guard {
         }
         let waited = now_s - self.since_s; // NaN when nothing is held
         if self.folded {
+            if step_s > 0.0 && speed_mps.is_finite() {
+                self.fold_travel_m += speed_mps.abs() * step_s;
+            }
             // Fold-back ends when the reading comes back down to the fold (the robot moved
-            // back out past the minimum range) or after the hold.
-            if d_m <= range_min_m + cfg.fold_band_m || waited.is_nan() || waited > cfg.fold_hold_s {
+            // back out past the minimum range), or after the hold's time or distance.
+            if d_m <= range_min_m + cfg.fold_band_m
+                || waited.is_nan()
+                || waited > cfg.fold_hold_s
+                || self.fold_travel_m > cfg.fold_hold_m
+            {
                 return self.accept(now_s, d_m);
             }
             return Guarded::FoldBack;
@@ -94,6 +112,7 @@ impl Guard {
                 && (partner_m - self.last_m).abs() <= cfg.pair_fold_match_m;
             if self.last_m <= range_min_m + cfg.fold_band_m || pair_wall {
                 self.folded = true;
+                self.fold_travel_m = 0.0;
                 return Guarded::FoldBack;
             }
         }
@@ -124,30 +143,30 @@ mod tests {
         let cfg = RangeGuard::DEFAULT; // 1.5 m/s, 0.03 m margin, hold 0.2 s
         let mut g = Guard::new();
         assert_eq!(
-            g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.30)
         );
         // A lost sample reads as no return 38 ms later: implausible, held at 0.30 m.
         assert_eq!(
-            g.apply(&cfg, 0.038, Real::INFINITY, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.038, Real::INFINITY, MIN, Real::INFINITY, 0.3),
             Guarded::Held(0.30)
         );
         // The next good sample is accepted and ends the hold.
         assert_eq!(
-            g.apply(&cfg, 0.076, 0.31, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.076, 0.31, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.31)
         );
         // A wall that really ends: held for 0.2 s, then believed.
         assert_eq!(
-            g.apply(&cfg, 0.1, Real::INFINITY, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.1, Real::INFINITY, MIN, Real::INFINITY, 0.3),
             Guarded::Held(0.31)
         );
         assert_eq!(
-            g.apply(&cfg, 0.3, Real::INFINITY, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.3, Real::INFINITY, MIN, Real::INFINITY, 0.3),
             Guarded::Held(0.31)
         );
         assert_eq!(
-            g.apply(&cfg, 0.31, Real::INFINITY, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.31, Real::INFINITY, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(Real::INFINITY)
         );
     }
@@ -156,14 +175,14 @@ mod tests {
     fn plausible_changes_and_inward_jumps_pass_at_once() {
         let cfg = RangeGuard::DEFAULT;
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY);
+        g.apply(&cfg, 0.0, 0.30, MIN, Real::INFINITY, 0.3);
         // 0.3 + 1.5 * 0.04 + 0.03 = 0.39 m is the most that is plausible after 40 ms.
         assert_eq!(
-            g.apply(&cfg, 0.04, 0.385, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.04, 0.385, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.385)
         );
         assert_eq!(
-            g.apply(&cfg, 0.05, 0.12, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.05, 0.12, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.12)
         );
     }
@@ -172,38 +191,74 @@ mod tests {
     fn a_jump_from_the_fold_reads_near_until_it_comes_back() {
         let cfg = RangeGuard::DEFAULT; // fold band 0.03 m, fold hold 0.6 s
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY);
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 0.3);
         // Nearer than 0.10 m a Sharp sensor reads farther (0.01 / 0.04 = 0.25 m at 4 cm).
         assert_eq!(
-            g.apply(&cfg, 0.04, 0.25, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.04, 0.25, MIN, Real::INFINITY, 0.3),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 0.08, Real::INFINITY, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.08, Real::INFINITY, MIN, Real::INFINITY, 0.3),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 0.2, 0.2, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.2, 0.2, MIN, Real::INFINITY, 0.3),
             Guarded::FoldBack
         );
         // Moving back out, the reading passes the fold again: believed from there on.
         assert_eq!(
-            g.apply(&cfg, 0.25, 0.105, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.25, 0.105, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.105)
         );
         // A fold that never comes back (the wall really ended) is believed after the hold.
-        g.apply(&cfg, 1.0, 0.11, MIN, Real::INFINITY);
+        g.apply(&cfg, 1.0, 0.11, MIN, Real::INFINITY, 0.3);
         assert_eq!(
-            g.apply(&cfg, 1.04, 0.5, MIN, Real::INFINITY),
+            g.apply(&cfg, 1.04, 0.5, MIN, Real::INFINITY, 0.3),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.63, 0.5, MIN, Real::INFINITY),
+            g.apply(&cfg, 1.63, 0.5, MIN, Real::INFINITY, 0.3),
             Guarded::FoldBack
         );
         assert_eq!(
-            g.apply(&cfg, 1.65, 0.5, MIN, Real::INFINITY),
+            g.apply(&cfg, 1.65, 0.5, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.5)
+        );
+    }
+
+    #[test]
+    fn a_fold_is_held_over_at_most_its_distance_however_fast_the_robot() {
+        // At 1.5 m/s (a wheelchair) the 0.3 m of `fold_hold_m` pass in 0.2 s, long before
+        // the 0.6 s of `fold_hold_s`: a fast robot does not drive 0.9 m on a near reading.
+        let cfg = RangeGuard::DEFAULT;
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 1.5);
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.4, MIN, Real::INFINITY, 1.5),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.23, 0.4, MIN, Real::INFINITY, 1.5),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.25, 0.4, MIN, Real::INFINITY, 1.5),
+            Guarded::Accepted(0.4)
+        );
+        // At rest the distance never runs out; the time does.
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 0.0);
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.4, MIN, Real::INFINITY, 0.0),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.63, 0.4, MIN, Real::INFINITY, 0.0),
+            Guarded::FoldBack
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.65, 0.4, MIN, Real::INFINITY, 0.0),
+            Guarded::Accepted(0.4)
         );
     }
 
@@ -214,23 +269,29 @@ mod tests {
         // the rear sensor, 8 cm behind, still reads the wall at 0.162 m.
         let cfg = RangeGuard::DEFAULT; // pair band 0.07 m, match 0.05 m
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.147, MIN, 0.162);
-        assert_eq!(g.apply(&cfg, 0.04, 0.33, MIN, 0.162), Guarded::FoldBack);
-        assert_eq!(g.apply(&cfg, 0.5, 0.30, MIN, 0.25), Guarded::FoldBack);
+        g.apply(&cfg, 0.0, 0.147, MIN, 0.162, 0.3);
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.33, MIN, 0.162, 0.3),
+            Guarded::FoldBack
+        );
+        assert_eq!(g.apply(&cfg, 0.5, 0.30, MIN, 0.25, 0.3), Guarded::FoldBack);
         // The same jump with the rear sensor on no wall near (it reads 0.25 m, or nothing):
         // an opening or a wall turning away, held as any other jump.
         for partner in [0.25, Real::INFINITY] {
             let mut g = Guard::new();
-            g.apply(&cfg, 0.0, 0.147, MIN, partner);
+            g.apply(&cfg, 0.0, 0.147, MIN, partner, 0.3);
             assert_eq!(
-                g.apply(&cfg, 0.04, 0.33, MIN, partner),
+                g.apply(&cfg, 0.04, 0.33, MIN, partner, 0.3),
                 Guarded::Held(0.147)
             );
         }
         // And from farther out than the pair band (0.18 m > 0.17 m), held as well.
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.18, MIN, 0.18);
-        assert_eq!(g.apply(&cfg, 0.04, 0.40, MIN, 0.18), Guarded::Held(0.18));
+        g.apply(&cfg, 0.0, 0.18, MIN, 0.18, 0.3);
+        assert_eq!(
+            g.apply(&cfg, 0.04, 0.40, MIN, 0.18, 0.3),
+            Guarded::Held(0.18)
+        );
     }
 
     #[test]
@@ -239,18 +300,33 @@ mod tests {
         let mut g = Guard::new();
         let inf = Real::INFINITY;
         // Silent from the start (a dead sensor) with the partner at 0.25 m.
-        assert_eq!(g.apply(&cfg, 0.0, inf, MIN, 0.25), Guarded::Accepted(inf));
-        assert_eq!(g.apply(&cfg, 0.49, inf, MIN, 0.25), Guarded::Accepted(inf));
         assert_eq!(
-            g.apply(&cfg, 0.5, inf, MIN, 0.26),
+            g.apply(&cfg, 0.0, inf, MIN, 0.25, 0.3),
+            Guarded::Accepted(inf)
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.49, inf, MIN, 0.25, 0.3),
+            Guarded::Accepted(inf)
+        );
+        assert_eq!(
+            g.apply(&cfg, 0.5, inf, MIN, 0.26, 0.3),
             Guarded::Substituted(0.26)
         );
         // It comes back: its own reading again.
-        assert_eq!(g.apply(&cfg, 0.6, 0.27, MIN, 0.26), Guarded::Accepted(0.27));
+        assert_eq!(
+            g.apply(&cfg, 0.6, 0.27, MIN, 0.26, 0.3),
+            Guarded::Accepted(0.27)
+        );
         // A partner that also sees nothing near (an opening on that side) never substitutes.
         let mut g = Guard::new();
-        assert_eq!(g.apply(&cfg, 0.0, inf, MIN, 0.6), Guarded::Accepted(inf));
-        assert_eq!(g.apply(&cfg, 2.0, inf, MIN, inf), Guarded::Accepted(inf));
+        assert_eq!(
+            g.apply(&cfg, 0.0, inf, MIN, 0.6, 0.3),
+            Guarded::Accepted(inf)
+        );
+        assert_eq!(
+            g.apply(&cfg, 2.0, inf, MIN, inf, 0.3),
+            Guarded::Accepted(inf)
+        );
     }
 
     #[test]
@@ -260,9 +336,9 @@ mod tests {
             ..RangeGuard::DEFAULT
         };
         let mut g = Guard::new();
-        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY);
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 0.3);
         assert_eq!(
-            g.apply(&cfg, 0.01, 0.7, MIN, Real::INFINITY),
+            g.apply(&cfg, 0.01, 0.7, MIN, Real::INFINITY, 0.3),
             Guarded::Accepted(0.7)
         );
         let mut g = Guard::new();
@@ -272,7 +348,8 @@ mod tests {
                 0.0,
                 Real::INFINITY,
                 MIN,
-                Real::INFINITY
+                Real::INFINITY,
+                0.3
             ),
             Guarded::Accepted(Real::INFINITY)
         );

@@ -135,7 +135,8 @@ impl Default for Limits {
 /// Sharp sensor's voltage falls again for nearer objects, so a very near wall reads far). An
 /// outward change faster than `max_range_rate_mps` allows is held: at the last plausible
 /// distance for up to `hold_s`, or, if that distance was within `fold_band_m` of the minimum
-/// range, at the minimum range (near, not far) for up to `fold_hold_s`. A jump from farther
+/// range, at the minimum range (near, not far) for up to `fold_hold_s` or `fold_hold_m` of
+/// travel. A jump from farther
 /// out, within `pair_fold_band_m`, is read the same way while another sensor on that side
 /// still reads within `pair_fold_match_m` of the jumping sensor's last distance: one wall
 /// on that side, so the jump is a face nearer than the minimum range or an opening, and
@@ -166,6 +167,11 @@ pub struct RangeGuard {
     /// Longest time a jump from near the fold is read as the minimum range, s (default 0.6:
     /// at the default robot's top speed of 0.5 m/s, 0.3 m, about the body's length).
     pub fold_hold_s: Real,
+    /// Longest distance the robot travels while a jump from near the fold is read as the
+    /// minimum range, m (default 0.3): the hold ends at whichever of this and `fold_hold_s`
+    /// comes first, so a faster robot does not go farther on a near reading (at the default
+    /// robot's speeds, up to 0.5 m/s, the time ends it first).
+    pub fold_hold_m: Real,
     /// A jump from within this of the minimum range, m, reads as fold-back when a same-side
     /// partner confirms the wall (default 0.07: a body edge 3-4 cm from a face that stands
     /// 0.12 m out of a wall 0.15-0.17 m away, as the experiment's box).
@@ -192,6 +198,7 @@ impl RangeGuard {
         hold_s: 0.2,
         fold_band_m: 0.03,
         fold_hold_s: 0.6,
+        fold_hold_m: 0.3,
         pair_fold_band_m: 0.07,
         pair_fold_match_m: 0.05,
         silent_after_s: 0.5,
@@ -395,6 +402,7 @@ impl Settings {
             ("range_guard.hold_s", g.hold_s),
             ("range_guard.fold_band_m", g.fold_band_m),
             ("range_guard.fold_hold_s", g.fold_hold_s),
+            ("range_guard.fold_hold_m", g.fold_hold_m),
             ("range_guard.pair_fold_band_m", g.pair_fold_band_m),
             ("range_guard.pair_fold_match_m", g.pair_fold_match_m),
             ("range_guard.silent_after_s", g.silent_after_s),

@@ -876,6 +876,7 @@ mod totality {
                     hold_s: v[13],
                     fold_band_m: v[14],
                     fold_hold_s: v[15],
+                    fold_hold_m: v[15] * 0.5,
                     pair_fold_band_m: v[14] * 2.0,
                     pair_fold_match_m: v[13],
                     silent_after_s: v[4].abs(),

@@ -107,6 +107,7 @@ pub const BOUNDS: &[Bound] = &[
     b("assist.range_guard.hold_s", 0.0, 5.0),
     b("assist.range_guard.fold_band_m", 0.0, 0.5),
     b("assist.range_guard.fold_hold_s", 0.0, 5.0),
+    b("assist.range_guard.fold_hold_m", 0.0, 10.0),
     b("assist.range_guard.pair_fold_band_m", 0.0, 0.5),
     b("assist.range_guard.pair_fold_match_m", 0.0, 0.5),
     b("assist.range_guard.silent_after_s", 0.0, 10.0),
