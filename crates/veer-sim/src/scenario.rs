@@ -261,6 +261,11 @@ struct RangeGuardFile {
 }
 
 impl RangeGuardFile {
+    /// The guard for `law`: its own ([`RangeGuard::for_law`]) under these keys.
+    fn for_law(&self, law: &Law) -> RangeGuard {
+        self.over(RangeGuard::for_law(law))
+    }
+
     fn over(&self, base: RangeGuard) -> RangeGuard {
         let pick = |v: Option<f64>, d: f64| v.unwrap_or(d);
         RangeGuard {
@@ -761,9 +766,7 @@ impl Scenario {
         settings: Settings,
     ) -> Result<(), String> {
         let settings = Settings {
-            range_guard: self
-                .range_guard_keys
-                .over(RangeGuard::for_law(&settings.law)),
+            range_guard: self.range_guard_keys.for_law(&settings.law),
             ..settings
         };
         let sensors = &self.setup.robot.sensors;
@@ -1242,7 +1245,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         speed_max_mps: a.speed_max_mps,
         brake_decel_mps2: a.brake_decel_mps2,
         reverse_gate_mps: a.reverse_gate_mps,
-        range_guard: a.range_guard.over(RangeGuard::for_law(&law_setting)),
+        range_guard: a.range_guard.for_law(&law_setting),
         degraded: a.degraded,
         law: law_setting,
     };
