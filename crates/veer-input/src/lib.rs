@@ -1,0 +1,300 @@
+#![forbid(unsafe_code)]
+//! # veer-input
+//!
+//! Every file veer reads goes through [`read_bytes`] or [`read_text`]:
+//!
+//! - only a regular file is read (after symbolic links are followed); a device such as
+//!   `/dev/zero`, a FIFO, a socket or a directory is refused before it is read;
+//! - at most the caller's limit is read, counted while reading (file metadata is not
+//!   trusted: it says 0 bytes for devices and can change while the file is read), and a
+//!   file longer than the limit is refused;
+//! - an error names the file and what was wrong with it, never the file's contents.
+//!
+//! The limits of every kind of input are the constants in [`limit`], documented there and
+//! in docs/scenarios.md ("Input limits"). A parser given the text then works in memory
+//! proportional to the limit.
+
+use std::fmt;
+use std::fs::File;
+use std::io::{self, Read};
+use std::path::{Path, PathBuf};
+
+/// The most bytes veer reads from each kind of input file.
+pub mod limit {
+    /// A scenario file (TOML): 1 MiB. The shipped ones are under 8 KiB.
+    pub const SCENARIO_BYTES: u64 = 1 << 20;
+    /// An experiment, suite, benchmark or fault configuration (TOML): 1 MiB.
+    pub const CONFIG_BYTES: u64 = 1 << 20;
+    /// An occupancy map's YAML header: 64 KiB (a map_server header is a few hundred bytes).
+    pub const MAP_HEADER_BYTES: u64 = 64 << 10;
+    /// An occupancy map's image (PGM or PNG): 64 MiB, an 8000 x 8000 greyscale map.
+    pub const MAP_IMAGE_BYTES: u64 = 64 << 20;
+    /// A ROS 2 parameters file (YAML): 1 MiB.
+    pub const PARAMS_BYTES: u64 = 1 << 20;
+    /// A rosbag2 MCAP file for `veer bag`: 1 GiB (read in a bounded window, not whole).
+    pub const BAG_BYTES: u64 = 1 << 30;
+    /// A calibration table for `veer calibrate` (CSV): 16 MiB, about 500 000 rows.
+    pub const CALIBRATION_BYTES: u64 = 16 << 20;
+    /// A campaign shard (`shard.json`) for `veer merge`: 256 MiB.
+    pub const SHARD_BYTES: u64 = 256 << 20;
+    /// A recorded drive for `--replay` (CSV): 64 MiB.
+    pub const REPLAY_BYTES: u64 = 64 << 20;
+    /// A tuning result (`tune-result.json`, `benchmark-tuning.json`, `stage1.json`): 16 MiB.
+    pub const TUNING_BYTES: u64 = 16 << 20;
+}
+
+/// Why a file was not read.
+#[derive(Debug)]
+pub enum InputError {
+    /// The file could not be opened or read.
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The operating system's error.
+        source: io::Error,
+    },
+    /// Not a regular file: a device, FIFO, socket or directory.
+    NotRegular {
+        /// The file.
+        path: PathBuf,
+        /// What it is instead (`a directory`, `a device`, ...).
+        kind: &'static str,
+    },
+    /// Longer than the limit.
+    TooLarge {
+        /// The file.
+        path: PathBuf,
+        /// The limit, bytes.
+        limit_bytes: u64,
+    },
+    /// Not UTF-8 text where text is meant.
+    NotText {
+        /// The file.
+        path: PathBuf,
+        /// The line (1-based) of the first byte that is not UTF-8.
+        line: usize,
+    },
+}
+
+impl InputError {
+    /// The file the error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            InputError::Io { path, .. }
+            | InputError::NotRegular { path, .. }
+            | InputError::TooLarge { path, .. }
+            | InputError::NotText { path, .. } => path,
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            InputError::Io { path, source } => write!(f, "{}: {source}", path.display()),
+            InputError::NotRegular { path, kind } => write!(
+                f,
+                "{}: is {kind}, not a regular file (veer reads only regular files)",
+                path.display()
+            ),
+            InputError::TooLarge { path, limit_bytes } => write!(
+                f,
+                "{}: longer than the limit of {} for this kind of file",
+                path.display(),
+                human_bytes(*limit_bytes)
+            ),
+            InputError::NotText { path, line } => {
+                write!(f, "{}:{line}: not UTF-8 text", path.display())
+            }
+        }
+    }
+}
+
+impl std::error::Error for InputError {}
+
+/// `1048576` as `1 MiB`.
+pub fn human_bytes(n: u64) -> String {
+    const UNITS: [(u64, &str); 3] = [(1 << 30, "GiB"), (1 << 20, "MiB"), (1 << 10, "KiB")];
+    for (size, unit) in UNITS {
+        if n >= size && n % size == 0 {
+            return format!("{} {unit}", n / size);
+        }
+    }
+    format!("{n} bytes")
+}
+
+fn kind_of(meta: &std::fs::Metadata) -> Option<&'static str> {
+    let t = meta.file_type();
+    if t.is_file() {
+        return None;
+    }
+    if t.is_dir() {
+        return Some("a directory");
+    }
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return Some("a FIFO");
+        }
+        if t.is_socket() {
+            return Some("a socket");
+        }
+        if t.is_block_device() || t.is_char_device() {
+            return Some("a device");
+        }
+    }
+    Some("not a regular file")
+}
+
+/// Opens `path` for a bounded read: a regular file, checked before it is opened (so that
+/// opening a FIFO cannot block) and again on the open handle.
+///
+/// # Errors
+/// [`InputError::Io`] or [`InputError::NotRegular`].
+pub fn open_regular(path: &Path) -> Result<File, InputError> {
+    let io = |source| InputError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if let Some(kind) = kind_of(&meta) {
+        return Err(InputError::NotRegular {
+            path: path.to_path_buf(),
+            kind,
+        });
+    }
+    let file = File::open(path).map_err(io)?;
+    let meta = file.metadata().map_err(io)?;
+    if let Some(kind) = kind_of(&meta) {
+        return Err(InputError::NotRegular {
+            path: path.to_path_buf(),
+            kind,
+        });
+    }
+    Ok(file)
+}
+
+/// Reads the regular file at `path`, at most `limit_bytes` of it.
+///
+/// # Errors
+/// The file is not a regular file, cannot be read, or is longer than `limit_bytes`.
+pub fn read_bytes(path: impl AsRef<Path>, limit_bytes: u64) -> Result<Vec<u8>, InputError> {
+    let path = path.as_ref();
+    let file = open_regular(path)?;
+    let mut out = Vec::new();
+    // One byte past the limit tells a file of exactly the limit from a longer one.
+    file.take(limit_bytes.saturating_add(1))
+        .read_to_end(&mut out)
+        .map_err(|source| InputError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    if out.len() as u64 > limit_bytes {
+        return Err(InputError::TooLarge {
+            path: path.to_path_buf(),
+            limit_bytes,
+        });
+    }
+    Ok(out)
+}
+
+/// Reads the regular file at `path` as UTF-8 text, at most `limit_bytes` of it.
+///
+/// # Errors
+/// As [`read_bytes`], and [`InputError::NotText`] with the line of the first byte that is
+/// not UTF-8.
+pub fn read_text(path: impl AsRef<Path>, limit_bytes: u64) -> Result<String, InputError> {
+    let path = path.as_ref();
+    let bytes = read_bytes(path, limit_bytes)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let line = 1 + e.as_bytes()[..at].iter().filter(|b| **b == b'\n').count();
+        InputError::NotText {
+            path: path.to_path_buf(),
+            line,
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::io::Write;
+
+    #[test]
+    fn a_file_within_the_limit_is_read_whole_and_one_past_it_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.toml");
+        std::fs::write(&p, b"0123456789").unwrap();
+        assert_eq!(read_bytes(&p, 10).unwrap(), b"0123456789");
+        let e = read_bytes(&p, 9).unwrap_err();
+        assert!(
+            matches!(e, InputError::TooLarge { limit_bytes: 9, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with(&p.display().to_string()));
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn devices_directories_and_fifos_are_refused_before_a_byte_is_read() {
+        let e = read_bytes("/dev/zero", 1 << 20).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                InputError::NotRegular {
+                    kind: "a device",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let dir = tempfile::tempdir().unwrap();
+        let e = read_bytes(dir.path(), 1 << 20).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                InputError::NotRegular {
+                    kind: "a directory",
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        // A FIFO with no writer would block an open(2) for reading: it must be refused
+        // without being opened. mkfifo(1) makes one without unsafe code.
+        let fifo = dir.path().join("fifo");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if made.is_ok_and(|s| s.success()) {
+            let e = read_text(&fifo, 1 << 20).unwrap_err();
+            assert!(
+                matches!(e, InputError::NotRegular { kind: "a FIFO", .. }),
+                "{e}"
+            );
+        }
+    }
+
+    #[test]
+    fn errors_name_the_file_and_line_but_never_echo_the_contents() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("secret.pem");
+        let mut f = std::fs::File::create(&p).unwrap();
+        f.write_all(b"-----BEGIN PRIVATE KEY-----\nMIIEvQIBADANBg\n\xff\xfe tail\n")
+            .unwrap();
+        drop(f);
+        let e = read_text(&p, 1 << 20).unwrap_err();
+        let msg = e.to_string();
+        assert!(matches!(e, InputError::NotText { line: 3, .. }), "{msg}");
+        assert!(!msg.contains("PRIVATE") && !msg.contains("MIIE"), "{msg}");
+        let e = read_text(dir.path().join("missing"), 10).unwrap_err();
+        assert!(matches!(e, InputError::Io { .. }));
+    }
+
+    #[test]
+    fn sizes_print_in_their_unit() {
+        assert_eq!(human_bytes(1 << 20), "1 MiB");
+        assert_eq!(human_bytes(64 << 10), "64 KiB");
+        assert_eq!(human_bytes(1000), "1000 bytes");
+    }
+}
