@@ -9,6 +9,12 @@
 //! and the timers instead of a link. The host shim (`src/bin/veer-board.rs`) only moves
 //! frames and keeps the clock.
 //!
+//! Frames enter through [`Board::on_frame`], which checks them with the link's
+//! [`Responder`]: with a key ([`Board::with_key`]) only a handshake changes the session,
+//! and a frame that fails its tag or repeats one already seen is refused and counted
+//! ([`Board::link_counters`]), never used. Without a key the link is open: anyone who can
+//! send it a frame drives the robot (docs/firmware.md, "Threat model").
+//!
 //! Lost frames leave the newest [`Sense`] to age: past [`Board::STALE_S`] its ranges are
 //! stale faults and its speed invalid, and the operator's command ages into the assist's
 //! watchdog, which brakes the robot to rest. Late frames (an older `seq` after a newer one)
@@ -17,7 +23,8 @@
 use core::convert::Infallible;
 use veer_assist::hal::{Actuators, ErrorType, Odometry, OperatorInput, RangeSensors};
 use veer_assist::{Assist, AssistOutput, ConfigError, FaultKind, OperatorCommand, Reading};
-use veer_wire::{Command, MAX_SENSORS, Sense};
+use veer_wire::session::{Counters, NonceSource, Responder, ToBoard};
+use veer_wire::{Command, FrameError, Key, MAX_SENSORS, Message, Sealer, Sense};
 
 /// What the board saw of the link.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -37,8 +44,22 @@ pub struct Board {
     assist: Assist<MAX_SENSORS>,
     newest: Option<(Sense, f64)>,
     out: AssistOutput<MAX_SENSORS>,
+    link: Responder,
     /// What the board saw of the link.
     pub counters: BoardCounters,
+}
+
+/// What the board's link layer does with a frame's outcome ([`Board::on_frame`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reply {
+    /// Send this command to the session's peer (a fresh `Sense` was taken and a cycle run).
+    Command(Command),
+    /// Send this back to the frame's sender, whoever it is: a handshake's challenge.
+    ToSender(Message),
+    /// A handshake completed: the frame's sender is the session's peer from now on.
+    NewSession,
+    /// Nothing: refused and counted, or not for a board.
+    Nothing,
 }
 
 // The hal over the newest frame: what a board's ADC, joystick and encoder drivers would be.
@@ -106,20 +127,80 @@ impl Board {
     /// GP2Y0A21 itself updates every 38 ms).
     pub const STALE_S: f64 = 0.06;
 
-    /// A board running `preset`.
+    /// A board running `preset` on an open link (no key: unauthenticated).
     ///
     /// # Errors
     /// The preset's configuration error.
     pub fn new(preset: &veer_assist::preset::Preset) -> Result<Board, ConfigError> {
+        Board::with_sealer(preset, Sealer::open())
+    }
+
+    /// A board running `preset` on a link authenticated under `key`.
+    ///
+    /// # Errors
+    /// The preset's configuration error.
+    pub fn with_key(preset: &veer_assist::preset::Preset, key: &Key) -> Result<Board, ConfigError> {
+        Board::with_sealer(preset, Sealer::keyed(key))
+    }
+
+    fn with_sealer(
+        preset: &veer_assist::preset::Preset,
+        sealer: Sealer,
+    ) -> Result<Board, ConfigError> {
         Ok(Board {
             assist: Assist::new(&preset.sensors, preset.settings)?,
             newest: None,
             out: AssistOutput::empty(),
+            link: Responder::new(sealer),
             counters: BoardCounters::default(),
         })
     }
 
-    /// A frame arrived at `now_s` (the board's clock).
+    /// Whether the link is authenticated.
+    pub fn is_keyed(&self) -> bool {
+        self.link.is_keyed()
+    }
+
+    /// What the link layer refused and took.
+    pub fn link_counters(&self) -> Counters {
+        self.link.counters
+    }
+
+    /// One frame's bytes (delimiter excluded) arrived at `now_s`: checked, and a fresh
+    /// `Sense` taken and answered at once. `nonces` is the board's random source (a
+    /// handshake's challenge needs one).
+    pub fn on_frame(&mut self, frame: &[u8], now_s: f64, nonces: &mut impl NonceSource) -> Reply {
+        match self.link.receive(frame, nonces) {
+            ToBoard::Sense(s) => {
+                self.on_sense(s, now_s);
+                Reply::Command(self.cycle(now_s))
+            }
+            ToBoard::Reply(m) => Reply::ToSender(m),
+            ToBoard::Established => Reply::NewSession,
+            ToBoard::Nothing => Reply::Nothing,
+        }
+    }
+
+    /// A frame the link layer could not even split off (too long): counted.
+    pub fn on_bad_frame(&mut self, e: FrameError) {
+        self.link.counters.refuse(e);
+    }
+
+    /// Seals `msg` as one frame into `out` (a `veer_wire::MAX_FRAME` buffer) and counts it
+    /// sent; returns its length.
+    ///
+    /// # Errors
+    /// As `veer_wire::Sealer::encode`; a keyed command before any session is
+    /// `FrameError::NoSession` (there is nobody to send it to).
+    pub fn encode(&mut self, msg: &Message, out: &mut [u8]) -> Result<usize, FrameError> {
+        let n = self.link.encode(msg, out)?;
+        self.link.counters.sent += 1;
+        Ok(n)
+    }
+
+    /// A `Sense` arrived at `now_s` (the board's clock), already checked: what
+    /// [`Board::on_frame`] hands on. Called directly it trusts its caller, as an open link
+    /// does: a new `session` number is taken at once.
     pub fn on_sense(&mut self, sense: Sense, now_s: f64) {
         match &self.newest {
             Some((s, _)) if sense.session != s.session => {
@@ -238,13 +319,140 @@ mod tests {
 }
 
 #[cfg(test)]
+mod keyed {
+    use super::*;
+    use veer_wire::session::{Initiator, ToRobot};
+    use veer_wire::{MAX_FRAME, Nonce};
+
+    struct Counting(u8);
+    impl NonceSource for Counting {
+        fn nonce(&mut self) -> Option<Nonce> {
+            self.0 += 1;
+            Some([self.0; 16])
+        }
+    }
+
+    fn key(b: u8) -> Key {
+        let mut k = [b; 32];
+        k[31] = !b;
+        Key::from_bytes(k).unwrap()
+    }
+
+    fn sense(session: u32, seq: u32, force_n: f32) -> Message {
+        let mut ranges_m = [f32::INFINITY; MAX_SENSORS];
+        ranges_m[..4].copy_from_slice(&[f32::INFINITY; 4]);
+        Message::Sense(Sense {
+            session,
+            seq,
+            ranges_m,
+            n_sensors: 4,
+            speed_mps: 0.3,
+            operator_steer_rad: 0.0,
+            operator_force_n: force_n,
+        })
+    }
+
+    fn sealed(sealer: &Sealer, msg: &Message) -> ([u8; MAX_FRAME], usize) {
+        let mut buf = [0u8; MAX_FRAME];
+        let n = sealer.encode(msg, &mut buf).unwrap();
+        (buf, n - 1)
+    }
+
+    fn from_robot(robot: &Initiator, msg: &Message) -> ([u8; MAX_FRAME], usize) {
+        let mut buf = [0u8; MAX_FRAME];
+        let n = robot.encode(msg, &mut buf).unwrap();
+        (buf, n - 1)
+    }
+
+    fn handshake(b: &mut Board, robot: &mut Initiator, n: &mut Counting, t: f64) {
+        let (f, len) = from_robot(robot, &robot.hello().unwrap());
+        let Reply::ToSender(c) = b.on_frame(&f[..len], t, n) else {
+            panic!("no challenge")
+        };
+        let mut buf = [0u8; MAX_FRAME];
+        let len = b.encode(&c, &mut buf).unwrap();
+        let ToRobot::Reply(p) = robot.receive(&buf[..len - 1]) else {
+            panic!("no proof")
+        };
+        let (f, len) = from_robot(robot, &p);
+        assert_eq!(b.on_frame(&f[..len], t, n), Reply::NewSession);
+    }
+
+    #[test]
+    fn forged_and_replayed_frames_are_counted_and_never_drive_the_robot() {
+        let k = key(3);
+        let mut n = Counting(0);
+        let mut b = Board::with_key(&veer_presets::by_name("recommended").unwrap(), &k).unwrap();
+        assert!(b.is_keyed());
+        let mut robot = Initiator::new(Sealer::keyed(&k), 41, [7; 16]);
+        // Before the handshake the robot's data cannot reach the board at all.
+        let (f, len) = sealed(&Sealer::open(), &sense(41, 1, 0.0));
+        assert_eq!(b.on_frame(&f[..len], 0.0, &mut n), Reply::Nothing);
+        handshake(&mut b, &mut robot, &mut n, 0.0);
+        // Neutral frames for 0.6 s release the watchdog, then a push drives.
+        let mut t = 0.0;
+        for seq in 1..=60 {
+            t = seq as f64 * 0.01;
+            let (f, len) = from_robot(&robot, &sense(41, seq, 0.0));
+            assert!(matches!(
+                b.on_frame(&f[..len], t, &mut n),
+                Reply::Command(_)
+            ));
+        }
+        // Strangers with valid checksums: an open frame with a high seq and a full push,
+        // the same under another key, another session number. None is used.
+        let mut other_key = Sealer::keyed(&key(9));
+        other_key.set_session(&[7; 16], &[1; 16]);
+        for (sealer, session) in [
+            (Sealer::open(), 41),
+            (other_key.clone(), 41),
+            (Sealer::open(), 99),
+            (other_key, 99),
+        ] {
+            let (f, len) = sealed(&sealer, &sense(session, 1_000_000, 1.0));
+            assert_eq!(b.on_frame(&f[..len], t + 0.001, &mut n), Reply::Nothing);
+        }
+        assert_eq!(b.link_counters().unauthenticated, 5);
+        // The genuine next frame is taken, not late: the forged seq moved nothing.
+        t += 0.01;
+        let (genuine, glen) = from_robot(&robot, &sense(41, 61, 0.5));
+        let Reply::Command(c) = b.on_frame(&genuine[..glen], t, &mut n) else {
+            panic!("genuine frame refused")
+        };
+        assert_eq!(c.seq, 61);
+        assert!(c.force_n > 0.4, "{c:?}");
+        assert_eq!(b.counters.late, 0);
+        // An exact copy of it, and of an older one, are replays: refused and counted.
+        assert_eq!(
+            b.on_frame(&genuine[..glen], t + 0.002, &mut n),
+            Reply::Nothing
+        );
+        let (old, olen) = from_robot(&robot, &sense(41, 3, 1.0));
+        assert_eq!(b.on_frame(&old[..olen], t + 0.003, &mut n), Reply::Nothing);
+        assert_eq!(b.link_counters().replayed, 2);
+        assert_eq!(b.counters.used, 61);
+        // The session changes only through a handshake; the new robot's frames count
+        // from 1 and the old session's no longer verify.
+        let mut next = Initiator::new(Sealer::keyed(&k), 42, [8; 16]);
+        handshake(&mut b, &mut next, &mut n, t + 0.01);
+        let (f, len) = from_robot(&next, &sense(42, 1, 0.0));
+        assert!(matches!(b.on_frame(&f[..len], t + 0.02, &mut n), Reply::Command(c) if c.seq == 1));
+        let (f, len) = from_robot(&robot, &sense(41, 62, 1.0));
+        assert_eq!(b.on_frame(&f[..len], t + 0.03, &mut n), Reply::Nothing);
+        assert_eq!(b.link_counters().handshakes, 2);
+        assert_eq!(b.link_counters().unauthenticated, 6);
+    }
+}
+
+#[cfg(test)]
 mod size {
     /// The whole core is one value a firmware can keep in a `static`: state, assist and
     /// the last output. Pinned so that a change that grows it is seen (docs/firmware.md).
     #[test]
     fn the_core_fits_in_twelve_kilobytes_of_ram() {
         let n = core::mem::size_of::<super::Board>();
-        // 8,840 bytes on x86-64 (f64 throughout, room for eight sensors).
+        // 9,336 bytes on x86-64 (f64 throughout, room for eight sensors; the link's
+        // responder, its HMAC state and replay window, is 312 of them).
         assert!(n < 12 * 1024, "{n} bytes");
         assert!(core::mem::size_of::<veer_wire::Decoder>() <= veer_wire::MAX_FRAME + 16);
     }

@@ -41,6 +41,10 @@ pub mod limit {
     pub const REPLAY_BYTES: u64 = 64 << 20;
     /// A tuning result (`tune-result.json`, `benchmark-tuning.json`, `stage1.json`): 16 MiB.
     pub const TUNING_BYTES: u64 = 16 << 20;
+    /// A pre-shared key file for the hardware-in-the-loop link (`--key-file`): 1 KiB. A key
+    /// is 64 hexadecimal digits and a newline; the room left is for a comment-free file
+    /// with stray whitespace, not for anything else.
+    pub const KEY_FILE_BYTES: u64 = 1 << 10;
 }
 
 /// Why a file was not read.
@@ -116,7 +120,7 @@ impl std::error::Error for InputError {}
 pub fn human_bytes(n: u64) -> String {
     const UNITS: [(u64, &str); 3] = [(1 << 30, "GiB"), (1 << 20, "MiB"), (1 << 10, "KiB")];
     for (size, unit) in UNITS {
-        if n >= size && n % size == 0 {
+        if n >= size && n.is_multiple_of(size) {
             return format!("{} {unit}", n / size);
         }
     }

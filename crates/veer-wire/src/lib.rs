@@ -5,35 +5,61 @@
 //! The wire protocol between a board running the assist and the simulator playing its
 //! robot (`veer hil`, `veer-board`). `no_std`, no allocation: the same code runs on the board.
 //!
-//! A frame on the wire is COBS-encoded and ends with a `0x00` byte, so a receiver finds
-//! frame boundaries in a byte stream (a serial line) and resynchronises after garbage. Inside:
+//! A frame is COBS-encoded and ends with a `0x00` byte, so a receiver finds frame
+//! boundaries in a byte stream (a serial line) and resynchronises after garbage; over UDP
+//! each datagram is one frame, decoded on its own ([`datagram`]). Inside:
 //!
 //! ```text
-//! [version: u8 = 1] [postcard-encoded Message] [CRC-32/ISCSI of the bytes before, u32 LE]
+//! [version: u8 = 2] [auth: u8] [postcard-encoded Message] [tag: 16 bytes, if auth != 0]
+//! [CRC-32/ISCSI of the bytes before, u32 LE]
 //! ```
 //!
-//! A frame with another version, a bad checksum or a payload that does not decode is
-//! refused ([`FrameError`]) and counted by the receiver; nothing in a bad frame is used.
-//! Messages carry a sequence number so that lost, late and duplicated frames can be told
-//! apart. Units: SI, `f32` on the wire; ranges `+inf` for no return and NaN for a fault,
-//! as in `veer-assist`.
+//! `auth` is 0 for an open link (no key: anyone who can reach the socket can drive the
+//! robot), 1 for a handshake frame whose tag is HMAC-SHA256 under the pre-shared key of
+//! the bytes before the tag, truncated to 16 bytes, and 2 for a data frame ([`Sense`],
+//! [`Command`]) whose tag also covers the two nonces of its session's handshake (which are
+//! not sent again), so that a frame recorded in one session is refused in any other
+//! ([`Sealer`]). The CRC tells damage from forgery in the counts; it authenticates nothing.
+//!
+//! A frame with another version, a bad checksum, a payload that does not decode, or a tag
+//! that does not verify is refused ([`FrameError`]) and counted by the receiver; nothing in
+//! a refused frame is used. Sessions begin with a challenge-response handshake
+//! ([`session`]): the robot's [`Hello`], the board's [`Challenge`] with a fresh nonce, the
+//! robot's [`Proof`]; a [`ReplayWindow`] on `seq` refuses copies. Messages carry a sequence
+//! number so that lost, late and duplicated frames can be told apart. Units: SI, `f32` on
+//! the wire; ranges `+inf` for no return and NaN for a fault, as in `veer-assist`.
 
-#[cfg(feature = "std")]
+#[cfg(any(feature = "std", test))]
 extern crate std;
 
 #[cfg(feature = "std")]
 pub mod link;
 
+mod auth;
+mod replay;
+pub mod session;
+
+pub use auth::{KEY_BYTES, Key, KeyError, Sealer, TAG_BYTES};
+pub use replay::{REPLAY_WINDOW, ReplayWindow, Replayed, Seq};
+
 use serde::{Deserialize, Serialize};
 
-/// The protocol version this crate speaks.
-pub const VERSION: u8 = 1;
+/// The protocol version this crate speaks (2: an `auth` byte and a tag; handshake
+/// messages).
+pub const VERSION: u8 = 2;
 
 /// The most range sensors a frame carries.
 pub const MAX_SENSORS: usize = 8;
 
 /// The longest frame on the wire, bytes, delimiter included.
 pub const MAX_FRAME: usize = 128;
+
+/// Bytes in a handshake nonce.
+pub const NONCE_BYTES: usize = 16;
+
+/// A handshake nonce: 16 bytes that must never repeat (random from the operating system on
+/// a host, from the hardware generator on a board).
+pub type Nonce = [u8; NONCE_BYTES];
 
 const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
 
@@ -43,6 +69,7 @@ const CRC: crc::Crc<u32> = crc::Crc::<u32>::new(&crc::CRC_32_ISCSI);
 pub struct Sense {
     /// Which run of the robot this is (new at each start): a board that sees it change
     /// starts its sequence tracking afresh instead of taking the new run's frames as late.
+    /// On an authenticated link it is the session of the handshake.
     pub session: u32,
     /// Sequence number, +1 per period.
     pub seq: u32,
@@ -72,6 +99,37 @@ pub struct Command {
     pub active: u16,
 }
 
+/// Robot to board: the first step of a handshake, asking for a new session.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Hello {
+    /// The session the robot asks for (random).
+    pub session: u32,
+    /// The robot's fresh nonce: the board's [`Challenge`] must repeat it.
+    pub robot_nonce: Nonce,
+}
+
+/// Board to robot: the answer to a [`Hello`], with the board's fresh nonce.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Challenge {
+    /// The session asked for.
+    pub session: u32,
+    /// The [`Hello`]'s nonce: proves to the robot that the answer is new.
+    pub robot_nonce: Nonce,
+    /// The board's fresh nonce: the robot's [`Proof`] must carry it, so a recorded handshake
+    /// cannot be played back.
+    pub board_nonce: Nonce,
+}
+
+/// Robot to board: the answer to a [`Challenge`]; its tag under the key proves the robot
+/// holds it, and the board starts the session.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Proof {
+    /// The session asked for.
+    pub session: u32,
+    /// The [`Challenge`]'s board nonce.
+    pub board_nonce: Nonce,
+}
+
 /// A message either way.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum Message {
@@ -79,6 +137,23 @@ pub enum Message {
     Sense(Sense),
     /// Board to robot.
     Command(Command),
+    /// Robot to board: a handshake's first step.
+    Hello(Hello),
+    /// Board to robot: a handshake's second step.
+    Challenge(Challenge),
+    /// Robot to board: a handshake's last step.
+    Proof(Proof),
+}
+
+impl Message {
+    /// A handshake message ([`Hello`], [`Challenge`], [`Proof`]), sealed under the key
+    /// alone; the others are data, sealed under the key and the session's nonces.
+    pub fn is_handshake(&self) -> bool {
+        matches!(
+            self,
+            Message::Hello(_) | Message::Challenge(_) | Message::Proof(_)
+        )
+    }
 }
 
 /// Why a frame was refused.
@@ -86,70 +161,98 @@ pub enum Message {
 pub enum FrameError {
     /// Longer than [`MAX_FRAME`] before its delimiter.
     TooLong,
-    /// Not valid COBS.
+    /// Not valid COBS (or a datagram holding more than one frame).
     Cobs,
-    /// Shorter than a version byte and a checksum.
+    /// Shorter than its header, tag and checksum.
     Short,
     /// The checksum does not match: corrupted on the way.
     Checksum,
     /// Another protocol version.
     Version(u8),
-    /// The payload is not a [`Message`].
+    /// The payload is not a [`Message`], or not one its `auth` byte allows.
     Payload,
+    /// The receiver has a key and the frame carries no tag: a stranger's frame, or a peer
+    /// without the key.
+    NoMac,
+    /// The tag does not verify: forged, made under another key, or a data frame of
+    /// another session.
+    BadMac,
+    /// The frame carries a tag and the receiver has no key.
+    NoKey,
+    /// A data frame arrived before any session was established (or a keyed sender has
+    /// none to seal it under).
+    NoSession,
 }
 
-/// Encodes `msg` as one frame into `out`; returns the frame's length (delimiter included).
+impl FrameError {
+    /// Whether the frame was refused for its authentication (a stranger's or another
+    /// session's), not for damage.
+    pub fn is_authentication(self) -> bool {
+        matches!(
+            self,
+            FrameError::NoMac | FrameError::BadMac | FrameError::NoKey | FrameError::NoSession
+        )
+    }
+
+    /// The reason, in words.
+    pub fn describe(self) -> &'static str {
+        match self {
+            FrameError::TooLong => "too long",
+            FrameError::Cobs => "not COBS",
+            FrameError::Short => "too short",
+            FrameError::Checksum => "bad checksum",
+            FrameError::Version(_) => "another protocol version",
+            FrameError::Payload => "not a message",
+            FrameError::NoMac => "no authentication tag",
+            FrameError::BadMac => "authentication tag does not verify",
+            FrameError::NoKey => "authenticated, but no key here",
+            FrameError::NoSession => "no session established",
+        }
+    }
+}
+
+/// Encodes `msg` as one frame of an open link (no key) into `out`; returns the frame's
+/// length (delimiter included). [`Sealer::encode`] with [`Sealer::open`].
 ///
 /// # Errors
 /// `out` is too small ([`FrameError::TooLong`]); never for a buffer of [`MAX_FRAME`].
 pub fn encode(msg: &Message, out: &mut [u8]) -> Result<usize, FrameError> {
-    let mut raw = [0u8; MAX_FRAME];
-    raw[0] = VERSION;
-    let n = postcard::to_slice(msg, &mut raw[1..MAX_FRAME - 4])
-        .map_err(|_| FrameError::TooLong)?
-        .len()
-        + 1;
-    let crc = CRC.checksum(&raw[..n]);
-    raw[n..n + 4].copy_from_slice(&crc.to_le_bytes());
-    let len = n + 4;
-    if out.len() < cobs::max_encoding_length(len) + 1 {
-        return Err(FrameError::TooLong);
-    }
-    let m = cobs::encode(&raw[..len], out);
-    out[m] = 0;
-    Ok(m + 1)
+    Sealer::open().encode(msg, out)
 }
 
-/// Decodes one frame's bytes (without its `0x00` delimiter).
+/// Decodes one frame's bytes (without its `0x00` delimiter) of an open link.
+/// [`Sealer::decode`] with [`Sealer::open`].
 ///
 /// # Errors
 /// Any [`FrameError`]: the frame is not used.
 pub fn decode(frame: &[u8]) -> Result<Message, FrameError> {
-    if frame.len() > MAX_FRAME {
+    Sealer::open().decode(frame)
+}
+
+/// The frame in one UDP datagram: its bytes without the trailing delimiter. Each datagram
+/// is decoded on its own, so junk in one cannot spoil the next.
+///
+/// # Errors
+/// Empty ([`FrameError::Short`]), longer than [`MAX_FRAME`] ([`FrameError::TooLong`]), or a
+/// zero byte before the end: more than one frame ([`FrameError::Cobs`]).
+pub fn datagram(bytes: &[u8]) -> Result<&[u8], FrameError> {
+    if bytes.len() > MAX_FRAME {
         return Err(FrameError::TooLong);
     }
-    let mut raw = [0u8; MAX_FRAME];
-    let n = cobs::decode(frame, &mut raw).map_err(|_| FrameError::Cobs)?;
-    if n < 5 {
+    let frame = bytes.strip_suffix(&[0]).unwrap_or(bytes);
+    if frame.is_empty() {
         return Err(FrameError::Short);
     }
-    let (body, crc) = raw[..n].split_at(n - 4);
-    let crc = u32::from_le_bytes([crc[0], crc[1], crc[2], crc[3]]);
-    if CRC.checksum(body) != crc {
-        return Err(FrameError::Checksum);
+    if frame.contains(&0) {
+        return Err(FrameError::Cobs);
     }
-    if body[0] != VERSION {
-        return Err(FrameError::Version(body[0]));
-    }
-    match postcard::take_from_bytes::<Message>(&body[1..]) {
-        Ok((m, [])) => Ok(m),
-        _ => Err(FrameError::Payload),
-    }
+    Ok(frame)
 }
 
 /// Splits a byte stream into frames: feed it bytes, it hands back each complete frame's
-/// message or error. Garbage before a delimiter is one refused frame; a frame longer than
-/// [`MAX_FRAME`] is refused whole and the decoder resynchronises at the next delimiter.
+/// bytes (for [`Sealer::decode`]) or an error. Garbage before a delimiter is one frame that
+/// will not decode; a frame longer than [`MAX_FRAME`] is refused whole and the decoder
+/// resynchronises at the next delimiter.
 #[derive(Clone, Debug)]
 pub struct Decoder {
     buf: [u8; MAX_FRAME],
@@ -173,8 +276,8 @@ impl Decoder {
         }
     }
 
-    /// Feeds one byte; at a delimiter returns the frame's result.
-    pub fn push(&mut self, byte: u8) -> Option<Result<Message, FrameError>> {
+    /// Feeds one byte; at a delimiter returns the frame's bytes (delimiter excluded).
+    pub fn push(&mut self, byte: u8) -> Option<Result<&[u8], FrameError>> {
         if byte != 0 {
             if self.len < MAX_FRAME {
                 self.buf[self.len] = byte;
@@ -184,130 +287,16 @@ impl Decoder {
             }
             return None;
         }
-        let result = if self.overflow {
+        let len = core::mem::take(&mut self.len);
+        if core::mem::take(&mut self.overflow) {
             Some(Err(FrameError::TooLong))
-        } else if self.len == 0 {
+        } else if len == 0 {
             None // an empty frame: a delimiter sent to resynchronise
         } else {
-            Some(decode(&self.buf[..self.len]))
-        };
-        self.len = 0;
-        self.overflow = false;
-        result
+            Some(Ok(&self.buf[..len]))
+        }
     }
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn sense(seq: u32) -> Message {
-        let mut ranges_m = [f32::INFINITY; MAX_SENSORS];
-        ranges_m[0] = 0.25;
-        ranges_m[1] = f32::NAN;
-        Message::Sense(Sense {
-            session: 1,
-            seq,
-            ranges_m,
-            n_sensors: 4,
-            speed_mps: 0.4,
-            operator_steer_rad: -0.1,
-            operator_force_n: 0.6,
-        })
-    }
-
-    fn same(a: &Message, b: &Message) -> bool {
-        // NaN != NaN: compare the encodings.
-        let (mut x, mut y) = ([0u8; MAX_FRAME], [0u8; MAX_FRAME]);
-        let n = encode(a, &mut x).unwrap();
-        let m = encode(b, &mut y).unwrap();
-        x[..n] == y[..m]
-    }
-
-    #[test]
-    fn frames_round_trip_through_a_byte_stream() {
-        let msgs = [
-            sense(7),
-            Message::Command(Command {
-                seq: 7,
-                steer_rad: 0.2,
-                force_n: -1.5,
-                active: 0x0208,
-            }),
-        ];
-        let mut wire = [0u8; 2 * MAX_FRAME];
-        let mut len = 0;
-        for m in &msgs {
-            len += encode(m, &mut wire[len..]).unwrap();
-        }
-        // Exactly two delimiters: COBS leaves no zero inside a frame.
-        assert_eq!(wire[..len].iter().filter(|b| **b == 0).count(), 2);
-        let mut d = Decoder::new();
-        let got: [Option<Message>; 2] = {
-            let mut got = [None, None];
-            let mut k = 0;
-            for b in &wire[..len] {
-                if let Some(r) = d.push(*b) {
-                    got[k] = Some(r.unwrap());
-                    k += 1;
-                }
-            }
-            got
-        };
-        assert!(same(got[0].as_ref().unwrap(), &msgs[0]));
-        assert_eq!(got[1], Some(msgs[1]));
-        assert!(len <= 2 * MAX_FRAME);
-    }
-
-    #[test]
-    fn a_flipped_bit_anywhere_is_refused() {
-        let mut buf = [0u8; MAX_FRAME];
-        let n = encode(&sense(1), &mut buf).unwrap();
-        for i in 0..n - 1 {
-            for bit in 0..8 {
-                let mut f = buf;
-                f[i] ^= 1 << bit;
-                if f[i] == 0 {
-                    continue; // a new delimiter: the frame splits, both halves refused below
-                }
-                assert!(decode(&f[..n - 1]).is_err(), "byte {i} bit {bit}");
-            }
-        }
-    }
-
-    #[test]
-    fn other_versions_garbage_and_overlong_frames_are_refused_and_the_stream_recovers() {
-        // Version 2 with a valid checksum.
-        let mut raw = [0u8; 64];
-        raw[0] = 2;
-        let n = postcard::to_slice(&sense(3), &mut raw[1..60])
-            .unwrap()
-            .len()
-            + 1;
-        let crc = CRC.checksum(&raw[..n]);
-        raw[n..n + 4].copy_from_slice(&crc.to_le_bytes());
-        let mut f = [0u8; MAX_FRAME];
-        let m = cobs::encode(&raw[..n + 4], &mut f);
-        assert_eq!(decode(&f[..m]), Err(FrameError::Version(2)));
-
-        let mut d = Decoder::new();
-        // Garbage, an overlong run, then a good frame.
-        for b in [1u8, 2, 3] {
-            assert!(d.push(b).is_none());
-        }
-        assert!(d.push(0).unwrap().is_err());
-        for _ in 0..MAX_FRAME + 10 {
-            assert!(d.push(0x55).is_none());
-        }
-        assert_eq!(d.push(0), Some(Err(FrameError::TooLong)));
-        let mut buf = [0u8; MAX_FRAME];
-        let n = encode(&sense(9), &mut buf).unwrap();
-        let mut last = None;
-        for b in &buf[..n] {
-            last = d.push(*b).or(last);
-        }
-        assert!(same(&last.unwrap().unwrap(), &sense(9)));
-        assert!(decode(&[]).is_err());
-        assert_eq!(decode(&[0x02, 0x01]), Err(FrameError::Short));
-    }
-}
+mod tests;
