@@ -62,6 +62,39 @@ pub extern "C" fn veer_board_demo(frame: &[u8; 64], len: usize, now_s: f64, out:
     veer_wire::encode(&veer_wire::Message::Command(c), out).unwrap_or(0)
 }
 
+/// The keyed board's core on one frame: checks `frame` (COBS, delimiter excluded) under
+/// `key`, and encodes what the board answers (a challenge to a hello, a command to a
+/// sense) into `out`; returns its length (0: nothing to send). Links HMAC-SHA256 without std.
+#[unsafe(no_mangle)]
+pub extern "C" fn veer_board_keyed_demo(
+    key: &[u8; 32],
+    frame: &[u8; 128],
+    len: usize,
+    now_s: f64,
+    out: &mut [u8; 128],
+) -> usize {
+    // A stand-in: a board's nonces come from its hardware random generator.
+    struct StandIn(u8);
+    impl veer_wire::session::NonceSource for StandIn {
+        fn nonce(&mut self) -> Option<veer_wire::Nonce> {
+            self.0 = self.0.wrapping_add(1);
+            Some([self.0; 16])
+        }
+    }
+    let Ok(key) = veer_wire::Key::from_bytes(*key) else {
+        return 0;
+    };
+    let Ok(mut board) = veer_board::Board::with_key(&veer_presets::LOOKAHEAD, &key) else {
+        return 0;
+    };
+    let reply = match board.on_frame(&frame[..len.min(128)], now_s, &mut StandIn(0)) {
+        veer_board::Reply::ToSender(m) => m,
+        veer_board::Reply::Command(c) => veer_wire::Message::Command(c),
+        _ => return 0,
+    };
+    board.encode(&reply, out).unwrap_or(0)
+}
+
 /// An IR sensor's voltage through the datasheet-typical curve, in metres (`+inf`: no return).
 #[unsafe(no_mangle)]
 pub extern "C" fn veer_ir_demo(voltage_v: f64) -> f64 {

@@ -186,16 +186,14 @@ impl Board {
         self.link.counters.refuse(e);
     }
 
-    /// Seals `msg` as one frame into `out` (a `veer_wire::MAX_FRAME` buffer) and counts it
-    /// sent; returns its length.
+    /// Seals `msg` as one frame into `out` (a `veer_wire::MAX_FRAME` buffer); returns its
+    /// length.
     ///
     /// # Errors
     /// As `veer_wire::Sealer::encode`; a keyed command before any session is
     /// `FrameError::NoSession` (there is nobody to send it to).
     pub fn encode(&mut self, msg: &Message, out: &mut [u8]) -> Result<usize, FrameError> {
-        let n = self.link.encode(msg, out)?;
-        self.link.counters.sent += 1;
-        Ok(n)
+        self.link.encode(msg, out)
     }
 
     /// A `Sense` arrived at `now_s` (the board's clock), already checked: what
@@ -451,8 +449,8 @@ mod size {
     #[test]
     fn the_core_fits_in_twelve_kilobytes_of_ram() {
         let n = core::mem::size_of::<super::Board>();
-        // 9,336 bytes on x86-64 (f64 throughout, room for eight sensors; the link's
-        // responder, its HMAC state and replay window, is 312 of them).
+        // 9,464 bytes on x86-64 (f64 throughout, room for eight sensors; the link's
+        // responder, with its HMAC state, replay window and pending challenges, is 440).
         assert!(n < 12 * 1024, "{n} bytes");
         assert!(core::mem::size_of::<veer_wire::Decoder>() <= veer_wire::MAX_FRAME + 16);
     }

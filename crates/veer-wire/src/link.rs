@@ -268,6 +268,34 @@ pub fn read_key_file(path: &Path) -> Result<Key, String> {
     Key::from_hex(&text).map_err(|e| format!("{}: not a key: {e}", path.display()))
 }
 
+/// What an end says on stderr when it runs without a key.
+pub const OPEN_LINK_WARNING: &str = "WARNING: no key (--key-file PATH or VEER_HIL_KEY_FILE): the link is OPEN, unauthenticated; anyone who can send it a frame can drive the robot (docs/firmware.md, \"Threat model\")";
+
+/// The key for an end: the file given on the command line, else the one the environment
+/// variable [`KEY_FILE_ENV`] names, else none (an open link). Returns the key and the file
+/// it came from.
+///
+/// # Errors
+/// The file cannot be read or does not hold a key (the error names the file and, for the
+/// environment's, the variable).
+pub fn key_from(flag: Option<&Path>) -> Result<Option<(Key, std::path::PathBuf)>, String> {
+    let (path, from_env) = match flag {
+        Some(p) => (p.to_path_buf(), false),
+        None => match std::env::var_os(KEY_FILE_ENV) {
+            Some(p) if !p.is_empty() => (std::path::PathBuf::from(p), true),
+            _ => return Ok(None),
+        },
+    };
+    let key = read_key_file(&path).map_err(|e| {
+        if from_env {
+            format!("{KEY_FILE_ENV}: {e}")
+        } else {
+            format!("--key-file: {e}")
+        }
+    })?;
+    Ok(Some((key, path)))
+}
+
 /// Whether the file at `path` can be read by its group or by others (Unix): a key file
 /// should be `chmod 600`.
 pub fn key_file_is_shared(path: &Path) -> bool {

@@ -11,8 +11,8 @@
 //! then  Sense / Command, tag: key, robot_nonce, board_nonce
 //! ```
 //!
-//! The board changes session only on a `Proof` of the challenge it sent last, so a recorded
-//! `Hello` or `Proof` of an earlier session starts nothing; the robot takes only a
+//! The board changes session only on a `Proof` of a challenge it sent and still holds, so
+//! a recorded `Hello` or `Proof` of an earlier session starts nothing; the robot takes only a
 //! `Challenge` that repeats its own fresh nonce. Data frames are tagged under both nonces,
 //! so a frame of one session fails the tag in every other, and the board's
 //! [`ReplayWindow`] refuses a copy of one of this session's frames. Without a key there is
@@ -27,7 +27,7 @@ use serde::Serialize;
 /// Frames received and refused at one end.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
 pub struct Counters {
-    /// Frames sent.
+    /// Frames sent (counted by the transport, which knows what left: `link::Link::sent`).
     pub sent: u64,
     /// Frames received that passed every check and were handed on.
     pub received: u64,
@@ -79,12 +79,19 @@ pub enum ToBoard {
     Nothing,
 }
 
+/// How many challenges the board keeps waiting for their proof: the last ones it sent, so
+/// that a recorded hello played back between a robot's hello and its proof does not cancel
+/// the robot's challenge (it takes more than this many different recorded hellos, faster
+/// than a handshake, to delay one).
+pub const PENDING_CHALLENGES: usize = 4;
+
 /// The board's end.
 #[derive(Clone, Debug)]
 pub struct Responder {
     sealer: Sealer,
-    /// The challenge sent last, waiting for its proof.
-    pending: Option<Challenge>,
+    /// The challenges sent last, waiting for their proof; `next` is the oldest slot.
+    pending: [Option<Challenge>; PENDING_CHALLENGES],
+    next: usize,
     session: Option<u32>,
     window: ReplayWindow,
     /// What this end saw.
@@ -96,7 +103,8 @@ impl Responder {
     pub fn new(sealer: Sealer) -> Responder {
         Responder {
             sealer,
-            pending: None,
+            pending: [None; PENDING_CHALLENGES],
+            next: 0,
             session: None,
             window: ReplayWindow::new(),
             counters: Counters::default(),
@@ -136,34 +144,41 @@ impl Responder {
             Message::Hello(h) => {
                 let again = self
                     .pending
-                    .filter(|c| c.session == h.session && c.robot_nonce == h.robot_nonce);
+                    .iter()
+                    .flatten()
+                    .find(|c| c.session == h.session && c.robot_nonce == h.robot_nonce);
                 // The same hello again (a retry) gets the same challenge, so that two in
                 // flight do not cancel each other; any other gets a fresh nonce.
                 let challenge = match again {
-                    Some(c) => c,
+                    Some(c) => *c,
                     None => {
                         let Some(board_nonce) = nonces.nonce() else {
                             return ToBoard::Nothing;
                         };
-                        Challenge {
+                        let c = Challenge {
                             session: h.session,
                             robot_nonce: h.robot_nonce,
                             board_nonce,
-                        }
+                        };
+                        self.pending[self.next] = Some(c);
+                        self.next = (self.next + 1) % PENDING_CHALLENGES;
+                        c
                     }
                 };
-                self.pending = Some(challenge);
                 ToBoard::Reply(Message::Challenge(challenge))
             }
             Message::Proof(p) => {
-                let Some(c) = self
-                    .pending
-                    .filter(|c| c.session == p.session && c.board_nonce == p.board_nonce)
-                else {
+                let Some(slot) = self.pending.iter_mut().find(|c| {
+                    c.is_some_and(|c| c.session == p.session && c.board_nonce == p.board_nonce)
+                }) else {
                     self.counters.replayed += 1;
                     return ToBoard::Nothing;
                 };
-                self.pending = None;
+                let Some(c) = slot.take() else {
+                    return ToBoard::Nothing;
+                };
+                // Every other challenge is void once a session begins.
+                self.pending = [None; PENDING_CHALLENGES];
                 self.sealer.set_session(&c.robot_nonce, &c.board_nonce);
                 self.session = Some(c.session);
                 self.window = ReplayWindow::new();

@@ -1,6 +1,6 @@
 //! The protocol's unit tests: framing, the tag, the replay window and the handshake.
 
-use super::session::{Initiator, NonceSource, Responder, ToBoard, ToRobot};
+use super::session::{Initiator, NonceSource, PENDING_CHALLENGES, Responder, ToBoard, ToRobot};
 use super::*;
 use std::format;
 
@@ -481,6 +481,38 @@ fn a_recorded_handshake_played_back_starts_nothing() {
     assert_eq!(carry_to_robot(&board, &mut fresh, &stale), ToRobot::Nothing);
     assert_eq!(fresh.counters.replayed, 1);
     assert!(fresh.hello().is_some());
+}
+
+#[test]
+fn a_recorded_hello_played_back_mid_handshake_does_not_cancel_it() {
+    let k = key(8);
+    let mut n = Counting(0);
+    let mut board = Responder::new(Sealer::keyed(&k));
+    let mut old = Initiator::new(Sealer::keyed(&k), 1, [0x11; NONCE_BYTES]);
+    let [old_hello, _] = handshake(&mut old, &mut board, &mut n);
+    let mut robot = Initiator::new(Sealer::keyed(&k), 2, [0x22; NONCE_BYTES]);
+    let ToBoard::Reply(challenge) =
+        carry_to_board(&robot, &mut board, &robot.hello().unwrap(), &mut n)
+    else {
+        panic!("no challenge")
+    };
+    for _ in 0..PENDING_CHALLENGES {
+        // The same old hello, again and again: one slot.
+        assert!(matches!(
+            board.receive(&old_hello.0[..old_hello.1], &mut n),
+            ToBoard::Reply(_)
+        ));
+    }
+    let ToRobot::Reply(proof) = carry_to_robot(&board, &mut robot, &challenge) else {
+        panic!("no proof")
+    };
+    assert_eq!(
+        carry_to_board(&robot, &mut board, &proof, &mut n),
+        ToBoard::Established
+    );
+    assert_eq!(board.session(), Some(2));
+    // And the old hello's own challenge died with the new session.
+    assert_eq!(board.counters.replayed, 0);
 }
 
 #[test]
