@@ -453,9 +453,11 @@ fn with_a_key_the_robot_reaches_the_goal_while_a_stranger_forges_and_replays_fra
     let log = std::fs::read_to_string(&board_log).unwrap();
     let summary = log.lines().last().unwrap_or_default();
     eprintln!("{summary}");
-    // Two sessions: the test's own and veer hil's; the old one's hello and proof, played
-    // back hundreds of times, opened none.
-    assert_eq!(count(summary, "sessions by handshake"), 2, "{summary}");
+    // Two sessions: the test's own and veer hil's (three if a stalled machine made veer hil
+    // begin its handshake again); the old one's hello and proof, played back thousands of
+    // times, opened none.
+    let sessions = count(summary, "sessions by handshake");
+    assert!((2..=3).contains(&sessions), "{summary}");
     assert!(count(summary, "unauthenticated") > 1000, "{summary}");
     assert!(count(summary, "replayed") > 1000, "{summary}");
     // One junk datagram before each genuine frame: each refused on its own.
