@@ -532,3 +532,30 @@ pub fn run(args: &Args) -> CliResult {
     }
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::robot_address;
+
+    #[test]
+    fn the_robot_binds_the_loopback_unless_told_otherwise() {
+        assert_eq!(
+            robot_address("127.0.0.1:7700", None).unwrap(),
+            "127.0.0.1:0"
+        );
+        assert_eq!(robot_address("[::1]:7700", None).unwrap(), "[::1]:0");
+        // A board elsewhere: never every interface by default, only when asked.
+        let e = robot_address("192.0.2.7:7700", None)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with("--udp 192.0.2.7:7700") && e.contains("--bind"),
+            "{e}"
+        );
+        assert_eq!(
+            robot_address("192.0.2.7:7700", Some("0.0.0.0:0")).unwrap(),
+            "0.0.0.0:0"
+        );
+        assert!(robot_address("board:7700", None).is_err());
+    }
+}
