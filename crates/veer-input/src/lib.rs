@@ -41,6 +41,9 @@ pub mod limit {
     pub const REPLAY_BYTES: u64 = 64 << 20;
     /// A tuning result (`tune-result.json`, `benchmark-tuning.json`, `stage1.json`): 16 MiB.
     pub const TUNING_BYTES: u64 = 16 << 20;
+    /// The list of an output folder's files that veer wrote last (`.veer-outputs`, one name
+    /// a line): 1 MiB. The experiment's is under 1 KiB (about 30 names).
+    pub const OUTPUT_MANIFEST_BYTES: u64 = 1 << 20;
 }
 
 /// Why a file was not read.

@@ -1,7 +1,9 @@
 //! Atomic output. A single file is written to a temporary name in its final folder and
 //! renamed into place, so a reader sees the old file or the new one, never a part. A set of
 //! files ([`Outputs`]) is staged whole in a temporary folder beside the target and moved in
-//! only once every file of it is on disk.
+//! only once every file of it is on disk; it replaces the set written there before whole
+//! (the folder's [`MANIFEST`] names it), and while a folder holds an older set that a
+//! running command will replace, [`INCOMPLETE`] in it says so.
 
 use std::fs;
 use std::io::{self, Seek, SeekFrom, Write};
@@ -81,9 +83,40 @@ pub fn check_relative(name: &str) -> Result<(), String> {
     }
 }
 
+/// The hidden file in an output folder that names the files of the set last written there,
+/// one a line: the next set replaces that set whole (its files that the new set lacks are
+/// removed); other files of the folder are the user's and stay.
+pub const MANIFEST: &str = ".veer-outputs";
+
+/// The marker in an output folder that holds an older set while a command that will replace
+/// it runs ([`Outputs::prepare`]) or while the set is being replaced ([`Outputs::commit`]).
+/// It stays if the command dies before its set is in place (killed, or power lost), so the
+/// older files are not taken for the run's; it goes when the set is in place, or when the
+/// command fails cleanly before touching the folder.
+pub const INCOMPLETE: &str = "INCOMPLETE";
+
+/// The marker's text.
+const INCOMPLETE_TEXT: &str = "A veer command writing to this folder started and has not \
+finished: it is running, or it was stopped before its files were all in place. The files \
+named in .veer-outputs (or, from an older veer, the files here) are an earlier run's, or a \
+mix of an earlier run's and this one's: do not take them for this run's results. When a run \
+finishes writing here, its files replace them whole and this file is removed.\n";
+
+/// What the set has done to its folder's [`INCOMPLETE`] marker.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+enum Marker {
+    /// None placed.
+    #[default]
+    None,
+    /// Placed; the folder is otherwise untouched, so dropping the set removes it.
+    Placed,
+    /// Placed and the folder changed: it stays until the set is whole.
+    Kept,
+}
+
 /// A set of files built in memory and written together by [`Outputs::commit`]: nothing is
 /// written until everything has been computed, and nothing lands in the folder until every
-/// file is on disk.
+/// file is on disk. [`Outputs::prepare`] checks, before the work, that it can be written.
 #[derive(Debug, Default)]
 pub struct Outputs {
     dir: PathBuf,
@@ -92,6 +125,18 @@ pub struct Outputs {
     /// Files of the set outside `dir` ([`Outputs::stream_beside`]): each target and its
     /// hidden temporary file in the target's folder (removed if the set is dropped).
     beside: Vec<(PathBuf, tempfile::TempPath)>,
+    /// The files of the set already in `dir` ([`MANIFEST`]), once read.
+    older: Option<Vec<String>>,
+    marker: Marker,
+}
+
+impl Drop for Outputs {
+    fn drop(&mut self) {
+        // A set given up before it touched the folder leaves the folder as it was.
+        if self.marker == Marker::Placed {
+            let _ = fs::remove_file(self.dir.join(INCOMPLETE));
+        }
+    }
 }
 
 /// A file of an [`Outputs`] set written as it is made (a long trajectory), straight into
@@ -142,7 +187,46 @@ impl Outputs {
             files: Vec::new(),
             staging: None,
             beside: Vec::new(),
+            older: None,
+            marker: Marker::None,
         }
+    }
+
+    /// Checks, before any work, that the set can be written, and marks an older set in the
+    /// folder as about to be replaced. It makes the staging folder beside the target (its
+    /// parent is created if needed: a parent that cannot hold a folder fails here), and if
+    /// the target exists, checks that it is a folder, reads its [`MANIFEST`] and writes
+    /// [`INCOMPLETE`] into it (a folder that cannot be written fails here). Calling it
+    /// again does nothing; [`Outputs::commit`] calls it if it was not called.
+    ///
+    /// # Errors
+    /// The first I/O error, naming the folder or file.
+    pub fn prepare(&mut self) -> io::Result<()> {
+        let staging = self.staging()?;
+        if self.marker != Marker::None || !self.dir.exists() {
+            return Ok(());
+        }
+        if !self.dir.is_dir() {
+            return Err(with_path(
+                io::Error::new(io::ErrorKind::AlreadyExists, "exists and is not a folder"),
+                &self.dir,
+            ));
+        }
+        if self.older.is_none() {
+            self.older = Some(read_manifest(&self.dir)?);
+        }
+        let marker = self.dir.join(INCOMPLETE);
+        if marker.is_dir() {
+            return Err(with_path(
+                io::Error::new(io::ErrorKind::AlreadyExists, "is a folder, not a file"),
+                &marker,
+            ));
+        }
+        let staged = staging.join(format!(".{INCOMPLETE}"));
+        fs::write(&staged, INCOMPLETE_TEXT).map_err(|e| with_path(e, &staged))?;
+        fs::rename(&staged, &marker).map_err(|e| with_path(e, &marker))?;
+        self.marker = Marker::Placed;
+        Ok(())
     }
 
     /// The staging folder beside the target, made on first use.
@@ -247,10 +331,14 @@ impl Outputs {
     /// Writes the set and returns the files' final paths.
     ///
     /// Every name is checked first. The files are then written and synced in a temporary
-    /// folder beside the target (`.NAME.staging-*`). If the target folder did not exist, the
-    /// staging folder is renamed to it, one atomic step; otherwise each file is renamed into
-    /// it (each rename atomic), and files of the folder that are not in the set are left as
-    /// they were. On any error the staging folder is removed and the target is untouched.
+    /// folder beside the target (`.NAME.staging-*`), with the [`MANIFEST`] naming them. If
+    /// the target folder did not exist, the staging folder is renamed to it, one atomic
+    /// step. Otherwise, with [`INCOMPLETE`] in the folder (see [`Outputs::prepare`]), the
+    /// files of the older set that this one lacks are removed, each file is renamed into
+    /// it (each rename atomic), then the manifest, and the marker is removed last; files of
+    /// the folder that no set of veer's wrote are left as they were. On an error before
+    /// the folder changes the staging folder is removed and the target is untouched; after,
+    /// the marker stays.
     ///
     /// # Errors
     /// A name that would leave the folder, or the first I/O error, naming the file.
@@ -258,8 +346,8 @@ impl Outputs {
         for (name, _) in &self.files {
             check_relative(name).map_err(|m| io::Error::new(io::ErrorKind::InvalidInput, m))?;
         }
-        self.staging()?;
-        let staging = self.staging.take().expect("made above");
+        self.prepare()?;
+        let staging = self.staging.take().expect("made by prepare");
         for (name, bytes) in &self.files {
             let Some(bytes) = bytes else { continue };
             let path = staging.path().join(name);
@@ -273,7 +361,11 @@ impl Outputs {
             })();
             result.map_err(|e| with_path(e, &self.dir.join(name)))?;
         }
-        let mut written: Vec<PathBuf> = self.files.iter().map(|(n, _)| self.dir.join(n)).collect();
+        let names: Vec<&str> = self.files.iter().map(|(n, _)| n.as_str()).collect();
+        let manifest = staging.path().join(MANIFEST);
+        let listing: String = names.iter().map(|n| format!("{n}\n")).collect();
+        fs::write(&manifest, listing).map_err(|e| with_path(e, &manifest))?;
+        let mut written: Vec<PathBuf> = names.iter().map(|n| self.dir.join(n)).collect();
         for (to, _) in &self.beside {
             if to.is_dir() {
                 return Err(with_path(
@@ -292,12 +384,6 @@ impl Outputs {
             written.extend(persist_beside(beside)?);
             return Ok(written);
         }
-        if !self.dir.is_dir() {
-            return Err(with_path(
-                io::Error::new(io::ErrorKind::AlreadyExists, "exists and is not a folder"),
-                &self.dir,
-            ));
-        }
         // Everything that could stop a rename is checked before the first one.
         for to in &written {
             if to.is_dir() {
@@ -307,15 +393,107 @@ impl Outputs {
                 ));
             }
         }
-        for ((name, _), to) in self.files.iter().zip(&written) {
-            if let Some(d) = to.parent() {
-                fs::create_dir_all(d).map_err(|e| with_path(e, d))?;
-            }
-            fs::rename(staging.path().join(name), to).map_err(|e| with_path(e, to))?;
-        }
+        self.marker = Marker::Kept;
+        self.replace(staging.path(), &names)?;
+        let _ = fs::remove_file(self.dir.join(INCOMPLETE));
+        self.marker = Marker::None;
         written.extend(persist_beside(beside)?);
         Ok(written)
     }
+
+    /// Moves the staged set `names` (and the manifest) from `staging` into the folder in
+    /// place of the older set.
+    fn replace(&self, staging: &Path, names: &[&str]) -> io::Result<()> {
+        #[cfg(test)]
+        tests::interrupt_point("remove")?;
+        for old in self.older.iter().flatten() {
+            if !names.contains(&old.as_str()) {
+                remove_older(&self.dir, old)?;
+            }
+        }
+        for name in names {
+            #[cfg(test)]
+            tests::interrupt_point("rename")?;
+            let to = self.dir.join(name);
+            if let Some(d) = to.parent() {
+                fs::create_dir_all(d).map_err(|e| with_path(e, d))?;
+            }
+            fs::rename(staging.join(name), &to).map_err(|e| with_path(e, &to))?;
+        }
+        #[cfg(test)]
+        tests::interrupt_point("manifest")?;
+        let manifest = self.dir.join(MANIFEST);
+        fs::rename(staging.join(MANIFEST), &manifest).map_err(|e| with_path(e, &manifest))
+    }
+}
+
+/// The names the [`MANIFEST`] of `dir` lists (none without one); names that would leave
+/// the folder are not taken.
+fn read_manifest(dir: &Path) -> io::Result<Vec<String>> {
+    let path = dir.join(MANIFEST);
+    if !path.exists() {
+        return Ok(Vec::new());
+    }
+    let text =
+        veer_input::read_text(&path, veer_input::limit::OUTPUT_MANIFEST_BYTES).map_err(|e| {
+            io::Error::new(
+                io::ErrorKind::InvalidData,
+                format!("{e} (the list of the folder's earlier outputs; remove it to write here)"),
+            )
+        })?;
+    Ok(text
+        .lines()
+        .filter(|n| check_relative(n).is_ok())
+        .map(str::to_string)
+        .collect())
+}
+
+/// Removes the older set's file `name` from `dir`: a file (or a link) reached through plain
+/// folders only, never through a link, and never a folder.
+fn remove_older(dir: &Path, name: &str) -> io::Result<()> {
+    let mut at = dir.to_path_buf();
+    let parts: Vec<&str> = name.split('/').collect();
+    for part in &parts[..parts.len() - 1] {
+        at.push(part);
+        match fs::symlink_metadata(&at) {
+            Ok(m) if m.is_dir() => {}
+            _ => return Ok(()),
+        }
+    }
+    at.push(parts[parts.len() - 1]);
+    match fs::symlink_metadata(&at) {
+        Ok(m) if !m.is_dir() => fs::remove_file(&at).map_err(|e| with_path(e, &at)),
+        _ => Ok(()),
+    }
+}
+
+/// Checks, before any work, that a single file can be written to `path` (as
+/// [`write_atomic`] writes it): it is not a folder, and its folder (created if needed) takes
+/// a new file.
+///
+/// # Errors
+/// The first I/O error, naming the path.
+pub fn probe_file(path: &Path) -> io::Result<()> {
+    if path.file_name().is_none() {
+        return Err(with_path(
+            io::Error::new(io::ErrorKind::InvalidInput, "names no file"),
+            path,
+        ));
+    }
+    if path.is_dir() {
+        return Err(with_path(
+            io::Error::new(io::ErrorKind::AlreadyExists, "is a folder, not a file"),
+            path,
+        ));
+    }
+    let dir = parent_of(path);
+    fs::create_dir_all(&dir).map_err(|e| with_path(e, &dir))?;
+    tempfile::Builder::new()
+        .prefix(&format!(".{}.", file_name(path)))
+        .suffix(".tmp")
+        .tempfile_in(&dir)
+        .map(drop)
+        .map_err(|e| with_path(e, &dir))
 }
 
 /// Renames the files staged beside their targets into place, in order.
@@ -331,6 +509,183 @@ fn persist_beside(beside: Vec<(PathBuf, tempfile::TempPath)>) -> io::Result<Vec<
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::cell::Cell;
+
+    thread_local! {
+        /// A simulated interruption: the step of [`Outputs::commit`] it stops at, and how
+        /// many of that step pass first.
+        static INTERRUPT: Cell<Option<(&'static str, usize)>> = const { Cell::new(None) };
+    }
+
+    /// Fails at the step [`interrupt_at`] named, as a process killed there would stop.
+    pub(super) fn interrupt_point(step: &'static str) -> io::Result<()> {
+        INTERRUPT.with(|c| match c.get() {
+            Some((s, 0)) if s == step => {
+                c.set(None);
+                Err(io::Error::other(format!("interrupted at {step}")))
+            }
+            Some((s, n)) if s == step => {
+                c.set(Some((s, n - 1)));
+                Ok(())
+            }
+            _ => Ok(()),
+        })
+    }
+
+    fn interrupt_at(step: &'static str, after: usize) {
+        INTERRUPT.with(|c| c.set(Some((step, after))));
+    }
+
+    fn set(dir: &Path, files: &[(&str, &str)]) -> io::Result<Vec<PathBuf>> {
+        let mut out = Outputs::new(dir);
+        for (n, t) in files {
+            out.add(*n, *t);
+        }
+        out.commit()
+    }
+
+    fn read(dir: &Path, name: &str) -> Option<String> {
+        fs::read_to_string(dir.join(name)).ok()
+    }
+
+    #[test]
+    fn a_new_set_replaces_the_older_set_whole_and_leaves_the_users_files() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
+        let older = [
+            ("report.md", "old report"),
+            ("results.json", "old"),
+            ("runs.csv", "old rows"),
+            ("maps/a.png", "old map"),
+        ];
+        set(&dir, &older).unwrap();
+        assert_eq!(
+            read(&dir, MANIFEST).unwrap(),
+            "report.md\nresults.json\nruns.csv\nmaps/a.png\n"
+        );
+        fs::write(dir.join("notes.txt"), "the user's").unwrap();
+        set(&dir, &[("runs.csv", "new rows"), ("INTERRUPTED.md", "new")]).unwrap();
+        assert_eq!(read(&dir, "runs.csv").unwrap(), "new rows");
+        assert_eq!(read(&dir, "INTERRUPTED.md").unwrap(), "new");
+        for gone in ["report.md", "results.json", "maps/a.png", INCOMPLETE] {
+            assert!(
+                !dir.join(gone).exists(),
+                "{gone} is left from the older set"
+            );
+        }
+        assert_eq!(read(&dir, "notes.txt").unwrap(), "the user's");
+        assert_eq!(read(&dir, MANIFEST).unwrap(), "runs.csv\nINTERRUPTED.md\n");
+        assert!(leftovers(root.path()).is_empty() && leftovers(&dir).is_empty());
+    }
+
+    #[test]
+    fn a_command_that_starts_marks_the_older_set_until_its_own_is_in_place() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
+        set(&dir, &[("report.md", "old"), ("results.json", "old")]).unwrap();
+        // Started: the older set is marked, and otherwise untouched.
+        let mut out = Outputs::new(&dir);
+        out.prepare().unwrap();
+        out.prepare().unwrap();
+        assert!(read(&dir, INCOMPLETE).unwrap().contains("earlier run"));
+        assert_eq!(read(&dir, "report.md").unwrap(), "old");
+        // Given up cleanly (an error before writing): the folder is as it was.
+        drop(out);
+        assert!(!dir.join(INCOMPLETE).exists());
+        // Killed after it started (no destructor runs): the marker stays.
+        let mut out = Outputs::new(&dir);
+        out.prepare().unwrap();
+        std::mem::forget(out);
+        assert!(dir.join(INCOMPLETE).exists());
+        assert_eq!(read(&dir, "results.json").unwrap(), "old");
+        // The next run that finishes replaces the set and the marker.
+        set(&dir, &[("report.md", "new")]).unwrap();
+        assert!(!dir.join(INCOMPLETE).exists() && !dir.join("results.json").exists());
+        assert_eq!(read(&dir, "report.md").unwrap(), "new");
+    }
+
+    #[test]
+    fn an_interruption_while_the_set_is_replaced_leaves_the_marker() {
+        for (step, after) in [("remove", 0), ("rename", 0), ("rename", 1), ("manifest", 0)] {
+            let root = tempfile::tempdir().unwrap();
+            let dir = root.path().join("set");
+            let older = [
+                ("report.md", "old"),
+                ("results.json", "old"),
+                ("runs.csv", "old"),
+            ];
+            set(&dir, &older).unwrap();
+            interrupt_at(step, after);
+            let err = set(&dir, &[("runs.csv", "new"), ("INTERRUPTED.md", "new")]).unwrap_err();
+            assert!(err.to_string().contains("interrupted"), "{step}: {err}");
+            assert!(
+                dir.join(INCOMPLETE).exists(),
+                "{step} {after}: the folder is a mix and says nothing"
+            );
+            // The folder holds no new file without the marker beside it, and the next
+            // finished run leaves exactly its own set.
+            set(&dir, &[("runs.csv", "newer")]).unwrap();
+            assert!(!dir.join(INCOMPLETE).exists(), "{step}");
+            for gone in ["report.md", "results.json"] {
+                assert!(!dir.join(gone).exists(), "{step} {after}: {gone} stayed");
+            }
+            assert_eq!(read(&dir, "runs.csv").unwrap(), "newer");
+            assert!(leftovers(root.path()).is_empty(), "{step}");
+        }
+    }
+
+    #[test]
+    fn the_manifest_never_reaches_outside_the_folder() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("set");
+        set(&dir, &[("a.txt", "a")]).unwrap();
+        fs::write(root.path().join("outside.txt"), "keep").unwrap();
+        fs::create_dir(root.path().join("elsewhere")).unwrap();
+        fs::write(root.path().join("elsewhere/x.txt"), "keep").unwrap();
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(root.path().join("elsewhere"), dir.join("link")).unwrap();
+        fs::create_dir(dir.join("folder")).unwrap();
+        let outside = root.path().join("outside.txt").display().to_string();
+        fs::write(
+            dir.join(MANIFEST),
+            format!("../outside.txt\n{outside}\nlink/x.txt\nfolder\n.hidden\na.txt\n"),
+        )
+        .unwrap();
+        set(&dir, &[("b.txt", "b")]).unwrap();
+        assert_eq!(read(root.path(), "outside.txt").unwrap(), "keep");
+        assert_eq!(read(root.path(), "elsewhere/x.txt").unwrap(), "keep");
+        assert!(dir.join("folder").is_dir());
+        assert!(!dir.join("a.txt").exists());
+    }
+
+    #[test]
+    fn prepare_fails_at_once_where_the_set_cannot_go() {
+        let root = tempfile::tempdir().unwrap();
+        let file = root.path().join("file");
+        fs::write(&file, "x").unwrap();
+        // The target is a file; the target's parent is a file.
+        for dir in [file.clone(), file.join("sub")] {
+            let err = Outputs::new(&dir).prepare().unwrap_err();
+            assert!(err.to_string().contains("file"), "{err}");
+        }
+        #[cfg(target_os = "linux")]
+        {
+            let err = Outputs::new("/proc/veer-out").prepare().unwrap_err();
+            assert!(err.to_string().contains("/proc"), "{err}");
+            assert!(probe_file(Path::new("/proc/veer-out.json")).is_err());
+        }
+        assert!(probe_file(root.path()).is_err());
+        assert!(probe_file(&file.join("x.json")).is_err());
+        probe_file(&root.path().join("new/x.json")).unwrap();
+        assert!(leftovers(&root.path().join("new")).is_empty());
+        assert!(leftovers(root.path()).is_empty());
+        // A manifest that cannot be read stops the set before the work, naming it.
+        let dir = root.path().join("set");
+        fs::create_dir_all(dir.join(MANIFEST)).unwrap();
+        let err = Outputs::new(&dir).prepare().unwrap_err();
+        assert!(err.to_string().contains(MANIFEST), "{err}");
+        assert!(!dir.join(INCOMPLETE).exists());
+    }
 
     fn leftovers(dir: &Path) -> Vec<String> {
         fs::read_dir(dir)
