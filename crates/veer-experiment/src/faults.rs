@@ -194,6 +194,42 @@ pub struct FaultRun {
     pub failure: Option<String>,
 }
 
+impl FaultRun {
+    /// Checks that the run is one the campaign could produce on a course whose runs last
+    /// at most `max_s`: a stop time if and only if it stopped, within the run, and flags
+    /// that agree.
+    ///
+    /// # Errors
+    /// The first field that is wrong.
+    pub fn check(&self, max_s: f64) -> Result<(), crate::shard::Bad> {
+        use crate::shard::{Bad, check_failure, in_range};
+        check_failure(self.failure.as_deref())?;
+        match self.stop_time_s {
+            Some(t) if self.stopped => in_range("stop_time_s", t, 0.0, max_s)?,
+            None if !self.stopped => {}
+            _ => {
+                return Err(Bad::at(
+                    ".stop_time_s",
+                    "does not agree with `stopped` (a time if and only if it stopped)",
+                ));
+            }
+        }
+        if self.stopped && (self.collided || self.reached_goal) {
+            return Err(Bad::at(
+                ".stopped",
+                "set for a run that collided or reached the goal",
+            ));
+        }
+        if self.collided_before_onset && !self.collided {
+            return Err(Bad::at(
+                ".collided_before_onset",
+                "set for a run that did not collide",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// Runs one trial on `setup` with `operator` from `reset(seed)`; `onset_s` is the fault's.
 pub fn fault_run(setup: &Setup, operator: &mut dyn Operator, seed: u64, onset_s: f64) -> FaultRun {
     let mut sim = Simulator::new(setup.clone());
@@ -336,6 +372,34 @@ impl Campaign<'_> {
             }
         }
         jobs
+    }
+
+    /// Every job's pair from fault-campaign shard files `(label, text)` of `fingerprint`,
+    /// in [`Campaign::jobs`] order, each run checked for what the campaign could produce
+    /// (flags that agree, a stop time within the run).
+    ///
+    /// # Errors
+    /// As [`crate::shard::read_checked`].
+    pub fn read_shards(
+        &self,
+        fingerprint: &str,
+        files: &[(String, String)],
+    ) -> Result<Vec<(FaultRun, FaultRun)>, String> {
+        let jobs = self.jobs();
+        crate::shard::read_checked(
+            "faults",
+            fingerprint,
+            jobs.len(),
+            files,
+            |u, (a, b): &(FaultRun, FaultRun)| {
+                let (_, c, _, _) = jobs[u];
+                let timing = self.courses[c].setup(true).timing;
+                let max_s = timing.duration_s + 2.0 * timing.control_dt_s + 1e-6;
+                a.check(max_s)
+                    .map_err(|e| e.under("[0]"))
+                    .and_then(|()| b.check(max_s).map_err(|e| e.under("[1]")))
+            },
+        )
     }
 
     /// One job: the run with the fault and the same seed's run without it.

@@ -11,7 +11,7 @@
 use crate::config::ExperimentConfig;
 use crate::protocol::{self, Cell, Course, Drive, Plan, jobs, trial_seed};
 use crate::report::{self, Beside, Comparison, Experiment};
-use crate::shard::{self, WireDrive};
+use crate::shard::{self, Bad, Expect, WireDrive};
 use indicatif::ParallelProgressIterator as _;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -308,12 +308,22 @@ pub fn shard_json(
 }
 
 /// Every unit's result from shard files `(label, text)`, checked: the same inputs, the same
-/// number of shards, each shard once, every unit once.
+/// number of shards, each shard once, every unit once, the results' digest, and each
+/// result for what the unsharded run could produce (its unit's kind, course, operator and
+/// seeds, a manual series as the protocol runs it, each trial as [`WireDrive::check`]).
 ///
 /// # Errors
-/// A file that is not a shard of this experiment, a shard missing or given twice.
+/// A file that is not a shard of this experiment or holds a result it could not have, a
+/// shard missing or given twice: the file, the field (JSON path) and what is wrong.
 pub fn merge(work: &Work, files: &[(String, String)]) -> Result<Vec<(usize, Done)>, String> {
-    let all: Vec<WireDone> = shard::read("experiment", &work.fingerprint, work.len(), files)?;
+    let units = work.units();
+    let all: Vec<WireDone> = shard::read_checked(
+        "experiment",
+        &work.fingerprint,
+        units.len(),
+        files,
+        |k, w| work.check(units[k], w),
+    )?;
     Ok(all
         .into_iter()
         .enumerate()
@@ -334,4 +344,311 @@ pub fn merge(work: &Work, files: &[(String, String)]) -> Result<Vec<(usize, Done
             (k, d)
         })
         .collect())
+}
+
+impl Work {
+    /// Whether `w` is a result unit `u` could have.
+    fn check(&self, u: Unit, w: &WireDone) -> Result<(), Bad> {
+        match (u, w) {
+            (Unit::Main(j), WireDone::Cell(c)) => {
+                check_cell(&self.plan, j, c).map_err(|b| b.under(".Cell"))
+            }
+            (Unit::Beside(b, j), WireDone::Cell(c)) => {
+                check_cell(&self.beside[b].1, j, c).map_err(|b| b.under(".Cell"))
+            }
+            (Unit::Compare(i, c, o, s), WireDone::Drive(d)) => {
+                let course = &self.comparisons[i].3[c];
+                let op = &self.cfg.operators[o];
+                let seed = trial_seed(self.cfg.master_seed, &course.name, op, s, 0);
+                d.check(&Expect::on(course.setup(true), seed))
+                    .map_err(|b| b.under(".Drive"))
+            }
+            (Unit::Compare(..), WireDone::Cell(_)) => Err(Bad::at(
+                "",
+                "a cell, where this unit is an on/off trial (`Drive`)",
+            )),
+            (_, WireDone::Drive(_)) => Err(Bad::at(
+                "",
+                "an on/off trial, where this unit is a cell (`Cell`)",
+            )),
+        }
+    }
+}
+
+/// Whether `w` is cell `(c, d, s)` of `plan` as the protocol runs it.
+fn check_cell(plan: &Plan, (c, d, s): (usize, usize, u32), w: &WireCell) -> Result<(), Bad> {
+    for (field, found, want) in [
+        ("course", w.course, c),
+        ("driver", w.driver, d),
+        ("seed_index", w.seed_index as usize, s as usize),
+    ] {
+        if found != want {
+            return Err(Bad::at(
+                format!(".{field}"),
+                format!("not this unit's index ({want})"),
+            ));
+        }
+    }
+    let (course, driver) = (&plan.courses[c], &plan.drivers[d]);
+    let seed = |trial| trial_seed(plan.master_seed, &course.name, &driver.name, s, trial);
+    let n = w.manual.len();
+    if n == 0 || n > plan.max_trials as usize {
+        return Err(Bad::at(
+            ".manual",
+            format!("not 1 to {} trials (the plan's cap)", plan.max_trials),
+        ));
+    }
+    for (t, trial) in w.manual.iter().enumerate() {
+        let at = format!(".manual[{t}]");
+        trial
+            .check(&Expect::on(course.setup(false), seed(t as u32)))
+            .map_err(|b| b.under(&at))?;
+        let last = t + 1 == n;
+        let collided = trial.drive_ref().collided;
+        if (!last && !collided) || (last && collided && n < plan.max_trials as usize) {
+            return Err(Bad::at(
+                format!("{at}.collided"),
+                "a series goes on after a collision and ends at the first run without one, \
+                 or at the cap",
+            ));
+        }
+    }
+    w.assisted
+        .check(&Expect::on(course.setup(true), seed(0)))
+        .map_err(|b| b.under(".assisted"))?;
+    match (&w.human_assisted, plan.human_assisted) {
+        (Some(h), true) => h
+            .check(&Expect::on(course.setup(true), seed(0)))
+            .map_err(|b| b.under(".human_assisted")),
+        (None, false) => Ok(()),
+        _ => Err(Bad::at(
+            ".human_assisted",
+            "present if and only if the plan runs the human-like operators assisted",
+        )),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::DEFAULT_COURSES;
+    use serde_json::{Value, json};
+
+    /// One course, two operators, one seed, the Table 1 comparison and the human-like
+    /// operators assisted: every kind of unit, in seconds.
+    fn tiny() -> Work {
+        let cfg = ExperimentConfig {
+            seeds: 1,
+            courses: vec![DEFAULT_COURSES[1].into()],
+            operators: vec!["operator-1".into(), "operator-6".into()],
+            human_assisted: true,
+            bootstrap_resamples: 20,
+            ..ExperimentConfig::default()
+        };
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let path = dir.join(format!("{}.toml", DEFAULT_COURSES[1]));
+        let sc = veer_sim::scenario::Scenario::load(&path).unwrap();
+        let text = std::fs::read_to_string(&path).unwrap();
+        Work::new(&cfg, vec![sc], &[text]).unwrap()
+    }
+
+    fn shards(work: &Work, n: u32) -> Vec<(String, String)> {
+        let never = AtomicBool::new(false);
+        (0..n)
+            .map(|i| {
+                let pb = indicatif::ProgressBar::hidden();
+                let (done, complete) = work.run(Some((i, n)), &pb, &never);
+                assert!(complete);
+                (
+                    format!("s{i}.json"),
+                    shard_json(work, (i, n), &done).unwrap(),
+                )
+            })
+            .collect()
+    }
+
+    /// `files` with shard 0 changed by `edit` (on its JSON) and its digest written again.
+    fn crafted(files: &[(String, String)], edit: impl Fn(&mut Value)) -> Vec<(String, String)> {
+        let mut v: Value = serde_json::from_str(&files[0].1).unwrap();
+        edit(&mut v);
+        let text = v.to_string();
+        let text = shard::redigest::<WireDone>(&text).unwrap_or(text);
+        let mut out = files.to_vec();
+        out[0].1 = text;
+        out
+    }
+
+    #[test]
+    fn shards_merge_into_every_unit_and_an_edit_is_refused() {
+        let work = tiny();
+        let files = shards(&work, 2);
+        let never = AtomicBool::new(false);
+        let (whole, _) = work.run(None, &indicatif::ProgressBar::hidden(), &never);
+        assert_eq!(merge(&work, &files).unwrap(), whole);
+        // One time edited by hand: refused by the digest, naming the file.
+        let mut edited = files.clone();
+        let at = edited[0].1.find("\"time_to_goal_s\":").unwrap() + 17;
+        let end = at + edited[0].1[at..].find([',', '}']).unwrap();
+        edited[0].1.replace_range(at..end, "-1e300");
+        let e = merge(&work, &edited).unwrap_err();
+        assert!(e.starts_with("s0.json: results_sha256:"), "{e}");
+    }
+
+    #[test]
+    fn crafted_results_are_refused_naming_the_file_and_the_field() {
+        let work = tiny();
+        let files = shards(&work, 2);
+        let cell = "/done/0/1/Cell";
+        type Edit = Box<dyn Fn(&mut Value)>;
+        let set = |path: String, x: Value| -> Edit {
+            Box::new(move |v: &mut Value| *v.pointer_mut(&path).expect(&path) = x.clone())
+        };
+        let cases: Vec<(Edit, &str)> = vec![
+            (
+                set(format!("{cell}/course"), json!(5)),
+                "done[0][1].Cell.course",
+            ),
+            (
+                set(format!("{cell}/driver"), json!(99)),
+                "done[0][1].Cell.driver",
+            ),
+            (
+                set(format!("{cell}/seed_index"), json!(7)),
+                "done[0][1].Cell.seed_index",
+            ),
+            (
+                set(format!("{cell}/assisted/time_to_goal_s"), json!(-1e300)),
+                "done[0][1].Cell.assisted.time_to_goal_s",
+            ),
+            (
+                set(format!("{cell}/assisted/time_to_goal_s"), json!(null)),
+                "done[0][1].Cell.assisted.time_to_goal_s",
+            ),
+            (
+                set(format!("{cell}/assisted/sim_time_s"), json!(1e9)),
+                "done[0][1].Cell.assisted.sim_time_s",
+            ),
+            (
+                set(format!("{cell}/assisted/active_share"), json!(1.5)),
+                "done[0][1].Cell.assisted.active_share",
+            ),
+            (
+                set(format!("{cell}/manual/0/seed"), json!(1)),
+                "done[0][1].Cell.manual[0].seed",
+            ),
+            (
+                set(format!("{cell}/human_assisted"), json!(null)),
+                "done[0][1].Cell.human_assisted",
+            ),
+            (
+                set(format!("{cell}/assisted/failure"), json!("a\u{1b}[2J")),
+                "done[0][1].Cell.assisted.failure",
+            ),
+            (set("/shard".into(), json!([0, 0])), "s0.json: shard:"),
+            (set("/done/0/0".into(), json!(1u64 << 40)), "done[0][0]"),
+            (set(format!("{cell}/course"), json!("zero")), "done[0][1]"),
+            (
+                set(format!("{cell}/assisted/distance_m"), json!(null)),
+                "done[0][1]",
+            ),
+            (
+                set("/done".into(), json!([])),
+                "s0.json: done: 0 of shard 0/2",
+            ),
+            (
+                Box::new(|v: &mut Value| {
+                    let trials = v.pointer_mut("/done/0/1/Cell/manual").unwrap();
+                    let one = trials[0].clone();
+                    *trials = Value::Array(vec![one; 5000]);
+                }),
+                "done[0][1].Cell.manual",
+            ),
+            (
+                Box::new(|v: &mut Value| {
+                    let done = v["done"].as_array_mut().unwrap();
+                    let first = done[0].clone();
+                    done.push(first);
+                }),
+                "is given twice",
+            ),
+            (
+                Box::new(|v: &mut Value| {
+                    let drive = v["done"]
+                        .as_array()
+                        .unwrap()
+                        .iter()
+                        .find_map(|u| u[1].get("Drive").map(|d| json!({ "Drive": d.clone() })));
+                    v["done"][0][1] = drive.unwrap();
+                }),
+                "done[0][1]: an on/off trial, where this unit is a cell",
+            ),
+        ];
+        for (edit, want) in cases {
+            let e = merge(&work, &crafted(&files, edit)).unwrap_err();
+            assert!(e.starts_with("s0.json: "), "{want}: {e}");
+            assert!(e.contains(want), "{want}: {e}");
+            assert!(!e.contains("zero") && !e.contains('\u{1b}'), "{e}");
+        }
+        // Cut short.
+        let mut cut = files.clone();
+        let third = cut[1].1.len() / 3;
+        cut[1].1.truncate(third);
+        let e = merge(&work, &cut).unwrap_err();
+        assert!(
+            e.starts_with("s1.json: not a veer shard file: cut short"),
+            "{e}"
+        );
+    }
+
+    /// Every number, flag and string of a genuine shard, replaced by hostile values (with
+    /// and without the digest written again): the merge refuses or takes it and the
+    /// experiment assembles, never a panic.
+    #[test]
+    fn mutated_shards_never_panic() {
+        let work = tiny();
+        let files = shards(&work, 2);
+        let v: Value = serde_json::from_str(&files[0].1).unwrap();
+        let mut leaves = Vec::new();
+        fn walk(v: &Value, path: String, out: &mut Vec<String>) {
+            match v {
+                Value::Array(a) => {
+                    // The tracks are long and alike: their first points stand for them.
+                    for (k, x) in a.iter().enumerate().take(3) {
+                        walk(x, format!("{path}/{k}"), out);
+                    }
+                }
+                Value::Object(m) => {
+                    for (k, x) in m {
+                        walk(x, format!("{path}/{k}"), out);
+                    }
+                }
+                _ => out.push(path),
+            }
+        }
+        walk(&v, String::new(), &mut leaves);
+        assert!(leaves.len() > 50, "{}", leaves.len());
+        let hostile = [
+            json!(-1.0),
+            json!(-1e300),
+            json!(1e300),
+            json!(0),
+            json!(u64::MAX),
+            json!(null),
+            json!("x"),
+            json!(true),
+            json!([]),
+        ];
+        let mut taken = 0;
+        for leaf in &leaves {
+            for x in &hostile {
+                let edit = |v: &mut Value| *v.pointer_mut(leaf).unwrap() = x.clone();
+                if let Ok(done) = merge(&work, &crafted(&files, edit)) {
+                    taken += 1;
+                    let _ = assemble(&work, done);
+                }
+            }
+        }
+        // Some values are ones the run could produce (a 0 for a 0): taken, not refused.
+        assert!(taken < leaves.len() * hostile.len() / 2, "{taken}");
+    }
 }

@@ -322,6 +322,36 @@ pub fn trial(contenders: &[Contender], field: &Field, (k, c, o, s): Job) -> Driv
     }
 }
 
+/// Every job's trial from benchmark shard files `(label, text)` of `fingerprint`, in
+/// [`jobs`] order, each checked for its job's seed and course ([`WireDrive::check`]).
+///
+/// # Errors
+/// As [`crate::shard::read_checked`].
+///
+/// [`WireDrive::check`]: crate::shard::WireDrive::check
+pub fn read_shards(
+    contenders: &[Contender],
+    field: &Field,
+    fingerprint: &str,
+    files: &[(String, String)],
+) -> Result<Vec<Drive>, String> {
+    use crate::shard::{self, Expect, WireDrive};
+    let jobs = jobs(contenders, field);
+    let wires: Vec<WireDrive> = shard::read_checked(
+        "benchmark",
+        fingerprint,
+        jobs.len(),
+        files,
+        |u, w: &WireDrive| {
+            let (k, c, o, s) = jobs[u];
+            let course = &contenders[k.unwrap_or(0)].courses[c];
+            let seed = field.seed(course, o, s);
+            w.check(&Expect::on(course.setup(k.is_some()), seed))
+        },
+    )?;
+    Ok(wires.into_iter().map(WireDrive::into_drive).collect())
+}
+
 /// Runs every contender on `field`, ticking `tick` once per trial. All contenders must
 /// hold the same courses (the first one's give the manual reference).
 pub fn run(contenders: &[Contender], field: &Field, tick: &(dyn Fn() + Sync)) -> Runs {

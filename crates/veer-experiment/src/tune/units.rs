@@ -477,7 +477,47 @@ pub fn read_stage1(
     fingerprint: &str,
     files: &[(String, String)],
 ) -> Result<Vec<Outcome>, String> {
-    shard::read(STAGE1_COMMAND, fingerprint, search.stage1_units(), files)
+    let units = search.stage1();
+    shard::read_checked(STAGE1_COMMAND, fingerprint, units.len(), files, |k, o| {
+        check_outcome(units[k], o)
+    })
+}
+
+/// Whether `o` is an outcome unit `u` could give: of its kind, with times and means that a
+/// run has (a non-finite mean only from a run the simulator could not finish).
+fn check_outcome(u: Unit, o: &Outcome) -> Result<(), shard::Bad> {
+    use shard::{Bad, in_range};
+    match (u, o) {
+        (Unit::Reference(..), Outcome::Reference(t)) => match t {
+            Some(t) => in_range("reference", *t, 0.0, f64::MAX),
+            None => Ok(()),
+        }
+        .map_err(|b| Bad::at(".reference", b.why)),
+        (Unit::Run(..), Outcome::Run(r)) => {
+            let at = |b: Bad| b.under(".run");
+            match (r.reached_goal, r.time_to_goal_s) {
+                (true, Some(t)) => in_range("time_to_goal_s", t, 0.0, f64::MAX).map_err(at)?,
+                (false, None) => {}
+                _ => {
+                    return Err(at(Bad::at(
+                        ".time_to_goal_s",
+                        "does not agree with `reached_goal`",
+                    )));
+                }
+            }
+            for (name, x) in [
+                ("mean_abs_correction_rad", r.mean_abs_correction_rad),
+                ("mean_brake_n", r.mean_brake_n),
+            ] {
+                if x.is_finite() && x < 0.0 {
+                    return Err(at(Bad::at(format!(".{name}"), "negative")));
+                }
+            }
+            Ok(())
+        }
+        (Unit::Reference(..), _) => Err(Bad::at("", "a run, where this unit is a reference")),
+        (Unit::Run(..), _) => Err(Bad::at("", "a reference, where this unit is a run")),
+    }
 }
 
 /// Stage 2's shard file: shard `shard` of `search`'s stage-2 units with `done` (from
@@ -526,11 +566,13 @@ pub fn read_stage2(
             ));
         }
     }
-    shard::read(
+    let units = search.stage2();
+    shard::read_checked(
         STAGE2_COMMAND,
         &stage2_fingerprint(fingerprint, stage1_text),
-        search.stage2_units(),
+        units.len(),
         files,
+        |k, o| check_outcome(units[k], o),
     )
 }
 
