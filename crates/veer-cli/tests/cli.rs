@@ -748,10 +748,11 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
             &d(&format!("s{i}")),
         ]);
         assert!(o.status.success(), "{}", stderr(&o));
-        // A shard writes its results and nothing else.
+        // A shard writes its results and nothing else (besides the hidden list of them).
         let names: Vec<_> = std::fs::read_dir(dir.join(format!("s{i}")))
             .unwrap()
             .map(|e| e.unwrap().file_name())
+            .filter(|n| n != ".veer-outputs")
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("shard.json")]);
     }
@@ -766,6 +767,29 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
         &d("merged"),
     ]));
     assert!(same_files(&dir.join("whole"), &dir.join("merged")) > 10);
+    // A shard whose results were edited (one time, far below any other): refused, naming
+    // the file, with nothing written.
+    let edited = dir.join("edited");
+    std::fs::create_dir_all(&edited).unwrap();
+    let text = std::fs::read_to_string(dir.join("s1/shard.json")).unwrap();
+    let at = text.find("\"time_to_goal_s\":").unwrap() + 17;
+    let end = at + text[at..].find([',', '}']).unwrap();
+    let text = format!("{}-1e300{}", &text[..at], &text[end..]);
+    std::fs::write(edited.join("shard.json"), text).unwrap();
+    let o = veer(&[
+        "merge",
+        &d("s0"),
+        &d("edited"),
+        &d("s2"),
+        "--seeds",
+        "2",
+        "--out",
+        &d("bad"),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("edited/shard.json: results_sha256"), "{e}");
+    assert!(!dir.join("bad").exists());
     // A shard missing, given twice, or of other seeds: refused, nothing written.
     for (args, want) in [
         (vec![d("s0"), d("s1")], "shards [2] of 3 are missing"),
@@ -1056,4 +1080,172 @@ fn a_fault_campaign_counts_the_runs_each_side_alone_collides_in_and_tests_the_sp
     let want = 2.0 * 0.5f64.powi(n("prevented_collisions") as i32);
     let p = f["sign_test_p"].as_f64().unwrap();
     assert!((p - want.min(1.0)).abs() < 1e-12, "{p} against {want}: {f}");
+}
+
+/// Every command that writes files checks its `--out` (and `--mcap`) before it runs: a
+/// place that cannot be written fails at once, exit code 2, naming the argument.
+#[test]
+fn an_output_that_cannot_be_written_is_refused_before_the_run() {
+    let dir = tmp("unwritable");
+    let file = dir.join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let under_file = file.join("out");
+    let under_file = under_file.to_str().unwrap();
+    let file_s = file.to_str().unwrap();
+    let s1 = ["--seeds", "1"];
+    let tune = [
+        "tune",
+        "--budget",
+        "1",
+        "--top",
+        "1",
+        "--seeds",
+        "1",
+        "--final-seeds",
+        "1",
+        "--human-seeds",
+        "0",
+        "--courses",
+        "suite-s-bend",
+    ];
+    for (args, flag) in [
+        (vec!["experiment", "--out", "/proc/veer-x"], "--out"),
+        (
+            vec!["experiment", "--shard", "0/2", "--out", under_file],
+            "--out",
+        ),
+        (vec!["experiment", "--out", file_s], "--out"),
+        (
+            vec!["faults", "--only", "link-loss", "--out", "/proc/veer-x"],
+            "--out",
+        ),
+        (
+            vec!["benchmark", "--assists", "zones", "--out", "/proc/veer-x"],
+            "--out",
+        ),
+        (vec!["run", "course-fig4", "--out", "/proc/veer-x"], "--out"),
+        (
+            vec!["run", "course-fig4", "--mcap", "/proc/veer-x.mcap"],
+            "--mcap",
+        ),
+        (vec!["profile", "--out", "/proc/veer-x"], "--out"),
+        (
+            vec![
+                "stability",
+                "--sweep",
+                "speed=0.2:0.4:0.1",
+                "--out",
+                "/proc/veer-x",
+            ],
+            "--out",
+        ),
+        (vec!["stability", "--out", under_file], "--out"),
+        (
+            vec!["merge", "no-such-shard", "--out", "/proc/veer-x"],
+            "--out",
+        ),
+        (
+            [&tune[..], &["--out", "/proc/veer-x.json"]].concat(),
+            "--out",
+        ),
+        (
+            [&tune[..], &["--shard", "0/2", "--out", under_file]].concat(),
+            "--out",
+        ),
+    ] {
+        let mut a = args.clone();
+        if matches!(a[0], "experiment" | "faults" | "benchmark") {
+            a.extend(s1);
+        }
+        let o = veer(&a);
+        assert_eq!(o.status.code(), Some(2), "{a:?}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("error: {flag}: cannot write there")),
+            "{a:?}: {}",
+            stderr(&o)
+        );
+    }
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Waits until `path` exists, for at most a minute (a bound, not a measure).
+fn wait_for(path: &Path) -> bool {
+    for _ in 0..600 {
+        if path.exists() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    false
+}
+
+/// A run over an older one's folder: while it runs the older results are marked
+/// (`INCOMPLETE`); stopped by Ctrl-C it writes what finished and the older report and
+/// results are gone; killed outright the mark stays; a run that finishes leaves its set
+/// alone.
+#[test]
+fn an_interrupted_run_over_an_older_one_leaves_no_older_results_unmarked() {
+    let dir = tmp("over-older");
+    let out = dir.join("out");
+    let o = veer(&["experiment", "--seeds", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+    assert!(out.join("report.md").exists() && out.join("results.json").exists());
+    let start = || {
+        Command::new(env!("CARGO_BIN_EXE_veer"))
+            .args(["experiment", "--seeds", "40", "--threads", "1", "--out"])
+            .arg(&out)
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/../.."))
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .expect("run veer")
+    };
+    let signal = |child: &std::process::Child, sig: &str| {
+        let ok = Command::new("kill")
+            .args([sig, &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(ok.success());
+    };
+    // Killed outright while it runs: the older results stay, marked as not this run's.
+    let mut child = start();
+    assert!(wait_for(&out.join("INCOMPLETE")), "no mark while running");
+    signal(&child, "-KILL");
+    child.wait().unwrap();
+    let mark = std::fs::read_to_string(out.join("INCOMPLETE")).unwrap();
+    assert!(mark.contains("earlier run"), "{mark}");
+    assert!(out.join("report.md").exists());
+    // Stopped by SIGTERM: what finished replaces the older set whole.
+    std::fs::remove_file(out.join("INCOMPLETE")).unwrap();
+    let child = start();
+    assert!(wait_for(&out.join("INCOMPLETE")));
+    signal(&child, "-TERM");
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130), "{}", stderr(&o));
+    for gone in ["report.md", "results.json", "fig6.png", "INCOMPLETE"] {
+        assert!(
+            !out.join(gone).exists(),
+            "{gone} left beside an interrupted run"
+        );
+    }
+    assert!(out.join("INTERRUPTED.md").exists() && out.join("runs.csv").exists());
+    // A shard into the folder replaces that set too: only its own file is left.
+    let o = veer(&[
+        "experiment",
+        "--seeds",
+        "1",
+        "--shard",
+        "0/9",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let mut names: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, [".veer-outputs", "shard.json"]);
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -117,7 +117,7 @@ pub fn merge(
     config: Option<&Path>,
     assists: &[String],
     seeds: Option<u32>,
-    out: &Path,
+    out: Outputs,
 ) -> CliResult {
     let started = Instant::now();
     let (mut cfg, label, dir) = load(config)?;
@@ -131,11 +131,8 @@ pub fn merge(
         .map_err(|e| CliError::input(format!("{label} with the command's options: {e}")))?;
     let st = setup(cfg, label, &dir)?;
     let field = st.field();
-    let n = benchmark::jobs(&st.contenders, &field).len();
-    let wires: Vec<veer_experiment::shard::WireDrive> =
-        veer_experiment::shard::read("benchmark", &st.fingerprint, n, files)
-            .map_err(CliError::input)?;
-    let drives = wires.into_iter().map(|w| w.into_drive()).collect();
+    let drives = benchmark::read_shards(&st.contenders, &field, &st.fingerprint, files)
+        .map_err(CliError::input)?;
     let runs = benchmark::assemble(&st.contenders, &field, drives);
     finish(&st, runs, seeds, out, false, started)
 }
@@ -183,24 +180,31 @@ pub fn run(args: &Args) -> CliResult {
         .collect();
     let pool = pool(args.threads)?;
     if args.tune {
-        return tune(args, &cfg, &label, &dir, &drivers, &pool, started);
+        let out = super::common::outputs("--out", &args.out)?;
+        return tune(args, out, &cfg, &label, &dir, &drivers, &pool, started);
     }
     let shard = super::common::parse_shard(args.shard.as_deref())?;
     let st = setup(cfg, label, &dir)?;
     let field = st.field();
+    let out = super::common::outputs("--out", &args.out)?;
     if let Some((i, n)) = shard {
-        return run_shard(&st, (i, n), &pool, &args.out);
+        return run_shard(&st, (i, n), &pool, out);
     }
     let pb = progress("benchmark");
     pb.set_length(benchmark::jobs(&st.contenders, &field).len() as u64);
     let tick = || pb.inc(1);
     let runs = pool.install(|| benchmark::run(&st.contenders, &field, &tick));
     pb.finish_and_clear();
-    finish(&st, runs, args.seeds, &args.out, args.json, started)
+    finish(&st, runs, args.seeds, out, args.json, started)
 }
 
 /// Shard `i` of `n`: its trials, to `out/shard.json`.
-fn run_shard(st: &Setup, (i, n): (u32, u32), pool: &rayon::ThreadPool, out: &Path) -> CliResult {
+fn run_shard(
+    st: &Setup,
+    (i, n): (u32, u32),
+    pool: &rayon::ThreadPool,
+    mut o: Outputs,
+) -> CliResult {
     use rayon::prelude::*;
     use veer_experiment::shard::{self, WireDrive};
     let field = st.field();
@@ -224,12 +228,12 @@ fn run_shard(st: &Setup, (i, n): (u32, u32), pool: &rayon::ThreadPool, out: &Pat
     let count = done.len();
     let text =
         shard::write("benchmark", &st.fingerprint, (i, n), total, done).map_err(CliError::run)?;
-    let mut o = Outputs::new(out);
+    let file = o.dir().join("shard.json");
     o.add("shard.json", text);
     o.commit()?;
     outln!(
         "shard {i}/{n}: {count} of {total} trials; wrote {} (combine the shards with `veer merge`)",
-        out.join("shard.json").display()
+        file.display()
     );
     Ok(())
 }
@@ -240,7 +244,7 @@ fn finish(
     st: &Setup,
     runs: benchmark::Runs,
     seeds_arg: Option<u32>,
-    out_dir: &Path,
+    mut out: Outputs,
     json_out: bool,
     started: Instant,
 ) -> CliResult {
@@ -304,7 +308,7 @@ fn finish(
                     "master_seed": tuning.master_seed, "objective": tuning.objective },
     });
     let json = serde_json::to_string_pretty(&json).map_err(|e| CliError::run(e.to_string()))?;
-    let mut out = Outputs::new(out_dir);
+    let out_dir = out.dir().to_path_buf();
     out.add("benchmark.json", format!("{json}\n"));
     out.add(
         "benchmark.md",
@@ -364,8 +368,10 @@ fn finish(
     checks_verdict(checks.iter().all(|c| c.pass), "benchmark", "benchmark.md")
 }
 
+#[allow(clippy::too_many_arguments)] // one call, from `run`
 fn tune(
     args: &Args,
+    mut out: Outputs,
     cfg: &BenchmarkConfig,
     label: &str,
     dir: &Path,
@@ -401,7 +407,6 @@ fn tune(
         .map_err(CliError::input)?;
     pb.finish_and_clear();
     let json = serde_json::to_string_pretty(&tuning).map_err(|e| CliError::run(e.to_string()))?;
-    let mut out = Outputs::new(&args.out);
     out.add("benchmark-tuning.json", format!("{json}\n"));
     let written = out.commit()?;
     if args.json {

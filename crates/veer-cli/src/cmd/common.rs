@@ -2,6 +2,7 @@
 
 use crate::error::{CliError, CliResult};
 use std::path::{Path, PathBuf};
+use veer_report::output::Outputs;
 use veer_sim::scenario::Scenario;
 
 /// Where the shipped scenarios live: `scenarios/` in the current folder, else beside the
@@ -114,6 +115,24 @@ pub fn out_write(args: std::fmt::Arguments, newline: bool) {
             std::process::exit(1);
         }
     }
+}
+
+/// The output set for the folder `dir` of the argument `flag` (`--out`), checked before
+/// the work: a folder that cannot be made or written fails here, naming the argument (exit
+/// code 2), and an older set in it is marked as about to be replaced
+/// ([`Outputs::prepare`]).
+pub fn outputs(flag: &str, dir: &Path) -> CliResult<Outputs> {
+    let mut out = Outputs::new(dir);
+    out.prepare()
+        .map_err(|e| CliError::input(format!("{flag}: cannot write there: {e}")))?;
+    Ok(out)
+}
+
+/// Checks before the work that the file `path` of the argument `flag` can be written
+/// ([`veer_report::output::probe_file`]).
+pub fn check_out_file(flag: &str, path: &Path) -> CliResult {
+    veer_report::output::probe_file(path)
+        .map_err(|e| CliError::input(format!("{flag}: cannot write there: {e}")))
 }
 
 /// Loads a scenario by path or name.

@@ -35,6 +35,9 @@ pub struct Args {
 /// Runs `veer drive`.
 pub fn run(args: &Args) -> CliResult {
     let mut scenario = load_scenario(&args.scenario)?;
+    if let Some(file) = &args.record {
+        super::common::check_out_file("--record", file)?;
+    }
     let assist_on = args.assist.apply(&mut scenario)?;
     let seed = args.seed.unwrap_or(scenario.seed);
     let session = Session::new(&scenario, assist_on, seed);

@@ -206,13 +206,13 @@ fn add_figure(
 /// Writes what an interrupted experiment finished: `runs.csv` with the finished cells and
 /// `INTERRUPTED.md` saying what is missing; exit code 130, as for a Ctrl-C.
 fn keep_finished(
-    args: &Args,
+    mut out: Outputs,
     source: &str,
     plan: &protocol::Plan,
     cells: &[protocol::Cell],
 ) -> CliResult {
     let total = protocol::jobs(plan).len();
-    let mut out = Outputs::new(&args.out);
+    let dir = out.dir().to_path_buf();
     out.add("runs.csv", report::runs_csv(plan, cells));
     out.add(
         "INTERRUPTED.md",
@@ -230,7 +230,7 @@ fn keep_finished(
         "interrupted: {} of {total} cells finished; wrote {} files to {}",
         cells.len(),
         written.len(),
-        args.out.display()
+        dir.display()
     )))
 }
 
@@ -266,6 +266,7 @@ pub fn run(args: &Args) -> CliResult {
     let pb = progress("experiment");
     // Ctrl-C (or SIGTERM) stops the experiment between cells and keeps what finished.
     let stop = super::common::ctrl_c()?;
+    let mut out = super::common::outputs("--out", &args.out)?;
     let (done, complete) = pool.install(|| work.run(shard, &pb, &stop));
     pb.finish_and_clear();
     if let Some((i, n)) = shard {
@@ -274,7 +275,6 @@ pub fn run(args: &Args) -> CliResult {
                 "interrupted: shard {i}/{n} did not finish; nothing was written"
             )));
         }
-        let mut out = Outputs::new(&args.out);
         out.add(
             "shard.json",
             veer_experiment::work::shard_json(&work, (i, n), &done).map_err(CliError::run)?,
@@ -293,10 +293,10 @@ pub fn run(args: &Args) -> CliResult {
     if !complete {
         let cells = work.main_cells(&done);
         report::check_computed(&work.plan, &cells).map_err(CliError::input)?;
-        return keep_finished(args, &source, &work.plan, &cells);
+        return keep_finished(out, &source, &work.plan, &cells);
     }
     let exp = veer_experiment::work::assemble(&work, done).map_err(CliError::input)?;
-    write(&args.out, &cfg, &source, &exp, started)
+    write(out, &cfg, &source, &exp, started)
 }
 
 /// `veer merge` for experiment shards: the outputs of the unsharded run.
@@ -304,7 +304,7 @@ pub fn merge(
     files: &[(String, String)],
     config: Option<&Path>,
     seeds: Option<u32>,
-    out: &Path,
+    out: Outputs,
 ) -> CliResult {
     let started = Instant::now();
     let (cfg, source, work) = work(config, seeds)?;
@@ -313,10 +313,10 @@ pub fn merge(
     write(out, &cfg, &source, &exp, started)
 }
 
-/// Writes the experiment's files to `out_dir` and prints its summary; the same bytes
+/// Writes the experiment's files to `out` and prints its summary; the same bytes
 /// whether the units ran here or came from shards.
 fn write(
-    out_dir: &Path,
+    mut out: Outputs,
     cfg: &ExperimentConfig,
     source: &str,
     exp: &Experiment,
@@ -364,7 +364,7 @@ fn write(
         c0.name, plan.drivers[crash.0].name, crash.1
     ));
 
-    let mut out = Outputs::new(out_dir);
+    let out_dir = out.dir().to_path_buf();
     let json = serde_json::to_string_pretty(r).map_err(|e| CliError::run(e.to_string()))?;
     out.add("results.json", format!("{json}\n"));
     out.add("runs.csv", report::runs_csv(plan, cells));

@@ -143,15 +143,14 @@ pub fn merge(
     seeds: Option<u32>,
     assist_preset: Option<&str>,
     only: &[String],
-    out: &std::path::Path,
+    out: Outputs,
 ) -> CliResult {
     let started = Instant::now();
     let st = setup(config, seeds.unwrap_or(10), assist_preset, only)?;
     let campaign = st.campaign();
-    let n = campaign.jobs().len();
-    let results: Vec<(faults::FaultRun, faults::FaultRun)> =
-        veer_experiment::shard::read("faults", &st.fingerprint, n, files)
-            .map_err(CliError::input)?;
+    let results = campaign
+        .read_shards(&st.fingerprint, files)
+        .map_err(CliError::input)?;
     let summaries = campaign.summarise(&results).map_err(CliError::run)?;
     finish(&st, &summaries, out, false, started)
 }
@@ -169,6 +168,7 @@ pub fn run(args: &Args) -> CliResult {
     let campaign = st.campaign();
     let (courses, drivers, list) = (&st.courses, &st.drivers, &st.list);
     let pool = pool(args.threads)?;
+    let mut out = super::common::outputs("--out", &args.out)?;
     if let Some((i, n)) = shard {
         use rayon::prelude::*;
         let jobs = campaign.jobs();
@@ -186,7 +186,6 @@ pub fn run(args: &Args) -> CliResult {
         let count = done.len();
         let text = veer_experiment::shard::write("faults", &st.fingerprint, (i, n), total, done)
             .map_err(CliError::run)?;
-        let mut out = Outputs::new(&args.out);
         out.add("shard.json", text);
         out.commit()?;
         outln!(
@@ -202,7 +201,7 @@ pub fn run(args: &Args) -> CliResult {
         .install(|| campaign.run(&tick))
         .map_err(CliError::run)?;
     pb.finish_and_clear();
-    finish(&st, &summaries, &args.out, args.json, started)
+    finish(&st, &summaries, out, args.json, started)
 }
 
 /// Checks the summaries, writes the campaign's files and prints its table; the same bytes
@@ -210,7 +209,7 @@ pub fn run(args: &Args) -> CliResult {
 fn finish(
     st: &Setup,
     summaries: &[FaultSummary],
-    out_dir: &std::path::Path,
+    mut out: Outputs,
     json_out: bool,
     started: Instant,
 ) -> CliResult {
@@ -268,7 +267,7 @@ fn finish(
          the same inputs, on any machine and thread count).",
         st.seeds
     );
-    let mut out = Outputs::new(out_dir);
+    let out_dir = out.dir().to_path_buf();
     out.add("faults.json", format!("{json}\n"));
     out.add("faults.md", md);
     let fig = figure(summaries);

@@ -40,6 +40,7 @@ pub struct Args {
 
 /// Runs `veer merge`.
 pub fn run(args: &Args) -> CliResult {
+    let out = super::common::outputs("--out", &args.out)?;
     let mut files = Vec::new();
     let mut command = None;
     for p in &args.shards {
@@ -49,14 +50,15 @@ pub fn run(args: &Args) -> CliResult {
             p.clone()
         };
         let label = file.display().to_string();
-        let text =
-            std::fs::read_to_string(&file).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+        let text = veer_input::read_text(&file, veer_input::limit::SHARD_BYTES)
+            .map_err(|e| CliError::input(e.to_string()))?;
         let kind = veer_experiment::shard::command_of(&text)
             .ok_or_else(|| CliError::input(format!("{label}: not a veer shard file")))?;
         if *command.get_or_insert(kind.clone()) != kind {
             return Err(CliError::input(format!(
-                "{label}: a `{kind}` shard among `{}` shards",
-                command.unwrap_or_default()
+                "{label}: {} shard, where the first file is {} shard",
+                veer_experiment::shard::shown_command(&kind),
+                veer_experiment::shard::shown_command(&command.unwrap_or_default())
             )));
         }
         files.push((label, text));
@@ -82,17 +84,17 @@ pub fn run(args: &Args) -> CliResult {
         )));
     }
     match command.as_deref() {
-        Some("tune") => super::tune::merge_stage1(&files, &args.out),
-        Some("tune-stage2") => super::tune::merge_stage2(&files, args.stage1.as_deref(), &args.out),
+        Some("tune") => super::tune::merge_stage1(&files, out),
+        Some("tune-stage2") => super::tune::merge_stage2(&files, args.stage1.as_deref(), out),
         Some("experiment") => {
-            super::experiment::merge(&files, args.config.as_deref(), args.seeds, &args.out)
+            super::experiment::merge(&files, args.config.as_deref(), args.seeds, out)
         }
         Some("benchmark") => super::benchmark::merge(
             &files,
             args.config.as_deref(),
             &args.assists,
             args.seeds,
-            &args.out,
+            out,
         ),
         Some("faults") => super::faults::merge(
             &files,
@@ -100,11 +102,12 @@ pub fn run(args: &Args) -> CliResult {
             args.seeds,
             args.assist_preset.as_deref(),
             &args.only,
-            &args.out,
+            out,
         ),
         Some(other) => Err(CliError::input(format!(
-            "`{other}` shards cannot be merged (`veer experiment`, `veer benchmark`, `veer \
-             faults` and `veer tune` shard)"
+            "{} shard cannot be merged (`veer experiment`, `veer benchmark`, `veer faults` \
+             and `veer tune` shard)",
+            veer_experiment::shard::shown_command(other)
         ))),
         None => Err(CliError::input("no shard files")),
     }

@@ -6,7 +6,6 @@ use crate::error::{CliError, CliResult};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use veer_assist::{PAPER_RANGE_M, Shaping, preset};
-use veer_report::output::Outputs;
 use veer_report::plot::{self, Figure, Series, Style};
 
 /// Arguments of `veer profile`.
@@ -78,6 +77,7 @@ fn curves(name: &str) -> CliResult<Vec<Curve>> {
 /// Runs `veer profile`.
 pub fn run(args: &Args) -> CliResult {
     let curves = curves(&args.preset)?;
+    let mut out = super::common::outputs("--out", &args.out)?;
     let range_max = PAPER_RANGE_M.1;
     // 0.02 m to 1.00 m in 0.01 m steps: the law itself, outside the sensor window too.
     let distances: Vec<f64> = (2..=100).map(|i| i as f64 / 100.0).collect();
@@ -132,7 +132,6 @@ pub fn run(args: &Args) -> CliResult {
     let svg = plot::svg(&panels, size).map_err(CliError::run)?;
     let png = plot::png(&panels, size).map_err(CliError::run)?;
 
-    let mut out = Outputs::new(&args.out);
     out.add("profile.csv", csv);
     out.add("profile.svg", svg);
     out.add("profile.png", png);

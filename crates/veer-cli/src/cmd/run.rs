@@ -7,7 +7,6 @@ use crate::error::{CliError, CliResult};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use veer_report::mcap::{RunInfo, RunLog};
-use veer_report::output::Outputs;
 use veer_sim::episode::{self, Trajectory};
 use veer_sim::scenario::{OperatorKind, OperatorSpec};
 use veer_sim::sim::Simulator;
@@ -141,7 +140,7 @@ pub fn run(args: &Args) -> CliResult {
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("out/run").join(&scenario.name));
-    let mut out = Outputs::new(&dir);
+    let mut out = super::common::outputs("--out", &dir)?;
     // The trajectory streams to its file as it is made; the plots take every k-th row (at
     // most PLOT_ROWS of them) and the last.
     let columns = episode::columns(&episode::sensor_names(&sim));
@@ -152,7 +151,9 @@ pub fn run(args: &Args) -> CliResult {
     // The MCAP log streams beside the set, into a hidden file in FILE's folder.
     let mut mcap = match &args.mcap {
         Some(file) => {
-            let stream = out.stream_beside(file)?;
+            let stream = out
+                .stream_beside(file)
+                .map_err(|e| CliError::input(format!("--mcap: cannot write there: {e}")))?;
             let log = RunLog::new(stream, &RunInfo::of(&scenario), &columns)
                 .map_err(|e| CliError::run(format!("--mcap: {}: {e}", file.display())))?;
             Some((file, log))

@@ -11,7 +11,6 @@ use std::fmt::Write as _;
 use std::path::PathBuf;
 use veer_analysis::sweep::{self, Axis, Sweep, SweepSpec};
 use veer_analysis::{AnalysisError, CriticalSpeed, Report, Setup, analyse};
-use veer_report::output::Outputs;
 use veer_report::plot::{self, Figure, Heatmap, Series, Style};
 
 /// Arguments of `veer stability`.
@@ -127,10 +126,14 @@ pub fn run(args: &Args) -> CliResult {
         let spec: SweepSpec = spec.parse().map_err(arg_error)?;
         return run_sweep(args, &setup, &spec);
     }
+    let out = args
+        .out
+        .as_deref()
+        .map(|dir| super::common::outputs("--out", dir))
+        .transpose()?;
     let report = analyse(&setup).map_err(arg_error)?;
     let json = serde_json::to_string_pretty(&report).map_err(|e| CliError::run(e.to_string()))?;
-    if let Some(dir) = &args.out {
-        let mut out = Outputs::new(dir);
+    if let Some(mut out) = out {
         out.add("stability.json", format!("{json}\n"));
         for p in out.commit()? {
             eprintln!("wrote {}", p.display());
@@ -266,8 +269,13 @@ fn run_sweep(args: &Args, setup: &Setup, spec: &SweepSpec) -> CliResult {
     if spec.second.is_some() && args.out.is_none() {
         return Err(CliError::input("--sweep: a 2-D sweep needs --out DIR"));
     }
+    let out = args
+        .out
+        .as_deref()
+        .map(|dir| super::common::outputs("--out", dir))
+        .transpose()?;
     let sw = sweep::run(setup, spec).map_err(arg_error)?;
-    let Some(dir) = &args.out else {
+    let Some(mut out) = out else {
         out!("{}", sw.to_csv());
         return Ok(());
     };
@@ -288,7 +296,6 @@ fn run_sweep(args: &Args, setup: &Setup, spec: &SweepSpec) -> CliResult {
             )
         }
     };
-    let mut out = Outputs::new(dir);
     out.add("sweep.csv", sw.to_csv());
     out.add("boundary.csv", sw.boundary_csv());
     out.add("sweep.svg", svg);

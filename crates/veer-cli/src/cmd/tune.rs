@@ -8,7 +8,7 @@
 //! stage 2; `veer merge ... --stage1 FILE` writes the unsharded result, byte for byte
 //! (`merge_stage2`). docs/experiment.md, "On a cluster".
 
-use super::common::{find_scenario, parse_shard};
+use super::common::{check_out_file, find_scenario, parse_shard};
 use super::experiment::{pool, progress};
 use crate::error::{CliError, CliResult};
 use std::path::{Path, PathBuf};
@@ -225,6 +225,11 @@ pub fn run(args: &Args) -> CliResult {
     }
     let st = Setup::new(config(args), None)?;
     let pool = pool(args.threads)?;
+    let out = args.out.clone().unwrap_or_else(|| match shard {
+        Some((i, n)) => PathBuf::from(format!("out/tune/shard-{i}-of-{n}.json")),
+        None => default_result(),
+    });
+    check_out_file("--out", &out)?;
     let pb = progress("tune");
     if let Some((i, n)) = shard {
         let search = st.search("--courses")?;
@@ -237,10 +242,6 @@ pub fn run(args: &Args) -> CliResult {
         let count = done.len();
         let text =
             units::stage1_file(&search, &st.fingerprint, (i, n), done).map_err(CliError::run)?;
-        let out = args
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("out/tune/shard-{i}-of-{n}.json")));
         write_atomic(&out, text.as_bytes())?;
         outln!(
             "stage 1, shard {i}/{n}: {count} of {total} units; wrote {} (merge every stage-1 \
@@ -253,7 +254,6 @@ pub fn run(args: &Args) -> CliResult {
         .install(|| tune::search(&st.cfg, &st.scenarios, &st.drivers, &pb))
         .map_err(|e| CliError::input(format!("--courses: {e}")))?;
     pb.finish_and_clear();
-    let out = args.out.clone().unwrap_or_else(default_result);
     write_atomic(&out, result_json(&result)?.as_bytes())?;
     report(&result, &out, started);
     Ok(())
@@ -269,6 +269,11 @@ fn stage2(args: &Args, file: &Path, shard: Option<(u32, u32)>, started: Instant)
     let search = s1.setup.search(&s1.label)?;
     let ranking = s1.ranking(&search)?;
     let pool = pool(args.threads)?;
+    let out = args.out.clone().unwrap_or_else(|| match shard {
+        Some((i, n)) => PathBuf::from(format!("out/tune/stage2-shard-{i}-of-{n}.json")),
+        None => default_result(),
+    });
+    check_out_file("--out", &out)?;
     let pb = progress("tune stage 2");
     let total = search.stage2_units();
     pb.set_length(shard::count(total, shard) as u64);
@@ -280,10 +285,6 @@ fn stage2(args: &Args, file: &Path, shard: Option<(u32, u32)>, started: Instant)
         let count = done.len();
         let text = units::stage2_file(&search, &s1.setup.fingerprint, &s1.text, (i, n), done)
             .map_err(CliError::run)?;
-        let out = args
-            .out
-            .clone()
-            .unwrap_or_else(|| PathBuf::from(format!("out/tune/stage2-shard-{i}-of-{n}.json")));
         write_atomic(&out, text.as_bytes())?;
         outln!(
             "stage 2, shard {i}/{n}: {count} of {total} units; wrote {} (merge every stage-2 \
@@ -295,7 +296,6 @@ fn stage2(args: &Args, file: &Path, shard: Option<(u32, u32)>, started: Instant)
     }
     let outcomes: Vec<_> = done.into_iter().map(|(_, o)| o).collect();
     let result = search.result(ranking, &outcomes).map_err(CliError::run)?;
-    let out = args.out.clone().unwrap_or_else(default_result);
     write_atomic(&out, result_json(&result)?.as_bytes())?;
     report(&result, &out, started);
     Ok(())
@@ -303,7 +303,7 @@ fn stage2(args: &Args, file: &Path, shard: Option<(u32, u32)>, started: Instant)
 
 /// `veer merge` for stage-1 tune shards: writes `out/stage1.json` (every stage-1 outcome,
 /// as shard 0 of 1) and prints the command of the second round.
-pub fn merge_stage1(files: &[(String, String)], out: &Path) -> CliResult {
+pub fn merge_stage1(files: &[(String, String)], mut o: Outputs) -> CliResult {
     let (label, text) = files
         .first()
         .ok_or_else(|| CliError::input("no shard files"))?;
@@ -314,10 +314,9 @@ pub fn merge_stage1(files: &[(String, String)], out: &Path) -> CliResult {
     search.rank(&outcomes).map_err(CliError::input)?;
     let done = outcomes.into_iter().enumerate().collect();
     let text = units::stage1_file(&search, &st.fingerprint, (0, 1), done).map_err(CliError::run)?;
-    let mut o = Outputs::new(out);
+    let file = o.dir().join(STAGE1_FILE);
     o.add(STAGE1_FILE, text);
     o.commit()?;
-    let file = out.join(STAGE1_FILE);
     outln!(
         "merged {} stage-1 shards into {}",
         files.len(),
@@ -334,7 +333,11 @@ pub fn merge_stage1(files: &[(String, String)], out: &Path) -> CliResult {
 
 /// `veer merge --stage1 FILE` for stage-2 tune shards: writes `out/tune-result.json`, the
 /// bytes the unsharded `veer tune` writes.
-pub fn merge_stage2(files: &[(String, String)], stage1: Option<&Path>, out: &Path) -> CliResult {
+pub fn merge_stage2(
+    files: &[(String, String)],
+    stage1: Option<&Path>,
+    mut o: Outputs,
+) -> CliResult {
     let started = Instant::now();
     let file = stage1.ok_or_else(|| {
         CliError::input(format!(
@@ -348,10 +351,10 @@ pub fn merge_stage2(files: &[(String, String)], stage1: Option<&Path>, out: &Pat
     let outcomes = units::read_stage2(&search, &s1.setup.fingerprint, (&s1.label, &s1.text), files)
         .map_err(CliError::input)?;
     let result = search.result(ranking, &outcomes).map_err(CliError::input)?;
-    let mut o = Outputs::new(out);
+    let file = o.dir().join(RESULT);
     o.add(RESULT, result_json(&result)?);
     o.commit()?;
-    report(&result, &out.join(RESULT), started);
+    report(&result, &file, started);
     Ok(())
 }
 
