@@ -598,6 +598,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_fault_run_the_campaign_could_not_produce_is_refused_by_field() {
+        let good = FaultRun {
+            collided: false,
+            collided_before_onset: false,
+            reached_goal: false,
+            stopped: true,
+            stop_time_s: Some(2.5),
+            failure: None,
+        };
+        assert_eq!(good.check(30.0), Ok(()));
+        let bad = |edit: fn(&mut FaultRun), path: &str| {
+            let mut r = good.clone();
+            edit(&mut r);
+            assert_eq!(r.check(30.0).unwrap_err().path, path);
+        };
+        bad(|r| r.stop_time_s = Some(-1e300), ".stop_time_s");
+        bad(|r| r.stop_time_s = Some(f64::NAN), ".stop_time_s");
+        bad(|r| r.stop_time_s = Some(1e9), ".stop_time_s");
+        bad(|r| r.stop_time_s = None, ".stop_time_s");
+        bad(|r| r.collided = true, ".stopped");
+        bad(|r| r.collided_before_onset = true, ".collided_before_onset");
+        bad(|r| r.failure = Some("x\u{1b}[2J".into()), ".failure");
+    }
+
+    #[test]
     fn names_round_trip() {
         for f in ALL {
             assert_eq!(Fault::by_name(f.name()), Some(f));

@@ -133,10 +133,12 @@ pub fn in_range(name: &str, x: f64, lo: f64, hi: f64) -> Result<(), Bad> {
         return Err(Bad::at(format!(".{name}"), "not a finite number"));
     }
     if x < lo || x > hi {
-        return Err(Bad::at(
-            format!(".{name}"),
-            format!("outside {lo}..{hi}, where the run's values lie"),
-        ));
+        let range = if hi == f64::MAX {
+            format!("below {lo}, where the run's values are {lo} or more")
+        } else {
+            format!("outside {lo}..{hi}, where the run's values lie")
+        };
+        return Err(Bad::at(format!(".{name}"), range));
     }
     Ok(())
 }
@@ -429,8 +431,19 @@ impl WireDrive {
         let t_max = expect.max_time_s();
         in_range("sim_time_s", d.sim_time_s, 0.0, t_max)?;
         let t = d.sim_time_s;
+        // A time within the run; the bound is the file's own, so it is named, not shown.
+        let within = |name: &str, x: f64| {
+            in_range(name, x, 0.0, f64::MAX)?;
+            if x > t {
+                return Err(Bad::at(
+                    format!(".{name}"),
+                    "after the run's end (sim_time_s)",
+                ));
+            }
+            Ok(())
+        };
         let pair = |name: &str, flag: bool, time: Option<f64>| match time {
-            Some(x) if flag => in_range(name, x, 0.0, t),
+            Some(x) if flag => within(name, x),
             None if !flag => Ok(()),
             _ => Err(Bad::at(
                 format!(".{name}"),
@@ -476,7 +489,7 @@ impl WireDrive {
             ));
         }
         if let Some(b) = d.brake_to_rest_s {
-            in_range("brake_to_rest_s", b, 0.0, t)?;
+            within("brake_to_rest_s", b)?;
         }
         // The track: the start, a point every `every` control steps, and the last.
         let dt = expect.control_dt_s.max(1e-9);
