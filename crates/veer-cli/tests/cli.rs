@@ -790,6 +790,12 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
     let e = stderr(&o);
     assert!(e.contains("edited/shard.json: results_sha256"), "{e}");
     assert!(!dir.join("bad").exists());
+    // Cut short in a copy: named as such.
+    let text = std::fs::read_to_string(dir.join("s1/shard.json")).unwrap();
+    std::fs::write(edited.join("shard.json"), &text[..text.len() / 2]).unwrap();
+    let o = veer(&["merge", &d("s0"), &d("edited"), "--out", &d("bad")]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("edited/shard.json: not a veer shard file: cut short"));
     // A shard missing, given twice, or of other seeds: refused, nothing written.
     for (args, want) in [
         (vec![d("s0"), d("s1")], "shards [2] of 3 are missing"),

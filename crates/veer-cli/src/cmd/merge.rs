@@ -52,8 +52,19 @@ pub fn run(args: &Args) -> CliResult {
         let label = file.display().to_string();
         let text = veer_input::read_text(&file, veer_input::limit::SHARD_BYTES)
             .map_err(|e| CliError::input(e.to_string()))?;
-        let kind = veer_experiment::shard::command_of(&text)
-            .ok_or_else(|| CliError::input(format!("{label}: not a veer shard file")))?;
+        let kind = veer_experiment::shard::command_of(&text).ok_or_else(|| {
+            // Where the text stops being a shard, never what it holds.
+            let why = match serde_json::from_str::<serde_json::Value>(&text) {
+                Err(e) if e.is_eof() => format!(
+                    ": cut short (line {}, column {}): an interrupted copy?",
+                    e.line(),
+                    e.column()
+                ),
+                Err(e) => format!(": not JSON (line {}, column {})", e.line(), e.column()),
+                Ok(_) => " (no `command`)".into(),
+            };
+            CliError::input(format!("{label}: not a veer shard file{why}"))
+        })?;
         if *command.get_or_insert(kind.clone()) != kind {
             return Err(CliError::input(format!(
                 "{label}: {} shard, where the first file is {} shard",
