@@ -45,6 +45,9 @@ pub mod limit {
     /// is 64 hexadecimal digits and a newline; the room left is for a comment-free file
     /// with stray whitespace, not for anything else.
     pub const KEY_FILE_BYTES: u64 = 1 << 10;
+    /// The list of an output folder's files that veer wrote last (`.veer-outputs`, one name
+    /// a line): 1 MiB. The experiment's is under 1 KiB (about 30 names).
+    pub const OUTPUT_MANIFEST_BYTES: u64 = 1 << 20;
 }
 
 /// Why a file was not read.
