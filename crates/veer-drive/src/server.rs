@@ -7,7 +7,10 @@
 //!   upgraded to a WebSocket (the accept key from `tungstenite`'s handshake helper, the
 //!   framing from `tungstenite`). The `Host` header must name the loopback address and port
 //!   and a WebSocket's `Origin`, if sent, must be the page's own, so another web site open
-//!   in the same browser cannot drive the robot.
+//!   in the same browser cannot drive the robot. A head with more than one `Host`,
+//!   `Origin` or other header a check reads once ([`SINGLE_HEADERS`]) is refused (400), as
+//!   is a header name that is not an HTTP token or a value with control characters, so no
+//!   check can read one copy while a proxy or browser acts on another.
 //! - The simulation thread owns the [`Session`] and the recorder, steps the simulation in
 //!   real time and publishes a state frame every [`FRAME_PERIOD`]; the connections send the
 //!   newest frame and pass the driver's checked messages back over a channel.
@@ -16,7 +19,8 @@
 //! first of them takes over when it closes.
 //!
 //! Limits, against a page or a program that misbehaves (docs/drive.md lists them):
-//! - the whole request head must arrive within [`HEAD_DEADLINE`] and fit [`MAX_HEAD_BYTES`];
+//! - the whole request head must arrive within [`HEAD_DEADLINE`], fit [`MAX_HEAD_BYTES`] and
+//!   have at most [`MAX_HEADERS`] header lines;
 //! - at most [`MAX_CONNECTIONS`] connections at once, of which at most [`MAX_WEBSOCKETS`]
 //!   WebSockets; a refused request or handshake ends its connection at once, freeing the
 //!   slot;
@@ -48,6 +52,20 @@ pub const FRAME_PERIOD: Duration = Duration::from_millis(20);
 
 /// Longest HTTP request head accepted, bytes.
 const MAX_HEAD_BYTES: usize = 8 * 1024;
+
+/// Most header lines in a request head (a browser's WebSocket handshake sends about 15).
+pub const MAX_HEADERS: usize = 64;
+
+/// Headers a request may carry at most once: the ones a check or the handshake reads, and
+/// the two that frame a body. A second copy is a bad request, never a second opinion.
+pub const SINGLE_HEADERS: [&str; 6] = [
+    "host",
+    "origin",
+    "sec-websocket-key",
+    "sec-websocket-version",
+    "content-length",
+    "transfer-encoding",
+];
 
 /// Largest WebSocket message read at all, bytes. Messages over
 /// [`protocol::MAX_MESSAGE_BYTES`] but under this are rejected and the connection goes on;
@@ -470,12 +488,26 @@ fn read_head(stream: &mut TcpStream) -> io::Result<Result<(Head, Vec<u8>), &'sta
     if !version.starts_with("HTTP/1.") {
         return Ok(Err("505 HTTP Version Not Supported"));
     }
-    let mut headers = Vec::new();
+    let mut headers: Vec<(String, String)> = Vec::new();
     for line in lines {
         let Some((k, v)) = line.split_once(':') else {
             return Ok(Err("400 Bad Request"));
         };
-        headers.push((k.trim().to_string(), v.trim().to_string()));
+        // A name is a token: no space before the colon, no folded continuation line.
+        if k.is_empty() || !k.bytes().all(is_token_byte) {
+            return Ok(Err("400 Bad Request"));
+        }
+        if v.bytes().any(|b| (b < 0x20 && b != b'\t') || b == 0x7f) {
+            return Ok(Err("400 Bad Request"));
+        }
+        if headers.len() >= MAX_HEADERS {
+            return Ok(Err("431 Request Header Fields Too Large"));
+        }
+        let single = SINGLE_HEADERS.iter().any(|h| k.eq_ignore_ascii_case(h));
+        if single && headers.iter().any(|(n, _)| n.eq_ignore_ascii_case(k)) {
+            return Ok(Err("400 Bad Request"));
+        }
+        headers.push((k.to_string(), v.trim().to_string()));
     }
     Ok(Ok((
         Head {
@@ -485,6 +517,11 @@ fn read_head(stream: &mut TcpStream) -> io::Result<Result<(Head, Vec<u8>), &'sta
         },
         rest,
     )))
+}
+
+/// Whether `b` may be part of a header name (RFC 9110's `tchar`).
+fn is_token_byte(b: u8) -> bool {
+    b.is_ascii_alphanumeric() || b"!#$%&'*+-.^_`|~".contains(&b)
 }
 
 /// One connection: a page request or a WebSocket.

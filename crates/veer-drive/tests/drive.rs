@@ -650,6 +650,62 @@ fn the_server_refuses_slow_heads_big_heads_framing_strangers_and_floods() {
     assert_eq!(summary.drives, 2);
 }
 
+/// A head whose checked headers come twice, badly named or too many is refused whole,
+/// whichever copy is right: a check must not read one copy while something else acts on
+/// the other.
+#[test]
+fn repeated_checked_headers_bad_names_and_too_many_headers_are_refused() {
+    let srv = start(None);
+    let host = srv.addr.to_string();
+    // The status line of the answer to `head`.
+    let ask = |head: String| {
+        let mut s = TcpStream::connect(srv.addr).unwrap();
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+        s.write_all(head.as_bytes()).unwrap();
+        let mut line = Vec::new();
+        let mut b = [0u8; 1];
+        while !line.ends_with(b"\r\n") && s.read(&mut b).is_ok_and(|n| n == 1) {
+            line.push(b[0]);
+        }
+        String::from_utf8_lossy(&line).into_owned()
+    };
+    let ws = |extra: &str| {
+        format!(
+            "GET /ws?token={} HTTP/1.1\r\nHost: {host}\r\nUpgrade: websocket\r\n\
+             Connection: Upgrade\r\nSec-WebSocket-Version: 13\r\n{extra}\r\n",
+            srv.token
+        )
+    };
+    let key = "Sec-WebSocket-Key: dGhlIHNhbXBsZSBub25jZQ==\r\n";
+    let origin = format!("Origin: http://{host}\r\n");
+    // The well-formed requests pass, so a refusal below is the repetition's.
+    assert!(ask(format!("GET / HTTP/1.1\r\nHost: {host}\r\n\r\n")).starts_with("HTTP/1.1 200"));
+    assert!(ask(ws(&format!("{origin}{key}"))).starts_with("HTTP/1.1 101"));
+    let refused = [
+        // The right host first, a stranger second.
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\nHost: evil.example\r\n\r\n"),
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\nhost: {host}\r\n\r\n"),
+        ws(&format!("{origin}Origin: http://evil.example\r\n{key}")),
+        ws(&format!("{key}{key}")),
+        ws(&format!("{key}Sec-WebSocket-Version: 8\r\n")),
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\nContent-Length: 0\r\nContent-Length: 5\r\n\r\n"),
+        // A space before the colon, and a folded line, are not header names.
+        format!("GET / HTTP/1.1\r\nHost : evil.example\r\nHost: {host}\r\n\r\n"),
+        format!("GET / HTTP/1.1\r\nHost: {host}\r\n Host: evil.example\r\n\r\n"),
+    ];
+    for head in refused {
+        let answer = ask(head.clone());
+        assert!(answer.starts_with("HTTP/1.1 400"), "{head:?}: {answer:?}");
+    }
+    // 64 header lines are read; a 65th is too many, though the head is under 8 KB.
+    let lines = |n: usize| (1..n).map(|i| format!("X-{i}: y\r\n")).collect::<String>();
+    let head = |n: usize| format!("GET / HTTP/1.1\r\nHost: {host}\r\n{}\r\n", lines(n));
+    assert!(ask(head(veer_drive::server::MAX_HEADERS)).starts_with("HTTP/1.1 200"));
+    assert!(ask(head(veer_drive::server::MAX_HEADERS + 1)).starts_with("HTTP/1.1 431"));
+    srv.stop.store(true, Ordering::Relaxed);
+    srv.handle.join().unwrap().unwrap();
+}
+
 /// Before any page drives, the robot at rest, simulated time stands still: a recording
 /// starts when someone drives, not when the server did.
 #[test]
