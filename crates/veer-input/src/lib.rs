@@ -31,8 +31,13 @@ pub mod limit {
     pub const MAP_IMAGE_BYTES: u64 = 64 << 20;
     /// A ROS 2 parameters file (YAML): 1 MiB.
     pub const PARAMS_BYTES: u64 = 1 << 20;
-    /// A rosbag2 MCAP file for `veer bag`: 1 GiB (read in a bounded window, not whole).
+    /// A rosbag2 MCAP file for `veer bag`: 1 GiB, read in pieces ([`super::BoundedFile`]),
+    /// never whole (a 30 s run of `veer ros --record` is about 5.7 MB).
     pub const BAG_BYTES: u64 = 1 << 30;
+    /// One record of a bag (a message, schema or other record, after decompression): 64 MiB.
+    /// The reader holds a few records at once, so this bounds its memory; a raw 4K camera
+    /// frame (25 MB) fits, a message larger than any sensor's does not.
+    pub const BAG_RECORD_BYTES: u64 = 64 << 20;
     /// A calibration table for `veer calibrate` (CSV): 16 MiB, about 500 000 rows.
     pub const CALIBRATION_BYTES: u64 = 16 << 20;
     /// A campaign shard (`shard.json`) for `veer merge`: 256 MiB.
@@ -116,7 +121,7 @@ impl std::error::Error for InputError {}
 pub fn human_bytes(n: u64) -> String {
     const UNITS: [(u64, &str); 3] = [(1 << 30, "GiB"), (1 << 20, "MiB"), (1 << 10, "KiB")];
     for (size, unit) in UNITS {
-        if n >= size && n % size == 0 {
+        if n >= size && n.is_multiple_of(size) {
             return format!("{} {unit}", n / size);
         }
     }
@@ -197,6 +202,68 @@ pub fn read_bytes(path: impl AsRef<Path>, limit_bytes: u64) -> Result<Vec<u8>, I
         });
     }
     Ok(out)
+}
+
+/// A regular file read in pieces, at most a limit of it in all: for inputs too large to
+/// hold whole (a rosbag), whose reader keeps a bounded window.
+#[derive(Debug)]
+pub struct BoundedFile {
+    file: File,
+    path: PathBuf,
+    limit_bytes: u64,
+    read_bytes: u64,
+}
+
+impl BoundedFile {
+    /// Opens the regular file at `path` to read at most `limit_bytes` of it.
+    ///
+    /// # Errors
+    /// [`InputError::Io`] or [`InputError::NotRegular`] (before anything is read).
+    pub fn open(path: impl AsRef<Path>, limit_bytes: u64) -> Result<BoundedFile, InputError> {
+        let path = path.as_ref();
+        Ok(BoundedFile {
+            file: open_regular(path)?,
+            path: path.to_path_buf(),
+            limit_bytes,
+            read_bytes: 0,
+        })
+    }
+
+    /// Reads the next piece into `buf`; 0 at the end of the file.
+    ///
+    /// # Errors
+    /// [`InputError::Io`], or [`InputError::TooLarge`] as soon as the bytes read pass the
+    /// limit (counted, not taken from the file's metadata).
+    pub fn read_piece(&mut self, buf: &mut [u8]) -> Result<usize, InputError> {
+        // One byte past the limit tells a file of exactly the limit from a longer one.
+        let left = self.limit_bytes.saturating_add(1) - self.read_bytes.min(self.limit_bytes);
+        let want = buf.len().min(usize::try_from(left).unwrap_or(usize::MAX));
+        let n = loop {
+            match self.file.read(&mut buf[..want]) {
+                Ok(n) => break n,
+                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
+                Err(source) => {
+                    return Err(InputError::Io {
+                        path: self.path.clone(),
+                        source,
+                    });
+                }
+            }
+        };
+        self.read_bytes += n as u64;
+        if self.read_bytes > self.limit_bytes {
+            return Err(InputError::TooLarge {
+                path: self.path.clone(),
+                limit_bytes: self.limit_bytes,
+            });
+        }
+        Ok(n)
+    }
+
+    /// Bytes read so far.
+    pub fn read_bytes(&self) -> u64 {
+        self.read_bytes
+    }
 }
 
 /// Reads the regular file at `path` as UTF-8 text, at most `limit_bytes` of it.
@@ -289,6 +356,52 @@ mod tests {
         assert!(!msg.contains("PRIVATE") && !msg.contains("MIIE"), "{msg}");
         let e = read_text(dir.path().join("missing"), 10).unwrap_err();
         assert!(matches!(e, InputError::Io { .. }));
+    }
+
+    #[test]
+    fn a_file_read_in_pieces_stops_one_byte_past_its_limit() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.mcap");
+        std::fs::write(&p, b"0123456789").unwrap();
+        let mut f = BoundedFile::open(&p, 10).unwrap();
+        let mut buf = [0u8; 4];
+        let mut got = Vec::new();
+        loop {
+            let n = f.read_piece(&mut buf).unwrap();
+            if n == 0 {
+                break;
+            }
+            got.extend_from_slice(&buf[..n]);
+        }
+        assert_eq!((got.as_slice(), f.read_bytes()), (&b"0123456789"[..], 10));
+        let mut f = BoundedFile::open(&p, 9).unwrap();
+        let mut buf = [0u8; 64];
+        let e = loop {
+            match f.read_piece(&mut buf) {
+                Ok(0) => panic!("read to the end past the limit"),
+                Ok(_) => {}
+                Err(e) => break e,
+            }
+        };
+        assert!(
+            matches!(e, InputError::TooLarge { limit_bytes: 9, .. }),
+            "{e}"
+        );
+        assert!(f.read_bytes() <= 10);
+        #[cfg(unix)]
+        {
+            let e = BoundedFile::open("/dev/zero", 1 << 20).unwrap_err();
+            assert!(
+                matches!(
+                    e,
+                    InputError::NotRegular {
+                        kind: "a device",
+                        ..
+                    }
+                ),
+                "{e}"
+            );
+        }
     }
 
     #[test]
