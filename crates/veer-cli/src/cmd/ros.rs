@@ -87,6 +87,12 @@ pub fn run_bag(args: &BagArgs) -> CliResult {
         s.command_type,
         p.assist_preset
     );
+    outln!(
+        "  segments             {} (longest gap {:.3} s; a gap over {:.1} s starts a new one)",
+        s.segments,
+        s.longest_gap_s,
+        s.segment_gap_s
+    );
     outln!("  nearest range        {}", opt(s.min_range_m, "m"));
     outln!("  stops                {}", s.stops);
     outln!(
