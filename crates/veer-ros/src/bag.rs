@@ -60,9 +60,10 @@ pub const REST_MPS: f64 = 0.01;
 /// ten seconds of every input at 1 kHz.
 pub const REORDER_MESSAGES: usize = 1 << 16;
 
-/// Messages read at most (of any topic): 2^27, more than a 1 GiB bag of the smallest
-/// ROS 2 messages holds uncompressed.
-pub const MAX_MESSAGES: u64 = 1 << 27;
+/// Messages read at most (of any topic): 2^26, about 67 million, more than a 1 GiB bag
+/// of 16-byte messages holds uncompressed. Decoding an input costs about 1.7 us, so this
+/// bounds a small zip-bomb file to a couple of minutes.
+pub const MAX_MESSAGES: u64 = 1 << 26;
 
 /// Message data read at most, bytes, after decompression: 16 GiB, sixteen times the
 /// largest bag.
