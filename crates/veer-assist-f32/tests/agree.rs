@@ -178,6 +178,20 @@ fn the_f32_assist_agrees_with_the_f64_one() {
         for (kind, policy, cycles) in batch {
             let mut a64 = build!(veer_assist, kind, policy);
             let mut a32 = build!(veer_assist_f32, kind, policy);
+            // Both armed as after power-up (a neutral stick at rest): the assist starts held
+            // until it sees one, and the cycles are to exercise the law.
+            let arm = Cycle {
+                readings: [None; 4],
+                steer_rad: 0.0,
+                force_n: 0.0,
+                stamp_lag_s: 0.0,
+                speed_mps: 0.0,
+            };
+            let before = 100.0 - 10.0 / 1024.0;
+            assert_eq!(
+                step!(veer_assist, a64, before, &arm),
+                step!(veer_assist_f32, a32, before, &arm)
+            );
             for (i, c) in cycles.iter().enumerate() {
                 // 10 ms steps, exact in both types (integer milliseconds over 1000 = 2^3 5^3
                 // are not, so the clock counts in 1/1024 s)

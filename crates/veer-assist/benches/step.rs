@@ -31,6 +31,8 @@ fn step_4_sensors_root(b: divan::Bencher) {
         force_n: 0.5,
         stamp_s: 0.0,
     };
+    // Armed by a neutral stick, as after power-up, so the steps time the law, not the hold.
+    assist.step(0.0, &OperatorCommand::idle(0.0), &readings, 0.4);
     b.bench_local(|| {
         assist.step(
             black_box(0.01),
@@ -59,6 +61,8 @@ fn step_8_sensors_root(b: divan::Bencher) {
         force_n: 0.5,
         stamp_s: 0.0,
     };
+    // Armed by a neutral stick, as after power-up, so the steps time the law, not the hold.
+    assist.step(0.0, &OperatorCommand::idle(0.0), &readings, 0.4);
     b.bench_local(|| {
         assist.step(
             black_box(0.01),
@@ -83,6 +87,8 @@ fn step_into_4_sensors_root(b: divan::Bencher) {
         force_n: 0.5,
         stamp_s: 0.0,
     };
+    // Armed by a neutral stick, as after power-up, so the steps time the law, not the hold.
+    assist.step(0.0, &OperatorCommand::idle(0.0), &readings, 0.4);
     let mut out = veer_assist::AssistOutput::empty();
     b.bench_local(|| {
         assist.step_into(

@@ -122,6 +122,7 @@ fn main() {
     let mut timer = Timer(u32::MAX - 499_999);
     let mut uptime = Uptime::start(&mut timer);
     let mut steered_left = false;
+    let mut top_speed_mps: f64 = 0.0;
     for cycle in 0..150 {
         // The timer advanced 20 ms since the last cycle (an interrupt would do this).
         if cycle > 0 {
@@ -133,10 +134,11 @@ fn main() {
             "monotonic across the wrap"
         );
         if now_s < 1.0 {
-            // Straight on at 0.4 N, until the radio goes quiet.
+            // The stick is centred at power-up (the assist holds the robot until it has
+            // seen it so), then straight on at 0.4 N, until the radio goes quiet.
             radio.last = OperatorCommand {
                 steer_rad: 0.0,
-                force_n: 0.4,
+                force_n: if cycle == 0 { 0.0 } else { 0.4 },
                 stamp_s: now_s,
             };
         }
@@ -153,6 +155,7 @@ fn main() {
         );
         assert!(failed.none());
         steered_left |= drive.steer_rad > 0.0;
+        top_speed_mps = top_speed_mps.max(encoder.speed_mps);
         // A crude stand-in for the robot: 1.33 kg with 1 N/(m/s) of drag.
         encoder.speed_mps += dt * (drive.force_n - encoder.speed_mps) / 1.33;
         if cycle % 25 == 0 {
@@ -162,6 +165,7 @@ fn main() {
             );
         }
     }
+    assert!(top_speed_mps > 0.1, "it drove: {top_speed_mps} m/s");
     assert!(
         steered_left,
         "a near wall on the right steers the robot left"

@@ -20,6 +20,8 @@ fn main() {
         Reading::Distance(0.15),
         Reading::Distance(0.15),
     ];
+    // The assist starts held until it sees a centred stick: one cycle with it first.
+    assist.step(-0.01, &OperatorCommand::idle(-0.01), &readings, 0.3);
     let out = assist.step(0.0, &operator, &readings, 0.3);
 
     for (i, c) in out.contributions().iter().enumerate() {

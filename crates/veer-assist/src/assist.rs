@@ -114,8 +114,9 @@ impl Active {
     /// Braking was reduced near standstill so it would not drive the robot backward.
     pub const BRAKE_HOLD: Active = Active(1 << 4);
     /// The watchdog stop is in force: the operator's command went stale (or came from the
-    /// future, or only invalid commands came for the timeout); the assist brakes to rest and
-    /// holds until a fresh neutral command.
+    /// future, or only invalid commands came for the timeout), or no fresh neutral command
+    /// has come since the assist started ([`Assist::new`], [`Assist::reset`]); the assist
+    /// brakes to rest and holds until a fresh neutral command.
     pub const WATCHDOG: Active = Active(1 << 5);
     /// A latched stop is in force: a faulted reading under [`FaultPolicy::Stop`], or invalid
     /// odometry; braking against the motion with the full brake limit.
@@ -316,16 +317,26 @@ impl core::fmt::Display for Deadlock {
 /// estimate, range guard), so [`Assist::step`] takes `&mut self`; [`Assist::reset`] forgets
 /// it. Cloning copies that memory too.
 ///
+/// It starts latched at rest: built or reset, it gives no drive force, and brakes a robot
+/// that is already rolling to rest, until a fresh command with the force neutral (within
+/// [`Settings::neutral_force_n`]) has passed its watchdog ([`Active::WATCHDOG`] says so).
+///
 /// # Example
 /// ```
-/// use veer_assist::{Assist, OperatorCommand, Reading, preset};
+/// use veer_assist::{Active, Assist, OperatorCommand, Reading, preset};
 /// let mut assist: Assist<4> = preset::PAPER_TABLE1.build().unwrap();
-/// let operator = OperatorCommand { steer_rad: 0.0, force_n: 0.3, stamp_s: 0.0 };
 /// // Sensor order of the preset: left front, left rear, right front, right rear.
 /// let readings = [Reading::NoReturn, Reading::NoReturn, Reading::Distance(0.15), Reading::NoReturn];
-/// let out = assist.step(0.0, &operator, &readings, 0.4);
-/// assert!(out.steer_rad > 0.0); // a wall on the right steers left
-/// assert!(out.force_n < 0.3); // and brakes
+/// let push = |stamp_s| OperatorCommand { steer_rad: 0.0, force_n: 0.3, stamp_s };
+/// // Started with the stick held forward: held, no drive force.
+/// let held = assist.step(0.0, &push(0.0), &readings, 0.0);
+/// assert!(held.force_n <= 0.0 && held.active.contains(Active::WATCHDOG));
+/// // A neutral stick arms it; then the push drives, and the wall on the right steers left
+/// // and brakes.
+/// assist.step(0.01, &OperatorCommand::idle(0.01), &readings, 0.0);
+/// let out = assist.step(0.02, &push(0.02), &readings, 0.4);
+/// assert!(out.steer_rad > 0.0);
+/// assert!(out.force_n < 0.3);
 /// ```
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Assist<const N: usize> {
@@ -398,8 +409,10 @@ impl<const N: usize> Assist<N> {
         self.sensors.get(index)?.as_ref().map(|p| &p.config)
     }
 
-    /// Forgets the safety functions' memory: no watchdog stop, no latched stop, no range
-    /// history, speed estimate zero. For a new run; a robot calls it only at power-up.
+    /// Forgets the safety functions' memory: no latched stop, no range history, speed
+    /// estimate zero, and the watchdog as at power-up: holding (no drive force, braking to
+    /// rest) until a fresh neutral command. For a new run; a robot calls it only at
+    /// power-up.
     pub fn reset(&mut self) {
         self.state = State::new();
     }

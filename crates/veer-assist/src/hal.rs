@@ -261,6 +261,12 @@ mod tests {
         let mut a = crate::preset::PAPER_TABLE1.build::<4>().unwrap();
         let mut out = AssistOutput::empty();
         let mut motor = Motor(None);
+        // armed by a neutral stick at rest, as after power-up
+        let idle = OperatorCommand::idle(0.98);
+        let free = [Reading::NoReturn; 4];
+        let (mut s0, mut r0, mut e0) = (Scan(Ok(free)), Radio(Ok(idle)), Encoder(Ok(Some(0.0))));
+        a.run_cycle(0.98, &mut s0, &mut r0, &mut e0, &mut motor, &mut out)
+            .unwrap();
         // one healthy cycle first: the robot moves forward at 0.3 m/s (the stop brakes
         // against the last valid speed)
         let op = OperatorCommand {

@@ -7,8 +7,9 @@
 //! correction away from near walls (eq. 11), the operator's drive force less a braking force
 //! that grows as walls come nearer (eq. 12), each sensor's effect shaped by a law of
 //! distance (eq. 13-14 or 28-29), behind a fail-safe layer: a watchdog that stops the robot
-//! when the operator's command goes stale, a latched stop for faults and invalid odometry,
-//! and a guard against implausible range jumps (dropouts, IR fold-back).
+//! when the operator's command goes stale and holds it at start until the stick has been
+//! neutral, a latched stop for faults and invalid odometry, and a guard against implausible
+//! range jumps (dropouts, IR fold-back).
 //!
 //! `no_std`, no allocation, no `unsafe`, `libm` only: the same code runs on a
 //! microcontroller and in veer's simulator. No public function panics, whatever it is given.
@@ -28,6 +29,8 @@
 //! ```
 //! use veer_assist::{preset, OperatorCommand, Reading};
 //! let mut assist = preset::PAPER_TABLE1.build::<4>().unwrap();
+//! // It starts held: a neutral stick arms it.
+//! assist.step(0.99, &OperatorCommand::idle(0.99), &[Reading::NoReturn; 4], 0.0);
 //! let op = OperatorCommand { steer_rad: 0.0, force_n: 0.5, stamp_s: 1.0 };
 //! let out = assist.step(1.0, &op, &[Reading::NoReturn; 4], 0.3);
 //! assert_eq!((out.steer_rad, out.force_n), (0.0, 0.5)); // free space: the operator's command

@@ -9,7 +9,11 @@
 //!   `watchdog_timeout_s`. Stale trips the watchdog stop;
 //! - during the stop ([`Active::WATCHDOG`]) the operator is ignored and the assist brakes
 //!   against the motion until at rest, then holds; it releases on the first fresh, valid
-//!   command whose force is within `neutral_force_n` of zero.
+//!   command whose force is within `neutral_force_n` of zero;
+//! - the watchdog starts with the stop on (power-up, [`Assist::new`](crate::Assist::new),
+//!   [`Assist::reset`](crate::Assist::reset)): a controller that starts, or restarts, while
+//!   the stick is held does not drive until that stick has been neutral once. Releasing
+//!   needs a neutral command through [`Watchdog::gate`]; nothing else releases it.
 use crate::Real;
 
 use crate::assist::Active;
@@ -35,11 +39,11 @@ pub(crate) struct Gated {
 }
 
 impl Watchdog {
-    /// No command seen yet, no stop.
+    /// No command seen yet: the stop is on until a fresh, valid, neutral command.
     pub(crate) const fn new() -> Watchdog {
         Watchdog {
             last_fresh_s: Real::NEG_INFINITY,
-            stopped: false,
+            stopped: true,
         }
     }
 
@@ -94,10 +98,61 @@ mod tests {
         }
     }
 
+    /// A watchdog that has seen one fresh neutral command at `now_s`, as after power-up.
+    fn armed(now_s: Real) -> Watchdog {
+        let mut w = Watchdog::new();
+        let g = w.gate(
+            &Settings::DEFAULT,
+            now_s,
+            &cmd(0.0, now_s),
+            &mut Active::empty(),
+        );
+        assert!(!g.stop);
+        w
+    }
+
+    #[test]
+    fn it_starts_stopped_and_only_a_fresh_neutral_command_releases_it() {
+        let s = Settings::DEFAULT;
+        let mut w = Watchdog::new();
+        // A stick held forward from the first cycle on, fresh every cycle: held.
+        for k in 0..100 {
+            let t = Real::from(k as u8) * 0.01;
+            let mut a = Active::empty();
+            let g = w.gate(&s, t, &cmd(0.54, t), &mut a);
+            assert!(g.stop && g.force_n == 0.0 && g.steer_rad == 0.0, "{k}");
+            assert!(a.contains(Active::WATCHDOG));
+        }
+        // Neutral, but stale, from the future or not finite: still held.
+        assert!(w.gate(&s, 1.0, &cmd(0.0, 0.5), &mut Active::empty()).stop);
+        assert!(w.gate(&s, 1.01, &cmd(0.0, 1.5), &mut Active::empty()).stop);
+        let nan = OperatorCommand {
+            steer_rad: Real::NAN,
+            force_n: 0.0,
+            stamp_s: 1.02,
+        };
+        assert!(w.gate(&s, 1.02, &nan, &mut Active::empty()).stop);
+        // A force just outside the neutral band: held.
+        assert!(
+            w.gate(&s, 1.03, &cmd(0.051, 1.03), &mut Active::empty())
+                .stop
+        );
+        // Fresh and neutral (the steering need not be centred): released, and the push
+        // that follows drives.
+        assert!(
+            !w.gate(&s, 1.04, &cmd(-0.05, 1.04), &mut Active::empty())
+                .stop
+        );
+        let mut a = Active::empty();
+        let g = w.gate(&s, 1.05, &cmd(0.54, 1.05), &mut a);
+        assert_eq!((g.stop, g.force_n, g.steer_rad), (false, 0.54, 0.1));
+        assert!(!a.contains(Active::WATCHDOG));
+    }
+
     #[test]
     fn a_stale_command_stops_until_a_fresh_neutral_one() {
         let s = Settings::DEFAULT;
-        let mut w = Watchdog::new();
+        let mut w = armed(0.0);
         let mut a = Active::empty();
         assert_eq!(w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a).force_n, 0.5);
         // The same command 0.3 s later is stale: stop.
@@ -116,7 +171,7 @@ mod tests {
     #[test]
     fn invalid_commands_are_idle_and_starve_the_watchdog() {
         let s = Settings::DEFAULT;
-        let mut w = Watchdog::new();
+        let mut w = armed(0.0);
         let mut a = Active::empty();
         w.gate(&s, 0.0, &cmd(0.5, 0.0), &mut a);
         let mut t = 0.0;
@@ -142,7 +197,7 @@ mod tests {
     #[test]
     fn stamps_from_the_future_are_stale() {
         let s = Settings::DEFAULT;
-        let mut w = Watchdog::new();
+        let mut w = armed(1.0);
         assert!(!w.gate(&s, 1.0, &cmd(0.5, 1.01), &mut Active::empty()).stop);
         assert!(w.gate(&s, 1.0, &cmd(0.5, 1.5), &mut Active::empty()).stop);
     }

@@ -52,7 +52,9 @@ fn free() -> [Reading; 4] {
     [Reading::NoReturn; 4]
 }
 
-/// One step on a copy of `assist` with its safety memory as built (clean): the law alone.
+/// One step on a copy of `assist` with its safety memory as built (clean) and armed: the law
+/// alone. Arming is a neutral stick at the same instant on the same readings and speed (the
+/// assist starts held until it has seen one).
 fn once<const N: usize>(
     assist: &Assist<N>,
     now_s: f64,
@@ -61,7 +63,14 @@ fn once<const N: usize>(
     speed_mps: f64,
 ) -> AssistOutput<N> {
     let mut a = *assist;
+    a.step(now_s, &OperatorCommand::idle(now_s), r, speed_mps);
     a.step(now_s, op, r, speed_mps)
+}
+
+/// `assist` armed by a neutral stick at `now_s`, on `r`, at rest.
+fn arm<const N: usize>(assist: &mut Assist<N>, now_s: f64, r: &[Reading]) {
+    let out = assist.step(now_s, &OperatorCommand::idle(now_s), r, 0.0);
+    assert!(!out.active.contains(Active::WATCHDOG));
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -372,6 +381,7 @@ fn coast(
 #[test]
 fn a_lost_link_brakes_to_rest_and_holds_until_a_fresh_neutral_command() {
     let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
+    arm(&mut assist, -0.01, &free());
     // The operator pushes at 0.5 N; the link dies at t = 1 s (the last command keeps its
     // stamp); it comes back at t = 3 s still pushing, and goes neutral at t = 4 s.
     let log = coast(
@@ -404,6 +414,46 @@ fn a_lost_link_brakes_to_rest_and_holds_until_a_fresh_neutral_command() {
     assert!(at(3.5).1.abs() < 0.005 && at(3.5).2.active.contains(Active::WATCHDOG));
     // The neutral command releases the stop; the flag goes.
     assert!(!at(4.1).2.active.contains(Active::WATCHDOG));
+}
+
+#[test]
+fn every_law_starts_held_and_brakes_a_rolling_robot_to_rest_until_a_neutral_stick() {
+    // A controller that powers up, or is reset, while the stick is held forward at 0.54 N,
+    // every cycle fresh: with the robot at rest it gives no drive force; with the robot
+    // rolling at 0.3 m/s it brakes against the motion to rest and holds. A neutral stick
+    // then arms it, and the same push drives.
+    let mut wall = free();
+    wall[RF] = Reading::Distance(0.5);
+    for name in veer_presets::NAMES {
+        for readings in [free(), wall] {
+            for v0 in [0.0, 0.3] {
+                let mut built = veer_presets::by_name(name).unwrap().build::<4>().unwrap();
+                let mut reset = built;
+                arm(&mut reset, 0.0, &readings);
+                reset.step(0.01, &op_at(0.0, 0.54, 0.01), &readings, 0.0);
+                reset.reset();
+                for assist in [&mut built, &mut reset] {
+                    let (mut t, mut v) = (0.0, v0);
+                    while t < 2.0 {
+                        let out = assist.step(t, &op_at(0.0, 0.54, t), &readings, v);
+                        assert!(out.active.contains(Active::WATCHDOG), "{name} {t}");
+                        assert!(out.force_n <= 0.0, "{name} v0 {v0} at {t}: {}", out.force_n);
+                        if v == 0.0 {
+                            assert_eq!(out.force_n, 0.0, "{name}");
+                        }
+                        v = (v + out.force_n / 1.33 * 0.01).max(0.0);
+                        t += 0.01;
+                    }
+                    assert!(v < 0.01, "{name}: still rolling at {v} m/s");
+                    // Neutral, then the push drives.
+                    let n = assist.step(t, &OperatorCommand::idle(t), &readings, v);
+                    assert!(!n.active.contains(Active::WATCHDOG), "{name}");
+                    let out = assist.step(t + 0.01, &op_at(0.0, 0.54, t + 0.01), &readings, v);
+                    assert!(out.force_n > 0.0, "{name}: {}", out.force_n);
+                }
+            }
+        }
+    }
 }
 
 fn op_at(steer_rad: f64, force_n: f64, stamp_s: f64) -> OperatorCommand {
@@ -554,6 +604,7 @@ fn a_dead_sensor_slows_the_robot_until_it_recovers() {
     let mut t = 0.0;
     let mut r = free();
     r[1] = Reading::Distance(0.25);
+    arm(&mut assist, -0.01, &r);
     let mut last = assist.step(t, &op_at(0.0, 0.55, t), &r, 0.3);
     assert!(!last.active.contains(Active::DEGRADED));
     while t < 0.6 {
@@ -1023,6 +1074,41 @@ proptest! {
         let none = once(&assist, 0.0, &op(steer, force), &r_free, speed);
         prop_assert!(away * far.steer_rad >= away * none.steer_rad);
         prop_assert!(far.brake_n >= none.brake_n);
+    }
+
+    #[test]
+    fn a_power_up_never_drives_before_a_fresh_neutral_command(
+        preset in prop::sample::select(veer_presets::NAMES),
+        cycles in prop::collection::vec(
+            (prop::array::uniform4(any_reading()), any_f64(), any_f64(), any_f64(), any_f64(), any_f64()),
+            1..40,
+        ),
+    ) {
+        // Until a command that could release the watchdog arrives (finite, fresh, its force
+        // within the neutral band), the force only ever brakes the last valid motion: zero
+        // with no valid motion yet.
+        let mut assist = veer_presets::by_name(preset).unwrap().build::<4>().unwrap();
+        let s = *assist.settings();
+        let mut motion = 0.0;
+        for (readings, steer, force, stamp, now, speed) in cycles {
+            let cmd = OperatorCommand { steer_rad: steer, force_n: force, stamp_s: stamp };
+            let eligible = steer.is_finite()
+                && force.is_finite()
+                && force.abs() <= s.neutral_force_n
+                && s.command_is_fresh(now, stamp);
+            if eligible {
+                break;
+            }
+            let out = assist.step(now, &cmd, &readings, speed);
+            if speed.is_finite() && speed.abs() <= s.speed_max_mps {
+                motion = speed;
+            }
+            prop_assert!(out.active.contains(Active::WATCHDOG));
+            prop_assert!(out.force_n * motion <= 0.0, "{} at {}", out.force_n, motion);
+            if motion == 0.0 {
+                prop_assert_eq!(out.force_n, 0.0);
+            }
+        }
     }
 
     #[test]
