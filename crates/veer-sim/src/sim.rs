@@ -432,7 +432,28 @@ impl Simulator {
     /// Puts the robot at rest at the start pose, clears the sensors, the odometry and the
     /// assist's safety memory, and seeds the random source (sensor and odometry noise,
     /// faults, control jitter) with `seed`. Returns the first observation.
+    ///
+    /// A reset is a trial's start: the controller has been powered up and armed by a
+    /// centred stick before the trial's clock starts, as in the paper's trials. The assist
+    /// starts latched ([`veer_assist::Active::WATCHDOG`]: no drive force until it has seen
+    /// a neutral stick), so the reset arms it through its ordinary cycle: one
+    /// [`Assist::run_cycle`] at `t = 0` with the stick centred, the robot at rest and the
+    /// start pose's readings, whose command is discarded. That cycle sees the same instant
+    /// and readings as the first step, so it leaves the rest of the assist's memory as the
+    /// first step would. [`Simulator::reset_unarmed`] is a power-up instead.
     pub fn reset(&mut self, seed: u64) -> &Observation {
+        self.start(seed, true)
+    }
+
+    /// As [`Simulator::reset`], but the assist is left as it powers up: latched at rest
+    /// until the operator's stick, whatever it holds from the first step on, has been
+    /// neutral (force within `neutral_force_n`) once. A controller switched on, or reset,
+    /// while the stick is held.
+    pub fn reset_unarmed(&mut self, seed: u64) -> &Observation {
+        self.start(seed, false)
+    }
+
+    fn start(&mut self, seed: u64, armed: bool) -> &Observation {
         let s = self.setup.start;
         self.state = VehicleState {
             x_m: s.x_m,
@@ -472,6 +493,18 @@ impl Simulator {
         let st = self.state;
         let (sin, cos) = st.heading_rad.sin_cos();
         self.sample_sensors(0.0, sin, cos);
+        if armed && let Some(a) = &mut self.setup.assist {
+            // The encoder of a robot at rest reads zero; the command is not applied.
+            let mut discarded = AssistOutput::empty();
+            let Ok(_) = a.run_cycle(
+                0.0,
+                &mut SensorBus(&self.sensors),
+                &mut Stick(OperatorCommand::idle(0.0)),
+                &mut Encoders(0.0),
+                &mut Drive::default(),
+                &mut discarded,
+            );
+        }
         self.refresh_observation(false);
         if self
             .setup

@@ -2,7 +2,7 @@
 //! cornering through the full simulator, and the shipped scenarios.
 
 use rayon::prelude::*;
-use veer_assist::{OperatorCommand, SensorMount};
+use veer_assist::{Active, OperatorCommand, SensorMount};
 use veer_sim::episode;
 use veer_sim::geometry::{Shape, Vec2, World};
 use veer_sim::operator::{Constant, OnOff, Operator};
@@ -533,4 +533,58 @@ fn a_faulted_run_shares_every_other_random_draw_with_the_run_without_the_fault()
         dropped > 10 && stuck > 10 && hidden > 90,
         "{dropped} {stuck} {hidden}"
     );
+}
+
+#[test]
+fn a_power_up_with_the_stick_held_does_not_move_until_it_is_neutral() {
+    // Every preset, on the course the experiment starts: switched on with the stick held
+    // forward, the robot stays where it is; once the stick has been neutral, the same push
+    // drives it. A reset (a trial, armed before its clock starts) drives from the first
+    // step.
+    let push = |t_s: f64| OperatorCommand {
+        steer_rad: 0.1,
+        force_n: 0.5,
+        stamp_s: t_s,
+    };
+    for name in veer_presets::NAMES {
+        let mut sc = shipped("course-fig4");
+        // Table 1 read in SI units brakes harder than any push between these walls (both
+        // at 0.27 m): a twentieth of its braking lets the robot move.
+        let brake_scale = if *name == "paper-table1" { 0.05 } else { 1.0 };
+        sc.use_preset(name, 1.0, brake_scale).unwrap();
+        let mut sim = Simulator::new(sc.setup.clone());
+        let start = sim.reset_unarmed(3).state;
+        for _ in 0..200 {
+            let t = sim.observation().t_s;
+            let o = sim.step(push(t));
+            let out = o.assist.expect("the assist is on");
+            assert!(out.active.contains(Active::WATCHDOG), "{name} at {t}");
+            assert_eq!((o.force_n, o.state.ux_mps), (0.0, 0.0), "{name} at {t}");
+            assert_eq!((o.state.x_m, o.state.y_m), (start.x_m, start.y_m), "{name}");
+        }
+        let t = sim.observation().t_s;
+        let o = sim.step(OperatorCommand::idle(t));
+        assert!(
+            !o.assist.unwrap().active.contains(Active::WATCHDOG),
+            "{name}"
+        );
+        for _ in 0..100 {
+            let t = sim.observation().t_s;
+            sim.step(push(t));
+        }
+        let moved_m = sim.observation().state.x_m - start.x_m;
+        assert!(
+            moved_m > 0.05,
+            "{name}: {moved_m} m after the neutral stick"
+        );
+
+        let o = sim.reset(3);
+        assert_eq!(o.state.x_m, start.x_m);
+        let o = sim.step(push(0.0));
+        assert!(
+            o.force_n > 0.0,
+            "{name}: a trial drives at once: {}",
+            o.force_n
+        );
+    }
 }
