@@ -61,6 +61,24 @@ pub fn reading_of_range(min_m: f32, max_m: f32, range_m: f32) -> Reading {
     Reading::from_distance_m(r)
 }
 
+/// The speed a stop brakes from, m/s: the measured `measured_mps`, or the last set-point
+/// if that is nearer rest in the same direction (a base follows its set-point, so the
+/// measured speed lags it; a stop must not wait for it). A non-finite measurement stays
+/// as it is (the mapping then asks for rest at once).
+fn toward_rest_mps(measured_mps: f64, last_setpoint_mps: Option<f64>) -> f64 {
+    match last_setpoint_mps {
+        Some(last)
+            if measured_mps.is_finite()
+                && last.is_finite()
+                && last * measured_mps >= 0.0
+                && last.abs() < measured_mps.abs() =>
+        {
+            last
+        }
+        _ => measured_mps,
+    }
+}
+
 /// The names of the flags set in `a`.
 pub fn active_names(a: Active) -> Vec<String> {
     a.names().map(str::to_string).collect()
@@ -95,6 +113,8 @@ pub struct Filter {
     operator: Option<Operator>,
     readings: [Reading; 4],
     out: AssistOutput<4>,
+    /// The speed set-point of the last cycle, m/s (`None` before the first).
+    last_speed_mps: Option<f64>,
 }
 
 impl Filter {
@@ -134,6 +154,7 @@ impl Filter {
             operator: None,
             readings: [Reading::Fault(FaultKind::Missing); 4],
             out: AssistOutput::empty(),
+            last_speed_mps: None,
         })
     }
 
@@ -165,7 +186,14 @@ impl Filter {
     }
 
     /// One cycle at `now_s`. Switched off (`enabled` false), the operator's command passes
-    /// through while it is fresh (watchdog timeout) and the speed is 0 after.
+    /// through while the assist's watchdog lets it (fresh, and neutral once since the filter
+    /// was built or the command last went stale) and the speed is 0 otherwise.
+    ///
+    /// The filter starts as the assist does, held: until a fresh neutral command has come,
+    /// the set-point is zero at rest, and brakes a robot that odometry reads rolling to rest,
+    /// never the operator's speed. In any stop (that hold, a stale command, a latched fault)
+    /// the set-point falls at the brake limit's deceleration from the lower of the measured
+    /// speed and the last set-point, so it reaches zero even while odometry lags.
     pub fn step(&mut self, now_s: f64, enabled: bool) -> Cycle {
         let p = &self.params;
         for (r, s) in self.readings.iter_mut().zip(&self.ranges) {
@@ -194,7 +222,20 @@ impl Filter {
             .step_into(now_s, &command, &self.readings, odometry_mps, &mut self.out);
         let out = &self.out;
         let period_s = 1.0 / p.control_rate_hz;
-        let (steer_rad, speed_mps) = if enabled {
+        let held = out.active.contains(Active::WATCHDOG);
+        let stop = held || out.active.contains(Active::FAULT_STOP);
+        let (steer_rad, speed_mps) = if enabled && stop {
+            // A stop ignores the operator and brakes with the full limit: a base that follows
+            // its set-point cannot be driven backward by it, so the assist's fade near rest
+            // (for a force-driven robot) is not needed and the set-point reaches zero.
+            let brake_n = self.assist.settings().limits.brake_force_max_n;
+            let from_mps = toward_rest_mps(odometry_mps, self.last_speed_mps);
+            (
+                out.steer_rad,
+                self.base
+                    .speed_setpoint_mps(0.0, from_mps, brake_n, period_s),
+            )
+        } else if enabled {
             let asked = if out.brake_n > 0.0 {
                 op.speed_mps
             } else {
@@ -205,11 +246,12 @@ impl Filter {
                 self.base
                     .speed_setpoint_mps(asked, odometry_mps, out.brake_n, period_s),
             )
-        } else if now_s - op.stamp_s <= self.watchdog_s() {
+        } else if !held && now_s - op.stamp_s <= self.watchdog_s() {
             (op.steer_rad, op.speed_mps)
         } else {
             (0.0, 0.0)
         };
+        self.last_speed_mps = Some(speed_mps);
         Cycle {
             steer_rad,
             speed_mps,
@@ -286,8 +328,14 @@ impl Filter {
                 level::STALE,
                 "stale input: no fresh odometry, stopping".into(),
             )
-        } else if a.contains(Active::FAULT_STOP) || a.contains(Active::WATCHDOG) {
+        } else if a.contains(Active::FAULT_STOP) {
             (level::ERROR, "fault: stopping".into())
+        } else if a.contains(Active::WATCHDOG) {
+            (
+                level::WARN,
+                "held: braking to rest until a neutral command (at start, or after a stale one)"
+                    .into(),
+            )
         } else if out.brake_n > 0.0 || out.correction_rad != 0.0 {
             (level::WARN, "active: correcting the command".into())
         } else {
@@ -451,9 +499,116 @@ mod tests {
         assert!(d.status[1..].iter().all(|s| s.level == level::STALE));
     }
 
+    /// One cycle at `t` with free ranges, odometry `odom_mps` and the stick at `stick_mps`,
+    /// all stamped `t`.
+    fn cycle(f: &mut Filter, t: f64, odom_mps: f64, stick_mps: f64, enabled: bool) -> Cycle {
+        for i in 0..4 {
+            f.range(i, sample(f32::INFINITY, t));
+        }
+        f.odometry(t, odom_mps);
+        f.operator(Operator {
+            steer_rad: 0.0,
+            speed_mps: stick_mps,
+            stamp_s: t,
+        });
+        f.step(t, enabled)
+    }
+
+    #[test]
+    fn started_with_the_stick_held_it_holds_at_rest_until_a_neutral_command() {
+        for preset in veer_presets::NAMES {
+            let params = Params {
+                assist_preset: preset.to_string(),
+                ..Params::default()
+            };
+            for enabled in [true, false] {
+                let mut f = Filter::new(&params).unwrap();
+                let mut t = 100.0;
+                for _ in 0..200 {
+                    let c = cycle(&mut f, t, 0.0, 0.3, enabled);
+                    assert_eq!(c.speed_mps, 0.0, "{preset} {enabled} at {t}");
+                    assert!(f.output().active.contains(Active::WATCHDOG));
+                    t += 0.01;
+                }
+                let d = f.diagnostics(Header::default(), t - 0.01, true);
+                assert_eq!(d.status[0].level, level::WARN, "{preset}");
+                assert!(d.status[0].message.starts_with("held"), "{preset}");
+                // A neutral stick, then the same request goes through: as on a filter that
+                // saw the stick neutral from its start (a law may still limit it at rest:
+                // `window` admits only what it can reach within its window).
+                let mut armed = Filter::new(&params).unwrap();
+                for f in [&mut f, &mut armed] {
+                    cycle(f, t, 0.0, 0.0, enabled);
+                }
+                let c = cycle(&mut f, t + 0.01, 0.0, 0.3, enabled);
+                assert!(!f.output().active.contains(Active::WATCHDOG), "{preset}");
+                let reference = cycle(&mut armed, t + 0.01, 0.0, 0.3, enabled);
+                assert_eq!(c.speed_mps, reference.speed_mps, "{preset} {enabled}");
+                if *preset == Params::default().assist_preset || !enabled {
+                    assert!(
+                        (c.speed_mps - 0.3).abs() < 1e-9,
+                        "{preset} {enabled}: {c:?}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn started_while_rolling_with_the_stick_held_it_brakes_to_rest_and_holds() {
+        // The node starts (or restarts) while odometry reads the robot rolling at 0.3 m/s and
+        // the operator holds 0.3 m/s. Braking at the 3.0 N limit on 1.33 kg is 0.0226 m/s
+        // per 10 ms cycle: the set-point falls by that every cycle from the first, whether
+        // the odometry follows it (an ideal base) or lags at 0.3 m/s, reaches zero and stays
+        // there until a neutral command.
+        let step_mps = 3.0 / 1.33 * 0.01;
+        for follows in [true, false] {
+            let mut f = Filter::new(&Params::default()).unwrap();
+            let (mut t, mut odom, mut last): (f64, f64, f64) = (100.0, 0.3, 0.3);
+            let mut at_rest = None;
+            for k in 0..100 {
+                let c = cycle(&mut f, t, odom, 0.3, true);
+                assert!(f.output().active.contains(Active::WATCHDOG));
+                assert!(c.speed_mps >= 0.0, "{follows} {k}: reversed");
+                assert!(
+                    c.speed_mps <= (last - step_mps + 1e-9).max(0.0),
+                    "{follows} {k}: {} after {last}",
+                    c.speed_mps
+                );
+                if c.speed_mps == 0.0 && at_rest.is_none() {
+                    at_rest = Some(k);
+                }
+                last = c.speed_mps;
+                if follows {
+                    odom = c.speed_mps;
+                }
+                t += 0.01;
+            }
+            let k = at_rest.expect("the set-point reaches rest");
+            assert!(k <= 14, "{follows}: at rest after {k} cycles");
+            // Neutral, then the operator's request again.
+            cycle(&mut f, t, 0.0, 0.0, true);
+            let c = cycle(&mut f, t + 0.01, 0.0, 0.3, true);
+            assert!((c.speed_mps - 0.3).abs() < 1e-9, "{c:?}");
+        }
+    }
+
     #[test]
     fn switched_off_the_command_passes_through_while_fresh() {
         let mut f = Filter::new(&Params::default()).unwrap();
+        // Held until a neutral command, as with the assist on.
+        f.operator(Operator {
+            steer_rad: 0.2,
+            speed_mps: 0.4,
+            stamp_s: 4.9,
+        });
+        assert_eq!(f.step(4.9, false).speed_mps, 0.0);
+        f.operator(Operator {
+            steer_rad: 0.0,
+            speed_mps: 0.0,
+            stamp_s: 4.95,
+        });
+        f.step(4.95, false);
         f.operator(Operator {
             steer_rad: 0.2,
             speed_mps: 0.4,

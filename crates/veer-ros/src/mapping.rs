@@ -14,8 +14,10 @@
 //!   (Twist). The speed: with no braking, the operator's `v_op`. With a braking force `B`,
 //!   the base is asked to slow by `B / m` over one control period from the speed it has:
 //!   `v = sign(u) max(0, |u| - (B / m) T)`, never faster than the operator asked and never
-//!   reversing the motion. A stop (watchdog, latched fault) is the full brake, so the
-//!   set-point falls to zero at the braking limit's deceleration and stays there.
+//!   reversing the motion. A stop (the watchdog, also at start until a neutral command,
+//!   or a latched fault) ignores the operator and is the full brake limit from the lower of
+//!   `|u|` and the last set-point, so the set-point falls to zero at the braking limit's
+//!   deceleration and stays there ([`crate::filter::Filter::step`]).
 
 /// The smallest speed used to turn a Twist's yaw rate into a wheel angle, m/s.
 pub const TWIST_SPEED_FLOOR_MPS: f64 = 0.05;
