@@ -3,12 +3,13 @@
 //! only; the server paces [`Session::step`] against the wall clock.
 //!
 //! The simulator runs without its own assist (`Setup.assist = None`) and the session calls
-//! [`veer_sim::sim::SimAssist::step`] itself when the assist is on, with the readings and
-//! speed the simulator would have used, so the assist can be switched without resetting the
-//! robot.
+//! [`veer_sim::sim::SimAssist::step`] itself every cycle, with the readings and speed the
+//! simulator would have used, and applies its command while the assist is on (with it off,
+//! that of an assist with no sensors: the fail-safe layer alone), so the assist can be
+//! switched without resetting the robot.
 
 use crate::protocol::{ClientMsg, Mode, SensorMsg, ShapeMsg, StateMsg, WorldMsg};
-use veer_assist::{AssistOutput, Joystick, OnOff, OperatorCommand, Reading, Stick};
+use veer_assist::{Active, AssistOutput, Joystick, OnOff, OperatorCommand, Reading, Stick};
 use veer_report::mcap::RunInfo;
 use veer_sim::geometry::Shape;
 use veer_sim::scenario::Scenario;
@@ -103,6 +104,9 @@ pub struct Session {
     operator: OperatorCommand,
     assist_out: Option<AssistOutput<MAX_SENSORS>>,
     stale: bool,
+    /// Whether the watchdog holds the robot (a stale stick, or none neutral since the
+    /// drive began); with the assist on its output says so too.
+    held: bool,
     collisions: u32,
     drive: u32,
     started_s: Option<f64>,
@@ -149,6 +153,7 @@ impl Session {
             operator: OperatorCommand::idle(0.0),
             assist_out: None,
             stale: true,
+            held: true,
             collisions: 0,
             drive: 1,
             started_s: None,
@@ -224,7 +229,9 @@ impl Session {
         self.input_stamp_s = f64::NEG_INFINITY;
     }
 
-    /// Back to the start, same assist and mode, stick centred, counters cleared.
+    /// Back to the start, same assist and mode, stick centred, counters cleared. The
+    /// assist (on or off) is reset as at power-up: it holds the robot until the stick has
+    /// been centred, so a restart with a key or trigger held does not drive away.
     pub fn restart(&mut self) {
         self.sim.reset(self.seed);
         self.assist.reset();
@@ -233,6 +240,7 @@ impl Session {
         self.operator = OperatorCommand::idle(0.0);
         self.assist_out = None;
         self.stale = true;
+        self.held = true;
         self.collisions = 0;
         self.drive += 1;
         self.started_s = None;
@@ -273,15 +281,22 @@ impl Session {
                 ..raw
             }
         };
+        // Both run every cycle, as on a robot whose assist is only switched out of the
+        // command: the one switched in drives. So each has seen the stick centred (they
+        // start held until then) and the assist's memory of the walls is current when it
+        // is switched on mid-drive.
+        let out = self.assist.step(now, &raw, obs.readings(), odometry_mps);
+        // The same watchdog stop with the assist off: a lost stick brakes to rest, and a
+        // drive (a new session, a restart) holds until the stick has been centred.
+        let bare = self.bare.step(now, &raw, &[], odometry_mps);
         let (steer_rad, force_n) = if self.assist_on {
-            let out = self.assist.step(now, &raw, obs.readings(), odometry_mps);
             self.assist_out = Some(out);
+            self.held = out.active.contains(Active::WATCHDOG);
             (out.steer_rad, out.force_n)
         } else {
-            // The same watchdog stop with the assist off: a lost stick brakes to rest.
-            let out = self.bare.step(now, &raw, &[], odometry_mps);
             self.assist_out = None;
-            (out.steer_rad, out.force_n)
+            self.held = bare.active.contains(Active::WATCHDOG);
+            (bare.steer_rad, bare.force_n)
         };
         if self.started_s.is_none() && (operator.steer_rad != 0.0 || operator.force_n != 0.0) {
             self.started_s = Some(now);
@@ -347,7 +362,7 @@ impl Session {
                 out.brake_n,
                 out.active.names().map(str::to_string).collect(),
             ),
-            None if self.stale => (0.0, 0.0, vec!["watchdog".to_string()]),
+            None if self.stale || self.held => (0.0, 0.0, vec!["watchdog".to_string()]),
             None => (0.0, 0.0, Vec::new()),
         };
         StateMsg {

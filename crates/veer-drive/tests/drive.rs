@@ -125,6 +125,53 @@ fn watchdog_brakes_a_silent_driver_to_rest_with_the_assist_off_and_on() {
 }
 
 #[test]
+fn a_new_drive_or_a_restart_with_the_stick_held_waits_for_a_centred_stick() {
+    let centred = ClientMsg::Input {
+        steer: 0.0,
+        throttle: 0.0,
+    };
+    for assist_on in [false, true] {
+        let mut s = Session::new(&frictionless(), assist_on, 1);
+        for restart in [false, true] {
+            if restart {
+                // Driving along, then the page restarts (`R`) with the key still held.
+                drive_for(&mut s, 1.0, Some(full_throttle()));
+                let v = s.observation().state.ux_mps;
+                assert!(v > 0.2, "assist {assist_on}: {v} m/s before the restart");
+                s.apply(ClientMsg::Restart {});
+            }
+            // Full throttle before every step from the drive's first one: held at the start.
+            let x0 = s.observation().state.x_m;
+            drive_for(&mut s, 2.0, Some(full_throttle()));
+            let st = s.state_msg();
+            assert_eq!(
+                st.x_m, x0,
+                "assist {assist_on}, restart {restart}: it moved"
+            );
+            assert_eq!((st.force_n, st.ux_mps), (0.0, 0.0), "assist {assist_on}");
+            assert!(
+                st.op_force_n > 0.5 && !st.stale,
+                "the stick is fresh and held"
+            );
+            assert!(
+                st.active.iter().any(|a| a == "watchdog"),
+                "assist {assist_on}: the hold is explained: {:?}",
+                st.active
+            );
+            // Centred once, then the same key drives.
+            drive_for(&mut s, 0.05, Some(centred));
+            drive_for(&mut s, 0.5, Some(full_throttle()));
+            let v = s.observation().state.ux_mps;
+            assert!(v > 0.1, "assist {assist_on}, restart {restart}: {v} m/s");
+        }
+        // Switching the assist in or out mid-drive does not stop the robot.
+        s.apply(ClientMsg::Assist { on: !assist_on });
+        drive_for(&mut s, 0.3, Some(full_throttle()));
+        assert!(s.state_msg().force_n > 0.0, "assist {assist_on}: switched");
+    }
+}
+
+#[test]
 fn a_driver_who_leaves_stops_the_robot_at_once() {
     let mut s = Session::new(&frictionless(), false, 1);
     drive_for(
@@ -176,6 +223,12 @@ fn the_assist_corrects_near_a_wall_and_restart_resets() {
         steer: 0.6,
         throttle: 1.0,
     };
+    // A centred stick first: a drive holds the robot until it has seen one.
+    let centred = ClientMsg::Input {
+        steer: 0.0,
+        throttle: 0.0,
+    };
+    drive_for(&mut s, 0.05, Some(centred));
     let mut corrected = false;
     for _ in 0..300 {
         s.apply(into_wall);
