@@ -27,7 +27,9 @@ pub mod limit {
     pub const CONFIG_BYTES: u64 = 1 << 20;
     /// An occupancy map's YAML header: 64 KiB (a map_server header is a few hundred bytes).
     pub const MAP_HEADER_BYTES: u64 = 64 << 10;
-    /// An occupancy map's image (PGM or PNG): 64 MiB, an 8000 x 8000 greyscale map.
+    /// An occupancy map's image (PGM or PNG): 64 MiB. The largest map veer decodes has
+    /// 16 million cells (4000 x 4000, `veer_sim::map::MAX_CELLS`): 16 MB as a binary PGM,
+    /// up to 4 bytes a pixel (`255 `) as a text one.
     pub const MAP_IMAGE_BYTES: u64 = 64 << 20;
     /// A ROS 2 parameters file (YAML): 1 MiB.
     pub const PARAMS_BYTES: u64 = 1 << 20;
@@ -41,6 +43,95 @@ pub mod limit {
     pub const REPLAY_BYTES: u64 = 64 << 20;
     /// A tuning result (`tune-result.json`, `benchmark-tuning.json`, `stage1.json`): 16 MiB.
     pub const TUNING_BYTES: u64 = 16 << 20;
+}
+
+/// The most characters of a file an error quotes: a key, a column name or a value that is
+/// wrong is shown cut to this many (a 50 MB field is not echoed whole).
+pub const ECHO_CHARS: usize = 32;
+
+/// `text` as an error may quote it: at most [`ECHO_CHARS`] characters, a control
+/// character or a back quote as `?`, and a longer text cut, followed by `...` and its length.
+///
+/// # Example
+/// ```
+/// assert_eq!(veer_input::excerpt("abc"), "abc");
+/// let long = "x".repeat(1000);
+/// assert_eq!(veer_input::excerpt(&long), format!("{}... (1000 bytes)", "x".repeat(32)));
+/// ```
+pub fn excerpt(text: &str) -> String {
+    let mut out: String = text
+        .chars()
+        .take(ECHO_CHARS)
+        .map(|c| if c.is_control() || c == '`' { '?' } else { c })
+        .collect();
+    if text.chars().nth(ECHO_CHARS).is_some() {
+        out.push_str(&format!("... ({} bytes)", text.len()));
+    }
+    out
+}
+
+/// A parser's message (serde, TOML, YAML, CSV) made fit for an error about a file: its
+/// first line, with every double-quoted string left out (serde quotes a string value it did
+/// not expect: `invalid type: string "...", expected f64` becomes `invalid type: string,
+/// expected f64`) and every back-quoted piece cut to an [`excerpt`] (`` unknown field `...` ``
+/// keeps at most [`ECHO_CHARS`] characters of the key). What is left names what was
+/// expected, never more than a few dozen characters of the file.
+///
+/// # Example
+/// ```
+/// let m = veer_input::scrub("invalid type: string \"-----BEGIN KEY-----\", expected f64");
+/// assert_eq!(m, "invalid type: string, expected f64");
+/// ```
+pub fn scrub(message: &str) -> String {
+    let line = message.trim().lines().next().unwrap_or("").trim();
+    let mut out = String::new();
+    let mut chars = line.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' => {
+                // Up to the closing quote, past escaped ones (serde writes strings as Rust
+                // debug strings).
+                let mut escaped = false;
+                for d in chars.by_ref() {
+                    match (escaped, d) {
+                        (false, '\\') => escaped = true,
+                        (false, '"') => break,
+                        _ => escaped = false,
+                    }
+                }
+                if out.ends_with(' ') {
+                    out.pop();
+                }
+            }
+            '`' => {
+                let inner: String = chars.by_ref().take_while(|d| *d != '`').collect();
+                out.push('`');
+                out.push_str(&excerpt(&inner));
+                out.push('`');
+            }
+            c if c.is_control() => out.push('?'),
+            c => out.push(c),
+        }
+    }
+    // Whatever a parser says beyond this is not worth a line of its own.
+    const MESSAGE_CHARS: usize = 400;
+    if out.chars().count() > MESSAGE_CHARS {
+        out = out.chars().take(MESSAGE_CHARS).collect();
+        out.push_str("...");
+    }
+    out
+}
+
+/// The 1-based line and column (in characters) of byte `offset` of `text`.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut at = offset.min(text.len());
+    while !text.is_char_boundary(at) {
+        at -= 1;
+    }
+    let before = &text[..at];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
 }
 
 /// Why a file was not read.
@@ -88,25 +179,39 @@ impl InputError {
     }
 }
 
-impl fmt::Display for InputError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+impl InputError {
+    /// What was wrong, without the file: for an error whose file is named elsewhere (a
+    /// scenario error has the file and line fields of its own).
+    pub fn reason(&self) -> String {
         match self {
-            InputError::Io { path, source } => write!(f, "{}: {source}", path.display()),
-            InputError::NotRegular { path, kind } => write!(
-                f,
-                "{}: is {kind}, not a regular file (veer reads only regular files)",
-                path.display()
-            ),
-            InputError::TooLarge { path, limit_bytes } => write!(
-                f,
-                "{}: longer than the limit of {} for this kind of file",
-                path.display(),
+            InputError::Io { source, .. } => source.to_string(),
+            InputError::NotRegular { kind, .. } => {
+                format!("is {kind}, not a regular file (veer reads only regular files)")
+            }
+            InputError::TooLarge { limit_bytes, .. } => format!(
+                "longer than the limit of {} for this kind of file",
                 human_bytes(*limit_bytes)
             ),
-            InputError::NotText { path, line } => {
-                write!(f, "{}:{line}: not UTF-8 text", path.display())
-            }
+            InputError::NotText { .. } => "not UTF-8 text".into(),
         }
+    }
+
+    /// The line the error is on, if it has one (the first byte that is not UTF-8).
+    pub fn line(&self) -> Option<usize> {
+        match self {
+            InputError::NotText { line, .. } => Some(*line),
+            _ => None,
+        }
+    }
+}
+
+impl fmt::Display for InputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}", self.path().display())?;
+        if let Some(line) = self.line() {
+            write!(f, ":{line}")?;
+        }
+        write!(f, ": {}", self.reason())
     }
 }
 
@@ -289,6 +394,45 @@ mod tests {
         assert!(!msg.contains("PRIVATE") && !msg.contains("MIIE"), "{msg}");
         let e = read_text(dir.path().join("missing"), 10).unwrap_err();
         assert!(matches!(e, InputError::Io { .. }));
+    }
+
+    #[test]
+    fn excerpts_are_bounded_and_quoting_parsers_are_scrubbed() {
+        let secret = "-----BEGIN OPENSSH PRIVATE KEY-----\nb3BlbnNzaC1rZXktdjEAAAAA";
+        let e = excerpt(&secret.repeat(1000));
+        assert!(e.chars().count() < ECHO_CHARS + 30, "{e}");
+        let tail = format!("... ({} bytes)", 1000 * secret.len());
+        assert!(!e.contains('\n') && e.ends_with(&tail), "{e}");
+        assert_eq!(excerpt("a`b\tc"), "a?b?c");
+        let m = scrub(&format!(
+            "invalid type: string {secret:?}, expected struct MapMeta at line 1 column 1"
+        ));
+        assert_eq!(
+            m,
+            "invalid type: string, expected struct MapMeta at line 1 column 1"
+        );
+        // An escaped quote inside the string does not end it.
+        assert_eq!(
+            scrub(r#"invalid value: string "a\"b AWS_SECRET", expected x"#),
+            "invalid value: string, expected x"
+        );
+        let m = scrub(&format!(
+            "unknown field `{}`, expected one of `image`, `mode`",
+            "k".repeat(5000)
+        ));
+        assert!(m.starts_with("unknown field `kkkk") && m.len() < 120, "{m}");
+        assert!(m.ends_with("expected one of `image`, `mode`"), "{m}");
+        assert_eq!(scrub("invalid key\nexpected `=`\n"), "invalid key");
+        assert!(scrub(&"y".repeat(10_000)).len() < 410);
+    }
+
+    #[test]
+    fn lines_and_columns_count_characters() {
+        assert_eq!(line_col("ab\ncd", 4), (2, 2));
+        assert_eq!(line_col("é\né", 5), (2, 2));
+        assert_eq!(line_col("ab", 99), (1, 3));
+        // Inside a character: counted from its start.
+        assert_eq!(line_col("é", 1), (1, 1));
     }
 
     #[test]
