@@ -134,14 +134,20 @@ impl Occupancy {
     }
 }
 
-/// Loads the map whose YAML is at `path`.
+/// Loads the map whose YAML is at `path`. The YAML is read through `veer_input` (at most
+/// [`veer_input::limit::MAP_HEADER_BYTES`]), the image likewise (at most
+/// [`veer_input::limit::MAP_IMAGE_BYTES`]).
 ///
 /// # Errors
-/// `(key, message)`: the YAML key or `image` that is wrong, with the file.
+/// The YAML key or `image` that is wrong, with the file; never the file's contents (a
+/// `world.map` naming a file that is no map says where and what was expected, not what the
+/// file holds).
 pub fn load(path: &Path) -> Result<Occupancy, String> {
     let label = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{label}: {e}"))?;
-    let meta: MapMeta = serde_yaml_ng::from_str(&text).map_err(|e| format!("{label}: {e}"))?;
+    let text = veer_input::read_text(path, veer_input::limit::MAP_HEADER_BYTES)
+        .map_err(|e| e.to_string())?;
+    let meta: MapMeta = serde_yaml_ng::from_str(&text)
+        .map_err(|e| format!("{label}: {}", veer_input::scrub(&e.to_string())))?;
     let bad = |key: &str, msg: String| format!("{label}: {key}: {msg}");
     if !(meta.resolution.is_finite() && (1e-3..=10.0).contains(&meta.resolution)) {
         return Err(bad(
@@ -179,12 +185,15 @@ pub fn load(path: &Path) -> Result<Occupancy, String> {
     if !matches!(meta.mode.as_str(), "trinary" | "scale" | "raw") {
         return Err(bad(
             "mode",
-            format!("`{}` is not trinary, scale or raw", meta.mode),
+            format!(
+                "`{}` is not trinary, scale or raw",
+                veer_input::excerpt(&meta.mode)
+            ),
         ));
     }
     let image: PathBuf = path.parent().unwrap_or(Path::new(".")).join(&meta.image);
-    let (width, height, pixels) =
-        read_image(&image).map_err(|e| format!("{label}: image `{}`: {e}", meta.image))?;
+    let (width, height, pixels) = read_image(&image)
+        .map_err(|e| format!("{label}: image `{}`: {e}", veer_input::excerpt(&meta.image)))?;
     let mut free = vec![false; width * height];
     for (i, v) in pixels.iter().enumerate() {
         let (r, c) = (i / width, i % width);
@@ -204,7 +213,8 @@ pub fn load(path: &Path) -> Result<Occupancy, String> {
 
 /// Reads a PGM (`P5`, `P2`) or PNG image as 8-bit grey levels, row 0 the top.
 fn read_image(path: &Path) -> Result<(usize, usize, Vec<u8>), String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    let bytes = veer_input::read_bytes(path, veer_input::limit::MAP_IMAGE_BYTES)
+        .map_err(|e| e.to_string())?;
     if bytes.starts_with(b"\x89PNG") {
         return read_png(&bytes);
     }
@@ -263,12 +273,20 @@ fn read_pgm(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), String> {
         let px: Result<Vec<u8>, String> = text
             .split_ascii_whitespace()
             .take(w * h)
-            .map(|t| {
+            .enumerate()
+            .map(|(k, t)| {
                 t.parse::<usize>()
                     .ok()
                     .filter(|v| *v <= maxval)
                     .map(scale)
-                    .ok_or_else(|| format!("pixel `{t}` is not in 0..={maxval}"))
+                    .ok_or_else(|| {
+                        format!(
+                            "pixel {} (row {}, column {}) is not a number in 0..={maxval}",
+                            k + 1,
+                            k / w,
+                            k % w
+                        )
+                    })
             })
             .collect();
         let px = px?;
@@ -280,10 +298,24 @@ fn read_pgm(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), String> {
     Ok((w, h, pixels))
 }
 
+/// What the PNG decoder may allocate beside the image veer keeps (its row buffers, text
+/// and colour-profile chunks): 16 MiB.
+const PNG_DECODER_BYTES: usize = 16 << 20;
+
 fn read_png(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), String> {
-    let mut decoder = png::Decoder::new(bytes);
+    let mut decoder = png::Decoder::new_with_limits(
+        bytes,
+        png::Limits {
+            bytes: PNG_DECODER_BYTES,
+        },
+    );
     decoder.set_transformations(png::Transformations::normalize_to_color8());
-    let mut reader = decoder.read_info().map_err(|e| e.to_string())?;
+    let mut reader = decoder.read_info().map_err(|e| {
+        format!(
+            "not a PNG veer reads ({})",
+            veer_input::scrub(&e.to_string())
+        )
+    })?;
     let (w, h) = {
         let info = reader.info();
         (info.width as usize, info.height as usize)
@@ -291,8 +323,15 @@ fn read_png(bytes: &[u8]) -> Result<(usize, usize, Vec<u8>), String> {
     if w == 0 || h == 0 || w.saturating_mul(h) > MAX_CELLS {
         return Err(format!("{w} x {h} pixels: must be 1 to {MAX_CELLS} cells"));
     }
+    // The header's size is checked before the image is allocated: at most `MAX_CELLS`
+    // pixels of four 8-bit channels.
     let mut buf = vec![0; reader.output_buffer_size()];
-    let frame = reader.next_frame(&mut buf).map_err(|e| e.to_string())?;
+    let frame = reader.next_frame(&mut buf).map_err(|e| {
+        format!(
+            "not a PNG veer reads ({})",
+            veer_input::scrub(&e.to_string())
+        )
+    })?;
     let channels = frame.color_type.samples();
     // Colour images: the mean of the colour channels (alpha ignored), as map_server does.
     let colour = match frame.color_type {
@@ -420,9 +459,118 @@ mod tests {
         assert!(
             read_pgm(b"P2\n2 1\n255\n0 300\n")
                 .unwrap_err()
-                .contains("`300`")
+                .contains("pixel 2 (row 0, column 1) is not a number in 0..=255")
         );
         assert!(read_pgm(b"P5\n0 3\n255\n").is_err());
+    }
+
+    const SECRET: &str = "-----BEGIN OPENSSH PRIVATE KEY-----\n\
+        b3BlbnNzaC1rZXktdjEAAAAABG5vbmUAAAAEbm9uZQAAAAAAAAABAAAAMwAAAAtzc2gtZW\n\
+        -----END OPENSSH PRIVATE KEY-----\n\
+        AWS_SECRET=wJalrXUtnFEMIK7MDENGbPxRfiCYEXAMPLEKEY\n";
+
+    fn assert_quiet(e: &str) {
+        for piece in [
+            "BEGIN",
+            "OPENSSH",
+            "b3Blbn",
+            "AWS_SECRET",
+            "wJalr",
+            "EXAMPLEKEY",
+        ] {
+            assert!(!e.contains(piece), "shows `{piece}`: {e}");
+        }
+    }
+
+    #[test]
+    fn a_map_or_image_that_is_a_secret_is_named_not_shown() {
+        let dir = std::env::temp_dir().join(format!("veer-map-secret-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let key = dir.join("id_ed25519");
+        std::fs::write(&key, SECRET).unwrap();
+        let e = load(&key).unwrap_err();
+        assert!(e.starts_with(&key.display().to_string()), "{e}");
+        assert_quiet(&e);
+        // The same through a scenario's `world.map`.
+        let scenario = format!("[world]\nmap = \"{}\"\n", key.display());
+        let e = crate::scenario::Scenario::parse(&scenario, "s.toml", "s")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("world.map") && e.contains("id_ed25519"), "{e}");
+        assert_quiet(&e);
+        // As the image, and as the pixels of a text PGM.
+        std::fs::write(dir.join("key.pgm"), format!("P2\n4 4\n255\n{SECRET}")).unwrap();
+        for image in [key.display().to_string(), "key.pgm".into()] {
+            let yaml = dir.join("m.yaml");
+            std::fs::write(
+                &yaml,
+                format!("image: {image}\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n"),
+            )
+            .unwrap();
+            let e = load(&yaml).unwrap_err();
+            assert!(
+                e.starts_with(&yaml.display().to_string()) && e.contains("image"),
+                "{e}"
+            );
+            assert_quiet(&e);
+        }
+        // A key whose value is the secret, as YAML: the key is named, the value is not.
+        let yaml = dir.join("v.yaml");
+        std::fs::write(
+            &yaml,
+            "image: m.pgm\nresolution: wJalrXUtnFEMIK7MDENGbPxRfiCYEXAMPLEKEY\norigin: [0, 0, 0]\n",
+        )
+        .unwrap();
+        let e = load(&yaml).unwrap_err();
+        assert!(e.contains("resolution") && e.contains("line 2"), "{e}");
+        assert_quiet(&e);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// The CRC-32 of PNG chunks (ISO 3309), bit by bit: enough for a test's few bytes.
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = 0xffff_ffff_u32;
+        for &b in bytes {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 == 1 {
+                    0xedb8_8320 ^ (c >> 1)
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+
+    /// A PNG signature, an IHDR chunk for an 8-bit grey image of `w` x `h` and an empty
+    /// IDAT chunk: a header and no pixels.
+    fn png_header(w: u32, h: u32) -> Vec<u8> {
+        let mut out = b"\x89PNG\r\n\x1a\n".to_vec();
+        let mut chunk = |kind: &[u8], data: &[u8]| {
+            let mut body = kind.to_vec();
+            body.extend(data);
+            out.extend((data.len() as u32).to_be_bytes());
+            out.extend(&body);
+            out.extend(crc32(&body).to_be_bytes());
+        };
+        let mut ihdr = w.to_be_bytes().to_vec();
+        ihdr.extend(h.to_be_bytes());
+        ihdr.extend([8, 0, 0, 0, 0]);
+        chunk(b"IHDR", &ihdr);
+        chunk(b"IDAT", &[]);
+        out
+    }
+
+    #[test]
+    fn an_absurd_png_header_is_refused_before_the_image_is_allocated() {
+        // 100 000 x 100 000 pixels would be 10 GB: refused from the header.
+        let e = read_png(&png_header(100_000, 100_000)).unwrap_err();
+        assert!(e.contains("100000 x 100000 pixels: must be 1"), "{e}");
+        let e = read_png(&png_header(4001, 4000)).unwrap_err();
+        assert!(e.contains("must be 1 to 16000000 cells"), "{e}");
+        // A header within the limit but no pixels: the decoder's own error, no panic.
+        assert!(read_png(&png_header(10, 10)).is_err());
     }
 
     #[test]

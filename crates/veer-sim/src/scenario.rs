@@ -476,7 +476,11 @@ impl OperatorSpec {
             Some(n) => human::named(n).ok_or_else(|| {
                 (
                     "operator.name".to_string(),
-                    format!("unknown operator `{n}`; known: {}", human::NAMES.join(", ")),
+                    format!(
+                        "unknown operator `{}`; known: {}",
+                        veer_input::excerpt(n),
+                        human::NAMES.join(", ")
+                    ),
                 )
             })?,
         };
@@ -491,12 +495,12 @@ impl OperatorSpec {
                 serde_path_to_error::deserialize::<_, HumanParams>(toml::Value::Table(table))
                     .map_err(|e| {
                         let path = e.path().to_string();
-                        let msg = first_line(&e.into_inner().to_string());
+                        let msg = veer_input::scrub(&e.into_inner().to_string());
                         let field = if path.is_empty() || path == "." {
                             // An unknown key: serde names it in the message.
                             "operator.human".to_string()
                         } else {
-                            format!("operator.human.{path}")
+                            format!("operator.human.{}", bounded_path(&path))
                         };
                         (field, msg)
                     })?
@@ -584,12 +588,14 @@ impl Scenario {
     /// A [`ScenarioError`] naming the file, line, column and field.
     pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError {
-            file: label.clone(),
-            line: None,
-            column: None,
-            field: None,
-            message: format!("cannot read: {e}"),
+        let text = veer_input::read_text(path, veer_input::limit::SCENARIO_BYTES).map_err(|e| {
+            ScenarioError {
+                file: label.clone(),
+                line: e.line(),
+                column: None,
+                field: None,
+                message: e.reason(),
+            }
         })?;
         let stem = path
             .file_stem()
@@ -649,16 +655,18 @@ impl Scenario {
                 message,
             }
         };
+        // A parser's message quotes the file (a TOML error shows the offending line): only
+        // its scrubbed first line is kept, beside the line, column and key.
         let de = toml::Deserializer::parse(text)
-            .map_err(|e| at(e.span(), None, first_line(e.message())))?;
+            .map_err(|e| at(e.span(), None, veer_input::scrub(e.message())))?;
         let file: File = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
-            let field = (path != "." && !path.is_empty()).then_some(path);
+            let field = (path != "." && !path.is_empty()).then(|| bounded_path(&path));
             let inner = e.into_inner();
-            at(inner.span(), field, first_line(inner.message()))
+            at(inner.span(), field, veer_input::scrub(inner.message()))
         })?;
         let doc: toml::Table =
-            toml::from_str(text).map_err(|e| at(e.span(), None, first_line(e.message())))?;
+            toml::from_str(text).map_err(|e| at(e.span(), None, veer_input::scrub(e.message())))?;
         bounds::check(&doc)
             .and_then(|()| build(file, default_name, base_dir))
             .map_err(|(path, message)| {
@@ -685,7 +693,8 @@ impl Scenario {
         let p = veer_presets::by_name(name)
             .ok_or_else(|| {
                 format!(
-                    "unknown preset `{name}`; known: {}",
+                    "unknown preset `{}`; known: {}",
+                    veer_input::excerpt(name),
                     veer_presets::NAMES.join(", ")
                 )
             })?
@@ -800,16 +809,18 @@ impl Scenario {
     }
 }
 
-fn first_line(s: &str) -> String {
-    s.trim().lines().next().unwrap_or("").trim().to_string()
+/// A field's dotted path as an error shows it: each key the file wrote cut to an excerpt
+/// (an unknown key can be any text).
+fn bounded_path(path: &str) -> String {
+    path.split('.')
+        .map(veer_input::excerpt)
+        .collect::<Vec<_>>()
+        .join(".")
 }
 
 /// 1-based line and column of byte `offset`.
 fn line_col(text: &str, offset: usize) -> (usize, usize) {
-    let before = &text[..offset.min(text.len())];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
+    veer_input::line_col(text, offset)
 }
 
 /// The span of the value at a dotted path such as `robot.sensors[1].offset_m`, if the
@@ -1146,7 +1157,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
             "assist.preset".to_string(),
             format!(
                 "unknown preset `{}`; known: {}",
-                a.preset,
+                veer_input::excerpt(&a.preset),
                 veer_presets::NAMES.join(", ")
             ),
         )

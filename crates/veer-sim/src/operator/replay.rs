@@ -158,7 +158,7 @@ impl Replay {
                     let what = if field.is_empty() {
                         "empty".to_string()
                     } else {
-                        format!("not a number (`{field}`)")
+                        format!("not a number (`{}`)", veer_input::excerpt(field))
                     };
                     err(Some(line), Some(name), what)
                 })?;
@@ -166,7 +166,7 @@ impl Replay {
                     return Err(err(
                         Some(line),
                         Some(name),
-                        format!("not finite (`{field}`)"),
+                        format!("not finite (`{}`)", veer_input::excerpt(field)),
                     ));
                 }
                 got[k] = v;
@@ -194,20 +194,24 @@ impl Replay {
         })
     }
 
-    /// Reads a CSV file; errors name the file by its file name.
+    /// Reads a CSV file, at most [`veer_input::limit::REPLAY_BYTES`] of it; errors name
+    /// the file by its file name.
     ///
     /// # Errors
-    /// The file cannot be read, or as [`Replay::from_csv_text_named`].
+    /// The file cannot be read (not a regular file, longer than the limit, not UTF-8), or as
+    /// [`Replay::from_csv_text_named`].
     pub fn from_file(path: &Path) -> Result<Replay, ReplayError> {
         let label = path.file_name().map_or_else(
             || path.display().to_string(),
             |n| n.to_string_lossy().into(),
         );
-        let text = std::fs::read_to_string(path).map_err(|e| ReplayError {
-            file: path.display().to_string(),
-            line: None,
-            column: None,
-            message: format!("cannot read: {e}"),
+        let text = veer_input::read_text(path, veer_input::limit::REPLAY_BYTES).map_err(|e| {
+            ReplayError {
+                file: path.display().to_string(),
+                line: e.line(),
+                column: None,
+                message: e.reason(),
+            }
         })?;
         Replay::from_csv_text_named(&text, &label)
     }
@@ -302,5 +306,26 @@ mod tests {
         assert!(e.message.contains("no data"), "{e}");
         let e = Replay::from_csv_text("t_s,steer_rad,force_n\n0,inf,0\n").unwrap_err();
         assert_eq!(e.column.as_deref(), Some("steer_rad"));
+    }
+
+    #[test]
+    fn a_huge_field_is_quoted_a_few_dozen_characters_at_most() {
+        let field = format!("AWS_SECRET={}", "k".repeat(1 << 20));
+        let e =
+            Replay::from_csv_text(&format!("t_s,steer_rad,force_n\n0,{field},0\n")).unwrap_err();
+        let m = e.to_string();
+        assert!(
+            m.starts_with("<csv>:2: column `steer_rad`: not a number"),
+            "{m}"
+        );
+        assert!(m.len() < 120 && !m.contains(&"k".repeat(40)), "{m}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_refused_before_it_is_read() {
+        let e = Replay::from_file(Path::new("/dev/zero")).unwrap_err();
+        assert_eq!(e.file, "/dev/zero");
+        assert!(e.message.contains("not a regular file"), "{e}");
     }
 }
