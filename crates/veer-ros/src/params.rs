@@ -105,28 +105,37 @@ pub const RUNTIME_SETTABLE: &[&str] = &["enabled"];
 pub const SENSORS: usize = 4;
 
 impl Params {
-    /// Reads a params file.
+    /// Reads a params file, at most [`veer_input::limit::PARAMS_BYTES`] of it.
     ///
     /// # Errors
-    /// `FILE:LINE: parameter NAME: ...` for a bad value, unknown name or wrong type; the
-    /// YAML parser's line for a syntax error.
+    /// The file cannot be read (not a regular file, longer than the limit, not UTF-8), or
+    /// as [`Params::parse`].
     pub fn load(path: &Path) -> Result<Params, String> {
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{label}: {e}"))?;
+        let text = veer_input::read_text(path, veer_input::limit::PARAMS_BYTES)
+            .map_err(|e| e.to_string())?;
         Params::parse(&text, &label)
     }
 
     /// Parses params-file text; `label` names it in errors.
     ///
+    /// The node's parameters may come in more than one section (`veer` and `/**`, as ROS 2
+    /// merges them); a parameter set in two of them is refused, naming both lines.
+    ///
     /// # Errors
-    /// As [`Params::load`].
+    /// `FILE:LINE: parameter NAME: ...` for a bad value, an unknown name (refused as soon as
+    /// it is met), a wrong type, a NaN or infinite number, or a parameter given twice; the
+    /// YAML parser's line for a syntax error. No error quotes more of the file than a few
+    /// dozen characters of a name or value.
     pub fn parse(text: &str, label: &str) -> Result<Params, String> {
-        let doc: serde_yaml_ng::Value =
-            serde_yaml_ng::from_str(text).map_err(|e| format!("{label}: {e}"))?;
+        let doc: serde_yaml_ng::Value = serde_yaml_ng::from_str(text)
+            .map_err(|e| format!("{label}: {}", veer_input::scrub(&e.to_string())))?;
         let root = doc
             .as_mapping()
             .ok_or_else(|| format!("{label}: expected a map of node names"))?;
-        let mut flat = BTreeMap::new();
+        let sections = Sections::of(text);
+        let known = known_names();
+        let mut flat: BTreeMap<String, (serde_json::Value, usize)> = BTreeMap::new();
         let mut found = false;
         for (node, body) in root {
             let name = node.as_str().unwrap_or("");
@@ -134,43 +143,51 @@ impl Params {
                 continue; // another node's parameters
             }
             found = true;
+            let lines = sections.of_node(name);
             let params = body
                 .as_mapping()
                 .and_then(|m| m.get("ros__parameters"))
                 .ok_or_else(|| {
-                    format!(
-                        "{label}:{}: `{name}` has no `ros__parameters`",
-                        line_of(text, name)
-                    )
+                    format!("{label}:{}: `{name}` has no `ros__parameters`", lines.start)
                 })?;
-            flatten("", params, &mut flat);
+            let mut section = Vec::new();
+            flatten("", params, &known, &mut section).map_err(|(key, why)| {
+                format!(
+                    "{label}:{}: parameter {}: {why}",
+                    line_in(text, &lines, &key),
+                    veer_input::excerpt(&key)
+                )
+            })?;
+            for (key, value) in section {
+                let line = line_in(text, &lines, &key);
+                if let Some((_, first)) = flat.get(&key) {
+                    return Err(format!(
+                        "{label}:{line}: parameter {key}: set again (first at line {first}); \
+                         give each parameter once"
+                    ));
+                }
+                flat.insert(key, (value, line));
+            }
         }
         if !found {
             return Err(format!(
                 "{label}: no parameters for node `veer` (keys `veer`, `/veer` or `/**`)"
             ));
         }
-        let value = serde_json::Value::Object(flat.into_iter().collect());
+        let line_of = |key: &str| flat.get(key).map_or(0, |(_, line)| *line);
+        let value = serde_json::Value::Object(
+            flat.iter()
+                .map(|(k, (v, _))| (k.clone(), v.clone()))
+                .collect(),
+        );
         let p: Params = serde_path_to_error::deserialize(value).map_err(|e| {
             let key = e.path().to_string();
             let key = key.split('[').next().unwrap_or("").to_string();
-            let shown = if key == "." { "?".into() } else { key.clone() };
-            let msg = e.into_inner().to_string();
-            // An unknown field names itself in the message.
-            let line_key = if shown == "?" {
-                msg.split('`').nth(1).unwrap_or("").to_string()
-            } else {
-                shown.clone()
-            };
-            format!(
-                "{label}:{}: parameter {}: {msg}",
-                line_of(text, line_key.rsplit('.').next().unwrap_or("")),
-                if shown == "?" { line_key } else { shown }
-            )
+            let msg = veer_input::scrub(&e.into_inner().to_string());
+            format!("{label}:{}: parameter {key}: {msg}", line_of(&key))
         })?;
-        p.check().map_err(|(key, msg)| {
-            format!("{label}:{}: parameter {key}: {msg}", line_of(text, key))
-        })?;
+        p.check()
+            .map_err(|(key, msg)| format!("{label}:{}: parameter {key}: {msg}", line_of(key)))?;
         Ok(p)
     }
 
@@ -184,7 +201,7 @@ impl Params {
                 "assist_preset",
                 format!(
                     "unknown preset `{}`; known: {}",
-                    self.assist_preset,
+                    veer_input::excerpt(&self.assist_preset),
                     veer_presets::NAMES.join(", ")
                 ),
             ));
@@ -215,7 +232,12 @@ impl Params {
             }
         }
         for (i, t) in self.range_topics.iter().enumerate() {
-            check_topic(t).map_err(|e| ("range_topics", format!("[{i}] `{t}`: {e}")))?;
+            check_topic(t).map_err(|e| {
+                (
+                    "range_topics",
+                    format!("[{i}] `{}`: {e}", veer_input::excerpt(t)),
+                )
+            })?;
         }
         for (key, t) in [
             ("odom_topic", &self.odom_topic),
@@ -224,7 +246,7 @@ impl Params {
             ("state_topic", &self.state_topic),
             ("diagnostics_topic", &self.diagnostics_topic),
         ] {
-            check_topic(t).map_err(|e| (key, format!("`{t}`: {e}")))?;
+            check_topic(t).map_err(|e| (key, format!("`{}`: {e}", veer_input::excerpt(t))))?;
         }
         if self.cmd_in_topic == self.cmd_out_topic {
             return Err((
@@ -294,7 +316,25 @@ pub fn check_topic(t: &str) -> Result<(), String> {
     Ok(())
 }
 
-fn flatten(prefix: &str, v: &serde_yaml_ng::Value, out: &mut BTreeMap<String, serde_json::Value>) {
+/// The names of every parameter.
+fn known_names() -> Vec<String> {
+    match serde_json::to_value(Params::default()) {
+        Ok(serde_json::Value::Object(m)) => m.keys().cloned().collect(),
+        _ => Vec::new(),
+    }
+}
+
+/// Appends the parameters under `v` to `out` as `(dotted name, value)`, in the file's order.
+///
+/// # Errors
+/// `(name, problem)`: a name not in `known` (at the first one met), a NaN or infinite
+/// number, or a value no parameter can hold.
+fn flatten(
+    prefix: &str,
+    v: &serde_yaml_ng::Value,
+    known: &[String],
+    out: &mut Vec<(String, serde_json::Value)>,
+) -> Result<(), (String, String)> {
     if let Some(m) = v.as_mapping() {
         for (k, v) in m {
             let k = match k {
@@ -309,29 +349,131 @@ fn flatten(prefix: &str, v: &serde_yaml_ng::Value, out: &mut BTreeMap<String, se
             } else {
                 format!("{prefix}.{k}")
             };
-            flatten(&name, v, out);
+            flatten(&name, v, known, out)?;
         }
+        Ok(())
     } else {
-        let json = serde_json::to_value(v).unwrap_or(serde_json::Value::Null);
-        out.insert(prefix.to_string(), json);
+        if !known.iter().any(|k| k == prefix) {
+            return Err((
+                prefix.to_string(),
+                format!("unknown parameter; known: {}", known.join(", ")),
+            ));
+        }
+        let json = to_json(v).map_err(|why| (prefix.to_string(), why))?;
+        out.push((prefix.to_string(), json));
+        Ok(())
     }
 }
 
-/// The 1-based line where `key:` first appears (0 if nowhere).
-fn line_of(text: &str, key: &str) -> usize {
-    if key.is_empty() {
-        return 0;
+/// A parameter's value as JSON, for the typed read.
+///
+/// # Errors
+/// A NaN or infinite number (`.nan`, `.inf`: JSON has no such number, and no parameter
+/// takes one), a map inside a list, or a tagged value.
+fn to_json(v: &serde_yaml_ng::Value) -> Result<serde_json::Value, String> {
+    use serde_yaml_ng::Value as Y;
+    Ok(match v {
+        Y::Null => serde_json::Value::Null,
+        Y::Bool(b) => serde_json::Value::Bool(*b),
+        Y::Number(n) => {
+            if let Some(i) = n.as_i64() {
+                i.into()
+            } else if let Some(u) = n.as_u64() {
+                u.into()
+            } else {
+                let f = n.as_f64().unwrap_or(f64::NAN);
+                let spelled = if f.is_nan() {
+                    ".nan"
+                } else if f > 0.0 {
+                    ".inf"
+                } else {
+                    "-.inf"
+                };
+                serde_json::Number::from_f64(f)
+                    .map(serde_json::Value::Number)
+                    .ok_or_else(|| format!("`{spelled}` is not a finite number"))?
+            }
+        }
+        Y::String(s) => serde_json::Value::String(s.clone()),
+        Y::Sequence(items) => serde_json::Value::Array(
+            items
+                .iter()
+                .map(|item| match item {
+                    Y::Mapping(_) | Y::Sequence(_) => {
+                        Err("a list holds numbers, strings or booleans, not lists or maps".into())
+                    }
+                    other => to_json(other),
+                })
+                .collect::<Result<_, _>>()?,
+        ),
+        // Maps are flattened before a value gets here; one inside a list is refused above.
+        Y::Mapping(_) => return Err("a map is no parameter value".into()),
+        Y::Tagged(_) => return Err("a tagged value (`!tag`) is no parameter value".into()),
+    })
+}
+
+/// Where the node sections of a params file are: the lines of its top-level keys.
+struct Sections {
+    /// `(key, 1-based line)` of every top-level key written in block style, in order.
+    keys: Vec<(String, usize)>,
+    /// Lines in the text.
+    lines: usize,
+}
+
+impl Sections {
+    fn of(text: &str) -> Sections {
+        let mut keys = Vec::new();
+        let mut lines = 0;
+        for (i, l) in text.lines().enumerate() {
+            lines = i + 1;
+            if l.starts_with([' ', '\t', '#', '-']) || l.is_empty() {
+                continue;
+            }
+            if let Some((k, _)) = l.split_once(':') {
+                let k = k.trim().trim_matches(['"', '\'']);
+                keys.push((k.to_string(), i + 1));
+            }
+        }
+        Sections { keys, lines }
     }
-    text.lines()
-        .position(|l| {
-            let l = l.trim_start().trim_start_matches(['"', '\'']);
-            l.strip_prefix(key).is_some_and(|r| {
-                r.trim_start_matches(['"', '\''])
-                    .trim_start()
-                    .starts_with(':')
-            })
-        })
-        .map_or(0, |i| i + 1)
+
+    /// The lines of node `name`'s section, from its key to the line before the next
+    /// top-level key (the whole text if the key is not found at the left margin).
+    fn of_node(&self, name: &str) -> std::ops::Range<usize> {
+        let Some(k) = self.keys.iter().position(|(k, _)| k == name) else {
+            return 1..self.lines + 1;
+        };
+        let start = self.keys[k].1;
+        let end = self.keys.get(k + 1).map_or(self.lines + 1, |(_, l)| *l);
+        start..end
+    }
+}
+
+/// The 1-based line of the dotted parameter `key` within the lines `section` (each part
+/// searched after the line of the one before); the section's first line if not found.
+fn line_in(text: &str, section: &std::ops::Range<usize>, key: &str) -> usize {
+    let mut from = section.start;
+    for part in key.split('.') {
+        let found = text
+            .lines()
+            .enumerate()
+            .map(|(i, l)| (i + 1, l))
+            .skip(from)
+            .take_while(|(n, _)| *n < section.end)
+            .find(|(_, l)| {
+                let l = l.trim_start().trim_start_matches(['"', '\'']);
+                l.strip_prefix(part).is_some_and(|r| {
+                    r.trim_start_matches(['"', '\''])
+                        .trim_start()
+                        .starts_with(':')
+                })
+            });
+        match found {
+            Some((n, _)) => from = n,
+            None => break,
+        }
+    }
+    from
 }
 
 #[cfg(test)]
@@ -360,7 +502,19 @@ mod tests {
             ),
             (
                 "veer:\n  ros__parameters:\n    gain: 2.0\n",
-                "p.yaml:3: parameter gain: unknown field `gain`",
+                "p.yaml:3: parameter gain: unknown parameter; known: assist_preset, ",
+            ),
+            (
+                "veer:\n  ros__parameters:\n    mass_kg: .nan\n",
+                "p.yaml:3: parameter mass_kg: `.nan` is not a finite number",
+            ),
+            (
+                "veer:\n  ros__parameters:\n    mass_kg: -.inf\n",
+                "p.yaml:3: parameter mass_kg: `-.inf` is not a finite number",
+            ),
+            (
+                "veer:\n  ros__parameters:\n    range_topics: [/a, .inf, /c, /d]\n",
+                "p.yaml:3: parameter range_topics: `.inf` is not a finite number",
             ),
             (
                 "veer:\n  ros__parameters:\n    enabled: maybe\n",
@@ -391,6 +545,60 @@ mod tests {
         for (text, want) in cases {
             let e = Params::parse(text, "p.yaml").unwrap_err();
             assert!(e.starts_with(want), "{text:?}: got {e}");
+        }
+    }
+
+    #[test]
+    fn a_second_node_section_gives_its_own_lines() {
+        let text = "/**:\n  ros__parameters:\n    enabled: true\n    mass_kg: 2.0\n\
+                    veer:\n  ros__parameters:\n    control_rate_hz: 50.0\n    mass_kg: 0.0\n";
+        // mass_kg is given in both sections: refused at the second, naming the first.
+        let e = Params::parse(text, "p.yaml").unwrap_err();
+        assert_eq!(
+            e,
+            "p.yaml:8: parameter mass_kg: set again (first at line 4); give each parameter once"
+        );
+        let text = "/**:\n  ros__parameters:\n    enabled: true\n    wheelbase_m: 0.2\n\
+                    veer:\n  ros__parameters:\n    control_rate_hz: 50.0\n    mass_kg: 0.0\n";
+        let e = Params::parse(text, "p.yaml").unwrap_err();
+        assert!(
+            e.starts_with("p.yaml:8: parameter mass_kg: must be in"),
+            "{e}"
+        );
+        let text = "/**:\n  ros__parameters:\n    enabled: true\n\
+                    veer:\n  ros__parameters:\n    control_rate_hz: 50.0\n    gain: 1\n";
+        let e = Params::parse(text, "p.yaml").unwrap_err();
+        assert!(e.starts_with("p.yaml:7: parameter gain: unknown"), "{e}");
+        let text = "/**:\n  ros__parameters:\n    enabled: false\n\
+                    veer:\n  ros__parameters:\n    control_rate_hz: 50.0\n";
+        let p = Params::parse(text, "p.yaml").unwrap();
+        assert!(!p.enabled && p.control_rate_hz == 50.0);
+    }
+
+    #[test]
+    fn errors_quote_at_most_a_few_dozen_characters_of_the_file() {
+        let long = "k".repeat(1 << 20);
+        for text in [
+            format!("veer:\n  ros__parameters:\n    odom_topic: /{long}x-\n"),
+            // YAML takes keys up to 1024 characters (a longer one is a syntax error).
+            format!("veer:\n  ros__parameters:\n    {}: 1\n", &long[..1000]),
+            format!("veer:\n  ros__parameters:\n    enabled: \"{long}\"\n"),
+            format!("veer:\n  ros__parameters:\n    assist_preset: {long}\n"),
+        ] {
+            let e = Params::parse(&text, "p.yaml").unwrap_err();
+            assert!(
+                e.starts_with("p.yaml:3: parameter "),
+                "{}",
+                &e[..200.min(e.len())]
+            );
+            assert!(e.len() < 500, "{}", &e[..500]);
+        }
+        let secret = "-----BEGIN OPENSSH PRIVATE KEY-----\nb3BlbnNzaC1rZXktdjEAAAAABG5vbmU\n\
+                      -----END OPENSSH PRIVATE KEY-----\nAWS_SECRET=wJalrXUtnFEMIK7MDENG\n";
+        let e = Params::parse(secret, "p.yaml").unwrap_err();
+        assert!(e.starts_with("p.yaml: "), "{e}");
+        for part in ["BEGIN", "b3Blbn", "AWS_SECRET", "wJalr"] {
+            assert!(!e.contains(part), "{e}");
         }
     }
 
