@@ -95,13 +95,15 @@ impl ExperimentConfig {
         Ok(cfg)
     }
 
-    /// Reads and parses a file.
+    /// Reads and parses a file, at most [`veer_input::limit::CONFIG_BYTES`] of it.
     ///
     /// # Errors
-    /// As [`ExperimentConfig::parse`], or the file cannot be read.
+    /// As [`ExperimentConfig::parse`], or the file cannot be read (not a regular file,
+    /// longer than the limit, not UTF-8).
     pub fn load(path: &Path) -> Result<ExperimentConfig, String> {
         let label = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{label}: {e}"))?;
+        let text = veer_input::read_text(path, veer_input::limit::CONFIG_BYTES)
+            .map_err(|e| e.to_string())?;
         ExperimentConfig::parse(&text, &label)
     }
 
@@ -119,7 +121,8 @@ impl ExperimentConfig {
         for o in &self.operators {
             if veer_sim::operator::human::named(o).is_none() {
                 return Err(format!(
-                    "field `operators`: unknown operator `{o}`; known: {}",
+                    "field `operators`: unknown operator `{}`; known: {}",
+                    veer_input::excerpt(o),
                     veer_sim::operator::human::NAMES.join(", ")
                 ));
             }
@@ -130,7 +133,8 @@ impl ExperimentConfig {
         {
             if veer_presets::by_name(p).is_none() {
                 return Err(format!(
-                    "unknown preset `{p}`; known: {}",
+                    "unknown preset `{}`; known: {}",
+                    veer_input::excerpt(p),
                     veer_presets::NAMES.join(", ")
                 ));
             }
@@ -157,22 +161,31 @@ impl ExperimentConfig {
 /// Parses TOML text into `T`; `label` names it in errors, which give the line and the key.
 ///
 /// # Errors
-/// A one-line message: `LABEL:LINE: field `KEY`: MESSAGE`.
+/// A one-line message: `LABEL:LINE: field `KEY`: MESSAGE`, or `LABEL:LINE:COLUMN: MESSAGE`
+/// for a syntax error. The message is the parser's, scrubbed ([`veer_input::scrub`]): the
+/// TOML parser's own text shows the offending line of the file, which an error never does.
 pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, label: &str) -> Result<T, String> {
-    let de = toml::Deserializer::parse(text).map_err(|e| format!("{label}: {e}"))?;
+    let de = toml::Deserializer::parse(text).map_err(|e| {
+        let msg = veer_input::scrub(e.message());
+        match e.span() {
+            Some(s) => {
+                let (l, c) = veer_input::line_col(text, s.start);
+                format!("{label}:{l}:{c}: {msg}")
+            }
+            None => format!("{label}: {msg}"),
+        }
+    })?;
     serde_path_to_error::deserialize(de).map_err(|e| {
-        let path = e.path().to_string();
+        let path = e
+            .path()
+            .to_string()
+            .split('.')
+            .map(veer_input::excerpt)
+            .collect::<Vec<_>>()
+            .join(".");
         let inner = e.into_inner();
-        let line = inner
-            .span()
-            .map(|s| text[..s.start.min(text.len())].matches('\n').count() + 1);
-        let msg = inner
-            .message()
-            .trim()
-            .lines()
-            .next()
-            .unwrap_or("")
-            .to_string();
+        let line = inner.span().map(|s| veer_input::line_col(text, s.start).0);
+        let msg = veer_input::scrub(inner.message());
         match line {
             Some(l) => format!("{label}:{l}: field `{path}`: {msg}"),
             None => format!("{label}: field `{path}`: {msg}"),
@@ -199,6 +212,24 @@ mod tests {
                 .unwrap_err();
             assert!(e.contains("bootstrap_resamples"), "{e}");
         }
+    }
+
+    #[test]
+    fn errors_quote_no_line_of_the_file() {
+        let secret = "-----BEGIN OPENSSH PRIVATE KEY-----\nb3BlbnNzaC1rZXktdjEAAAAABG5vbmU\n\
+                      AWS_SECRET=wJalrXUtnFEMIK7MDENGbPxRfiCY\n";
+        let e = ExperimentConfig::parse(secret, "f.toml").unwrap_err();
+        assert!(e.starts_with("f.toml:1:"), "{e}");
+        for part in ["BEGIN", "OPENSSH", "b3Blbn", "AWS_SECRET", "wJalr"] {
+            assert!(!e.contains(part), "{e}");
+        }
+        let e =
+            ExperimentConfig::parse("seeds = \"wJalrXUtnFEMIK7MDENG\"\n", "f.toml").unwrap_err();
+        assert!(
+            e.starts_with("f.toml:1: field `seeds`: invalid type"),
+            "{e}"
+        );
+        assert!(!e.contains("wJalr"), "{e}");
     }
 
     #[test]

@@ -109,7 +109,11 @@ fn unknown(name: &str) -> String {
         .copied()
         .filter(|n| knobs(n).is_some())
         .collect();
-    format!("unknown assist `{name}`; known: {}", known.join(", "))
+    format!(
+        "unknown assist `{}`; known: {}",
+        veer_input::excerpt(name),
+        known.join(", ")
+    )
 }
 
 /// Puts assist `name` with `params` on `scenario` (its robot's body; the scenario's sensor

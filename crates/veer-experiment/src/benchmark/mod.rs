@@ -129,13 +129,17 @@ impl BenchmarkConfig {
                 .enumerate()
                 .find(|(i, x)| list[..*i].contains(x))
             {
-                return Err(format!("field `{key}`: `{}` is listed twice", d.1));
+                return Err(format!(
+                    "field `{key}`: `{}` is listed twice",
+                    veer_input::excerpt(d.1)
+                ));
             }
         }
         for o in &self.operators {
             if veer_sim::operator::human::named(o).is_none() {
                 return Err(format!(
-                    "field `operators`: unknown operator `{o}`; known: {}",
+                    "field `operators`: unknown operator `{}`; known: {}",
+                    veer_input::excerpt(o),
                     veer_sim::operator::human::NAMES.join(", ")
                 ));
             }
