@@ -33,22 +33,71 @@ struct Sample {
 /// The columns the file must have.
 const COLUMNS: [&str; 2] = ["distance_m", "voltage_v"];
 
-/// The 1-based line of the record that the CSV reader places at byte `byte` of `text`.
-/// The reader's own positions point before the blank and comment lines it skipped, so
-/// those are skipped here too.
-fn line_at(text: &str, byte: u64) -> u64 {
-    let start = usize::try_from(byte).map_or(text.len(), |b| b.min(text.len()));
-    let mut line = 1 + text.as_bytes()[..start]
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count() as u64;
-    for content in text[start..].lines() {
-        if !(content.is_empty() || content.starts_with('#')) {
-            break;
+/// Lines of the records of a CSV text, for positions that only move forward: each byte of
+/// the text is counted once over the whole file.
+struct Lines<'a> {
+    text: &'a str,
+    /// A byte of the text and its 1-based line.
+    byte: usize,
+    line: u64,
+}
+
+impl<'a> Lines<'a> {
+    fn new(text: &'a str) -> Lines<'a> {
+        Lines {
+            text,
+            byte: 0,
+            line: 1,
         }
-        line += 1;
     }
-    line
+
+    /// The 1-based line of the record that the CSV reader places at byte `byte`. The
+    /// reader's own positions point before the blank and comment lines it skipped, so
+    /// those are skipped here too.
+    fn at(&mut self, byte: u64) -> u64 {
+        let bytes = self.text.as_bytes();
+        let start = usize::try_from(byte).map_or(bytes.len(), |b| b.min(bytes.len()));
+        if start < self.byte {
+            (self.byte, self.line) = (0, 1);
+        }
+        self.line += bytes[self.byte..start]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count() as u64;
+        self.byte = start;
+        let mut line = self.line;
+        for content in self.text[start..].lines() {
+            if !(content.is_empty() || content.starts_with('#')) {
+                break;
+            }
+            line += 1;
+        }
+        line
+    }
+}
+
+/// The header's columns as an error may show them: those that are plain names (letters,
+/// digits, `_`), at most eight, each cut to an excerpt; never a line of some other file.
+fn shown_columns(header: &csv::StringRecord) -> String {
+    let plain =
+        |h: &&str| !h.is_empty() && h.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+    let names: Vec<String> = header
+        .iter()
+        .filter(plain)
+        .take(8)
+        .map(|h| format!("`{}`", veer_input::excerpt(h)))
+        .collect();
+    let others = header.len() - names.len();
+    match (names.is_empty(), others) {
+        (true, _) => format!(
+            "its {} column{} {} no plain name",
+            header.len(),
+            if header.len() == 1 { "" } else { "s" },
+            if header.len() == 1 { "has" } else { "have" }
+        ),
+        (false, 0) => format!("it has {}", names.join(", ")),
+        (false, n) => format!("it has {} and {n} more", names.join(", ")),
+    }
 }
 
 /// Reads the samples of a CSV file's `text`; `label` names the file in errors.
@@ -57,12 +106,12 @@ fn parse_samples(label: &str, text: &str) -> CliResult<Vec<Sample>> {
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
         .from_reader(text.as_bytes());
-    let line_of = |pos: Option<&csv::Position>| pos.map_or(0, |p| line_at(text, p.byte()));
+    let mut lines = Lines::new(text);
     let header = reader
         .headers()
         .map_err(|e| csv_error(label, text, &e))?
         .clone();
-    let header_line = line_of(header.position());
+    let header_line = header.position().map_or(0, |p| lines.at(p.byte()));
     if header.iter().all(str::is_empty) {
         return Err(CliError::input(format!(
             "{label}: no header; the first line must name the columns `distance_m,voltage_v`"
@@ -75,9 +124,9 @@ fn parse_samples(label: &str, text: &str) -> CliResult<Vec<Sample>> {
             (Some((i, _)), None) => i,
             (None, _) => {
                 return Err(CliError::input(format!(
-                    "{label}:{header_line}: the header has no column `{name}` (it has \
-                     `{}`); it must name `distance_m` and `voltage_v`",
-                    header.iter().collect::<Vec<_>>().join(",")
+                    "{label}:{header_line}: the header has no column `{name}` ({}); it must \
+                     name `distance_m` and `voltage_v`",
+                    shown_columns(&header)
                 )));
             }
             (Some(_), Some(_)) => {
@@ -90,7 +139,7 @@ fn parse_samples(label: &str, text: &str) -> CliResult<Vec<Sample>> {
     let mut samples = Vec::new();
     for record in reader.records() {
         let record = record.map_err(|e| csv_error(label, text, &e))?;
-        let line = line_of(record.position());
+        let line = record.position().map_or(0, |p| lines.at(p.byte()));
         let mut values = [0.0; 2];
         for ((value, &i), name) in values.iter_mut().zip(&index).zip(COLUMNS) {
             let text = record.get(i).unwrap_or("");
@@ -98,7 +147,8 @@ fn parse_samples(label: &str, text: &str) -> CliResult<Vec<Sample>> {
                 Ok(v) if v.is_finite() => v,
                 Ok(_) => {
                     return Err(CliError::input(format!(
-                        "{label}:{line}: column `{name}`: `{text}` is not a finite number"
+                        "{label}:{line}: column `{name}`: `{}` is not a finite number",
+                        veer_input::excerpt(text)
                     )));
                 }
                 Err(_) if text.is_empty() => {
@@ -108,7 +158,8 @@ fn parse_samples(label: &str, text: &str) -> CliResult<Vec<Sample>> {
                 }
                 Err(_) => {
                     return Err(CliError::input(format!(
-                        "{label}:{line}: column `{name}`: `{text}` is not a number"
+                        "{label}:{line}: column `{name}`: `{}` is not a number",
+                        veer_input::excerpt(text)
                     )));
                 }
             };
@@ -133,11 +184,31 @@ fn csv_error(label: &str, text: &str, e: &csv::Error) -> CliError {
             "{label}:{}: {len} fields, but the header has {expected_len}",
             line_at(text, pos.byte())
         )),
-        _ => CliError::input(format!("{label}: {e}")),
+        _ => {
+            let line = e.position().map(|p| line_at(text, p.byte()));
+            let msg = veer_input::scrub(&e.to_string());
+            CliError::input(match line {
+                Some(l) => format!("{label}:{l}: {msg}"),
+                None => format!("{label}: {msg}"),
+            })
+        }
     }
 }
 
-/// Fits the samples; a refusal names the line(s) at fault.
+/// The 1-based line of the record that the CSV reader places at byte `byte` of `text`:
+/// [`Lines::at`] once (for the one error of a file).
+fn line_at(text: &str, byte: u64) -> u64 {
+    Lines::new(text).at(byte)
+}
+
+/// Sorts the samples by distance (those at one distance keep the file's order), as the
+/// fit takes them.
+fn sort_samples(samples: &mut [Sample]) {
+    samples.sort_by(|a, b| a.distance_m.total_cmp(&b.distance_m));
+}
+
+/// Fits the samples, sorted by distance ([`sort_samples`]); a refusal names the line(s) at
+/// fault.
 fn fit_samples(label: &str, samples: &[Sample]) -> CliResult<Fit> {
     let pairs: Vec<(f64, f64)> = samples
         .iter()
@@ -163,6 +234,13 @@ fn fit_samples(label: &str, samples: &[Sample]) -> CliResult<Fit> {
                 ir::SAMPLE_DISTANCE_M.0,
                 ir::SAMPLE_DISTANCE_M.1
             ),
+            FitError::VoltageOutOfRange { index, voltage_v } => format!(
+                "{label}:{}: column `voltage_v`: {voltage_v} V is outside {:.1}-{:.1} V (a \
+                 GP2Y0A21 outputs 0 to about 3.3 V; millivolts or ADC counts in the column?)",
+                at(index).line,
+                ir::SAMPLE_VOLTAGE_V.0,
+                ir::SAMPLE_VOLTAGE_V.1
+            ),
             FitError::NotFalling { index, nearer } => {
                 let (far, near) = (at(index), at(nearer));
                 format!(
@@ -180,6 +258,12 @@ fn fit_samples(label: &str, samples: &[Sample]) -> CliResult<Fit> {
             FitError::TooFewDistances { distinct } => format!(
                 "{label}: {distinct} distinct distance{}; the fit needs at least 3, 1 mm apart",
                 if distinct == 1 { "" } else { "s" }
+            ),
+            FitError::OffsetAtBound { d0_m } => format!(
+                "{label}: no curve fits: the best offset d0 is {d0_m:.4} m, at the end of the \
+                 {:.2}-{:.2} m searched (these samples do not follow a GP2Y0A21-like curve)",
+                ir::D0_BRACKET_M.0,
+                ir::D0_BRACKET_M.1
             ),
             other => format!("{label}: {other}"),
         })
@@ -245,9 +329,10 @@ fn json_report(samples: &[Sample], fit: &Fit) -> serde_json::Value {
 /// Runs `veer calibrate`.
 pub fn run(args: &Args) -> CliResult {
     let label = args.file.display().to_string();
-    let text = std::fs::read_to_string(&args.file)
-        .map_err(|e| CliError::input(format!("{label}: {e}")))?;
-    let samples = parse_samples(&label, &text)?;
+    let text = veer_input::read_text(&args.file, veer_input::limit::CALIBRATION_BYTES)
+        .map_err(|e| CliError::input(e.to_string()))?;
+    let mut samples = parse_samples(&label, &text)?;
+    sort_samples(&mut samples);
     let fit = fit_samples(&label, &samples)?;
     if args.json {
         let json = serde_json::to_string_pretty(&json_report(&samples, &fit))
@@ -379,6 +464,94 @@ mod tests {
         let s = parse("distance_m,voltage_v\n0.2,1.3\n0.2,1.31\n0.4,0.7\n").unwrap();
         let m = message(fit_samples("t.csv", &s));
         assert!(m.contains("2 distinct distances"), "{m}");
+    }
+
+    #[test]
+    fn voltages_outside_what_the_sensor_outputs_name_their_line() {
+        let s = parse("distance_m,voltage_v\n0.1,2.3\n0.2,-1.3\n0.4,0.7\n").unwrap();
+        let m = message(fit_samples("t.csv", &s));
+        assert!(
+            m.starts_with("t.csv:3: column `voltage_v`: -1.3 V is outside 0.0-5.5 V"),
+            "{m}"
+        );
+        // Millivolts in the column.
+        let s = parse("distance_m,voltage_v\n0.1,2300\n0.2,1280\n0.4,700\n").unwrap();
+        let m = message(fit_samples("t.csv", &s));
+        assert!(m.starts_with("t.csv:2: column `voltage_v`: 2300 V"), "{m}");
+    }
+
+    #[test]
+    fn a_best_offset_at_the_search_bound_is_refused() {
+        // A curve whose d0 is 30 cm, beyond what the fit searches.
+        let far = InverseModel {
+            k_vm: 0.6,
+            d0_m: 0.30,
+            v0_v: 0.05,
+            ..InverseModel::GP2Y0A21_TYPICAL
+        };
+        let mut text = String::from("distance_m,voltage_v\n");
+        for d in [0.1, 0.2, 0.3, 0.5, 0.8] {
+            text.push_str(&format!("{d},{}\n", far.voltage_v(d)));
+        }
+        let s = parse(&text).unwrap();
+        let m = message(fit_samples("t.csv", &s));
+        assert!(
+            m.starts_with("t.csv: no curve fits: the best offset d0 is 0.2000 m"),
+            "{m}"
+        );
+    }
+
+    #[test]
+    fn rows_in_any_order_are_sorted_and_keep_their_lines() {
+        let mut s = parse("distance_m,voltage_v\n0.4,0.7\n0.1,2.3\n0.2,1.3\n0.3,0.9\n").unwrap();
+        sort_samples(&mut s);
+        let lines: Vec<u64> = s.iter().map(|s| s.line).collect();
+        assert_eq!(lines, [3, 4, 5, 2]);
+        assert!(fit_samples("t.csv", &s).is_ok());
+    }
+
+    #[test]
+    fn a_huge_field_is_quoted_a_few_dozen_characters_at_most() {
+        let field = "9".repeat(1 << 20) + "x";
+        let m = message(parse(&format!("distance_m,voltage_v\n0.1,{field}\n")));
+        assert!(
+            m.starts_with("t.csv:2: column `voltage_v`: `9999"),
+            "{m:.200}"
+        );
+        assert!(m.len() < 120, "{m:.200}");
+        // A header that is a line of some other file is not shown.
+        let m = message(parse(
+            "-----BEGIN OPENSSH PRIVATE KEY-----\nb3BlbnNzaC1rZXktdjEAAAAABG5vbmU\n",
+        ));
+        assert!(
+            m.starts_with("t.csv:1: the header has no column `distance_m`"),
+            "{m}"
+        );
+        assert!(!m.contains("BEGIN") && !m.contains("b3Bl"), "{m}");
+        let m = message(parse(&format!("{},voltage_v\n", "d".repeat(1 << 20))));
+        assert!(m.len() < 200, "{m:.300}");
+    }
+
+    #[test]
+    fn many_rows_are_read_in_one_pass_with_their_lines() {
+        // 200 000 rows (the line of each record used to be counted from the file's start).
+        let n = 200_000;
+        let mut text = String::from("distance_m,voltage_v\n");
+        for i in 0..n {
+            let d = 0.1 + 0.7 * i as f64 / (n - 1) as f64;
+            text.push_str(&format!(
+                "{d:.6},{:.6}\n",
+                InverseModel::GP2Y0A21_TYPICAL.voltage_v(d)
+            ));
+        }
+        let s = parse(&text).unwrap();
+        assert_eq!(s.len(), n);
+        assert_eq!(s[n - 1].line, n as u64 + 1);
+        let fit = fit_samples("t.csv", &s).unwrap();
+        assert!(fit.rms_error_m < 1e-4, "{fit:?}");
+        text.push_str("0.5,x\n");
+        let m = message(parse(&text));
+        assert!(m.starts_with(&format!("t.csv:{}:", n + 2)), "{m}");
     }
 
     #[test]

@@ -19,6 +19,9 @@
 //! The fitted model's window is the GP2Y0A21's, 10-80 cm: the calibration moves the
 //! curve, not what the sensor resolves. Change `range_min_m`/`range_max_m` for another
 //! sensor.
+//!
+//! The samples come sorted by distance ([`sort_by_distance`] sorts them in place, without
+//! allocation), so that every check is one pass: the fit is O(n) after an O(n log n) sort.
 
 use super::{Curve, InverseModel};
 use core::fmt;
@@ -36,9 +39,18 @@ pub const FALL_RATIO: f64 = 1.2;
 /// The range searched for `d0`, m: from -4 cm (with samples from 5 cm, `d + d0` stays
 /// above 1 cm) to 20 cm; the typical GP2Y0A21 has 1.7 cm.
 pub const D0_BRACKET_M: (f64, f64) = (-0.04, 0.20);
-
-/// Two distances closer than this count as one when counting distinct distances, m.
-const SAME_DISTANCE_M: f64 = 1e-3;
+/// A fitted `d0` nearer than this to either end of [`D0_BRACKET_M`] is refused, m: the
+/// search ran into its bound, so the samples' best curve lies outside what a GP2Y0A21
+/// does (the minimum is not inside the bracket) and the model would be an artefact.
+pub const D0_AT_BOUND_M: f64 = 1e-4;
+/// The voltages [`fit`] accepts, V: a GP2Y0A21-class sensor outputs 0 to about 3.3 V
+/// (3.1 V at its peak, typical), and no output of a sensor on a 5 V supply exceeds 5.5 V
+/// (the supply's own upper limit). A reading outside is not the sensor's (an ADC count
+/// or millivolts in the column, a wrong reference).
+pub const SAMPLE_VOLTAGE_V: (f64, f64) = (0.0, 5.5);
+/// The resolution of distances, m: distinct distances are those at least this far apart
+/// (see [`FitError::TooFewDistances`]).
+pub const DISTINCT_DISTANCE_M: f64 = 1e-3;
 /// The scan's step over [`D0_BRACKET_M`], m.
 const SCAN_STEP_M: f64 = 0.005;
 /// Golden-section iterations: the interval shrinks by 0.618 each, 10 mm to 1e-9 m in 34.
@@ -79,6 +91,19 @@ pub enum FitError {
         /// Its distance, m.
         distance_m: f64,
     },
+    /// A voltage outside [`SAMPLE_VOLTAGE_V`]: not what the sensor outputs.
+    VoltageOutOfRange {
+        /// The sample.
+        index: usize,
+        /// Its voltage, V.
+        voltage_v: f64,
+    },
+    /// A sample nearer than the one before it: the samples must come sorted by distance
+    /// ([`sort_by_distance`]).
+    NotSorted {
+        /// The sample.
+        index: usize,
+    },
     /// A sample's voltage is not below that of a sample at least [`FALL_RATIO`] nearer:
     /// the voltage does not fall with distance (samples in the fold, columns swapped, a
     /// sensor not looking at the target).
@@ -88,13 +113,24 @@ pub enum FitError {
         /// The nearer sample whose voltage it does not fall below.
         nearer: usize,
     },
-    /// Fewer than three distinct distances (1 mm apart): three parameters need three.
+    /// Fewer than three distinct distances: three parameters need three. The count is the
+    /// most distances that are pairwise at least [`DISTINCT_DISTANCE_M`] apart (in sorted
+    /// order: the first distance, then each one at least that far beyond the last one
+    /// counted), so samples closer together than the resolution count as one, but a
+    /// dense sweep does not chain into one.
     TooFewDistances {
         /// Distinct distances given.
         distinct: usize,
     },
     /// No curve with `k > 0` reads every sample (they are far from a `1/(d + d0)` shape).
     NoFit,
+    /// The best `d0` lies at an end of [`D0_BRACKET_M`] (within [`D0_AT_BOUND_M`]): the
+    /// search did not find a minimum inside it, so the samples do not describe a
+    /// GP2Y0A21-like curve.
+    OffsetAtBound {
+        /// The `d0` the search ended at, m.
+        d0_m: f64,
+    },
 }
 
 impl fmt::Display for FitError {
@@ -111,6 +147,16 @@ impl fmt::Display for FitError {
                 "sample {index}: distance {distance_m} m is outside {:.2}-{:.2} m",
                 SAMPLE_DISTANCE_M.0, SAMPLE_DISTANCE_M.1
             ),
+            FitError::VoltageOutOfRange { index, voltage_v } => write!(
+                f,
+                "sample {index}: voltage {voltage_v} V is outside {:.1}-{:.1} V",
+                SAMPLE_VOLTAGE_V.0, SAMPLE_VOLTAGE_V.1
+            ),
+            FitError::NotSorted { index } => write!(
+                f,
+                "sample {index}: nearer than the sample before it (sort the samples by \
+                 distance)"
+            ),
             FitError::NotFalling { index, nearer } => write!(
                 f,
                 "sample {index}: its voltage is not below that of sample {nearer}, which is at \
@@ -123,20 +169,34 @@ impl fmt::Display for FitError {
             FitError::NoFit => f.write_str(
                 "no curve v = k / (d + d0) + v0 with k > 0 reads every sample's voltage",
             ),
+            FitError::OffsetAtBound { d0_m } => write!(
+                f,
+                "the best d0 is {d0_m:.4} m, at the end of the {:.2}-{:.2} m searched: the \
+                 samples do not follow a GP2Y0A21-like curve",
+                D0_BRACKET_M.0, D0_BRACKET_M.1
+            ),
         }
     }
 }
 
 impl core::error::Error for FitError {}
 
-/// Fits an [`InverseModel`] to `samples`, `(distance_m, voltage_v)` in any order,
-/// minimising the squared distance error (see the [module docs](self)).
+/// Sorts `samples` by distance, nearest first, in place (without allocation), as [`fit`]
+/// takes them. Samples at the same distance keep no particular order.
+pub fn sort_by_distance(samples: &mut [(f64, f64)]) {
+    samples.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+}
+
+/// Fits an [`InverseModel`] to `samples`, `(distance_m, voltage_v)` sorted by distance
+/// ([`sort_by_distance`]), minimising the squared distance error (see the
+/// [module docs](self)). Time and memory: O(n), no allocation.
 ///
 /// # Errors
-/// Fewer than [`MIN_SAMPLES`] samples, a non-finite value, a distance outside
-/// [`SAMPLE_DISTANCE_M`], a voltage that does not fall with distance
+/// In this order: fewer than [`MIN_SAMPLES`] samples, a non-finite value, a distance
+/// outside [`SAMPLE_DISTANCE_M`], a voltage outside [`SAMPLE_VOLTAGE_V`], samples not
+/// sorted by distance, a voltage that does not fall with distance
 /// ([`FitError::NotFalling`], naming both samples), fewer than three distinct distances,
-/// or no model that reads every sample.
+/// no model that reads every sample, or a best `d0` at the end of the bracket.
 ///
 /// # Example
 /// ```
@@ -185,6 +245,9 @@ pub fn fit(samples: &[(f64, f64)]) -> Result<Fit, FitError> {
     let refined = if fc < fd { (fc, c) } else { (fd, d) };
     // The golden section can only improve on the scan's best, but keep whichever is lower.
     let (_, d0) = if refined.0 <= best.0 { refined } else { best };
+    if d0 - lo < D0_AT_BOUND_M || hi - d0 < D0_AT_BOUND_M {
+        return Err(FitError::OffsetAtBound { d0_m: d0 });
+    }
     let (k_vm, v0_v) = line_for(samples, d0).ok_or(FitError::NoFit)?;
     let model = InverseModel {
         k_vm,
@@ -212,7 +275,7 @@ pub fn fit(samples: &[(f64, f64)]) -> Result<Fit, FitError> {
     })
 }
 
-/// The refusals of [`fit`], in its documented order.
+/// The refusals of [`fit`], in its documented order; one pass each over the sorted samples.
 fn check_samples(samples: &[(f64, f64)]) -> Result<(), FitError> {
     if samples.len() < MIN_SAMPLES {
         return Err(FitError::TooFewSamples {
@@ -229,28 +292,57 @@ fn check_samples(samples: &[(f64, f64)]) -> Result<(), FitError> {
                 distance_m: d,
             });
         }
+        if !(SAMPLE_VOLTAGE_V.0..=SAMPLE_VOLTAGE_V.1).contains(&v) {
+            return Err(FitError::VoltageOutOfRange {
+                index,
+                voltage_v: v,
+            });
+        }
     }
+    if let Some(index) = (1..samples.len()).find(|&i| samples[i].0 < samples[i - 1].0) {
+        return Err(FitError::NotSorted { index });
+    }
+    // The samples at least `FALL_RATIO` nearer than sample `i` are a prefix of the sorted
+    // samples, growing with `i`: keep the lowest voltage of that prefix.
+    let mut prefix = 0;
+    let mut lowest: Option<(usize, f64)> = None;
     for (index, &(d, v)) in samples.iter().enumerate() {
-        let nearer = samples
-            .iter()
-            .position(|&(dn, vn)| d >= FALL_RATIO * dn && v >= vn);
-        if let Some(nearer) = nearer {
+        while prefix < samples.len() && d >= FALL_RATIO * samples[prefix].0 {
+            let vn = samples[prefix].1;
+            if lowest.is_none_or(|(_, lo)| vn < lo) {
+                lowest = Some((prefix, vn));
+            }
+            prefix += 1;
+        }
+        if let Some((nearer, vn)) = lowest
+            && v >= vn
+        {
             return Err(FitError::NotFalling { index, nearer });
         }
     }
-    let distinct = samples
-        .iter()
-        .enumerate()
-        .filter(|&(i, &(d, _))| {
-            samples[..i]
-                .iter()
-                .all(|&(e, _)| libm::fabs(e - d) >= SAME_DISTANCE_M)
-        })
-        .count();
+    let distinct = distinct_distances(samples);
     if distinct < 3 {
         return Err(FitError::TooFewDistances { distinct });
     }
     Ok(())
+}
+
+/// The most distances of the sorted `samples` pairwise at least [`DISTINCT_DISTANCE_M`]
+/// apart: the first, then each one that far beyond the last one counted (greedy from the
+/// nearest is the most). 1e-12 m of slack keeps samples written 1 mm apart (0.100,
+/// 0.101) apart in binary floating point.
+fn distinct_distances(samples: &[(f64, f64)]) -> usize {
+    let Some(&(mut last, _)) = samples.first() else {
+        return 0;
+    };
+    let mut distinct = 1;
+    for &(d, _) in &samples[1..] {
+        if d - last >= DISTINCT_DISTANCE_M - 1e-12 {
+            distinct += 1;
+            last = d;
+        }
+    }
+    distinct
 }
 
 /// `k` and `v0` of the weighted least-squares line `v = k / (d + d0) + v0` for this `d0`,
@@ -349,12 +441,108 @@ mod tests {
     }
 
     #[test]
-    fn samples_in_any_order_give_the_same_fit() {
+    fn unsorted_samples_are_refused_and_sorting_gives_the_fit() {
         let s = samples_of(&TYPICAL, &DISTANCES);
         let mut r = s;
         r.reverse();
+        assert_eq!(fit(&r), Err(FitError::NotSorted { index: 1 }));
+        sort_by_distance(&mut r);
+        assert_eq!(r, s);
         let (a, b) = (fit(&s).unwrap(), fit(&r).unwrap());
         assert!((a.model.d0_m - b.model.d0_m).abs() < 1e-9);
+    }
+
+    #[test]
+    fn voltages_outside_what_the_sensor_outputs_are_refused() {
+        let good = samples_of(&TYPICAL, &DISTANCES);
+        let mut s = good;
+        s[2].1 = -0.1;
+        assert_eq!(
+            fit(&s),
+            Err(FitError::VoltageOutOfRange {
+                index: 2,
+                voltage_v: -0.1
+            })
+        );
+        // Every voltage ten times too high (a wrong ADC reference): 23 V at 10 cm.
+        let mut s = good;
+        for p in &mut s {
+            p.1 *= 10.0;
+        }
+        assert!(matches!(
+            fit(&s),
+            Err(FitError::VoltageOutOfRange { index: 0, .. })
+        ));
+        let mut s = good;
+        s[7].1 = 5.5;
+        s[0].1 = 0.0;
+        // At the bounds: accepted by this check (refused later as not falling).
+        assert!(!matches!(fit(&s), Err(FitError::VoltageOutOfRange { .. })));
+    }
+
+    #[test]
+    fn a_best_offset_at_the_end_of_the_bracket_is_refused() {
+        // A curve with d0 = 30 cm, beyond the 20 cm searched: the search ends at its bound.
+        let far = InverseModel {
+            k_vm: 0.6,
+            d0_m: 0.30,
+            v0_v: 0.05,
+            ..TYPICAL
+        };
+        match fit(&samples_of(&far, &DISTANCES)) {
+            Err(FitError::OffsetAtBound { d0_m }) => {
+                assert!((d0_m - D0_BRACKET_M.1).abs() < D0_AT_BOUND_M, "{d0_m}")
+            }
+            other => panic!("{other:?}"),
+        }
+        let near = InverseModel {
+            k_vm: 0.2,
+            d0_m: -0.045,
+            v0_v: 0.3,
+            ..TYPICAL
+        };
+        assert!(matches!(
+            fit(&samples_of(&near, &DISTANCES)),
+            Err(FitError::OffsetAtBound { .. })
+        ));
+    }
+
+    #[test]
+    fn distinct_distances_do_not_chain() {
+        // 1000 samples 0.7 mm apart from 0.1 m: every second one is 1 mm or more beyond
+        // the last counted, so 500 (chaining neighbours would count one).
+        let mut s = [(0.0, 0.0); 1000];
+        for (i, p) in s.iter_mut().enumerate() {
+            let d = 0.1 + 0.0007 * i as f64;
+            *p = (d, TYPICAL.voltage_v(d));
+        }
+        assert_eq!(distinct_distances(&s), 500);
+        assert!(fit(&s).is_ok());
+        // 1 mm apart as written counts each.
+        assert_eq!(
+            distinct_distances(&[(0.100, 0.0), (0.101, 0.0), (0.102, 0.0)]),
+            3
+        );
+        // Within the resolution of the first: one.
+        assert_eq!(
+            distinct_distances(&[(0.2, 0.0), (0.2005, 0.0), (0.2009, 0.0)]),
+            1
+        );
+    }
+
+    #[test]
+    fn a_million_samples_are_fitted() {
+        // The checks are one pass each over the sorted samples (they used to compare
+        // every pair). Exact samples of the typical curve at 0.1-0.8 m.
+        let n = 1_000_000;
+        let mut s = std::vec::Vec::with_capacity(n);
+        for i in 0..n {
+            let d = 0.1 + 0.7 * i as f64 / (n - 1) as f64;
+            s.push((d, TYPICAL.voltage_v(d)));
+        }
+        let f = fit(&s).unwrap();
+        assert!((f.model.d0_m - TYPICAL.d0_m).abs() < 1e-6, "{f:?}");
+        assert!(f.max_error_m < 1e-6, "{f:?}");
     }
 
     #[test]

@@ -34,7 +34,8 @@ pub mod median;
 pub mod table;
 
 pub use calibration::{
-    D0_BRACKET_M, FALL_RATIO, Fit, FitError, MIN_SAMPLES, SAMPLE_DISTANCE_M, fit,
+    D0_AT_BOUND_M, D0_BRACKET_M, DISTINCT_DISTANCE_M, FALL_RATIO, Fit, FitError, MIN_SAMPLES,
+    SAMPLE_DISTANCE_M, SAMPLE_VOLTAGE_V, fit, sort_by_distance,
 };
 pub use fold::{FoldCheck, FoldConfig, FoldDetector};
 pub use fresh::{FreshConfig, FreshDetector, Freshness};
