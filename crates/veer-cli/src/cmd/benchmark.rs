@@ -12,6 +12,7 @@ use std::time::Instant;
 use veer_experiment::benchmark::report::{self, Context};
 use veer_experiment::benchmark::{self, BenchmarkConfig, Contender, Field, Tuning};
 use veer_experiment::protocol::Driver;
+use veer_input::limit;
 use veer_report::output::Outputs;
 use veer_report::plot;
 
@@ -81,14 +82,19 @@ fn setup(cfg: BenchmarkConfig, label: String, dir: &Path) -> CliResult<Setup> {
     let mut scenarios = Vec::new();
     for c in &cfg.courses {
         let path = super::common::course_path(dir, &label, c)?;
-        texts.push(std::fs::read_to_string(&path).unwrap_or_default());
+        // Unreadable, it is refused by name just below.
+        texts.push(veer_input::read_text(&path, limit::SCENARIO_BYTES).unwrap_or_default());
         scenarios.push(load_course(dir, &label, c)?);
     }
     let tuning_label = dir.join(&cfg.tuning).display().to_string();
-    let tuning_text = std::fs::read_to_string(dir.join(&cfg.tuning))
-        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
-    let tuning: Tuning = serde_json::from_str(&tuning_text)
-        .map_err(|e| CliError::input(format!("{tuning_label}: {e}")))?;
+    let tuning_text = veer_input::read_text(dir.join(&cfg.tuning), limit::TUNING_BYTES)
+        .map_err(|e| CliError::input(e.to_string()))?;
+    let tuning: Tuning = serde_json::from_str(&tuning_text).map_err(|e| {
+        CliError::input(format!(
+            "{tuning_label}: {}",
+            veer_input::scrub(&e.to_string())
+        ))
+    })?;
     texts.push(tuning_text);
     let contenders = cfg
         .assists
@@ -153,8 +159,8 @@ fn load(arg: Option<&Path>) -> CliResult<(BenchmarkConfig, String, PathBuf)> {
         .ok_or_else(|| CliError::input("no experiments/benchmark.toml here; pass --config FILE"))?,
     };
     let label = path.display().to_string();
-    let text =
-        std::fs::read_to_string(&path).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+    let text = veer_input::read_text(&path, limit::CONFIG_BYTES)
+        .map_err(|e| CliError::input(e.to_string()))?;
     let cfg = BenchmarkConfig::parse(&text, &label).map_err(CliError::input)?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     Ok((cfg, label, dir))

@@ -16,7 +16,9 @@ pub fn scenario_dirs() -> Vec<PathBuf> {
 /// (`course-fig4` for `scenarios/course-fig4.toml`).
 pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
     let p = PathBuf::from(arg);
-    if p.is_file() {
+    // A path that is there but is no regular file (a directory, `/dev/zero`) goes to the
+    // reader, which refuses it by what it is.
+    if p.is_file() || (arg.contains('/') && p.exists()) {
         return Ok(p);
     }
     if !arg.contains('/') && !arg.ends_with(".toml") {

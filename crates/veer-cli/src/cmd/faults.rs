@@ -108,7 +108,10 @@ fn setup(
     let mut scenarios = Vec::new();
     for c in &cfg.courses {
         let path = super::common::course_path(&dir, &source, c)?;
-        texts.push(std::fs::read_to_string(&path).unwrap_or_default());
+        // Unreadable, it is refused by name just below.
+        texts.push(
+            veer_input::read_text(&path, veer_input::limit::SCENARIO_BYTES).unwrap_or_default(),
+        );
         scenarios.push(load_course(&dir, &source, c)?);
     }
     // The robot the configuration names (`robot_layout`), as the experiment runs it.

@@ -101,8 +101,8 @@ impl Setup {
         let mut texts = Vec::new();
         for c in &cfg.courses {
             let path = find_scenario(c).map_err(|e| about("", &e.to_string()))?;
-            let text = std::fs::read_to_string(&path)
-                .map_err(|e| about("", &format!("{}: {e}", path.display())))?;
+            let text = veer_input::read_text(&path, veer_input::limit::SCENARIO_BYTES)
+                .map_err(|e| about("", &e.to_string()))?;
             texts.push(text);
             scenarios.push(Scenario::load(&path).map_err(|e| about("", &e.to_string()))?);
         }
@@ -136,8 +136,8 @@ struct Stage1 {
 impl Stage1 {
     fn load(path: &Path) -> CliResult<Stage1> {
         let label = path.display().to_string();
-        let text =
-            std::fs::read_to_string(path).map_err(|e| CliError::input(format!("{label}: {e}")))?;
+        let text = veer_input::read_text(path, veer_input::limit::TUNING_BYTES)
+            .map_err(|e| CliError::input(e.to_string()))?;
         match shard::command_of(&text) {
             Some(c) if c == STAGE1_COMMAND => {}
             Some(c) => {
