@@ -202,7 +202,10 @@ impl Board {
     pub fn on_sense(&mut self, sense: Sense, now_s: f64) {
         match &self.newest {
             Some((s, _)) if sense.session != s.session => {
-                // The robot restarted: its frames count from here.
+                // The robot restarted: its frames count from here, and its run starts as a
+                // power-up does, latched at rest until a neutral stick (whatever the stick
+                // held in the old session, and whatever the assist remembered of its walls).
+                self.assist.reset();
                 self.counters.used += 1;
                 self.newest = Some((sense, now_s));
             }

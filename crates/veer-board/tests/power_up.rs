@@ -82,3 +82,40 @@ fn a_board_started_with_the_stick_held_does_not_drive_until_a_neutral_frame() {
         }
     }
 }
+
+#[test]
+fn a_robot_that_restarts_with_the_stick_held_is_held_until_a_neutral_frame() {
+    let mut b = Board::new(&veer_presets::by_name("recommended").unwrap()).unwrap();
+    // A drive in session 1: neutral, then a push that drives.
+    let mut t = 0.0;
+    for seq in 1..=60u32 {
+        t = f64::from(seq) * 0.01;
+        let force_n = if seq < 30 { 0.0 } else { HELD_N };
+        b.on_sense(sense(seq, 0.0, force_n), t);
+        b.cycle(t);
+    }
+    let c = b.cycle(t);
+    assert!(c.force_n > 0.0 && !watchdog(&c), "{c:?}");
+    // The robot restarts at once (session 2, its sequence from 1) with the stick still held:
+    // a new run, latched at rest like a power-up, although no frame was missed.
+    for seq in 1..=50u32 {
+        t += 0.01;
+        let mut s = sense(seq, 0.0, HELD_N);
+        s.session = 2;
+        b.on_sense(s, t);
+        let c = b.cycle(t);
+        assert!(c.force_n <= 0.0 && watchdog(&c), "seq {seq}: {c:?}");
+    }
+    // A neutral frame releases it, and the push drives again.
+    t += 0.01;
+    let mut s = sense(51, 0.0, 0.0);
+    s.session = 2;
+    b.on_sense(s, t);
+    b.cycle(t);
+    t += 0.01;
+    let mut s = sense(52, 0.0, HELD_N);
+    s.session = 2;
+    b.on_sense(s, t);
+    let c = b.cycle(t);
+    assert!(c.force_n > 0.0 && !watchdog(&c), "{c:?}");
+}
