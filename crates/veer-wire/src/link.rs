@@ -20,6 +20,10 @@ use std::time::{Duration, Instant};
 /// other processes and is inherited by its children.
 pub const KEY_FILE_ENV: &str = "VEER_HIL_KEY_FILE";
 
+/// The board's UDP address when `--udp` is given without one: the loopback only, so that
+/// nothing off this machine reaches the board unless the user names an address.
+pub const DEFAULT_BOARD_ADDR: &str = "127.0.0.1:7700";
+
 /// Where the bytes go.
 pub enum Transport {
     /// UDP: each frame one datagram, sent to `peer` (a side that only binds has none until

@@ -27,7 +27,7 @@ struct Args {
         conflicts_with = "serial",
         required_unless_present = "serial",
         num_args = 0..=1,
-        default_missing_value = "127.0.0.1:7700",
+        default_missing_value = veer_wire::link::DEFAULT_BOARD_ADDR,
         value_name = "ADDR"
     )]
     udp: Option<String>,
