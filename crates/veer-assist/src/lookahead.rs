@@ -26,6 +26,15 @@ use crate::lane::{Lane, LaneParams};
 ///   sensor of a side still sees is assumed to continue ahead in the direction its recent
 ///   points line up in.
 ///
+/// Braking follows one rule: never faster than the robot can stop, with the margins kept,
+/// within the way it knows to be free. Side sensors see nothing ahead of the body; walls
+/// going on on both sides are what tells the law the way goes on. Where one side's wall has
+/// ended and no sensor looks ahead, nothing shows the way is free (a corner's far wall may
+/// meet the seen wall anywhere beyond), so the free path the braking works to ends a short
+/// way beyond the body's front: the robot slows to a creep (0.15 m/s) that it can stop from
+/// there, and creeps on, as through a doorway it must. The steering is chosen on the seen
+/// points alone.
+///
 /// Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. The motion model
 /// is the kinematic bicycle, curvature `tan(delta) / wheelbase` about the rear axle; at the
 /// robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
@@ -232,6 +241,11 @@ const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 const LONGER_M: Real = 0.05;
 /// Below this speed a wall is extended ahead only in proportion, m/s.
 const CREEP_MPS: Real = 0.1;
+/// Speed the robot is let on at where the way ahead is not known to be free
+/// ([`Memory::unseen`]), m/s (0.15, about a third of the robot's speed: from it the robot
+/// stops in 5 mm, and the suite's time with the assist over manual stays within its check;
+/// 0.1 m/s made it 1.14, DESIGN.md).
+const UNSEEN_CREEP_MPS: Real = 0.15;
 /// Clearances tried, from the comfort clearance down to the hard margin.
 const TIERS: usize = 4;
 /// Points filled in between two forward-looking hits.
@@ -246,6 +260,13 @@ const TRACK_POINTS: usize = 16;
 /// A gap between neighbouring points of one sensor's track beyond which they are taken to
 /// lie on different surfaces, m.
 pub const TRACK_JUMP_M: Real = 0.05;
+/// Points across the way where it is not known to be free ([`Memory::unseen`]): 4 cm apart,
+/// well under the body's width, so no arc passes between them.
+const UNSEEN_POINTS: usize = 26;
+/// How far across the way, from the seen wall toward the open side, it is not known to be
+/// free, m (1.0: the side sensors' 0.8 m range plus the body's width; beyond that nothing
+/// is seen on that side either).
+const UNSEEN_WIDTH_M: Real = 1.0;
 /// Halvings of the interval between the operator's steering and the nearest safe candidate.
 const REFINE: usize = 5;
 
@@ -315,6 +336,22 @@ pub(crate) const SEEN_POINTS: usize = MEMORY_POINTS + ASSUMED_POINTS;
 pub(crate) struct Seen {
     ahead: [Point; ASSUMED_POINTS],
     walls: [Option<SideWall>; 2],
+    /// Per side (left, right), this step's foremost hit of its side-looking sensors and the
+    /// direction its wall is taken to run in: what [`Memory::unseen`] works from.
+    fronts: [Option<Front>; 2],
+    /// Whether a sensor looks ahead (not sideways): then the way ahead is its to see.
+    looks_ahead: bool,
+}
+
+/// A side's foremost wall hit this step, in the rear-axle frame, and the direction (unit,
+/// forward) its wall runs in.
+#[derive(Clone, Copy, Debug)]
+struct Front {
+    x: Real,
+    y: Real,
+    ux: Real,
+    uy: Real,
+    sensor: u8,
 }
 
 /// What the law decided, before the authority cap and the brake limit.
@@ -578,6 +615,7 @@ impl Memory {
         // then surfaces bridged between forward-looking hits.
         let mut ahead = [FREE; ASSUMED_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
+        let mut fronts: [Option<Front>; 2] = [None; 2];
         let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
 
         for (k, side) in [1i8, -1].into_iter().enumerate() {
@@ -616,6 +654,14 @@ impl Memory {
             // across the heading (more than `STEEP_RAD` off it) is the face of something the
             // robot is passing, seen edge-on: it is not extended ahead.
             let (ux, uy) = known.unwrap_or((1.0, 0.0));
+            let (fx, fy) = known.or(lane).unwrap_or((1.0, 0.0));
+            fronts[k] = Some(Front {
+                x: anchor.x,
+                y: anchor.y,
+                ux: fx,
+                uy: fy,
+                sensor: i as u8,
+            });
             if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
                 continue;
             }
@@ -708,7 +754,17 @@ impl Memory {
             }
         }
 
-        Seen { ahead, walls }
+        let looks_ahead = if rays.is_empty() {
+            hits.iter().flatten().any(|h| !h.side_looking)
+        } else {
+            rays.iter().any(|r| !r.side_looking)
+        };
+        Seen {
+            ahead,
+            walls,
+            fronts,
+            looks_ahead,
+        }
     }
 
     /// The decision half of a step, on what [`Memory::perceive`] saw.
@@ -721,10 +777,14 @@ impl Memory {
         steer_max_rad: Real,
         decel_mps2: Real,
     ) -> Decision {
-        let Seen { ahead, walls } = seen;
-        let (ahead, walls) = (&ahead[..], *walls);
+        let (ahead, walls) = (&seen.ahead[..], seen.walls);
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
+        // What the braking works to: the seen points and the end of the way known to be free
+        // (`unseen`); the steering is chosen on the seen points alone.
+        let mut known = [FREE; ASSUMED_POINTS + UNSEEN_POINTS];
+        known[..ASSUMED_POINTS].copy_from_slice(ahead);
+        Self::unseen(law, seen, decel_mps2, &mut known[ASSUMED_POINTS..]);
         // A steering is judged over at least the body's length: over less, the arc of any
         // steering stays within a few millimetres of the straight line, so slowly (at the
         // start, braking to a stop) a hard turn would pass a clearance that the straight
@@ -761,8 +821,8 @@ impl Memory {
                 })
                 .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
         };
-        let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
-        let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
+        let (op_free, _) = self.free_path(law, &known, preferred, required, law.margin_m);
+        let (free_m, limit) = self.free_path(law, &known, steer, required, law.margin_m);
         let limit = if steer != preferred {
             limit.or(self.free_path(law, ahead, preferred, required, top_m).1)
         } else {
@@ -799,6 +859,50 @@ impl Memory {
                 walls,
                 conflict_share: conflict,
             },
+        }
+    }
+
+    /// The end of the way known to be free, where only one side's wall is in sight and no
+    /// sensor looks ahead (DESIGN.md, "Why does the robot slow to a creep where a wall
+    /// ends?"). Side sensors see nothing ahead of the body: the law takes the way as free
+    /// while walls go on on both sides (a corridor goes on). Where one side's wall has
+    /// ended, nothing shows that: a wall across the way (a corner's far wall) may meet the
+    /// seen wall anywhere beyond. Points across the way, at right angles to the seen wall,
+    /// from it toward the open side for [`UNSEEN_WIDTH_M`], beyond the foremost of the body's
+    /// front and the seen wall's foremost hit by the free path a robot at
+    /// [`UNSEEN_CREEP_MPS`] wants, with the hard margin: braking to them, the robot goes on at that speed, and
+    /// is never held at rest. Fills `out` (all free slots otherwise).
+    fn unseen(law: &Lookahead, seen: &Seen, decel_mps2: Real, out: &mut [Point]) {
+        let (f, side) = match seen.fronts {
+            _ if seen.looks_ahead => return,
+            [Some(f), None] => (f, 1.0),
+            [None, Some(f)] => (f, -1.0),
+            _ => return,
+        };
+        let (ux, uy) = (f.ux, f.uy);
+        // Along the wall: the body's foremost front corner, and the hit.
+        let (xf, hw) = (law.rear_axle_m + law.front_m, law.half_width_m);
+        let body = xf * ux + hw * crate::real::fabs(uy);
+        let hit = f.x * ux + f.y * uy;
+        let v = UNSEEN_CREEP_MPS;
+        let creep = v * v / (2.0 * decel_mps2.max(Real::MIN_POSITIVE))
+            + v * law.headway_s
+            + law.stop_margin_m
+            + law.margin_m;
+        let along = body.max(hit) + creep - hit;
+        // From the seen wall toward the open side (its normal, pointing away from the wall).
+        let (nx, ny) = (side * uy, -side * ux);
+        let n = out.len().max(2);
+        for (j, p) in out.iter_mut().enumerate() {
+            let t = UNSEEN_WIDTH_M * j as Real / (n - 1) as Real;
+            *p = Point {
+                x: f.x + along * ux + t * nx,
+                y: f.y + along * uy + t * ny,
+                age_m: 0.0,
+                sensor: f.sensor,
+                side_looking: false,
+                side: 0,
+            };
         }
     }
 
@@ -1319,6 +1423,70 @@ mod tests {
             side,
         };
         [ray(0.10, 1), ray(0.02, 1), ray(0.10, -1), ray(0.02, -1)]
+    }
+
+    /// Thirty steps (0.3 s) at a steady `speed_mps`, stick centred; the last decision.
+    fn steady(hits: &[Option<Hit>], rays: &[Ray], speed_mps: Real) -> Decision {
+        let law = Lookahead::DEFAULT;
+        let mut m = Memory::new();
+        let mut d = None;
+        for k in 0..30 {
+            let t = k as Real * 0.01;
+            d = Some(m.step(&law, t, hits, rays, 0.0, speed_mps, 0.61, 2.25));
+            m.applied(d.unwrap().steer_rad);
+        }
+        d.unwrap()
+    }
+
+    #[test]
+    fn where_one_wall_ends_the_robot_is_slowed_to_a_creep_and_never_held_at_rest() {
+        let rays = side_rays();
+        let both = side_hits(0.27, 0.27);
+        let mut right_only = both;
+        right_only[0] = None;
+        right_only[1] = None;
+        // Walls on both sides: the corridor goes on, no braking.
+        assert_eq!(steady(&both, &rays, 0.45).brake_share, 0.0);
+        // The left wall has ended: nothing shows the way ahead is free (a corner's far wall
+        // may stand anywhere beyond), so the robot is braked at speed; the steering is the
+        // operator's still (the same as with both walls).
+        let d = steady(&right_only, &rays, 0.45);
+        assert!(d.brake_share > 0.5, "{d:?}");
+        assert!(
+            d.check.free_m < 0.2 && d.check.free_m < d.check.required_m,
+            "{d:?}"
+        );
+        assert!(d.steer_rad.abs() < 1e-9, "{d:?}");
+        // At the creeping speed and at rest it brakes no more: it creeps on.
+        for speed in [0.9 * UNSEEN_CREEP_MPS, 0.0] {
+            let d = steady(&right_only, &rays, speed);
+            assert!(d.brake_share < 1e-9, "at {speed} m/s: {d:?}");
+        }
+        // Neither wall (a hall): the heading is held, no braking, as before.
+        assert_eq!(steady(&[None; 4], &rays, 0.45).brake_share, 0.0);
+    }
+
+    #[test]
+    fn a_sensor_looking_ahead_sees_the_way_for_itself() {
+        // The same one-wall case with a forward-looking sensor on the front edge that sees
+        // nothing: the way ahead is its to see, and nothing brakes.
+        let law = Lookahead::DEFAULT;
+        let side = side_rays();
+        let ahead = Ray {
+            x: law.rear_axle_m + law.front_m,
+            y: 0.0,
+            ux: 1.0,
+            uy: 0.0,
+            side_looking: false,
+            side: 0,
+            ..side[0]
+        };
+        let rays = [side[0], side[1], side[2], side[3], ahead];
+        let mut hits = [None; 5];
+        hits[2..4].copy_from_slice(&side_hits(0.27, 0.27)[2..4]);
+        let d = steady(&hits, &rays, 0.45);
+        assert_eq!(d.brake_share, 0.0, "{d:?}");
+        assert_eq!(d.check.free_m, d.check.required_m, "{d:?}");
     }
 
     #[test]
