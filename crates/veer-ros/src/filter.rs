@@ -346,7 +346,7 @@ impl Filter {
             level: lvl,
             name: "veer: assist".into(),
             message: msg,
-            hardware_id: crate::node::NODE_NAME.into(),
+            hardware_id: crate::params::NODE_NAME.into(),
             values: vec![
                 kv("preset", p.assist_preset.clone()),
                 kv("enabled", enabled.to_string()),

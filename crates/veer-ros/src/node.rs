@@ -13,7 +13,7 @@ use crate::msg::{
     RangeMessage, SetBoolRequest, SetBoolResponse, Twist, Vector3,
 };
 use crate::net::Network;
-use crate::params::{CommandType, Params, RUNTIME_SETTABLE};
+use crate::params::{CommandType, NODE_NAME, Params, RUNTIME_SETTABLE};
 use crate::record::Recorder;
 use ros2_client::{
     MessageTypeName, Name, Node, NodeName, NodeOptions, ParameterValue, Publisher, QosProfile,
@@ -24,9 +24,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
-
-/// The node's name.
-pub const NODE_NAME: &str = "veer";
 
 /// Seconds since the Unix epoch on the system clock (the clock ROS stamps with).
 pub fn wall_s() -> f64 {
