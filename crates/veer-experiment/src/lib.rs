@@ -8,7 +8,10 @@
 //!   cap) and the assisted worst case (the on/off operator, steering and braking by the
 //!   assist alone), seeded per trial by a fixed hash, run in parallel in a fixed order.
 //! - [`statistics`]: mean, standard deviation, t-based and bootstrap 95 % intervals.
-//! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours.
+//! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours; [`check`]:
+//!   the one type of every check (the paper's claim, the suite's, the benchmark's).
+//! - [`work`]: the experiment as units of work, run whole ([`work::run_experiment`]) or
+//!   split across machines and merged.
 //! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
 //! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
 //! - [`suite`]: the course suite's measures per course and operator, and the checks of an
@@ -24,6 +27,7 @@
 //! `veer-assist`.
 
 pub mod benchmark;
+pub mod check;
 pub mod config;
 pub mod faults;
 pub mod knobs;

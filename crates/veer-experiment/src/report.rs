@@ -2,6 +2,7 @@
 //! that scripts read are listed in `docs/experiment.md`), `runs.csv` (one row per trial)
 //! and `report.md` (the paper's Table 2 and Fig. 6 beside ours, and Table 1's outcome).
 
+pub use crate::check::Check;
 use crate::protocol::{Cell, Drive, Plan};
 use crate::statistics::{Estimate, estimate, mean, mean_ci_bootstrap, ratio_of_means, wilson95};
 
@@ -136,17 +137,6 @@ pub struct Comparison {
     pub brake_scale: f64,
     /// Per course: name and aggregate.
     pub courses: Vec<(String, AssistedAgg)>,
-}
-
-/// Checks of the paper's claim.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Check {
-    /// What is checked.
-    pub name: String,
-    /// Whether it holds.
-    pub pass: bool,
-    /// The numbers behind it.
-    pub detail: String,
 }
 
 /// Everything in `results.json`.
@@ -878,62 +868,6 @@ pub struct Experiment {
     pub cells: Vec<Cell>,
     /// Aggregates, checks and comparisons.
     pub results: Results,
-}
-
-/// Runs the experiment of `cfg` on `scenarios` (the config's courses, loaded): the main
-/// plan with the config's preset, then the worst case with each comparison preset as
-/// printed and with its braking off. `progress` ticks once per cell of the main plan.
-///
-/// # Errors
-/// As [`Plan::from_config`].
-pub fn run_experiment(
-    cfg: &crate::config::ExperimentConfig,
-    scenarios: Vec<veer_sim::scenario::Scenario>,
-    progress: &indicatif::ProgressBar,
-) -> Result<Experiment, String> {
-    let never = std::sync::atomic::AtomicBool::new(false);
-    match run_experiment_until(cfg, scenarios, progress, &never)? {
-        Outcome::Done(e) => Ok(*e),
-        Outcome::Interrupted { .. } => unreachable!("nothing sets the flag"),
-    }
-}
-
-/// How [`run_experiment_until`] ended.
-#[derive(Debug)]
-pub enum Outcome {
-    /// Every cell ran, and the results are computed.
-    Done(Box<Experiment>),
-    /// `stop` was set: the cells that finished (in job order), and no results, since the
-    /// statistics need every cell.
-    Interrupted {
-        /// The plan.
-        plan: Plan,
-        /// The finished cells.
-        cells: Vec<Cell>,
-    },
-}
-
-/// As [`run_experiment`], stopping early (no new cell starts) once `stop` is set.
-///
-/// # Errors
-/// As [`run_experiment`].
-pub fn run_experiment_until(
-    cfg: &crate::config::ExperimentConfig,
-    scenarios: Vec<veer_sim::scenario::Scenario>,
-    progress: &indicatif::ProgressBar,
-    stop: &std::sync::atomic::AtomicBool,
-) -> Result<Outcome, String> {
-    let work = crate::work::Work::new(cfg, scenarios, &[])?;
-    let (done, complete) = work.run(None, progress, stop);
-    if !complete {
-        let cells = work.main_cells(&done);
-        check_computed(&work.plan, &cells)?;
-        return Ok(Outcome::Interrupted {
-            plan: work.plan,
-            cells,
-        });
-    }
-    Ok(Outcome::Done(Box::new(crate::work::assemble(&work, done)?)))
 }
 
 /// Every trial of `cells` computed, or the first that was not, as an error.

@@ -6,8 +6,8 @@
 //! one cell share the operator, the seed and the noise; later trials of a series (after a
 //! collision) have no assisted twin.
 
+use crate::check::Check;
 use crate::protocol::{Cell, Drive, Plan};
-use crate::report::Check;
 use crate::statistics::mean;
 use serde::Serialize;
 use std::fmt::Write as _;

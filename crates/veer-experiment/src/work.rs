@@ -6,7 +6,7 @@
 //! any machine, whatever its thread count. Each shard's results go to a JSON file with a
 //! fingerprint of the configuration and the courses; [`assemble`] takes every unit's result,
 //! from one run or from merged shards, and computes the same [`Experiment`]: the same bytes
-//! in every file written from it.
+//! in every file written from it. [`run_experiment`] runs every unit here and assembles.
 
 use crate::config::ExperimentConfig;
 use crate::protocol::{self, Cell, Course, Drive, Plan, jobs, trial_seed};
@@ -426,6 +426,62 @@ fn check_cell(plan: &Plan, (c, d, s): (usize, usize, u32), w: &WireCell) -> Resu
             "present if and only if the plan runs the human-like operators assisted",
         )),
     }
+}
+
+/// Runs the experiment of `cfg` on `scenarios` (the config's courses, loaded): the main
+/// plan with the config's preset, then the worst case with each comparison preset as
+/// printed and with its braking off. `progress` ticks once per cell of the main plan.
+///
+/// # Errors
+/// As [`Plan::from_config`].
+pub fn run_experiment(
+    cfg: &ExperimentConfig,
+    scenarios: Vec<veer_sim::scenario::Scenario>,
+    progress: &indicatif::ProgressBar,
+) -> Result<Experiment, String> {
+    let never = AtomicBool::new(false);
+    match run_experiment_until(cfg, scenarios, progress, &never)? {
+        Outcome::Done(e) => Ok(*e),
+        Outcome::Interrupted { .. } => unreachable!("nothing sets the flag"),
+    }
+}
+
+/// How [`run_experiment_until`] ended.
+#[derive(Debug)]
+pub enum Outcome {
+    /// Every cell ran, and the results are computed.
+    Done(Box<Experiment>),
+    /// `stop` was set: the cells that finished (in job order), and no results, since the
+    /// statistics need every cell.
+    Interrupted {
+        /// The plan.
+        plan: Plan,
+        /// The finished cells.
+        cells: Vec<Cell>,
+    },
+}
+
+/// As [`run_experiment`], stopping early (no new cell starts) once `stop` is set.
+///
+/// # Errors
+/// As [`run_experiment`].
+pub fn run_experiment_until(
+    cfg: &ExperimentConfig,
+    scenarios: Vec<veer_sim::scenario::Scenario>,
+    progress: &indicatif::ProgressBar,
+    stop: &AtomicBool,
+) -> Result<Outcome, String> {
+    let work = Work::new(cfg, scenarios, &[])?;
+    let (done, complete) = work.run(None, progress, stop);
+    if !complete {
+        let cells = work.main_cells(&done);
+        report::check_computed(&work.plan, &cells)?;
+        return Ok(Outcome::Interrupted {
+            plan: work.plan,
+            cells,
+        });
+    }
+    Ok(Outcome::Done(Box::new(assemble(&work, done)?)))
 }
 
 #[cfg(test)]

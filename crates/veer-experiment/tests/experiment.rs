@@ -8,7 +8,7 @@ use indicatif::ProgressBar;
 use std::path::PathBuf;
 use veer_experiment::config::{DEFAULT_COURSES, ExperimentConfig};
 use veer_experiment::protocol::{self, Plan, trial_seed};
-use veer_experiment::report;
+use veer_experiment::{report, work};
 use veer_sim::scenario::Scenario;
 
 fn scenarios(names: &[&str]) -> Vec<Scenario> {
@@ -56,7 +56,7 @@ fn calibrated_worst_case_never_collides_and_always_arrives() {
 #[test]
 fn reduced_reproduction_passes_the_safety_checks() {
     let cfg = config(3);
-    let exp = report::run_experiment(&cfg, scenarios(&DEFAULT_COURSES), &ProgressBar::hidden())
+    let exp = work::run_experiment(&cfg, scenarios(&DEFAULT_COURSES), &ProgressBar::hidden())
         .expect("runs");
     let r = &exp.results;
     let ratio = r.time_ratio.expect("paired runs");

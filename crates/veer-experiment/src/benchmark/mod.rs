@@ -17,9 +17,9 @@
 
 pub mod report;
 
+use crate::check::Check;
 use crate::knobs::{self, Params};
 use crate::protocol::{Course, Drive, Driver, drive, human, trial_seed};
-use crate::report::Check;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use rayon::prelude::*;

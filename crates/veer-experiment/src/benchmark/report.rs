@@ -3,7 +3,7 @@
 //! Pareto view; clearance distributions).
 
 use super::{AssistSummary, Contender, CourseRow, Field, Measures, Runs};
-use crate::report::Check;
+use crate::check::Check;
 use std::fmt::Write as _;
 use veer_report::plot::{Figure, Series, Style};
 

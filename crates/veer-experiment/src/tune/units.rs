@@ -17,10 +17,10 @@
 //! fingerprint covers it.
 
 use super::{
-    Candidate, Job, REFERENCE_MAX_TRIALS, Scored, TuneConfig, TuneResult, course_with, jobs,
-    reference_jobs, reference_means, reference_time, run_job, score, sort,
+    Candidate, Job, REFERENCE_MAX_TRIALS, RunSummary, Scored, TuneConfig, TuneResult, course_with,
+    jobs, reference_jobs, reference_means, reference_time, run_job, score, sort,
 };
-use crate::protocol::{Course, Drive, Driver};
+use crate::protocol::{Course, Driver};
 use crate::shard;
 use indicatif::ProgressBar;
 use rand::SeedableRng;
@@ -33,81 +33,6 @@ use veer_sim::scenario::Scenario;
 pub const STAGE1_COMMAND: &str = "tune";
 /// The command of stage-2 shard files.
 pub const STAGE2_COMMAND: &str = "tune-stage2";
-
-/// What the objective needs of one run (never the track).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RunSummary {
-    /// Whether the run reached the goal.
-    pub reached_goal: bool,
-    /// Whether it collided.
-    pub collided: bool,
-    /// Time of reaching the goal, s.
-    pub time_to_goal_s: Option<f64>,
-    /// Mean |steering correction| over control steps, rad.
-    #[serde(with = "any_f64")]
-    pub mean_abs_correction_rad: f64,
-    /// Mean braking force over control steps, N.
-    #[serde(with = "any_f64")]
-    pub mean_brake_n: f64,
-}
-
-impl RunSummary {
-    /// The summary of a trial.
-    pub fn of(d: &Drive) -> RunSummary {
-        RunSummary {
-            reached_goal: d.reached_goal,
-            collided: d.collided,
-            time_to_goal_s: d.time_to_goal_s,
-            mean_abs_correction_rad: d.mean_abs_correction_rad,
-            mean_brake_n: d.mean_brake_n,
-        }
-    }
-}
-
-/// An `f64` in JSON that survives being non-finite: a number if finite, else `"NaN"`,
-/// `"inf"` or `"-inf"` (JSON has no such numbers; a run the simulator could not finish may
-/// have such a mean, and a merge must score it as the unsharded run does).
-mod any_f64 {
-    use serde::de::{self, Visitor};
-    use serde::{Deserializer, Serializer};
-
-    pub fn serialize<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
-        match *v {
-            v if v.is_finite() => s.serialize_f64(v),
-            v if v.is_nan() => s.serialize_str("NaN"),
-            v if v > 0.0 => s.serialize_str("inf"),
-            _ => s.serialize_str("-inf"),
-        }
-    }
-
-    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
-        struct AnyF64;
-        impl Visitor<'_> for AnyF64 {
-            type Value = f64;
-            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-                f.write_str("a number, \"NaN\", \"inf\" or \"-inf\"")
-            }
-            fn visit_f64<E: de::Error>(self, v: f64) -> Result<f64, E> {
-                Ok(v)
-            }
-            fn visit_u64<E: de::Error>(self, v: u64) -> Result<f64, E> {
-                Ok(v as f64)
-            }
-            fn visit_i64<E: de::Error>(self, v: i64) -> Result<f64, E> {
-                Ok(v as f64)
-            }
-            fn visit_str<E: de::Error>(self, v: &str) -> Result<f64, E> {
-                match v {
-                    "NaN" => Ok(f64::NAN),
-                    "inf" => Ok(f64::INFINITY),
-                    "-inf" => Ok(f64::NEG_INFINITY),
-                    _ => Err(E::invalid_value(de::Unexpected::Str(v), &self)),
-                }
-            }
-        }
-        d.deserialize_any(AnyF64)
-    }
-}
 
 /// What one unit gave.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -574,6 +499,30 @@ pub fn read_stage2(
         files,
         |k, o| check_outcome(units[k], o),
     )
+}
+
+/// Runs the search, every unit of a stage in parallel ([`Search`]). `progress` ticks once
+/// per unit (a manual reference series or a candidate's run).
+///
+/// # Errors
+/// A course the paper's law cannot drive (its robot has sensors beyond the four sides).
+pub fn search(
+    cfg: &TuneConfig,
+    scenarios: &[Scenario],
+    drivers: &[Driver],
+    progress: &ProgressBar,
+) -> Result<TuneResult, String> {
+    let search = Search::new(cfg, scenarios, drivers)?;
+    progress.set_length((search.stage1_units() + search.stage2_units()) as u64);
+    let stage1 = search.run_stage1(None, progress)?;
+    let ranking = search.rank(&outcomes(stage1))?;
+    let stage2 = search.run_stage2(&ranking, None, progress)?;
+    search.result(ranking, &outcomes(stage2))
+}
+
+/// The outcomes of `(unit index, outcome)` in unit order, without the indices.
+fn outcomes(done: Vec<(usize, Outcome)>) -> Vec<Outcome> {
+    done.into_iter().map(|(_, o)| o).collect()
 }
 
 #[cfg(test)]
