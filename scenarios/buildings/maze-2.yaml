@@ -1,0 +1,8 @@
+# A maze floor drawn by `veer map generate --kind maze --seed 2` (crates/veer-sim/src/map/generate.rs): 4 x 3 offices of 1.16 m joined as a maze by 6 doors (0.30-0.40 m) and 5 openings (0.50-0.70 m)
+image: maze-2.pgm
+resolution: 0.02
+origin: [0.0, 0.0, 0.0]
+negate: 0
+occupied_thresh: 0.65
+free_thresh: 0.196
+mode: trinary
