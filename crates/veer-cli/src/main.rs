@@ -70,6 +70,8 @@ enum Command {
     Calibrate(cmd::calibrate::Args),
     /// Combine the shards of a sharded run (`--shard I/N`) into the unsharded run's files.
     Merge(cmd::merge::Args),
+    /// Occupancy-grid maps: draw a building floor and its routes from a seed.
+    Map(cmd::map::Args),
 }
 
 fn main() -> ExitCode {
@@ -91,6 +93,7 @@ fn main() -> ExitCode {
         Command::Hil(args) => cmd::hil::run(&args),
         Command::Calibrate(args) => cmd::calibrate::run(&args),
         Command::Merge(args) => cmd::merge::run(&args),
+        Command::Map(args) => cmd::map::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

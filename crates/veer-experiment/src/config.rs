@@ -43,6 +43,9 @@ pub struct ExperimentConfig {
     /// behaviour, `robot.sensor_model`, stays the course's). Default: none, each course's
     /// robot as it is.
     pub robot_layout: Option<veer_sim::robot::Layout>,
+    /// Thresholds the run must meet (`[target]`, [`crate::target`]): with them the report
+    /// has a target section and the command's exit follows its checks alone. Default: none.
+    pub target: Option<crate::target::Target>,
 }
 
 impl Default for ExperimentConfig {
@@ -64,6 +67,7 @@ impl Default for ExperimentConfig {
             bootstrap_seed: 7,
             beside: vec![veer_presets::RECOMMENDED.into()],
             robot_layout: None,
+            target: None,
         }
     }
 }
@@ -153,6 +157,16 @@ impl ExperimentConfig {
         }
         if !(self.on_off_force_n.is_finite() && self.on_off_force_n > 0.0) {
             return Err("field `on_off_force_n`: must be a finite number > 0".into());
+        }
+        if let Some(t) = &self.target {
+            t.validate()?;
+            if !self.human_assisted {
+                return Err(
+                    "field `target`: needs `human_assisted = true` (the target compares the \
+                     operators with the assist against themselves manually)"
+                        .into(),
+                );
+            }
         }
         Ok(())
     }

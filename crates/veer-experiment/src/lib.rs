@@ -13,6 +13,8 @@
 //! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
 //! - [`suite`]: the course suite's measures per course and operator, and the checks of an
 //!   assist that does no harm.
+//! - [`target`]: a configuration's thresholds (share of manual collisions left, harm per
+//!   course, time ratio), checked per preset.
 //! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
 //!   same seeds without it.
 //! - [`benchmark`]: every assist (today's baselines, the paper's law, veer's own) on the
@@ -33,5 +35,6 @@ pub mod report;
 pub mod shard;
 pub mod statistics;
 pub mod suite;
+pub mod target;
 pub mod tune;
 pub mod work;

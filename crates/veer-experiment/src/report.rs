@@ -191,6 +191,9 @@ pub struct Results {
     pub suite_checks: Vec<Check>,
     /// The same plan with each preset of `beside`.
     pub beside: Vec<Beside>,
+    /// The configuration's target, for the main preset (absent without `[target]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::target::TargetReport>,
 }
 
 /// Another preset on the same plan (courses, operators, seeds), beside the main one.
@@ -217,6 +220,9 @@ pub struct Beside {
     pub suite: Vec<SuiteRow>,
     /// The suite's checks.
     pub checks: Vec<Check>,
+    /// The configuration's target, for this preset (absent without `[target]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target: Option<crate::target::TargetReport>,
 }
 
 impl Beside {
@@ -242,6 +248,7 @@ impl Beside {
             time_ratio: ratio_of_means(&pairs, 0, 0).map(|r| r.0),
             suite,
             checks,
+            target: None,
         }
     }
 }
@@ -414,6 +421,7 @@ pub fn results(
         suite,
         suite_checks,
         beside: Vec::new(),
+        target: None,
     }
 }
 

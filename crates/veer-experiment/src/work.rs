@@ -250,9 +250,20 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
         comparisons,
         (work.cfg.bootstrap_resamples, work.cfg.bootstrap_seed),
     );
+    let bootstrap = (work.cfg.bootstrap_resamples, work.cfg.bootstrap_seed);
+    if let Some(t) = &work.cfg.target {
+        let main = crate::target::measure(t, &work.cfg.preset, &work.plan, &cells, bootstrap);
+        results.target = Some(main);
+    }
     for ((name, plan), c) in work.beside.iter().zip(&beside_cells) {
         report::check_computed(plan, c)?;
-        results.beside.push(Beside::of(name, plan, c));
+        let mut b = Beside::of(name, plan, c);
+        b.target = work
+            .cfg
+            .target
+            .as_ref()
+            .map(|t| crate::target::measure(t, name, plan, c, bootstrap));
+        results.beside.push(b);
     }
     Ok(Experiment {
         plan: work.plan.clone(),

@@ -359,6 +359,14 @@ fn write(
         ),
     };
     let mut md = report::markdown(r, &notes);
+    let targets: Vec<&veer_experiment::target::TargetReport> = r
+        .target
+        .iter()
+        .chain(r.beside.iter().filter_map(|b| b.target.as_ref()))
+        .collect();
+    if !targets.is_empty() {
+        md.push_str(&veer_experiment::target::markdown(&targets));
+    }
     md.push_str("## What differs from the paper, and why\n\n");
     md.push_str(&report::differences(r));
     md.push_str(&format!(
@@ -381,6 +389,9 @@ fn write(
         );
     }
     out.add("report.md", md);
+    if !targets.is_empty() {
+        out.add("target.csv", veer_experiment::target::csv(&targets));
+    }
     out.add(
         "config.toml",
         toml::to_string(&cfg).map_err(|e| CliError::run(e.to_string()))?,
@@ -484,7 +495,21 @@ fn write(
         );
         show(&b.checks);
     }
+    for t in &targets {
+        outln!(
+            "target, {}: {} collisions with the assist, {} manually; time ratio {}",
+            t.preset,
+            t.assisted_collisions,
+            t.manual_collisions,
+            t.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
+        );
+        show(&t.checks);
+    }
     outln!("wrote {} files to {}", written.len(), out_dir.display());
+    // With a target, its checks of the main preset decide the exit; the rest is reported.
+    if let Some(t) = &r.target {
+        return checks_verdict(t.checks.iter().all(|c| c.pass), "target", "report.md");
+    }
     let all_pass = r
         .checks
         .iter()

@@ -9,6 +9,7 @@ pub mod drive;
 pub mod experiment;
 pub mod faults;
 pub mod hil;
+pub mod map;
 pub mod merge;
 pub mod profile;
 pub mod ros;

@@ -274,6 +274,9 @@ fn raw(name: &str, description: &str, pts: Vec<P>, pull: bool) -> RawRoute {
     }
 }
 
+/// How far a maze route runs straight either side of a door's middle, m.
+const DOOR_RUN_M: f64 = 0.5 * WALL_M + 0.45;
+
 /// Clearance a straight line must keep from walls to stand in for waypoints, m: more than
 /// half of any door (0.40 m), so a route never crosses a door at a slant.
 const PULL_CLEARANCE_M: f64 = 0.22;
@@ -797,7 +800,8 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         doors.push(((lo, hi), c, n));
     }
     // The way between two offices through the maze, as a route: from office middle to
-    // office middle, 0.25 m straight in and out of each door, waypoints left out where a straight line clears them.
+    // office middle, 0.45 m straight in and out of each door, waypoints left out where a
+    // straight line clears them.
     let centre = |k: usize| [x0(k % nx) + 0.5 * cell, y0(k / nx) + 0.5 * cell];
     let way = |from: usize, to: usize| -> Vec<P> {
         // Breadth-first search over the links.
@@ -830,9 +834,17 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
             let key = (w[0].min(w[1]), w[0].max(w[1]));
             let &(_, c, n) = doors.iter().find(|d| d.0 == key).expect("a linked pair");
             let s = if w[1] > w[0] { 1.0 } else { -1.0 };
-            let off = 0.5 * WALL_M + 0.25;
-            pts.push([c[0] - s * n[0] * off, c[1] - s * n[1] * off]);
-            pts.push([c[0] + s * n[0] * off, c[1] + s * n[1] * off]);
+            // Straight through the door from 0.45 m before its wall to 0.45 m after: a turn
+            // rounded at the far points leaves the body (0.11 m behind the centre of
+            // gravity) straight past the jambs, which a turn begun in the door does not.
+            for off in [
+                -DOOR_RUN_M,
+                -0.5 * WALL_M - 0.05,
+                0.5 * WALL_M + 0.05,
+                DOOR_RUN_M,
+            ] {
+                pts.push([c[0] + s * n[0] * off, c[1] + s * n[1] * off]);
+            }
             pts.push(centre(w[1]));
         }
         // Drop points that repeat one (in and out of an office at the same spot).
