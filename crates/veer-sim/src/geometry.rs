@@ -30,167 +30,18 @@
 //!   consistent (each endpoint's side of the ray is computed once, from the same numbers),
 //!   but no arbitrary-precision arithmetic is used.
 
-use std::ops::{Add, Mul, Neg, Sub};
-
 pub mod grid;
+mod prim;
+mod rect;
+mod vec2;
+
 use grid::Grid;
-
-/// A 2D vector / point in metres (world frame unless stated otherwise).
-#[derive(Copy, Clone, Debug, PartialEq, Default)]
-pub struct Vec2 {
-    /// `x` component, metres.
-    pub x: f64,
-    /// `y` component, metres.
-    pub y: f64,
-}
-
-impl Vec2 {
-    /// The zero vector / world origin.
-    pub const ZERO: Vec2 = Vec2 { x: 0.0, y: 0.0 };
-
-    /// Creates a vector from its components (metres).
-    #[inline]
-    pub const fn new(x: f64, y: f64) -> Vec2 {
-        Vec2 { x, y }
-    }
-
-    /// Unit vector at `angle_rad` radians counter-clockwise from `+x`.
-    #[inline]
-    pub fn from_angle(angle_rad: f64) -> Vec2 {
-        let (s, c) = angle_rad.sin_cos();
-        Vec2 { x: c, y: s }
-    }
-
-    /// Component-wise sum `self + o`.
-    #[inline]
-    #[allow(clippy::should_implement_trait)] // also implemented; inherent so no `use std::ops` is needed
-    pub fn add(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x + o.x, self.y + o.y)
-    }
-
-    /// Component-wise difference `self - o`.
-    #[inline]
-    #[allow(clippy::should_implement_trait)] // also implemented; inherent so no `use std::ops` is needed
-    pub fn sub(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x - o.x, self.y - o.y)
-    }
-
-    /// Scales both components by `k`.
-    #[inline]
-    pub fn scale(self, k: f64) -> Vec2 {
-        Vec2::new(self.x * k, self.y * k)
-    }
-
-    /// Dot product.
-    #[inline]
-    pub fn dot(self, o: Vec2) -> f64 {
-        self.x * o.x + self.y * o.y
-    }
-
-    /// 2D cross product (z component of the 3D cross product): `self.x*o.y - self.y*o.x`.
-    /// Positive when `o` is counter-clockwise from `self`.
-    #[inline]
-    pub fn cross(self, o: Vec2) -> f64 {
-        self.x * o.y - self.y * o.x
-    }
-
-    /// Squared Euclidean length (m²).
-    #[inline]
-    pub fn length_squared(self) -> f64 {
-        self.dot(self)
-    }
-
-    /// Euclidean length (m).
-    #[inline]
-    pub fn length(self) -> f64 {
-        self.x.hypot(self.y)
-    }
-
-    /// Euclidean distance to `o` (m).
-    #[inline]
-    pub fn distance(self, o: Vec2) -> f64 {
-        self.sub(o).length()
-    }
-
-    /// Unit vector in the same direction; returns [`Vec2::ZERO`] when the length is zero or
-    /// not finite.
-    #[inline]
-    pub fn normalized(self) -> Vec2 {
-        let l = self.length();
-        if l > 0.0 && l.is_finite() {
-            Vec2::new(self.x / l, self.y / l)
-        } else {
-            Vec2::ZERO
-        }
-    }
-
-    /// The vector rotated by +90° (counter-clockwise): `(-y, x)`.
-    #[inline]
-    pub fn perp(self) -> Vec2 {
-        Vec2::new(-self.y, self.x)
-    }
-
-    /// The vector rotated counter-clockwise by `angle_rad` radians.
-    #[inline]
-    pub fn rotated(self, angle_rad: f64) -> Vec2 {
-        let (s, c) = angle_rad.sin_cos();
-        Vec2::new(c * self.x - s * self.y, s * self.x + c * self.y)
-    }
-
-    /// Mirror image about the world `x` axis: `(x, -y)`.
-    #[inline]
-    pub fn mirrored_y(self) -> Vec2 {
-        Vec2::new(self.x, -self.y)
-    }
-
-    /// `true` when both components are finite.
-    #[inline]
-    pub fn is_finite(self) -> bool {
-        self.x.is_finite() && self.y.is_finite()
-    }
-
-    #[inline]
-    fn min(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x.min(o.x), self.y.min(o.y))
-    }
-
-    #[inline]
-    fn max(self, o: Vec2) -> Vec2 {
-        Vec2::new(self.x.max(o.x), self.y.max(o.y))
-    }
-}
-
-impl Add for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn add(self, o: Vec2) -> Vec2 {
-        Vec2::add(self, o)
-    }
-}
-
-impl Sub for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn sub(self, o: Vec2) -> Vec2 {
-        Vec2::sub(self, o)
-    }
-}
-
-impl Mul<f64> for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn mul(self, k: f64) -> Vec2 {
-        self.scale(k)
-    }
-}
-
-impl Neg for Vec2 {
-    type Output = Vec2;
-    #[inline]
-    fn neg(self) -> Vec2 {
-        Vec2::new(-self.x, -self.y)
-    }
-}
+use prim::{
+    Disc, Ray, Region, Seg, clip_point, disc_clearance, disc_contact, region_contains,
+    seg_clearance,
+};
+pub use rect::{OrientedRect, PreparedRect};
+pub use vec2::Vec2;
 
 /// A static obstacle, in world-frame metres / radians.
 #[derive(Clone, Debug, PartialEq)]
@@ -263,286 +114,6 @@ impl Shape {
             },
         }
     }
-}
-
-/// An oriented rectangle, typically the robot footprint, in the world frame.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct OrientedRect {
-    /// Centre of the rectangle (m, world frame).
-    pub centre: Vec2,
-    /// Direction of the rectangle's length axis, radians counter-clockwise from world `+x`.
-    pub heading_rad: f64,
-    /// Half of the extent along the heading (m).
-    pub half_length_m: f64,
-    /// Half of the extent perpendicular to the heading (m).
-    pub half_width_m: f64,
-}
-
-impl OrientedRect {
-    /// Footprint of a robot whose reference point (e.g. centre of gravity) is at
-    /// `(x_m, y_m)` with heading `heading_rad` (radians CCW from world `+x`); the rectangle
-    /// centre sits `centre_offset_m` metres ahead of the reference point along the heading
-    /// (negative: behind).
-    pub fn from_pose(
-        x_m: f64,
-        y_m: f64,
-        heading_rad: f64,
-        centre_offset_m: f64,
-        half_length_m: f64,
-        half_width_m: f64,
-    ) -> OrientedRect {
-        let (s, c) = heading_rad.sin_cos();
-        OrientedRect {
-            centre: Vec2::new(x_m + centre_offset_m * c, y_m + centre_offset_m * s),
-            heading_rad,
-            half_length_m,
-            half_width_m,
-        }
-    }
-
-    /// The four corners (m, world frame), counter-clockwise starting front-left:
-    /// front-left, rear-left, rear-right, front-right.
-    pub fn corners(&self) -> [Vec2; 4] {
-        self.prepare().corners()
-    }
-
-    /// Precomputes the axes (one `sin_cos`) for repeated or trig-free queries.
-    #[inline]
-    pub fn prepare(&self) -> PreparedRect {
-        let (s, c) = self.heading_rad.sin_cos();
-        PreparedRect::from_axes(
-            self.centre,
-            Vec2::new(c, s),
-            self.half_length_m,
-            self.half_width_m,
-        )
-    }
-}
-
-/// An oriented rectangle with precomputed axes, for trig-free queries in the hot loop
-/// (e.g. when the caller already has `cos`/`sin` of the heading). World frame, metres.
-#[derive(Copy, Clone, Debug, PartialEq)]
-pub struct PreparedRect {
-    /// Centre (m, world frame).
-    pub centre: Vec2,
-    /// Unit vector along the length axis (heading direction), world frame.
-    pub fwd: Vec2,
-    /// Half length along `fwd` (m).
-    pub half_length_m: f64,
-    /// Half width along `fwd.perp()` (m).
-    pub half_width_m: f64,
-    /// Half extents of the world-frame AABB (m), slightly inflated (conservative).
-    aabb_half: Vec2,
-}
-
-impl PreparedRect {
-    /// Builds the rectangle from its centre, the unit heading vector
-    /// `fwd_unit = (cos h, sin h)` and half extents (m). `fwd_unit` must be unit length.
-    #[inline]
-    pub fn from_axes(
-        centre: Vec2,
-        fwd_unit: Vec2,
-        half_length_m: f64,
-        half_width_m: f64,
-    ) -> PreparedRect {
-        let (c, s) = (fwd_unit.x.abs(), fwd_unit.y.abs());
-        let ex = half_length_m * c + half_width_m * s;
-        let ey = half_length_m * s + half_width_m * c;
-        // Conservative inflation: the AABB is only a broad-phase reject, so rounding in the
-        // corner computation can never turn an exact touch into a miss.
-        let pad = (ex + ey) * 1e-12;
-        PreparedRect {
-            centre,
-            fwd: fwd_unit,
-            half_length_m,
-            half_width_m,
-            aabb_half: Vec2::new(ex + pad, ey + pad),
-        }
-    }
-
-    /// World point -> rectangle-local coordinates (`x` along `fwd`, `y` to its left).
-    #[inline]
-    fn localize(&self, p: Vec2) -> Vec2 {
-        let r = p.sub(self.centre);
-        Vec2::new(
-            r.x * self.fwd.x + r.y * self.fwd.y,
-            r.y * self.fwd.x - r.x * self.fwd.y,
-        )
-    }
-
-    /// Rectangle-local coordinates -> world point.
-    #[inline]
-    fn globalize(&self, l: Vec2) -> Vec2 {
-        Vec2::new(
-            self.centre.x + l.x * self.fwd.x - l.y * self.fwd.y,
-            self.centre.y + l.x * self.fwd.y + l.y * self.fwd.x,
-        )
-    }
-
-    /// The four corners (m, world frame): front-left, rear-left, rear-right, front-right.
-    pub fn corners(&self) -> [Vec2; 4] {
-        let (l, w) = (self.half_length_m, self.half_width_m);
-        [
-            self.globalize(Vec2::new(l, w)),
-            self.globalize(Vec2::new(-l, w)),
-            self.globalize(Vec2::new(-l, -w)),
-            self.globalize(Vec2::new(l, -w)),
-        ]
-    }
-
-    #[inline]
-    fn aabb_overlaps(&self, min: Vec2, max: Vec2) -> bool {
-        let c = self.centre;
-        let h = self.aabb_half;
-        min.x <= c.x + h.x && max.x >= c.x - h.x && min.y <= c.y + h.y && max.y >= c.y - h.y
-    }
-
-    /// Distance from a local point to the (solid) rectangle, m.
-    #[inline]
-    fn local_point_distance(&self, p: Vec2) -> f64 {
-        let dx = (p.x.abs() - self.half_length_m).max(0.0);
-        let dy = (p.y.abs() - self.half_width_m).max(0.0);
-        dx.hypot(dy)
-    }
-
-    /// Closed-set SAT overlap test of a local-frame segment `a`..`b` with the rectangle.
-    #[inline]
-    fn local_segment_overlaps(&self, a: Vec2, b: Vec2) -> bool {
-        let (hl, hw) = (self.half_length_m, self.half_width_m);
-        if a.x.min(b.x) > hl || a.x.max(b.x) < -hl || a.y.min(b.y) > hw || a.y.max(b.y) < -hw {
-            return false;
-        }
-        let d = b.sub(a);
-        d.cross(a).abs() <= hl * d.y.abs() + hw * d.x.abs()
-    }
-}
-
-/// Precomputed segment primitive.
-#[derive(Copy, Clone, Debug, PartialEq)]
-struct Seg {
-    a: Vec2,
-    b: Vec2,
-    /// `b - a`.
-    d: Vec2,
-    min: Vec2,
-    max: Vec2,
-}
-
-impl Seg {
-    fn new(a: Vec2, b: Vec2) -> Seg {
-        Seg {
-            a,
-            b,
-            d: b.sub(a),
-            min: a.min(b),
-            max: a.max(b),
-        }
-    }
-
-    fn mirrored_y(&self) -> Seg {
-        Seg {
-            a: self.a.mirrored_y(),
-            b: self.b.mirrored_y(),
-            d: self.d.mirrored_y(),
-            min: Vec2::new(self.min.x, -self.max.y),
-            max: Vec2::new(self.max.x, -self.min.y),
-        }
-    }
-}
-
-/// A ray prepared for tests against primitives: origin, direction (not normalised), its
-/// squared length and the bounding box of its reach (padded).
-#[derive(Clone, Copy, Debug)]
-struct Ray {
-    o: Vec2,
-    u: Vec2,
-    uu: f64,
-    lo: Vec2,
-    hi: Vec2,
-}
-
-impl Ray {
-    /// The ray parameter of the hit on `s`, if any (`t >= 0`, not yet compared with the
-    /// best so far).
-    #[inline(always)]
-    fn seg(&self, s: &Seg) -> Option<f64> {
-        let (o, u, uu, lo, hi) = (self.o, self.u, self.uu, self.lo, self.hi);
-        if s.min.x > hi.x || s.max.x < lo.x || s.min.y > hi.y || s.max.y < lo.y {
-            return None;
-        }
-        // Side of each endpoint w.r.t. the ray's line (scaled by |u|).
-        let (ax, ay) = (s.a.x - o.x, s.a.y - o.y);
-        let (bx, by) = (s.b.x - o.x, s.b.y - o.y);
-        let sa = u.x * ay - u.y * ax;
-        let sb = u.x * by - u.y * bx;
-        if (sa > 0.0 && sb > 0.0) || (sa < 0.0 && sb < 0.0) {
-            return None;
-        }
-        // Projections of the endpoints on the ray (scaled by |u|²).
-        let ta = u.x * ax + u.y * ay;
-        let tb = u.x * bx + u.y * by;
-        let t = if sa == 0.0 {
-            if sb == 0.0 {
-                // Collinear: first point of the overlap with t >= 0.
-                if ta < 0.0 && tb < 0.0 {
-                    return None;
-                }
-                ta.min(tb).max(0.0) / uu
-            } else {
-                ta / uu
-            }
-        } else if sb == 0.0 {
-            tb / uu
-        } else {
-            (sa * tb - sb * ta) / ((sa - sb) * uu)
-        };
-        (t >= 0.0).then_some(t)
-    }
-
-    /// The ray parameter of the hit on `d`, if any.
-    #[inline(always)]
-    fn disc(&self, d: &Disc) -> Option<f64> {
-        let (o, u, uu) = (self.o, self.u, self.uu);
-        let w = o.sub(d.c);
-        let b = w.dot(u);
-        let c = w.length_squared() - d.r2;
-        let t = if c > 0.0 {
-            // Outside: must be heading towards the centre and not miss.
-            if b >= 0.0 {
-                return None;
-            }
-            let disc = b * b - uu * c;
-            if disc < 0.0 {
-                return None;
-            }
-            // Stable near root: c / (-b + sqrt(disc)).
-            c / (-b + disc.sqrt())
-        } else if c == 0.0 {
-            0.0
-        } else {
-            // Inside: exit distance (far root), computed without cancellation.
-            let q = (b * b - uu * c).sqrt();
-            if b <= 0.0 { (q - b) / uu } else { c / (-b - q) }
-        };
-        (t >= 0.0).then_some(t)
-    }
-}
-
-/// Precomputed solid disc.
-#[derive(Copy, Clone, Debug, PartialEq)]
-struct Disc {
-    c: Vec2,
-    r: f64,
-    r2: f64,
-}
-
-/// A solid region bounded by a contiguous range of segments (polygon or rectangle).
-#[derive(Copy, Clone, Debug, PartialEq)]
-struct Region {
-    start: usize,
-    end: usize,
-    min: Vec2,
-    max: Vec2,
 }
 
 /// The static world: all obstacles flattened into precomputed primitives (world frame,
@@ -733,7 +304,7 @@ impl World {
         };
         let ray = Ray { o, u, uu, lo, hi };
         if let Some(g) = &self.grid {
-            return g.cast_ray(self, &ray, max_m);
+            return g.cast_ray(&self.segs, &self.discs, &ray, max_m);
         }
         for s in &self.segs {
             if let Some(t) = ray.seg(s)
@@ -770,7 +341,7 @@ impl World {
     /// As [`World::rect_contact`], with precomputed axes.
     pub fn prepared_rect_contact(&self, r: &PreparedRect) -> Option<Vec2> {
         if let Some(g) = &self.grid {
-            return g.rect_contact(self, r);
+            return g.rect_contact(&self.segs, &self.discs, &self.regions, r);
         }
         for s in &self.segs {
             if !r.aabb_overlaps(s.min, s.max) {
@@ -778,7 +349,7 @@ impl World {
             }
             let (a, b) = (r.localize(s.a), r.localize(s.b));
             if r.local_segment_overlaps(a, b) {
-                return Some(self.clip_point(r, s, a, b));
+                return Some(clip_point(r, s, a, b));
             }
         }
         for d in &self.discs {
@@ -793,50 +364,11 @@ impl World {
             if c.x < g.min.x || c.x > g.max.x || c.y < g.min.y || c.y > g.max.y {
                 continue;
             }
-            if self.region_contains(g, c) {
+            if region_contains(&self.segs, g, c) {
                 return Some(c);
             }
         }
         None
-    }
-
-    /// Crossing-number point-in-polygon test over a region's edges.
-    fn region_contains(&self, g: &Region, p: Vec2) -> bool {
-        let mut inside = false;
-        for s in &self.segs[g.start..g.end] {
-            if (s.a.y > p.y) != (s.b.y > p.y) {
-                let x = s.a.x + (p.y - s.a.y) * s.d.x / s.d.y;
-                if p.x < x {
-                    inside = !inside;
-                }
-            }
-        }
-        inside
-    }
-
-    /// A point of segment `s` inside the rectangle (Liang–Barsky clip in the local frame,
-    /// midpoint of the clipped parameter range; robust fallback on rounding).
-    fn clip_point(&self, r: &PreparedRect, s: &Seg, a: Vec2, b: Vec2) -> Vec2 {
-        let d = b.sub(a);
-        let (hl, hw) = (r.half_length_m, r.half_width_m);
-        let (mut t0, mut t1) = (0.0f64, 1.0f64);
-        for (p, q) in [
-            (-d.x, a.x + hl),
-            (d.x, hl - a.x),
-            (-d.y, a.y + hw),
-            (d.y, hw - a.y),
-        ] {
-            if p != 0.0 {
-                let t = q / p;
-                if p < 0.0 {
-                    t0 = t0.max(t);
-                } else {
-                    t1 = t1.min(t);
-                }
-            }
-        }
-        let t = (0.5 * (t0 + t1)).clamp(0.0, 1.0);
-        s.a.add(s.d.scale(t))
     }
 
     /// Minimum Euclidean distance (m) between the oriented rectangle and any geometry:
@@ -848,7 +380,7 @@ impl World {
             return 0.0;
         }
         if let Some(g) = &self.grid {
-            return g.rect_clearance(self, &r);
+            return g.rect_clearance(&self.segs, &self.discs, &r);
         }
         let mut best = f64::INFINITY;
         for s in &self.segs {
@@ -859,57 +391,6 @@ impl World {
         }
         best
     }
-}
-
-/// Distance from the rectangle to segment `s` (disjoint convex sets: the minimum is
-/// attained at a vertex of one of them), m.
-#[inline]
-fn seg_clearance(r: &PreparedRect, s: &Seg) -> f64 {
-    let (hl, hw) = (r.half_length_m, r.half_width_m);
-    let (a, b) = (r.localize(s.a), r.localize(s.b));
-    let mut best = r.local_point_distance(a).min(r.local_point_distance(b));
-    for c in [
-        Vec2::new(hl, hw),
-        Vec2::new(-hl, hw),
-        Vec2::new(-hl, -hw),
-        Vec2::new(hl, -hw),
-    ] {
-        best = best.min(point_segment_distance(c, a, b));
-    }
-    best
-}
-
-/// The point of the rectangle nearest disc `d`'s centre, if the two touch.
-#[inline]
-fn disc_contact(r: &PreparedRect, d: &Disc) -> Option<Vec2> {
-    let rr = Vec2::new(d.r, d.r);
-    if !r.aabb_overlaps(d.c.sub(rr), d.c.add(rr)) {
-        return None;
-    }
-    let p = r.localize(d.c);
-    let q = Vec2::new(
-        p.x.clamp(-r.half_length_m, r.half_length_m),
-        p.y.clamp(-r.half_width_m, r.half_width_m),
-    );
-    (p.sub(q).length_squared() <= d.r2).then(|| r.globalize(q))
-}
-
-/// Distance from the rectangle to disc `d`, m.
-#[inline]
-fn disc_clearance(r: &PreparedRect, d: &Disc) -> f64 {
-    (r.local_point_distance(r.localize(d.c)) - d.r).max(0.0)
-}
-
-/// Euclidean distance (m) from point `p` to the closed segment `a`..`b`.
-fn point_segment_distance(p: Vec2, a: Vec2, b: Vec2) -> f64 {
-    let d = b.sub(a);
-    let dd = d.length_squared();
-    let t = if dd > 0.0 {
-        (p.sub(a).dot(d) / dd).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    p.distance(a.add(d.scale(t)))
 }
 
 /// Whether segments `a-b` and `c-d` share a point (touching counts).

@@ -14,9 +14,11 @@
 //! minimum, so the answers are identical to the bit; the grid only skips primitives that
 //! cannot matter.
 
-use super::{
-    Disc, PreparedRect, Ray, Region, Seg, Vec2, World, disc_clearance, disc_contact, seg_clearance,
+use super::prim::{
+    Disc, Ray, Region, Seg, clip_point, disc_clearance, disc_contact, region_contains,
+    seg_clearance,
 };
+use super::{PreparedRect, Vec2};
 
 /// Worlds with more primitives than this get a grid; below it a linear scan is as fast.
 pub const GRID_MIN_ITEMS: usize = 48;
@@ -168,8 +170,14 @@ impl Grid {
         &lists.items[lists.start[k] as usize..lists.start[k + 1] as usize]
     }
 
-    /// As [`World::cast_ray`], through the cells along the ray.
-    pub(super) fn cast_ray(&self, w: &World, ray: &Ray, max_m: f64) -> Option<f64> {
+    /// As [`World::cast_ray`](super::World::cast_ray), through the cells along the ray.
+    pub(super) fn cast_ray(
+        &self,
+        segs: &[Seg],
+        discs: &[Disc],
+        ray: &Ray,
+        max_m: f64,
+    ) -> Option<f64> {
         let (o, u) = (ray.o, ray.u);
         // Clip the ray to the grid's box (all geometry is inside it).
         let (gx0, gy0) = (self.origin.x, self.origin.y);
@@ -213,7 +221,7 @@ impl Grid {
         loop {
             let k = cy * self.nx + cx;
             for &i in Grid::cell(&self.segs, k) {
-                if let Some(t) = ray.seg(&w.segs[i as usize])
+                if let Some(t) = ray.seg(&segs[i as usize])
                     && t <= best
                 {
                     best = t;
@@ -221,7 +229,7 @@ impl Grid {
                 }
             }
             for &i in Grid::cell(&self.discs, k) {
-                if let Some(t) = ray.disc(&w.discs[i as usize])
+                if let Some(t) = ray.disc(&discs[i as usize])
                     && t <= best
                 {
                     best = t;
@@ -258,9 +266,16 @@ impl Grid {
         self.range(r.centre.sub(h), r.centre.add(h))
     }
 
-    /// As [`World::prepared_rect_contact`]: the contact with the lowest-indexed segment,
-    /// else disc, else the centre if it lies in a solid region.
-    pub(super) fn rect_contact(&self, w: &World, r: &PreparedRect) -> Option<Vec2> {
+    /// As [`World::prepared_rect_contact`](super::World::prepared_rect_contact): the contact
+    /// with the lowest-indexed segment, else disc, else the centre if it lies in a solid
+    /// region.
+    pub(super) fn rect_contact(
+        &self,
+        segs: &[Seg],
+        discs: &[Disc],
+        regions: &[Region],
+        r: &PreparedRect,
+    ) -> Option<Vec2> {
         let (x0, y0, x1, y1) = self.rect_range(r);
         let mut first: Option<usize> = None;
         for y in y0..=y1 {
@@ -270,7 +285,7 @@ impl Grid {
                     if first.is_some_and(|f| f <= i) {
                         continue;
                     }
-                    let s = &w.segs[i];
+                    let s = &segs[i];
                     if r.aabb_overlaps(s.min, s.max)
                         && r.local_segment_overlaps(r.localize(s.a), r.localize(s.b))
                     {
@@ -280,8 +295,8 @@ impl Grid {
             }
         }
         if let Some(i) = first {
-            let s = &w.segs[i];
-            return Some(w.clip_point(r, s, r.localize(s.a), r.localize(s.b)));
+            let s = &segs[i];
+            return Some(clip_point(r, s, r.localize(s.a), r.localize(s.b)));
         }
         let mut first: Option<(usize, Vec2)> = None;
         for y in y0..=y1 {
@@ -291,7 +306,7 @@ impl Grid {
                     if first.is_some_and(|(f, _)| f <= i) {
                         continue;
                     }
-                    if let Some(p) = disc_contact(r, &w.discs[i]) {
+                    if let Some(p) = disc_contact(r, &discs[i]) {
                         first = Some((i, p));
                     }
                 }
@@ -303,19 +318,20 @@ impl Grid {
         let c = r.centre;
         let (cx, cy, _, _) = self.range(c, c);
         for &i in Grid::cell(&self.regions, cy * self.nx + cx) {
-            let g = &w.regions[i as usize];
+            let g = &regions[i as usize];
             if c.x < g.min.x || c.x > g.max.x || c.y < g.min.y || c.y > g.max.y {
                 continue;
             }
-            if w.region_contains(g, c) {
+            if region_contains(segs, g, c) {
                 return Some(c);
             }
         }
         None
     }
 
-    /// As [`World::rect_clearance`] for a rectangle in contact with nothing.
-    pub(super) fn rect_clearance(&self, w: &World, r: &PreparedRect) -> f64 {
+    /// As [`World::rect_clearance`](super::World::rect_clearance) for a rectangle in contact
+    /// with nothing.
+    pub(super) fn rect_clearance(&self, segs: &[Seg], discs: &[Disc], r: &PreparedRect) -> f64 {
         let (x0, y0, x1, y1) = self.rect_range(r);
         let mut best = f64::INFINITY;
         let rings = self.nx.max(self.ny);
@@ -338,10 +354,10 @@ impl Grid {
                     }
                     let k = y * self.nx + x;
                     for &i in Grid::cell(&self.segs, k) {
-                        best = best.min(seg_clearance(r, &w.segs[i as usize]));
+                        best = best.min(seg_clearance(r, &segs[i as usize]));
                     }
                     for &i in Grid::cell(&self.discs, k) {
-                        best = best.min(disc_clearance(r, &w.discs[i as usize]));
+                        best = best.min(disc_clearance(r, &discs[i as usize]));
                     }
                 }
             }
