@@ -2,7 +2,7 @@
 //! frames with HMAC-SHA256 (RustCrypto's `hmac` and `sha2`; the tag is compared in constant
 //! time by `hmac`'s `verify_truncated_left`).
 
-use crate::{CRC, FrameError, MAX_FRAME, Message, Nonce, VERSION};
+use crate::frame::{CRC, FrameError, MAX_FRAME, Message, Nonce, VERSION};
 use core::fmt;
 use hmac::{Hmac, KeyInit, Mac};
 use sha2::Sha256;

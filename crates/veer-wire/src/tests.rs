@@ -2,6 +2,7 @@
 
 use super::session::{Initiator, NonceSource, PENDING_CHALLENGES, Responder, ToBoard, ToRobot};
 use super::*;
+use crate::frame::CRC;
 use std::format;
 
 fn sense(session: u32, seq: u32) -> Message {
