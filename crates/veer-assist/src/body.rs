@@ -4,7 +4,7 @@
 //!
 //! Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. Curvature
 //! `kappa = tan(delta) / wheelbase`, 1/m, positive turning left.
-use crate::Real;
+use crate::real::Real;
 
 use crate::error::{ConfigError, Problem};
 
@@ -138,6 +138,7 @@ impl Body {
 
     /// Distance from the point `(x, y)` to the body rectangle, m, and the unit vector from
     /// the rectangle's nearest point to it (`None` if the point is inside).
+    #[cfg_attr(not(feature = "baselines"), allow(dead_code))]
     pub fn distance(&self, x: Real, y: Real) -> (Real, Option<(Real, Real)>) {
         let cx = x.clamp(self.x_rear, self.x_front);
         let cy = y.clamp(-self.half_width, self.half_width);
@@ -151,6 +152,7 @@ impl Body {
     }
 
     /// Whether the body grown by `margin` holds the point `(x, y)`.
+    #[cfg_attr(not(feature = "baselines"), allow(dead_code))]
     pub fn holds(&self, x: Real, y: Real, margin: Real) -> bool {
         Rect {
             x0: self.x_rear - margin,

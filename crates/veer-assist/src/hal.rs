@@ -18,10 +18,11 @@
 //! Time on a board is a free-running tick counter: [`Clock`] reads it and [`Uptime`]
 //! turns its wrapping 32-bit count into the seconds [`Assist::run_cycle`] takes.
 
-use crate::Real;
-use crate::assist::{Assist, AssistOutput};
+use crate::assist::Assist;
+use crate::assist::output::AssistOutput;
 use crate::operator::OperatorCommand;
 use crate::reading::{FaultKind, Reading};
+use crate::real::Real;
 
 /// The error type of a driver (as `embedded_hal::digital::ErrorType`). Use
 /// [`core::convert::Infallible`] for a driver that cannot fail.

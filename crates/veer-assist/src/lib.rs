@@ -18,9 +18,16 @@
 //! forward positive; distances in metres from each sensor along its beam.
 //!
 //! Besides the paper's law (`Law::Shaped`) and veer's own ([`Lookahead`]), the
-//! [`baseline`] module holds the assists people use today (stop and slowdown zones, a
-//! time-to-collision brake, a control-barrier-function filter, a dynamic window), behind the
-//! same fail-safe layer, for comparison (`veer benchmark`).
+//! `baseline` module (feature `baselines`, on by default) holds the assists people use
+//! today (stop and slowdown zones, a time-to-collision brake, a control-barrier-function
+//! filter, a dynamic window), behind the same fail-safe layer, for comparison
+//! (`veer benchmark`). Firmware that runs one law can leave them out with
+//! `default-features = false`.
+//!
+//! Each step is a pipeline: the operator's command through the watchdog (gate), each
+//! reading through the range guard and the fault policy (guard), the guarded distances as
+//! a scene of wall points (perceive, for the laws that read points), the law (decide), the
+//! authority cap and the steering limit (limit), and braking against the motion (brake).
 //!
 //! What it leaves out: reading the hardware (implement the [`hal`] traits) and filtering
 //! sensor noise.
@@ -36,40 +43,55 @@
 //! assert_eq!((out.steer_rad, out.force_n), (0.0, 0.5)); // free space: the operator's command
 //! ```
 
+// The layout, bottom up (a module imports only modules below it; DESIGN.md, "Why is
+// veer-assist laid out by concern?"):
+// - shared types: `real`, `error`, `reading`, `operator`, `mount`, `body`, `status`, `limits`;
+// - `perception`: beams, hits, the dead-reckoned memory, fold-back carrying, bridging, the
+//   lane; one `Scene` per step;
+// - `law`: the paper's law (`shaping`, `paper`), veer's (`lookahead`), the baselines, each a
+//   `Decide`; `Law` says which;
+// - `settings`, then `safety`: watchdog, latch, range guard, degraded mode;
+// - `assist`: the pipeline gate, guard, perceive, decide, limit, brake;
+// - `hal`, `preset`.
 mod assist;
-pub mod baseline;
 mod body;
-mod degraded;
 mod error;
-mod fold;
-mod guard;
 pub mod hal;
-mod lane;
-mod latch;
-mod lookahead;
+mod law;
+mod limits;
 mod mount;
 mod operator;
+mod perception;
 pub mod preset;
 mod reading;
 mod real;
+mod safety;
 mod settings;
-mod shaping;
-mod watchdog;
+mod status;
 
-pub use assist::{
-    Active, Assist, AssistOutput, Contribution, Deadlock, SensorConfig, SensorStatus,
-};
-pub use baseline::{Barrier, SpeedMapping, TtcBrake, Window, Zones};
+pub use assist::Assist;
+pub use assist::Deadlock;
+pub use assist::output::AssistOutput;
 pub use body::Footprint;
 pub use error::{ConfigError, Problem};
-pub use fold::{FOLD_HOLD_M, FOLD_HOLD_S};
-pub use lane::SideWall;
-pub use lookahead::{BRIDGE_M, Lookahead, MEMORY_POINTS, PathCheck, TRACK_JUMP_M};
+pub use law::Law;
+#[cfg(feature = "baselines")]
+pub use law::baseline;
+#[cfg(feature = "baselines")]
+pub use law::baseline::{Barrier, SpeedMapping, TtcBrake, Window, Zones};
+pub use law::lookahead::Lookahead;
+pub use law::paper::SensorConfig;
+pub use law::path::PathCheck;
+pub use law::shaping::Shaping;
+pub use limits::Limits;
 pub use mount::{PAPER_RANGE_M, SensorMount, Side};
 pub use operator::{Joystick, OnOff, OperatorCommand, Stick};
+pub use perception::bridge::BRIDGE_M;
+pub use perception::fold::{FOLD_HOLD_M, FOLD_HOLD_S};
+pub use perception::lane::SideWall;
+pub use perception::memory::TRACK_JUMP_M;
+pub use perception::scene::MEMORY_POINTS;
 pub use reading::{FaultKind, Reading};
 pub use real::{Real, consts};
-pub use settings::{
-    DegradedMode, FaultPolicy, Law, Limits, RangeGuard, Settings, WATCHDOG_TIMEOUT_MAX_S,
-};
-pub use shaping::Shaping;
+pub use settings::{DegradedMode, FaultPolicy, RangeGuard, Settings, WATCHDOG_TIMEOUT_MAX_S};
+pub use status::{Active, Contribution, SensorStatus};

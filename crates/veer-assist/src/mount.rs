@@ -2,7 +2,7 @@
 //!
 //! Body frame (paper eq. 15-16; README, Conventions): `x` forward from the centre of
 //! gravity, `y` to the left. This module only describes mounts; it does not measure anything.
-use crate::Real;
+use crate::real::Real;
 
 use crate::error::{ConfigError, Problem};
 

@@ -1,6 +1,6 @@
 //! The operator's command, and the input devices of the paper: a joystick read as voltages
 //! (eq. 30-31), a normalised stick, and the paper's worst-case on/off operator.
-use crate::Real;
+use crate::real::Real;
 
 use crate::error::{ConfigError, Problem};
 

@@ -8,13 +8,15 @@
 //! sensors per side on the body's edge at `B` = 0.08 m, one near the front at `l_1` =
 //! 0.10 m and one just ahead of the centre of gravity at `l_2` = 0.02 m (Fig. 2 puts all
 //! sensors ahead of the centre of gravity).
-use crate::Real;
+use crate::real::Real;
 
-use crate::assist::{Assist, SensorConfig};
+use crate::assist::Assist;
 use crate::error::ConfigError;
+use crate::law::Law;
+use crate::law::paper::SensorConfig;
+use crate::law::shaping::Shaping;
 use crate::mount::SensorMount;
-use crate::settings::{Law, RangeGuard, Settings};
-use crate::shaping::Shaping;
+use crate::settings::{RangeGuard, Settings};
 
 /// Half-width `B` of veer's default robot body, metres (assumed; see the module docs).
 pub const HALF_WIDTH_M: Real = 0.08;

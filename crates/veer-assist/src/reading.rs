@@ -3,7 +3,7 @@
 //! A reading is one of three things: a distance, *no return* (nothing within the sensor's
 //! range: free space) or a *fault* (the value cannot be trusted). This module classifies raw
 //! values; how a fault changes the command is the assist's [`FaultPolicy`](crate::FaultPolicy).
-use crate::Real;
+use crate::real::Real;
 
 /// Why a reading cannot be trusted.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]

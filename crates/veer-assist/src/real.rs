@@ -80,12 +80,14 @@ pub(crate) fn pow(x: Real, y: Real) -> Real {
 /// A numerical tolerance of a given size in each precision: `f64_tol` in the f64 build,
 /// `f32_tol` in the f32 one (where the f64 value would be below rounding).
 #[cfg(not(feature = "f32"))]
+#[cfg_attr(not(feature = "baselines"), allow(dead_code))]
 pub(crate) const fn tol(f64_tol: f64, _f32_tol: f32) -> Real {
     f64_tol
 }
 /// A numerical tolerance of a given size in each precision: `f64_tol` in the f64 build,
 /// `f32_tol` in the f32 one (where the f64 value would be below rounding).
 #[cfg(feature = "f32")]
+#[cfg_attr(not(feature = "baselines"), allow(dead_code))]
 pub(crate) const fn tol(_f64_tol: f64, f32_tol: f32) -> Real {
     f32_tol
 }

@@ -1,69 +1,14 @@
-//! What the assist is allowed to do and how it fails: output limits, the fault policy, the
-//! watchdog, the stop latch, the odometry bound and the range guard.
+//! What the assist is allowed to do and how it fails: the fault policy, the watchdog, the
+//! stop latch, the odometry bound, the range guard, the degraded mode, the output
+//! [`Limits`] and the [`Law`].
 //!
 //! Every field has a documented default; [`Settings::validate`] (called by
 //! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
-use crate::Real;
+use crate::real::Real;
 
-use crate::baseline::{Barrier, TtcBrake, Window, Zones};
-use crate::body::Footprint;
 use crate::error::{ConfigError, Problem};
-use crate::lookahead::Lookahead;
-
-/// Which law turns the readings into a correction and a braking force.
-#[derive(Clone, Copy, Debug, PartialEq, Default)]
-pub enum Law {
-    /// The paper's law (eq. 11-12): each sensor's steering and braking shaped by its
-    /// distance ([`SensorConfig::steer`](crate::SensorConfig::steer) and
-    /// [`SensorConfig::brake`](crate::SensorConfig::brake)), summed. The default.
-    #[default]
-    Shaped,
-    /// veer's own law: the least change of the operator's steering that keeps the predicted
-    /// path clear of the seen walls, and braking on the free path left
-    /// ([`Lookahead`]); the sensors' shaping laws are not used.
-    Lookahead(Lookahead),
-    /// Baseline: stop and slowdown zones and the approach mode ([`Zones`]).
-    Zones(Zones),
-    /// Baseline: per-beam time to collision, full braking below a threshold ([`TtcBrake`]).
-    TtcBrake(TtcBrake),
-    /// Baseline: a control-barrier-function safety filter ([`Barrier`]).
-    Barrier(Barrier),
-    /// Baseline: a shared-control dynamic window ([`Window`]).
-    Window(Window),
-}
-
-impl Law {
-    /// The law on the body `fp` (laws without a body are returned as they are).
-    pub fn with_footprint(self, fp: Footprint) -> Law {
-        match self {
-            Law::Lookahead(l) => Law::Lookahead(l.with_footprint(fp)),
-            Law::Zones(z) => Law::Zones(Zones { body: fp, ..z }),
-            Law::Barrier(b) => Law::Barrier(Barrier { body: fp, ..b }),
-            Law::Window(w) => Law::Window(Window { body: fp, ..w }),
-            other @ (Law::Shaped | Law::TtcBrake(_)) => other,
-        }
-    }
-
-    /// Whether the law uses the sensors' shaping laws (only [`Law::Shaped`] does).
-    pub const fn is_shaped(&self) -> bool {
-        matches!(self, Law::Shaped)
-    }
-
-    /// Checks the law's own parameters.
-    ///
-    /// # Errors
-    /// [`ConfigError::Setting`] naming the field.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        match self {
-            Law::Shaped => Ok(()),
-            Law::Lookahead(l) => l.validate(),
-            Law::Zones(z) => z.validate(),
-            Law::TtcBrake(t) => t.validate(),
-            Law::Barrier(b) => b.validate(),
-            Law::Window(w) => w.validate(),
-        }
-    }
-}
+use crate::law::Law;
+use crate::limits::Limits;
 
 /// What the assist does with a faulted range reading.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
@@ -83,49 +28,6 @@ pub enum FaultPolicy {
     /// latched (see [`Settings::fault_hold_s`], [`Settings::fault_clear_cycles`]). Steering
     /// corrections from the healthy sensors still apply.
     Stop,
-}
-
-/// Bounds on the command the assist emits.
-#[derive(Clone, Copy, Debug, PartialEq)]
-#[cfg_attr(
-    feature = "serde",
-    derive(serde::Serialize, serde::Deserialize),
-    serde(default, deny_unknown_fields)
-)]
-pub struct Limits {
-    /// Largest steering command either way, radians (default 0.61 rad = 35 deg, a hobby
-    /// servo's usual travel; the paper gives none).
-    pub steer_max_rad: Real,
-    /// Largest correction the assist may add to the operator's steering either way,
-    /// radians (default 1.22, twice `steer_max_rad`: full authority, as in the paper, whose
-    /// eq. 11 caps only the sum; the assist can turn the robot away against a full stick,
-    /// where a cap at `steer_max_rad` could at most hold it straight).
-    pub correction_max_rad: Real,
-    /// Largest operator drive force either way, newtons (default 0.6 N: just above the
-    /// 0.54 N of eq. 31 at a 5 V stick).
-    pub drive_force_max_n: Real,
-    /// Largest braking force the assist applies, newtons: the cap on the summed braking of
-    /// eq. 12 and the force of every fail-safe stop (default 3.0 N: 2.26 m/s^2 on the
-    /// 1.33 kg robot of Table 1, so a stop from 0.5 m/s takes 0.22 s; within the rear tyres'
-    /// grip, 0.6 of the 7.3 N static rear axle load. The paper's operator pushes with at most
-    /// 0.54 N; the motor is assumed able to brake harder than that).
-    pub brake_force_max_n: Real,
-}
-
-impl Limits {
-    /// The defaults, as `Default` gives them, for `const` configuration.
-    pub const DEFAULT: Limits = Limits {
-        steer_max_rad: 0.61,
-        correction_max_rad: 1.22,
-        drive_force_max_n: 0.6,
-        brake_force_max_n: 3.0,
-    };
-}
-
-impl Default for Limits {
-    fn default() -> Self {
-        Limits::DEFAULT
-    }
 }
 
 /// How implausible range readings are handled before the laws see them.

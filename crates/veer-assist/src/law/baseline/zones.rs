@@ -7,11 +7,15 @@
 //! if the body would touch a point sooner than `time_before_collision_s`, scales the speed so
 //! that it would not. A zone counts once `min_points` points are in it. The smallest scale
 //! wins. Never steers.
-use crate::Real;
+use crate::real::Real;
 
-use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
+use crate::law::baseline::common::{Inputs, SpeedMapping, decide_on, perception_on};
+use crate::law::decide::{Decide, Decision, Request, Verdict};
+use crate::perception::Perception;
+use crate::perception::scene::Scene;
+use crate::status::Contribution;
 
 /// Parameters of the `zones` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -172,10 +176,25 @@ impl Zones {
     }
 }
 
+impl Decide for Zones {
+    fn perception(&self) -> Option<Perception> {
+        Some(perception_on(self.body))
+    }
+
+    fn decide(
+        &self,
+        scene: &Scene<'_>,
+        request: &Request,
+        shares: &mut [Contribution],
+    ) -> Decision {
+        decide_on(scene, request, shares, |inputs| Zones::decide(self, inputs))
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::tests_support::inputs;
     use super::*;
+    use crate::law::baseline::common::tests_support::inputs;
 
     #[test]
     fn a_point_in_the_stop_zone_stops_and_one_in_the_slowdown_zone_halves_the_speed() {

@@ -15,12 +15,16 @@
 //!
 //! Speed is treated as an input (a kinematic barrier): the drive force reaches it through
 //! [`SpeedMapping`], and `alpha_per_s` sets how early the filter acts.
-use crate::Real;
+use crate::real::Real;
 
-use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
-use crate::lookahead::SEEN_POINTS;
+use crate::law::baseline::common::{Inputs, SpeedMapping, decide_on, perception_on};
+use crate::law::decide::{Decide, Decision, Request, Verdict};
+use crate::perception::Perception;
+use crate::perception::scene::SEEN_POINTS;
+use crate::perception::scene::Scene;
+use crate::status::Contribution;
 
 /// Parameters of the `barrier` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -256,10 +260,27 @@ impl Barrier {
     }
 }
 
+impl Decide for Barrier {
+    fn perception(&self) -> Option<Perception> {
+        Some(perception_on(self.body))
+    }
+
+    fn decide(
+        &self,
+        scene: &Scene<'_>,
+        request: &Request,
+        shares: &mut [Contribution],
+    ) -> Decision {
+        decide_on(scene, request, shares, |inputs| {
+            Barrier::decide(self, inputs)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::tests_support::inputs;
     use super::*;
+    use crate::law::baseline::common::tests_support::inputs;
 
     /// `dh/dt + alpha * h` of every barrier at (u, omega): all >= 0 when the barriers hold.
     fn margins(b: &Barrier, hits: &[(Real, Real, usize)], u: Real, om: Real) -> Real {

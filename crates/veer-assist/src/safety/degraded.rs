@@ -7,10 +7,10 @@
 //! changed by a single bit for `frozen_after_s` while the robot moves, or a sensor whose
 //! outward jumps the range guard held `flaky_holds` times within `hold_s` (one hold happens
 //! at every wall end; several in a second are lost samples).
-use crate::Real;
+use crate::real::Real;
 
-use crate::assist::SensorStatus;
 use crate::settings::DegradedMode;
+use crate::status::SensorStatus;
 
 /// Most hold onsets remembered per sensor.
 const HOLDS: usize = 8;

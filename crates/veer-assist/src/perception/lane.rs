@@ -12,7 +12,7 @@
 //! The aim is pure pursuit (Coulter 1992) of a point `lane_preview_m` ahead on the lane's
 //! centre line: steering `atan(2 L sin(alpha) / l)`, `alpha` the angle to that point, `l`
 //! its distance. After `lane_hold_m` of travel without a wall, the lane is forgotten.
-use crate::Real;
+use crate::real::Real;
 
 /// A side's wall as the `lookahead` law sees it this step: a line through the side's front
 /// sensor's newest point, in the direction its recent points run.

@@ -8,11 +8,14 @@
 //! that way). Time to collision is the range over the closing rate, for beams that close.
 //! Below `ttc_threshold_s` on any beam: the operator's push is dropped and the full brake
 //! applied. Never steers.
-use crate::Real;
+use crate::real::Real;
 
-use super::{Inputs, Verdict};
 use crate::body::check_fields;
 use crate::error::{ConfigError, Problem};
+use crate::law::baseline::common::{Inputs, decide_on};
+use crate::law::decide::{Decide, Decision, Request, Verdict};
+use crate::perception::scene::Scene;
+use crate::status::Contribution;
 
 /// Parameters of the `ttc-brake` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -35,45 +38,6 @@ impl TtcBrake {
 impl Default for TtcBrake {
     fn default() -> Self {
         TtcBrake::DEFAULT
-    }
-}
-
-/// One beam's measured range rate: the differenced distance, low-passed.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct RangeRate {
-    last_m: Real,
-    last_s: Real,
-    rate_mps: Real,
-}
-
-impl RangeRate {
-    pub(crate) const fn new() -> RangeRate {
-        RangeRate {
-            last_m: Real::NAN,
-            last_s: Real::NAN,
-            rate_mps: 0.0,
-        }
-    }
-
-    /// The filtered rate after `distance_m` at `now_s` (`None`: no distance, forgotten),
-    /// m/s, positive opening.
-    pub(crate) fn update(&mut self, filter_s: Real, now_s: Real, distance_m: Option<Real>) -> Real {
-        let Some(d) = distance_m else {
-            *self = RangeRate::new();
-            return 0.0;
-        };
-        let dt = now_s - self.last_s;
-        if dt > 0.0 && dt.is_finite() && self.last_m.is_finite() {
-            let raw = (d - self.last_m) / dt;
-            if raw.is_finite() {
-                self.rate_mps += (raw - self.rate_mps) * (dt / filter_s).min(1.0);
-            }
-        }
-        if dt > 0.0 || dt.is_nan() {
-            self.last_m = d;
-            self.last_s = now_s;
-        }
-        self.rate_mps
     }
 }
 
@@ -131,11 +95,28 @@ impl TtcBrake {
     }
 }
 
+impl Decide for TtcBrake {
+    fn range_rate_filter_s(&self) -> Option<Real> {
+        Some(self.rate_filter_s)
+    }
+
+    fn decide(
+        &self,
+        scene: &Scene<'_>,
+        request: &Request,
+        shares: &mut [Contribution],
+    ) -> Decision {
+        decide_on(scene, request, shares, |inputs| {
+            TtcBrake::decide(self, inputs)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::Beam;
-    use super::super::tests_support::inputs;
     use super::*;
+    use crate::law::baseline::common::tests_support::inputs;
+    use crate::perception::beam::Beam;
 
     #[test]
     fn brakes_fully_just_below_its_threshold_and_not_above() {
@@ -177,22 +158,5 @@ mod tests {
         })];
         i.beams = &side;
         assert!((b.ttc_s(&i).0 - 0.1).abs() < 1e-12);
-    }
-
-    #[test]
-    fn the_range_rate_follows_a_closing_wall_and_forgets_a_lost_one() {
-        let mut r = RangeRate::new();
-        let mut rate = 0.0;
-        for k in 0..50 {
-            let t = 0.02 * k as Real;
-            rate = r.update(0.1, t, Some(0.5 - 0.3 * t));
-        }
-        assert!((rate + 0.3).abs() < 1e-3, "{rate}");
-        assert_eq!(r.update(0.1, 1.0, None), 0.0);
-        assert_eq!(
-            r.update(0.1, 1.02, Some(0.2)),
-            0.0,
-            "a first distance has no rate"
-        );
     }
 }

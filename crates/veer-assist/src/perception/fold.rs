@@ -3,24 +3,24 @@
 //!
 //! Below its minimum range a Sharp IR sensor folds back: its output falls again, so a wall
 //! that keeps coming nearer reads *farther*, smoothly, at about the rate the robot closes
-//! on it (veer's model reads `min^2 / d`). The range guard ([`guard`](crate::guard)) catches
+//! on it (veer's model reads `min^2 / d`). The range guard ([`guard`](crate::safety::guard)) catches
 //! the jumps; a smooth rise it cannot tell from a wall falling away. What can tell them
 //! apart is the robot's own motion: a wall seen at the edge of the fold, moved with the
 //! robot, says where that wall should be now. While that place is within the fold band, a
 //! reading beyond it is taken as folded, and the sensor reads the carried wall instead.
 //!
 //! The carried wall is a line through the hit that entered the fold band: along the wall
-//! direction [`lookahead`](crate::lookahead) gives for it (side sensors: the sensor's own
+//! direction the [memory](crate::perception::memory) gives for it (side sensors: the sensor's own
 //! track, the line to its side's other sensor, or the lane's direction where that closes
 //! on the robot faster; along the heading if none), or across the beam (forward sensors,
 //! which see a face). It is dropped when odometry says
 //! the robot has moved back out of the band, when the beam runs along it, or after
 //! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
 //!
-//! Frame: the rear-axle frame of [`lookahead`](crate::lookahead), `x` forward, `y` left, m.
-use crate::Real;
+//! Frame: the rear-axle frame of [perception](crate::perception), `x` forward, `y` left, m.
+use crate::real::Real;
 
-use crate::lookahead::Hit;
+use crate::perception::beam::{Hit, Ray};
 
 /// Travel over which a carried wall overrides farther readings, m (0.3: about two body
 /// lengths; at the robot's 0.5 m/s, 0.6 s).
@@ -32,41 +32,6 @@ pub const FOLD_HOLD_S: Real = 0.6;
 /// Below this sine of the angle between beam and carried wall the beam runs along the wall
 /// and says nothing of it (about 10 degrees).
 const GRAZING_SIN: Real = 0.17;
-
-/// One sensor's beam in the rear-axle frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Ray {
-    /// Where the beam starts, m.
-    pub x: Real,
-    pub y: Real,
-    /// The beam's direction (unit).
-    pub ux: Real,
-    pub uy: Real,
-    /// A distance at or below this is in the fold band: the minimum range plus the band, m
-    /// (`-inf` while the range guard is off: no fold band, so no wall is carried).
-    pub fold_m: Real,
-    /// Fastest change of the reading that is not a jump, m/s, and the noise allowed on top
-    /// of it, m (the range guard's `max_range_rate_mps` and `noise_margin_m`).
-    pub rate_mps: Real,
-    pub noise_m: Real,
-    pub side_looking: bool,
-    pub side: i8,
-}
-
-impl Ray {
-    /// A placeholder for an empty sensor slot.
-    pub(crate) const NONE: Ray = Ray {
-        x: 0.0,
-        y: 0.0,
-        ux: 1.0,
-        uy: 0.0,
-        fold_m: 0.0,
-        rate_mps: 0.0,
-        noise_m: 0.0,
-        side_looking: false,
-        side: 0,
-    };
-}
 
 /// One sensor's carried wall: a point of it and its direction, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -14,11 +14,11 @@
 //!   [`Assist::reset`](crate::Assist::reset)): a controller that starts, or restarts, while
 //!   the stick is held does not drive until that stick has been neutral once. Releasing
 //!   needs a neutral command through [`Watchdog::gate`]; nothing else releases it.
-use crate::Real;
+use crate::real::Real;
 
-use crate::assist::Active;
 use crate::operator::OperatorCommand;
 use crate::settings::Settings;
+use crate::status::Active;
 
 /// Watchdog state: the time of the last valid, timely command and whether a stop is on.
 #[derive(Clone, Copy, Debug, PartialEq)]

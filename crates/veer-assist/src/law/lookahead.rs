@@ -1,12 +1,15 @@
-//! veer's own law, `lookahead`: see [`Lookahead`].
-use crate::Real;
+//! veer's own law, `lookahead`: see [`Lookahead`]. Its perception (the kept points, the
+//! walls extended ahead, the lane) is [`perception`](crate::perception)'s; this is the
+//! decision on the [`Scene`] it gives.
+use crate::real::Real;
 
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
-use crate::fold::{Carried, Ray};
-pub use crate::lane::SideWall;
-use crate::lane::{Lane, LaneParams};
-
+use crate::law::decide::{Decide, Decision, Request, Verdict};
+use crate::law::path::PathCheck;
+use crate::perception::Perception;
+use crate::perception::scene::{Point, Scene};
+use crate::status::Contribution;
 /// veer's own law, `lookahead`: keep the operator's command unless the path it leads to
 /// comes too close to a wall the sensors have seen, and then change it as little as keeps the
 /// path clear; brake only as much as the free path ahead is short of the stopping distance.
@@ -182,17 +185,6 @@ impl Lookahead {
         }
         Ok(())
     }
-
-    /// The lane-keeping parameters (`lane.rs`) of this law.
-    pub(crate) fn lane_params(&self) -> LaneParams {
-        LaneParams {
-            preview_m: self.lane_preview_m,
-            max_rad: self.lane_max_rad,
-            hold_m: self.lane_hold_m,
-            wheelbase_m: self.wheelbase_m,
-        }
-    }
-
     /// The body these parameters describe.
     pub fn footprint(&self) -> Footprint {
         Footprint {
@@ -215,131 +207,40 @@ impl Lookahead {
             ..self
         }
     }
+
+    /// What this law's perception needs: its body, memory and lane keeping.
+    pub(crate) fn perception_params(&self) -> Perception {
+        Perception {
+            front_m: self.front_m,
+            rear_m: self.rear_m,
+            half_width_m: self.half_width_m,
+            wheelbase_m: self.wheelbase_m,
+            rear_axle_m: self.rear_axle_m,
+            memory_m: self.memory_m,
+            spacing_m: self.spacing_m,
+            fit_m: self.fit_m,
+            extrapolate_m: self.extrapolate_m,
+            lane_preview_m: self.lane_preview_m,
+            lane_max_rad: self.lane_max_rad,
+            lane_hold_m: self.lane_hold_m,
+            lane_keeping: true,
+        }
+    }
 }
 
-/// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
-/// the lane.
-const FOLD_AMBIGUOUS_M: Real = 0.03;
-
-/// Points the law keeps: enough for six sensors over the default memory and spacing.
-pub const MEMORY_POINTS: usize = 128;
-/// Wall points assumed ahead per side.
-const AHEAD_POINTS: usize = 6;
-/// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
-const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 /// With no clear path, another steering is sent only if its free path is longer than the
 /// operator's by this, m.
 const LONGER_M: Real = 0.05;
-/// Below this speed a wall is extended ahead only in proportion, m/s.
-const CREEP_MPS: Real = 0.1;
 /// Clearances tried, from the comfort clearance down to the hard margin.
 const TIERS: usize = 4;
-/// Points filled in between two forward-looking hits.
-const BRIDGE_POINTS: usize = 20;
-/// Two forward-looking hits at most this far apart are taken as one surface, m (a little
-/// more than twice the default robot's width: an obstacle the robot could not pass between).
-pub const BRIDGE_M: Real = 0.4;
 /// Steering candidates tried across the servo's travel.
 const CANDIDATES: usize = 15;
-/// Most points of one sensor's track used for a wall's direction.
-const TRACK_POINTS: usize = 16;
-/// A gap between neighbouring points of one sensor's track beyond which they are taken to
-/// lie on different surfaces, m.
-pub const TRACK_JUMP_M: Real = 0.05;
 /// Halvings of the interval between the operator's steering and the nearest safe candidate.
 const REFINE: usize = 5;
 
-/// One seen wall point, in the rear-axle frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Point {
-    x: Real,
-    y: Real,
-    /// Travel since it was seen, m; `>= memory_m` marks a free slot.
-    age_m: Real,
-    /// The sensor that saw it.
-    sensor: u8,
-    /// Whether that sensor looks sideways (its points tell a wall's direction).
-    side_looking: bool,
-    /// +1 for a left wall, -1 for right, 0 for a forward sensor.
-    side: i8,
-}
-
-const FREE: Point = Point {
-    x: 0.0,
-    y: 0.0,
-    age_m: Real::INFINITY,
-    sensor: 0,
-    side_looking: false,
-    side: 0,
-};
-
-/// The law's memory: the kept points, the last step's time and steering.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Memory {
-    points: [Point; MEMORY_POINTS],
-    next: usize,
-    last_s: Real,
-    last_steer_rad: Real,
-    /// Heading in the odometry frame (integrated from the motion model), rad.
-    heading_rad: Real,
-    /// Travel over the last step, m.
-    step_m: Real,
-    lane: Lane,
-    /// Per sensor (up to 16), the travel since its last kept point.
-    since_kept_m: [Real; 16],
-    /// Per sensor (up to 16), the wall carried through fold-back (see [`crate::fold`]).
-    carried: [Carried; 16],
-}
-
-/// One sensor's use this step: where its beam hit, in the rear-axle frame.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Hit {
-    pub x: Real,
-    pub y: Real,
-    /// Whether the distance is near enough the sensor's minimum range that it may be
-    /// folded back (within 3 cm of it): too unsure to steer toward.
-    pub near_fold: bool,
-    pub side_looking: bool,
-    pub side: i8,
-}
-
-/// Points assumed this step only: walls extended ahead, then surfaces bridged between
-/// forward-looking hits.
-const ASSUMED_POINTS: usize = 2 * AHEAD_POINTS + BRIDGE_POINTS;
-
-/// Most points [`Memory::seen_points`] gives.
-pub(crate) const SEEN_POINTS: usize = MEMORY_POINTS + ASSUMED_POINTS;
-
-/// What one step's perception saw besides the kept points.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct Seen {
-    ahead: [Point; ASSUMED_POINTS],
-    walls: [Option<SideWall>; 2],
-}
-
-/// What the law decided, before the authority cap and the brake limit.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PathCheck {
-    /// Free path along the operator's steering, m, capped at
-    /// `required_m` (a value equal to `required_m` means nothing in the way).
-    pub operator_free_m: Real,
-    /// Free path along the chosen steering, m, capped likewise.
-    pub free_m: Real,
-    /// Free path wanted: stopping distance plus headway plus the stop margin, m.
-    pub required_m: Real,
-    /// The sensor whose point limited the path, if any.
-    pub limiting_sensor: Option<usize>,
-    /// The wall each side's front sensor follows, if its direction is known: left, right.
-    pub walls: [Option<SideWall>; 2],
-    /// Braking asked for overruling a driver who means to steer, as a share of the brake
-    /// limit, 0..=1 ([`Lookahead::conflict_rad`]); the braking sent is the larger of this
-    /// and the free path's.
-    pub conflict_share: Real,
-}
-
 /// The outcome of one step of the law.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Decision {
+struct Choice {
     /// Steering to command, rad (the operator's plus the correction, before the cap).
     pub steer_rad: Real,
     /// Braking wanted as a share of the brake limit, 0..=1.
@@ -350,379 +251,56 @@ pub(crate) struct Decision {
     pub responsible: Option<usize>,
 }
 
-impl Memory {
-    /// Records the steering actually commanded this step (after the authority cap and
-    /// the servo limit), for moving the points at the next step.
-    pub(crate) fn applied(&mut self, steer_rad: Real) {
-        if steer_rad.is_finite() {
-            self.last_steer_rad = steer_rad;
-        }
+impl Decide for Lookahead {
+    fn perception(&self) -> Option<Perception> {
+        Some(self.perception_params())
     }
 
-    /// Forgets every kept point (the lane and the heading stay).
-    pub(crate) fn forget(&mut self) {
-        self.points = [FREE; MEMORY_POINTS];
-        self.since_kept_m = [Real::INFINITY; 16];
-        self.carried = [Carried::NONE; 16];
-    }
-
-    pub(crate) const fn new() -> Memory {
-        Memory {
-            points: [FREE; MEMORY_POINTS],
-            next: 0,
-            last_s: Real::NAN,
-            last_steer_rad: 0.0,
-            since_kept_m: [Real::INFINITY; 16],
-            carried: [Carried::NONE; 16],
-            heading_rad: 0.0,
-            step_m: 0.0,
-            lane: Lane::new(),
-        }
-    }
-
-    /// Moves the kept points by the robot's motion since the last step (kinematic bicycle
-    /// on the last commanded steering and `speed_mps`), ages them, and frees the old ones.
-    fn advance(&mut self, law: &Lookahead, now_s: Real, speed_mps: Real) {
-        let dt = now_s - self.last_s;
-        self.last_s = now_s;
-        self.step_m = 0.0;
-        // No motion on the first step, a clock going back, or a gap over 0.2 s (the points
-        // would have moved by an unknown amount: forget them).
-        if !(dt.is_finite() && dt >= 0.0) {
-            return;
-        }
-        if dt > 0.2 {
-            self.points = [FREE; MEMORY_POINTS];
-            self.carried = [Carried::NONE; 16];
-            return;
-        }
-        let ds = speed_mps * dt;
-        if ds == 0.0 {
-            return;
-        }
-        let kappa = crate::real::tan(self.last_steer_rad) / law.wheelbase_m;
-        let dpsi = ds * kappa;
-        self.heading_rad += dpsi;
-        self.step_m = ds;
-        // Rear-axle displacement along the arc, and the rotation of the frame.
-        let (dx, dy) = if dpsi.abs() < 1e-9 {
-            (ds, 0.0)
-        } else {
-            (
-                crate::real::sin(dpsi) / kappa,
-                (1.0 - crate::real::cos(dpsi)) / kappa,
-            )
-        };
-        let (s, c) = (crate::real::sin(dpsi), crate::real::cos(dpsi));
-        let travel = ds.abs();
-        for p in &mut self.points {
-            if p.age_m >= law.memory_m {
-                continue;
-            }
-            let (x, y) = (p.x - dx, p.y - dy);
-            p.x = c * x + s * y;
-            p.y = -s * x + c * y;
-            p.age_m += travel;
-        }
-        for t in &mut self.since_kept_m {
-            *t += travel;
-        }
-        for w in &mut self.carried {
-            w.moved(dx, dy, c, s, travel);
-        }
-    }
-
-    /// Keeps sensor `i`'s hit if the robot has moved `spacing_m` since its last kept one;
-    /// otherwise its newest kept point is replaced by this one.
-    fn keep(&mut self, law: &Lookahead, i: usize, hit: &Hit) {
-        let point = Point {
-            x: hit.x,
-            y: hit.y,
-            age_m: 0.0,
-            sensor: i as u8,
-            side_looking: hit.side_looking,
-            side: hit.side,
-        };
-        let slot = i.min(15);
-        if self.since_kept_m[slot] < law.spacing_m {
-            // Replace this sensor's newest point (the one of age below the spacing).
-            if let Some(p) = self
-                .points
-                .iter_mut()
-                .find(|p| p.sensor as usize == i && p.age_m < law.spacing_m)
-            {
-                *p = point;
-                return;
-            }
-        }
-        self.points[self.next] = point;
-        self.next = (self.next + 1) % MEMORY_POINTS;
-        self.since_kept_m[slot] = 0.0;
-    }
-
-    /// One step of the law.
-    ///
-    /// - `hits`: this step's hit per sensor (`None`: no return); at most 16 are kept.
-    /// - `rays`: each sensor's beam, for carrying walls through fold-back (empty: none).
-    /// - `steer_op_rad`: the operator's steering, already within the servo's travel.
-    /// - `speed_mps`: the robot's (estimated) forward speed.
-    /// - `steer_max_rad`: the servo's travel; `decel_mps2`: what the brake limit gives.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn step(
-        &mut self,
-        law: &Lookahead,
-        now_s: Real,
-        hits: &[Option<Hit>],
-        rays: &[Ray],
-        steer_op_rad: Real,
-        speed_mps: Real,
-        steer_max_rad: Real,
-        decel_mps2: Real,
+    fn decide(
+        &self,
+        scene: &Scene<'_>,
+        request: &Request,
+        shares: &mut [Contribution],
     ) -> Decision {
-        let speed = if speed_mps.is_finite() {
-            speed_mps
-        } else {
-            0.0
-        };
-        let seen = self.perceive(law, now_s, hits, rays, speed);
-        self.decide(law, &seen, steer_op_rad, speed, steer_max_rad, decel_mps2)
+        let d = Arcs {
+            points: scene.points,
+        }
+        .decide(
+            self,
+            scene,
+            request.steer_op_rad,
+            request.speed_mps,
+            request.steer_max_rad,
+            request.decel_mps2,
+        );
+        Verdict {
+            steer_rad: d.steer_rad,
+            brake_n: d.brake_share * request.brake_max_n,
+            responsible: d.responsible,
+        }
+        .decision(request, Some(d.check), shares)
     }
+}
 
-    /// The points the law sees this step, as `(x, y, sensor)` in the rear-axle frame: the
-    /// kept ones and those assumed ahead. Fills `out` from the start and returns how many.
-    pub(crate) fn seen_points(
+/// The scene's kept points, as the law measures free paths among them.
+struct Arcs<'a> {
+    points: &'a [Point],
+}
+
+impl Arcs<'_> {
+    /// The law's decision on `scene` (the steering the pipeline commands in the end is
+    /// recorded by [`Memory::applied`](crate::perception::memory::Memory::applied)).
+    #[allow(clippy::too_many_arguments)]
+    fn decide(
         &self,
         law: &Lookahead,
-        seen: &Seen,
-        out: &mut [(Real, Real, usize)],
-    ) -> usize {
-        let mut n = 0;
-        for (p, slot) in self
-            .points
-            .iter()
-            .filter(|p| p.age_m < law.memory_m)
-            .chain(seen.ahead.iter().filter(|p| p.age_m == 0.0))
-            .zip(out.iter_mut())
-        {
-            *slot = (p.x, p.y, p.sensor as usize);
-            n += 1;
-        }
-        n
-    }
-
-    /// The perception half of a step: moves and keeps the points, then assumes the walls
-    /// ahead and the surfaces between forward hits. `speed` is finite; `rays`, if not
-    /// empty, holds each sensor's beam, and a sensor's hit then goes through fold-back
-    /// carrying ([`crate::fold`]) before it is used.
-    pub(crate) fn perceive(
-        &mut self,
-        law: &Lookahead,
-        now_s: Real,
-        measured: &[Option<Hit>],
-        rays: &[Ray],
-        speed: Real,
-    ) -> Seen {
-        self.advance(law, now_s, speed);
-        // The lane's direction, for walls whose own direction is in doubt (below).
-        let lane = self.lane_direction();
-        let mut carried = [None; 16];
-        let n = measured.len().min(16);
-        for (i, slot) in carried.iter_mut().enumerate().take(n) {
-            *slot = match rays.get(i) {
-                Some(ray) => {
-                    // The wall's direction if the sensor's hit enters the fold band now (only
-                    // then worked out): its own track, or the line to the side's other
-                    // sensor (near the fold or not: a reading coming down into the band is
-                    // still true), or the lane's (below).
-                    let wall = || {
-                        let own = self.direction(law, i).or_else(|| {
-                            let h = measured[i]?;
-                            let other = measured
-                                .iter()
-                                .flatten()
-                                .filter(|o| o.side_looking && o.side == h.side)
-                                .find(|o| crate::real::fabs(o.x - h.x) > 0.02)?;
-                            let (rear, front) = if other.x < h.x {
-                                (other, &h)
-                            } else {
-                                (&h, other)
-                            };
-                            line_direction(rear, front)
-                        });
-                        // The lane's direction too, and of the two the one that closes on
-                        // the robot's side the faster: a track that crosses a taper's end
-                        // or a pillar's edge mixes two surfaces (DESIGN.md).
-                        let side = Real::from(ray.side);
-                        match (own, lane) {
-                            (Some(o), Some(l)) => Some(if side * l.1 < side * o.1 { l } else { o }),
-                            (o, l) => o.or(l),
-                        }
-                    };
-                    // A copy: the closure reads the kept points while the carry changes.
-                    let mut carry = self.carried[i];
-                    let hit = carry.apply(ray, now_s, measured[i], wall);
-                    self.carried[i] = carry;
-                    hit
-                }
-                None => measured[i],
-            };
-        }
-        let hits = &carried[..n];
-        for (i, h) in hits.iter().enumerate() {
-            if let Some(h) = h {
-                self.keep(law, i, h);
-            }
-        }
-
-        // Points assumed this step only: walls extended ahead (first `2 * AHEAD_POINTS`),
-        // then surfaces bridged between forward-looking hits.
-        let mut ahead = [FREE; ASSUMED_POINTS];
-        let mut walls: [Option<SideWall>; 2] = [None; 2];
-        let middle_x = law.rear_axle_m + 0.5 * (law.front_m - law.rear_m);
-
-        for (k, side) in [1i8, -1].into_iter().enumerate() {
-            let front = hits
-                .iter()
-                .enumerate()
-                .filter_map(|(i, h)| h.map(|h| (i, h)))
-                .filter(|(_, h)| h.side_looking && h.side == side)
-                .max_by(|a, b| a.1.x.total_cmp(&b.1.x));
-            let Some((i, anchor)) = front else { continue };
-            // The wall's direction from the front sensor's own track; failing that (round a
-            // corner the track bends), from the line through this side's two nearest hits
-            // now (front and rear sensor), if they are on one surface.
-            let known = self.direction(law, i).or_else(|| {
-                let rear = hits
-                    .iter()
-                    .flatten()
-                    .filter(|h| h.side_looking && h.side == side && h.x < anchor.x - 0.02)
-                    .max_by(|a, b| a.x.total_cmp(&b.x))?;
-                pair_direction(rear, &anchor)
-            });
-            // A reading just above the fold band may be a folded one (a wall nearer than
-            // the minimum range reads farther): it does not place the lane.
-            let ambiguous = rays.get(i).is_some_and(|r| {
-                (anchor.x - r.x) * r.ux + (anchor.y - r.y) * r.uy <= r.fold_m + FOLD_AMBIGUOUS_M
-            });
-            if let (Some((ux, uy)), false) = (known, anchor.near_fold || ambiguous) {
-                // Left normal of the wall line; its distance from the body's middle.
-                let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
-                walls[k] = Some(SideWall {
-                    gap_m: across * Real::from(side) - law.half_width_m,
-                    angle_rad: crate::real::atan2(uy, ux),
-                });
-            }
-            // A wall of unknown direction is assumed to run along the heading. One that runs
-            // across the heading (more than `STEEP_RAD` off it) is the face of something the
-            // robot is passing, seen edge-on: it is not extended ahead.
-            let (ux, uy) = known.unwrap_or((1.0, 0.0));
-            if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
-                continue;
-            }
-            // A surface the sensor came on by a jump nearer stands apart from the wall it
-            // followed (a pillar, a box, the wall beyond an opening): its near edge's
-            // direction says little of where it goes (a disc's tangent turns away at once),
-            // so it is extended no more toward the robot than the lane runs, or than the
-            // heading without a lane (DESIGN.md).
-            let (ux, uy) = if self.jumped_nearer(law, i, side) {
-                let (lx, ly) = lane.unwrap_or((1.0, 0.0));
-                if Real::from(side) * ly > Real::from(side) * uy {
-                    (lx, ly)
-                } else {
-                    (ux, uy)
-                }
-            } else {
-                (ux, uy)
-            };
-            // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
-            // shrinks with the speed, so a wall extended across the path cannot hold a
-            // robot at rest for good.
-            let reach = law.extrapolate_m * (speed / CREEP_MPS).clamp(0.0, 1.0);
-            let step = reach / AHEAD_POINTS as Real;
-            for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
-                .iter_mut()
-                .enumerate()
-            {
-                let d = step * (j + 1) as Real;
-                *slot = Point {
-                    x: anchor.x + ux * d,
-                    y: anchor.y + uy * d,
-                    age_m: 0.0,
-                    sensor: i as u8,
-                    side_looking: true,
-                    side,
-                };
-            }
-        }
-
-        // Forward-looking sensors sample a surface ahead at a few points only: the hits of
-        // two sensors next to each other in beam direction, if near each other, are taken
-        // as one surface between them. Only neighbours, and a beam with no return between
-        // two breaks the surface: with many forward sensors, the two walls of a narrow
-        // corridor are near each other with the open corridor between them. Beam
-        // directions come from `rays`; without them (none given), from where the hits are.
-        let mut order = [(0usize, 0.0 as Real); 16];
-        let mut m = 0;
-        for (i, &hit) in hits.iter().enumerate() {
-            let bearing = match (rays.get(i), hit) {
-                (Some(r), _) if !r.side_looking => crate::real::atan2(r.uy, r.ux),
-                (None, Some(h)) if !h.side_looking => {
-                    crate::real::atan2(h.y, h.x - law.rear_axle_m - law.front_m)
-                }
-                _ => continue,
-            };
-            order[m] = (i, bearing);
-            m += 1;
-        }
-        let order = &mut order[..m];
-        order.sort_unstable_by(|a, b| a.1.total_cmp(&b.1).then(a.0.cmp(&b.0)));
-        let bridge = &mut ahead[2 * AHEAD_POINTS..];
-        let mut n = 0;
-        for pair in order.windows(2) {
-            // The lower index first, so the bridged points are put down to the same sensor
-            // as before for two forward sensors.
-            let (i, j) = (pair[0].0.min(pair[1].0), pair[0].0.max(pair[1].0));
-            let (Some(a), Some(b)) = (hits[i], hits[j]) else {
-                continue;
-            };
-            let (dx, dy) = (b.x - a.x, b.y - a.y);
-            let gap = crate::real::sqrt(dx * dx + dy * dy);
-            if gap > BRIDGE_M {
-                continue;
-            }
-            let parts = ((gap / 0.02) as usize).clamp(1, BRIDGE_POINTS);
-            for k in 1..parts {
-                if n == BRIDGE_POINTS {
-                    break;
-                }
-                let t = k as Real / parts as Real;
-                bridge[n] = Point {
-                    x: a.x + t * dx,
-                    y: a.y + t * dy,
-                    age_m: 0.0,
-                    sensor: i as u8,
-                    side_looking: false,
-                    side: 0,
-                };
-                n += 1;
-            }
-        }
-
-        Seen { ahead, walls }
-    }
-
-    /// The decision half of a step, on what [`Memory::perceive`] saw.
-    fn decide(
-        &mut self,
-        law: &Lookahead,
-        seen: &Seen,
+        scene: &Scene<'_>,
         steer_op_rad: Real,
         speed: Real,
         steer_max_rad: Real,
         decel_mps2: Real,
-    ) -> Decision {
-        let Seen { ahead, walls } = seen;
-        let (ahead, walls) = (&ahead[..], *walls);
+    ) -> Choice {
+        let (ahead, walls) = (&scene.ahead[..], scene.walls);
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
         // A steering is judged over at least the body's length: over less, the arc of any
@@ -731,13 +309,7 @@ impl Memory {
         // line, alongside a wall just inside it, does not: the law then swung the wheels to
         // a lock for a few cycles and left the robot pointing at a wall (DESIGN.md).
         let judged = required.max(law.front_m + law.rear_m);
-        let lane = self.lane.steer(
-            &law.lane_params(),
-            walls[0],
-            walls[1],
-            self.heading_rad,
-            self.step_m,
-        );
+        let lane = scene.lane_steer_rad;
         // The assist's share of the say: all of it with the stick centred, none at
         // `intent_rad`. Lane keeping fades with it, and so does the clearance kept beyond
         // the hard margin: a driver who steers means to pass closer than comfort, and is
@@ -768,7 +340,6 @@ impl Memory {
         } else {
             limit
         };
-        self.last_steer_rad = steer;
 
         // Braking: none while the free path covers the stopping distance, the headway and
         // the stop margin; full once it is down to the stopping distance and the margin.
@@ -787,7 +358,7 @@ impl Memory {
                 * ((u - slow) / slow).clamp(0.0, 1.0);
             (path.max(conflict), conflict)
         };
-        Decision {
+        Choice {
             responsible: limit,
             steer_rad: steer,
             brake_share,
@@ -869,96 +440,6 @@ impl Memory {
         }
     }
 
-    /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
-    /// axis of its own kept points within `fit_m` of travel, newest first, up to the first
-    /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
-    /// an obstacle: what lies beyond it is another surface). `None` if the track has fewer
-    /// than three points or spans under 5 cm.
-    fn direction(&self, law: &Lookahead, sensor: usize) -> Option<(Real, Real)> {
-        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); TRACK_POINTS];
-        let n = self.track(sensor, |age| age <= law.fit_m, &mut track);
-        let track = &track[..n];
-        let mut len = track.len().min(1);
-        for k in 1..track.len() {
-            let (dx, dy) = (track[k].1 - track[k - 1].1, track[k].2 - track[k - 1].2);
-            if dx * dx + dy * dy > TRACK_JUMP_M * TRACK_JUMP_M {
-                break;
-            }
-            len = k + 1;
-        }
-        let track = &track[..len];
-        if track.len() < 3 {
-            return None;
-        }
-        let n = track.len() as Real;
-        let mx = track.iter().map(|t| t.1).sum::<Real>() / n;
-        let my = track.iter().map(|t| t.2).sum::<Real>() / n;
-        let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
-        for &(_, x, y) in track {
-            let (dx, dy) = (x - mx, y - my);
-            cxx += dx * dx;
-            cxy += dx * dy;
-            cyy += dy * dy;
-        }
-        let angle = 0.5 * crate::real::atan2(2.0 * cxy, cxx - cyy);
-        let (ux, uy) = (crate::real::cos(angle), crate::real::sin(angle));
-        // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
-        let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
-        if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
-            return None;
-        }
-        // Across the axis the points must lie within the sensor's noise of a line (a
-        // standard deviation under 1 cm): a track round a corner is two surfaces.
-        let across = (cxx * uy * uy - 2.0 * cxy * ux * uy + cyy * ux * ux) / n;
-        if across.is_nan() || across >= 0.01 * 0.01 {
-            return None;
-        }
-        Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
-    }
-
-    /// Sensor `sensor`'s kept points whose age (m of travel) passes `within`, as `(age, x,
-    /// y)`, newest first, in `out` (as many as fit); returns how many.
-    fn track(
-        &self,
-        sensor: usize,
-        within: impl Fn(Real) -> bool,
-        out: &mut [(Real, Real, Real)],
-    ) -> usize {
-        let mut n = 0;
-        for p in &self.points {
-            if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
-                out[n] = (p.age_m, p.x, p.y);
-                n += 1;
-            }
-        }
-        out[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-        n
-    }
-
-    /// The direction (unit, forward) the lane runs in relative to the heading, if there is a
-    /// lane and it runs within [`STEEP_RAD`] of the heading.
-    fn lane_direction(&self) -> Option<(Real, Real)> {
-        self.lane
-            .direction_rad(self.heading_rad)
-            .filter(|a| crate::real::fabs(*a) < STEEP_RAD)
-            .map(|a| (crate::real::cos(a), crate::real::sin(a)))
-    }
-
-    /// Whether wall sensor `sensor` (on `side`, +1 left) came on the surface it sees now by
-    /// a jump nearer: walking its points kept within `memory_m` from the newest, the first
-    /// step across the heading of more than [`TRACK_JUMP_M`] leads out, away from the
-    /// robot.
-    fn jumped_nearer(&self, law: &Lookahead, sensor: usize, side: i8) -> bool {
-        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
-        let n = self.track(sensor, |age| age < law.memory_m, &mut track);
-        let side = Real::from(side);
-        track[..n]
-            .windows(2)
-            .map(|w| side * (w[1].2 - w[0].2))
-            .find(|d| crate::real::fabs(*d) > TRACK_JUMP_M)
-            .is_some_and(|d| d > 0.0)
-    }
-
     /// The free path along steering `delta` (m, capped at `cap`) and the sensor whose point
     /// limits it.
     fn free_path(
@@ -993,30 +474,56 @@ impl Memory {
     }
 }
 
-/// The direction (unit, forward) of the line from hit `rear` to hit `front` of one side,
-/// if neither is near the fold and the line runs within [`STEEP_RAD`] of the heading
-/// (steeper, the two hits are on two surfaces, as at the edge of an opening).
-fn pair_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
-    if rear.near_fold || front.near_fold {
-        return None;
-    }
-    line_direction(rear, front)
-}
-
-/// The direction (unit, forward) of the line from hit `rear` to hit `front`, if it runs
-/// within [`STEEP_RAD`] of the heading.
-fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
-    let (dx, dy) = (front.x - rear.x, front.y - rear.y);
-    if dx.is_nan() || dx <= 0.0 || crate::real::fabs(crate::real::atan2(dy, dx)) > STEEP_RAD {
-        return None;
-    }
-    let d = crate::real::sqrt(dx * dx + dy * dy);
-    Some((dx / d, dy / d))
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::perception::beam::{Hit, Ray};
+    use crate::perception::memory::Memory;
+    use crate::perception::scene::AHEAD_POINTS;
+
+    /// One step of the law as the assist runs it: perception, the decision, and the
+    /// decision's steering recorded as the one commanded.
+    trait Step {
+        #[allow(clippy::too_many_arguments)]
+        fn step(
+            &mut self,
+            law: &Lookahead,
+            now_s: Real,
+            hits: &[Option<Hit>],
+            rays: &[Ray],
+            steer_op_rad: Real,
+            speed_mps: Real,
+            steer_max_rad: Real,
+            decel_mps2: Real,
+        ) -> Choice;
+    }
+
+    impl Step for Memory {
+        fn step(
+            &mut self,
+            law: &Lookahead,
+            now_s: Real,
+            hits: &[Option<Hit>],
+            rays: &[Ray],
+            steer_op_rad: Real,
+            speed_mps: Real,
+            steer_max_rad: Real,
+            decel_mps2: Real,
+        ) -> Choice {
+            let speed = if speed_mps.is_finite() {
+                speed_mps
+            } else {
+                0.0
+            };
+            let scene = self.perceive(&law.perception_params(), now_s, hits, rays, speed);
+            let d = Arcs {
+                points: scene.points,
+            }
+            .decide(law, &scene, steer_op_rad, speed, steer_max_rad, decel_mps2);
+            self.applied(d.steer_rad);
+            d
+        }
+    }
 
     fn body() -> Body {
         Body::of(&Lookahead::DEFAULT.footprint())
@@ -1204,7 +711,7 @@ mod tests {
 
     /// How much nearer the robot's axis than `hit` the ahead points put down on its side
     /// this step come, at most, m (0: none nearer).
-    fn closes_in_m(seen: &Seen, hit: &Hit) -> Real {
+    fn closes_in_m(seen: &Scene<'_>, hit: &Hit) -> Real {
         let side = Real::from(hit.side);
         seen.ahead[..2 * AHEAD_POINTS]
             .iter()
@@ -1235,15 +742,8 @@ mod tests {
                 };
                 let mut hits = side_hits(0.40, 0.40);
                 hits[2] = side_hits(0.40, right)[2];
-                let seen = m.perceive(&law, k as Real * dt, &hits, &[], speed);
-                // The lane is the decision's to keep: this step's walls.
-                m.lane.steer(
-                    &law.lane_params(),
-                    seen.walls[0],
-                    seen.walls[1],
-                    m.heading_rad,
-                    m.step_m,
-                );
+                // Perception keeps the lane too: this step's walls.
+                let seen = m.perceive(&law.perception_params(), k as Real * dt, &hits, &[], speed);
                 out = closes_in_m(&seen, &hits[2].unwrap());
             }
             out
@@ -1276,7 +776,7 @@ mod tests {
             t += dt;
         }
         let angle: Real = 0.39;
-        m.heading_rad -= angle;
+        m.turn(-angle);
         m.forget();
         let mut used = Real::NAN;
         let mut truth = Real::NAN;
@@ -1290,7 +790,7 @@ mod tests {
             m.applied(0.0);
             t += dt;
             used = -0.08
-                - m.points
+                - m.kept()
                     .iter()
                     .filter(|p| p.sensor == 2 && p.age_m < law.spacing_m)
                     .map(|p| p.y)
@@ -1425,7 +925,7 @@ mod tests {
     /// `steer_op_rad` at `speed_mps`. The readings are fixed to the body, so once the law
     /// has turned the robot by a tenth of a radian they describe a wall that turns with it,
     /// closing in: longer, they would no longer be a wall.
-    fn beside_a_close_right_wall(steer_op_rad: Real, speed_mps: Real) -> Decision {
+    fn beside_a_close_right_wall(steer_op_rad: Real, speed_mps: Real) -> Choice {
         let law = Lookahead::DEFAULT;
         let mut m = Memory::new();
         let mut d = None;

@@ -1,9 +1,12 @@
 //! The range guard: outward jumps of a reading that the robot's motion cannot explain are
 //! held, and a jump from near the minimum range (IR fold-back) is read as near, not far.
 //! Settings and rationale: [`RangeGuard`].
-use crate::Real;
+use crate::real::Real;
 
-use crate::settings::RangeGuard;
+use crate::mount::SensorMount;
+use crate::reading::Reading;
+use crate::settings::{FaultPolicy, RangeGuard, Settings};
+use crate::status::SensorStatus;
 
 /// What the guard made of one reading.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,6 +132,89 @@ impl Guard {
         self.folded = false;
         Guarded::Accepted(d_m)
     }
+}
+
+/// One sensor's reading after [`screen`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Screened {
+    /// The distance the law shapes, m, if any.
+    pub distance_m: Option<Real>,
+    /// How the reading was used.
+    pub status: SensorStatus,
+}
+
+impl Screened {
+    const fn at(d: Real, status: SensorStatus) -> Screened {
+        Screened {
+            distance_m: Some(d),
+            status,
+        }
+    }
+    const fn none(status: SensorStatus) -> Screened {
+        Screened {
+            distance_m: None,
+            status,
+        }
+    }
+}
+
+/// One sensor's reading through the range guard and the fault policy: the distance the
+/// law shapes, if any, and how the reading was used; sets `stop` for a fault under
+/// [`FaultPolicy::Stop`].
+#[inline]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn screen(
+    settings: &Settings,
+    mount: &SensorMount,
+    guard: &mut Guard,
+    now_s: Real,
+    reading: Reading,
+    partner_m: Real,
+    speed_mps: Real,
+    stop: &mut bool,
+) -> Screened {
+    let reading = match reading {
+        Reading::Distance(d) => Reading::from_distance_m(d),
+        other => other,
+    };
+    let raw_m = match reading {
+        Reading::Distance(d) if d > mount.range_max_m => Real::INFINITY,
+        Reading::Distance(d) => d,
+        Reading::NoReturn => Real::INFINITY,
+        Reading::Fault(kind) => {
+            guard.forget();
+            let status = SensorStatus::Fault(kind);
+            return match settings.fault_policy {
+                FaultPolicy::ObstacleAtMinRange => Screened::at(mount.range_min_m, status),
+                FaultPolicy::Ignore => Screened::none(status),
+                FaultPolicy::Stop => {
+                    *stop = true;
+                    Screened::none(status)
+                }
+            };
+        }
+    };
+    let guarded = guard.apply(
+        &settings.range_guard,
+        now_s,
+        raw_m,
+        mount.range_min_m,
+        partner_m,
+        speed_mps,
+    );
+    let (d, status) = match guarded {
+        Guarded::Accepted(d) if d == Real::INFINITY => {
+            return Screened::none(SensorStatus::NoReturn);
+        }
+        Guarded::Accepted(d) if d < mount.range_min_m => {
+            (mount.range_min_m, SensorStatus::ClampedToMin)
+        }
+        Guarded::Accepted(d) => (d, SensorStatus::Measured),
+        Guarded::Held(d) => (d.max(mount.range_min_m), SensorStatus::Held),
+        Guarded::FoldBack => (mount.range_min_m, SensorStatus::FoldBack),
+        Guarded::Substituted(d) => (d.max(mount.range_min_m), SensorStatus::Substituted),
+    };
+    Screened::at(d, status)
 }
 
 #[cfg(test)]

@@ -13,8 +13,8 @@
 //!
 //! Units: `g` laws return radians, `h` laws newtons; the gain carries the unit
 //! (`rad m^(1/n)` or `N m^(1/n)`, as in Table 1). Distances are metres.
-use crate::Real;
 use crate::real::ROOT_DOMAIN;
+use crate::real::Real;
 
 use crate::error::{ConfigError, Problem};
 

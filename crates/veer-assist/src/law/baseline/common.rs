@@ -1,41 +1,17 @@
-//! The assists people use today, on veer's sensors and actuators, for comparison with the
-//! paper's law and veer's own (`veer benchmark`). Each is named after its family and keeps
-//! the parameter names its users know; DESIGN.md gives each one's source and how it was
-//! mapped onto a few IR ranges, a steering angle and a drive force.
-//!
-//! - [`Zones`]: stop and slowdown zones around the footprint and the approach mode, after
-//!   Nav2's `collision_monitor`; scales the drive force, never steers.
-//! - [`TtcBrake`]: per-beam time to collision, full braking below a threshold, after the
-//!   F1TENTH automatic emergency brake.
-//! - [`Barrier`]: a control-barrier-function safety filter, the least change of (speed,
-//!   yaw rate) that keeps one barrier per reading.
-//! - [`Window`]: a shared-control dynamic window: commands near the operator's, forward
-//!   simulated, the best by clearance and closeness to the operator's.
-//!
-//! All of them see the same guarded readings as the other laws, turned into points in the
-//! body frame, and sit behind the same fail-safe layer and limits.
-//!
-//! How a speed becomes a force ([`SpeedMapping`]): these families command a velocity; veer's
-//! robot takes a drive force. The operator's push stands for the speed it leads to
-//! (`top_speed_mps` at the full push); a law that allows only a lower speed takes off the
-//! push in proportion, and brakes in proportion to how much faster than that the robot goes.
-use crate::Real;
+//! What the baselines share: how a speed becomes braking ([`SpeedMapping`]), their inputs
+//! ([`Inputs`], from the step's [`Scene`]) and the way a baseline becomes a [`Decide`].
+use crate::real::Real;
 
-mod barrier;
-mod ttc;
-mod window;
-mod zones;
-
-pub use barrier::Barrier;
-pub(crate) use ttc::RangeRate;
-pub use ttc::TtcBrake;
-pub use window::Window;
-pub use zones::Zones;
-
-use crate::body::check_fields;
+use crate::body::{Footprint, check_fields};
 use crate::error::ConfigError;
+use crate::law::decide::{Decision, Request, Verdict};
+use crate::law::lookahead::Lookahead;
+use crate::perception::Perception;
+use crate::perception::beam::Beam;
+use crate::perception::scene::{SEEN_POINTS, Scene};
+use crate::status::Contribution;
 
-/// How a baseline's allowed speed becomes braking (see the [module docs](self)).
+/// How a baseline's allowed speed becomes braking (see the [module docs](crate::baseline)).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SpeedMapping {
     /// The robot's steady speed at the operator's full push, m/s (default 0.49: veer's
@@ -121,28 +97,6 @@ impl SpeedMapping {
     }
 }
 
-/// What a baseline decided this step, before the authority cap and the limits.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Verdict {
-    /// Steering to command, rad.
-    pub steer_rad: Real,
-    /// Braking, N (the first part cancels the operator's push).
-    pub brake_n: Real,
-    /// The sensor whose reading decided it, if one did.
-    pub responsible: Option<usize>,
-}
-
-/// One sensor's beam this step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Beam {
-    /// Guarded distance, m.
-    pub distance_m: Real,
-    /// Cosine of the beam's angle from the heading.
-    pub cos_beam: Real,
-    /// Measured range rate, m/s, positive opening.
-    pub range_rate_mps: Real,
-}
-
 /// One step's inputs common to the baselines.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Inputs<'a> {
@@ -163,11 +117,44 @@ pub(crate) struct Inputs<'a> {
     pub brake_max_n: Real,
 }
 
+/// The perception a baseline on body `body` sees: `lookahead`'s defaults on that body,
+/// without lane keeping.
+pub(crate) fn perception_on(body: Footprint) -> Perception {
+    Perception {
+        lane_keeping: false,
+        ..Lookahead::DEFAULT.with_footprint(body).perception_params()
+    }
+}
+
+/// A baseline's decision: `verdict` on the inputs from `scene` and `request` (the points
+/// seen and the beams), with the correction and braking put down to the responsible sensor.
+pub(crate) fn decide_on(
+    scene: &Scene<'_>,
+    request: &Request,
+    shares: &mut [Contribution],
+    verdict: impl FnOnce(&Inputs) -> Verdict,
+) -> Decision {
+    let mut points = [(0.0, 0.0, 0usize); SEEN_POINTS];
+    let seen_len = scene.seen_points(&mut points);
+    let inputs = Inputs {
+        points: &points[..seen_len],
+        beams: scene.beams,
+        steer_op_rad: request.steer_op_rad,
+        force_op_n: request.force_op_n,
+        speed_mps: request.speed_mps,
+        steer_max_rad: request.steer_max_rad,
+        drive_max_n: request.drive_max_n,
+        brake_max_n: request.brake_max_n,
+    };
+    verdict(&inputs).decision(request, None, shares)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::error::Problem;
-    use crate::settings::Law;
+    use crate::law::Law;
+    use crate::law::baseline::{Barrier, TtcBrake, Window, Zones};
 
     #[test]
     fn each_baseline_refuses_a_bad_field_by_name() {

@@ -9,7 +9,7 @@
 //! assumes standstill then: it brakes against the sign of the last valid speed, and
 //! estimates the speed from `brake_decel_mps2` so that the brake fades out when the robot
 //! should be at rest instead of driving it backward.
-use crate::Real;
+use crate::real::Real;
 
 use crate::settings::Settings;
 

@@ -11,11 +11,15 @@
 //! counted up to `clearance_cap_m`) weighed against the change of steering and of speed
 //! from the operator's. The operator's command scores best whenever its free path reaches
 //! the cap. No admissible candidate: stop.
-use crate::Real;
+use crate::real::Real;
 
-use super::{Inputs, SpeedMapping, Verdict};
 use crate::body::{Body, Footprint, check_fields};
 use crate::error::{ConfigError, Problem};
+use crate::law::baseline::common::{Inputs, SpeedMapping, decide_on, perception_on};
+use crate::law::decide::{Decide, Decision, Request, Verdict};
+use crate::perception::Perception;
+use crate::perception::scene::Scene;
+use crate::status::Contribution;
 
 /// Parameters of the `window` assist (see the [`baseline`](crate::baseline) module).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -239,10 +243,27 @@ impl Window {
     }
 }
 
+impl Decide for Window {
+    fn perception(&self) -> Option<Perception> {
+        Some(perception_on(self.body))
+    }
+
+    fn decide(
+        &self,
+        scene: &Scene<'_>,
+        request: &Request,
+        shares: &mut [Contribution],
+    ) -> Decision {
+        decide_on(scene, request, shares, |inputs| {
+            Window::decide(self, inputs)
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
-    use super::super::tests_support::inputs;
     use super::*;
+    use crate::law::baseline::common::tests_support::inputs;
 
     #[test]
     fn the_operators_command_is_kept_when_it_is_safe() {

@@ -1,0 +1,112 @@
+//! The paper's law (eq. 11-12): each sensor's steering `g` and braking `h`, shaped by its
+//! distance ([`Shaping`], eq. 13-14 or 28-29), signed by its side and summed.
+use crate::real::Real;
+
+use crate::law::decide::{Decide, Decision, Request};
+use crate::law::shaping::{RootPlan, Shaping, inv_root};
+use crate::mount::SensorMount;
+use crate::perception::scene::Scene;
+use crate::status::{Active, Contribution};
+
+/// One sensor as the assist sees it: where it is and how its distance is shaped.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorConfig {
+    /// Pose and valid range.
+    pub mount: SensorMount,
+    /// `g` of eq. 11: steering away from this sensor's side, radians.
+    pub steer: Shaping,
+    /// `h` of eq. 12: braking force, newtons.
+    pub brake: Shaping,
+}
+
+/// One sensor ready for the paper's law: its configuration and the roots worked out once.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Prepared {
+    pub config: SensorConfig,
+    /// `d_max^(-1/n)` of the steering and braking laws, for the continuous root law.
+    steer_inv_root_max: Real,
+    brake_inv_root_max: Real,
+    /// The root both laws share (same degree), so one root serves both.
+    shared_root: Option<RootPlan>,
+}
+
+impl Prepared {
+    /// `s` (already validated) with its roots worked out.
+    pub(crate) fn new(s: &SensorConfig) -> Prepared {
+        let max_root = |law: &Shaping| {
+            law.root_degree()
+                .map_or(0.0, |n| inv_root(s.mount.range_max_m, n))
+        };
+        let shared_root = match (s.steer.root_degree(), s.brake.root_degree()) {
+            (Some(a), Some(b)) if a == b => Some(RootPlan::new(a)),
+            _ => None,
+        };
+        Prepared {
+            config: *s,
+            steer_inv_root_max: max_root(&s.steer),
+            brake_inv_root_max: max_root(&s.brake),
+            shared_root,
+        }
+    }
+}
+
+/// The paper's law over the assist's sensors.
+pub(crate) struct Paper<'a> {
+    /// The sensors, in configuration order (`None` past the last one).
+    pub sensors: &'a [Option<Prepared>],
+}
+
+impl Decide for Paper<'_> {
+    fn reads_points(&self) -> bool {
+        false
+    }
+
+    /// Each sensor with a distance to shape contributes `(signed g, h)` at it; the sums, in
+    /// sensor order, are the correction and the braking of eq. 11-12.
+    fn decide(
+        &self,
+        _scene: &Scene<'_>,
+        _request: &Request,
+        shares: &mut [Contribution],
+    ) -> Decision {
+        let mut correction = 0.0;
+        let mut brake = 0.0;
+        for (slot, c) in self.sensors.iter().zip(shares.iter_mut()) {
+            let Some(p) = slot else { break };
+            let (steer, brake_n) = match c.distance_m {
+                Some(d) => law(p, d),
+                None => (0.0, 0.0),
+            };
+            correction += steer;
+            brake += brake_n;
+            c.steer_rad = steer;
+            c.brake_n = brake_n;
+        }
+        Decision {
+            correction_rad: correction,
+            brake_n: brake,
+            path: None,
+            active: Active::empty(),
+        }
+    }
+}
+
+/// The shaping laws at distance `d` (within the sensor's window): `(signed g, h)`.
+#[inline]
+fn law(p: &Prepared, d: Real) -> (Real, Real) {
+    let mount = &p.config.mount;
+    let (g, h) = match p.shared_root {
+        Some(plan) => {
+            let r = plan.eval(d);
+            (
+                p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
+                p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
+            )
+        }
+        None => (
+            p.config.steer.value(d, mount.range_max_m),
+            p.config.brake.value(d, mount.range_max_m),
+        ),
+    };
+    (mount.side.steer_sign() * g, h)
+}

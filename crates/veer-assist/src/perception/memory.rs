@@ -1,0 +1,454 @@
+//! The dead-reckoned memory of wall points and what it makes of each step's hits: range
+//! readings become wall points in the body frame, kept and moved with the robot's odometry
+//! for a short distance ([`Memory::perceive`]), carried through fold-back
+//! ([`fold`](crate::perception::fold)), a wall a side's front sensor still sees extended
+//! ahead in the direction its recent points line up in, surfaces between forward hits
+//! bridged ([`bridge`](crate::perception::bridge)), and the lane kept
+//! ([`lane`](crate::perception::lane)). The outcome is the step's [`Scene`].
+//!
+//! Frame: origin at the rear axle, `x` forward, `y` left, metres.
+use crate::real::Real;
+
+use crate::perception::Perception;
+use crate::perception::beam::{Hit, Ray};
+use crate::perception::bridge::bridge;
+use crate::perception::fold::Carried;
+use crate::perception::lane::{Lane, SideWall};
+use crate::perception::scene::{AHEAD_POINTS, ASSUMED_POINTS, FREE, MEMORY_POINTS, Point, Scene};
+
+/// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
+/// the lane.
+const FOLD_AMBIGUOUS_M: Real = 0.03;
+/// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
+const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
+/// Below this speed a wall is extended ahead only in proportion, m/s.
+const CREEP_MPS: Real = 0.1;
+/// Most points of one sensor's track used for a wall's direction.
+const TRACK_POINTS: usize = 16;
+/// A gap between neighbouring points of one sensor's track beyond which they are taken to
+/// lie on different surfaces, m.
+pub const TRACK_JUMP_M: Real = 0.05;
+
+/// Perception's memory: the kept points, the last step's time and steering, the heading, the
+/// lane and the walls carried through fold-back.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Memory {
+    points: [Point; MEMORY_POINTS],
+    next: usize,
+    last_s: Real,
+    last_steer_rad: Real,
+    /// Heading in the odometry frame (integrated from the motion model), rad.
+    heading_rad: Real,
+    /// Travel over the last step, m.
+    step_m: Real,
+    lane: Lane,
+    /// Per sensor (up to 16), the travel since its last kept point.
+    since_kept_m: [Real; 16],
+    /// Per sensor (up to 16), the wall carried through fold-back (see [`crate::perception::fold`]).
+    carried: [Carried; 16],
+}
+
+impl Memory {
+    /// Records the steering actually commanded this step (after the authority cap and
+    /// the servo limit), for moving the points at the next step.
+    pub(crate) fn applied(&mut self, steer_rad: Real) {
+        if steer_rad.is_finite() {
+            self.last_steer_rad = steer_rad;
+        }
+    }
+
+    /// Forgets every kept point (the lane and the heading stay).
+    pub(crate) fn forget(&mut self) {
+        self.points = [FREE; MEMORY_POINTS];
+        self.since_kept_m = [Real::INFINITY; 16];
+        self.carried = [Carried::NONE; 16];
+    }
+
+    pub(crate) const fn new() -> Memory {
+        Memory {
+            points: [FREE; MEMORY_POINTS],
+            next: 0,
+            last_s: Real::NAN,
+            last_steer_rad: 0.0,
+            since_kept_m: [Real::INFINITY; 16],
+            carried: [Carried::NONE; 16],
+            heading_rad: 0.0,
+            step_m: 0.0,
+            lane: Lane::new(),
+        }
+    }
+
+    /// Moves the kept points by the robot's motion since the last step (kinematic bicycle
+    /// on the last commanded steering and `speed_mps`), ages them, and frees the old ones.
+    fn advance(&mut self, params: &Perception, now_s: Real, speed_mps: Real) {
+        let dt = now_s - self.last_s;
+        self.last_s = now_s;
+        self.step_m = 0.0;
+        // No motion on the first step, a clock going back, or a gap over 0.2 s (the points
+        // would have moved by an unknown amount: forget them).
+        if !(dt.is_finite() && dt >= 0.0) {
+            return;
+        }
+        if dt > 0.2 {
+            self.points = [FREE; MEMORY_POINTS];
+            self.carried = [Carried::NONE; 16];
+            return;
+        }
+        let ds = speed_mps * dt;
+        if ds == 0.0 {
+            return;
+        }
+        let kappa = crate::real::tan(self.last_steer_rad) / params.wheelbase_m;
+        let dpsi = ds * kappa;
+        self.heading_rad += dpsi;
+        self.step_m = ds;
+        // Rear-axle displacement along the arc, and the rotation of the frame.
+        let (dx, dy) = if dpsi.abs() < 1e-9 {
+            (ds, 0.0)
+        } else {
+            (
+                crate::real::sin(dpsi) / kappa,
+                (1.0 - crate::real::cos(dpsi)) / kappa,
+            )
+        };
+        let (s, c) = (crate::real::sin(dpsi), crate::real::cos(dpsi));
+        let travel = ds.abs();
+        for p in &mut self.points {
+            if p.age_m >= params.memory_m {
+                continue;
+            }
+            let (x, y) = (p.x - dx, p.y - dy);
+            p.x = c * x + s * y;
+            p.y = -s * x + c * y;
+            p.age_m += travel;
+        }
+        for t in &mut self.since_kept_m {
+            *t += travel;
+        }
+        for w in &mut self.carried {
+            w.moved(dx, dy, c, s, travel);
+        }
+    }
+
+    /// Keeps sensor `i`'s hit if the robot has moved `spacing_m` since its last kept one;
+    /// otherwise its newest kept point is replaced by this one.
+    fn keep(&mut self, params: &Perception, i: usize, hit: &Hit) {
+        let point = Point {
+            x: hit.x,
+            y: hit.y,
+            age_m: 0.0,
+            sensor: i as u8,
+            side_looking: hit.side_looking,
+            side: hit.side,
+        };
+        let slot = i.min(15);
+        if self.since_kept_m[slot] < params.spacing_m {
+            // Replace this sensor's newest point (the one of age below the spacing).
+            if let Some(p) = self
+                .points
+                .iter_mut()
+                .find(|p| p.sensor as usize == i && p.age_m < params.spacing_m)
+            {
+                *p = point;
+                return;
+            }
+        }
+        self.points[self.next] = point;
+        self.next = (self.next + 1) % MEMORY_POINTS;
+        self.since_kept_m[slot] = 0.0;
+    }
+
+    /// One step's perception: moves and keeps the points, then assumes the walls ahead and
+    /// the surfaces between forward hits, and, if `params` ask for it, works out the lane's
+    /// steering. `speed` is finite; `rays`, if not
+    /// empty, holds each sensor's beam, and a sensor's hit then goes through fold-back
+    /// carrying ([`crate::perception::fold`]) before it is used.
+    pub(crate) fn perceive(
+        &mut self,
+        params: &Perception,
+        now_s: Real,
+        measured: &[Option<Hit>],
+        rays: &[Ray],
+        speed: Real,
+    ) -> Scene<'_> {
+        self.advance(params, now_s, speed);
+        // The lane's direction, for walls whose own direction is in doubt (below).
+        let lane = self.lane_direction();
+        let mut carried = [None; 16];
+        let n = measured.len().min(16);
+        for (i, slot) in carried.iter_mut().enumerate().take(n) {
+            *slot = match rays.get(i) {
+                Some(ray) => {
+                    // The wall's direction if the sensor's hit enters the fold band now (only
+                    // then worked out): its own track, or the line to the side's other
+                    // sensor (near the fold or not: a reading coming down into the band is
+                    // still true), or the lane's (below).
+                    let wall = || {
+                        let own = self.direction(params, i).or_else(|| {
+                            let h = measured[i]?;
+                            let other = measured
+                                .iter()
+                                .flatten()
+                                .filter(|o| o.side_looking && o.side == h.side)
+                                .find(|o| crate::real::fabs(o.x - h.x) > 0.02)?;
+                            let (rear, front) = if other.x < h.x {
+                                (other, &h)
+                            } else {
+                                (&h, other)
+                            };
+                            line_direction(rear, front)
+                        });
+                        // The lane's direction too, and of the two the one that closes on
+                        // the robot's side the faster: a track that crosses a taper's end
+                        // or a pillar's edge mixes two surfaces (DESIGN.md).
+                        let side = Real::from(ray.side);
+                        match (own, lane) {
+                            (Some(o), Some(l)) => Some(if side * l.1 < side * o.1 { l } else { o }),
+                            (o, l) => o.or(l),
+                        }
+                    };
+                    // A copy: the closure reads the kept points while the carry changes.
+                    let mut carry = self.carried[i];
+                    let hit = carry.apply(ray, now_s, measured[i], wall);
+                    self.carried[i] = carry;
+                    hit
+                }
+                None => measured[i],
+            };
+        }
+        let hits = &carried[..n];
+        for (i, h) in hits.iter().enumerate() {
+            if let Some(h) = h {
+                self.keep(params, i, h);
+            }
+        }
+
+        // Points assumed this step only: walls extended ahead (first `2 * AHEAD_POINTS`),
+        // then surfaces bridged between forward-looking hits.
+        let mut ahead = [FREE; ASSUMED_POINTS];
+        let mut walls: [Option<SideWall>; 2] = [None; 2];
+        let middle_x = params.rear_axle_m + 0.5 * (params.front_m - params.rear_m);
+
+        for (k, side) in [1i8, -1].into_iter().enumerate() {
+            let front = hits
+                .iter()
+                .enumerate()
+                .filter_map(|(i, h)| h.map(|h| (i, h)))
+                .filter(|(_, h)| h.side_looking && h.side == side)
+                .max_by(|a, b| a.1.x.total_cmp(&b.1.x));
+            let Some((i, anchor)) = front else { continue };
+            // The wall's direction from the front sensor's own track; failing that (round a
+            // corner the track bends), from the line through this side's two nearest hits
+            // now (front and rear sensor), if they are on one surface.
+            let known = self.direction(params, i).or_else(|| {
+                let rear = hits
+                    .iter()
+                    .flatten()
+                    .filter(|h| h.side_looking && h.side == side && h.x < anchor.x - 0.02)
+                    .max_by(|a, b| a.x.total_cmp(&b.x))?;
+                pair_direction(rear, &anchor)
+            });
+            // A reading just above the fold band may be a folded one (a wall nearer than
+            // the minimum range reads farther): it does not place the lane.
+            let ambiguous = rays.get(i).is_some_and(|r| {
+                (anchor.x - r.x) * r.ux + (anchor.y - r.y) * r.uy <= r.fold_m + FOLD_AMBIGUOUS_M
+            });
+            if let (Some((ux, uy)), false) = (known, anchor.near_fold || ambiguous) {
+                // Left normal of the wall line; its distance from the body's middle.
+                let across = -uy * (anchor.x - middle_x) + ux * anchor.y;
+                walls[k] = Some(SideWall {
+                    gap_m: across * Real::from(side) - params.half_width_m,
+                    angle_rad: crate::real::atan2(uy, ux),
+                });
+            }
+            // A wall of unknown direction is assumed to run along the heading. One that runs
+            // across the heading (more than `STEEP_RAD` off it) is the face of something the
+            // robot is passing, seen edge-on: it is not extended ahead.
+            let (ux, uy) = known.unwrap_or((1.0, 0.0));
+            if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
+                continue;
+            }
+            // A surface the sensor came on by a jump nearer stands apart from the wall it
+            // followed (a pillar, a box, the wall beyond an opening): its near edge's
+            // direction says little of where it goes (a disc's tangent turns away at once),
+            // so it is extended no more toward the robot than the lane runs, or than the
+            // heading without a lane (DESIGN.md).
+            let (ux, uy) = if self.jumped_nearer(params, i, side) {
+                let (lx, ly) = lane.unwrap_or((1.0, 0.0));
+                if Real::from(side) * ly > Real::from(side) * uy {
+                    (lx, ly)
+                } else {
+                    (ux, uy)
+                }
+            } else {
+                (ux, uy)
+            };
+            // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
+            // shrinks with the speed, so a wall extended across the path cannot hold a
+            // robot at rest for good.
+            let reach = params.extrapolate_m * (speed / CREEP_MPS).clamp(0.0, 1.0);
+            let step = reach / AHEAD_POINTS as Real;
+            for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
+                .iter_mut()
+                .enumerate()
+            {
+                let d = step * (j + 1) as Real;
+                *slot = Point {
+                    x: anchor.x + ux * d,
+                    y: anchor.y + uy * d,
+                    age_m: 0.0,
+                    sensor: i as u8,
+                    side_looking: true,
+                    side,
+                };
+            }
+        }
+
+        bridge(params, hits, rays, &mut ahead);
+
+        // The lane, for a law that keeps it: this step's walls.
+        let lane_steer_rad = if params.lane_keeping {
+            self.lane.steer(
+                &params.lane_params(),
+                walls[0],
+                walls[1],
+                self.heading_rad,
+                self.step_m,
+            )
+        } else {
+            0.0
+        };
+        Scene {
+            points: &self.points,
+            memory_m: params.memory_m,
+            ahead,
+            walls,
+            lane_steer_rad,
+            beams: &[],
+        }
+    }
+
+    /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
+    /// axis of its own kept points within `fit_m` of travel, newest first, up to the first
+    /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
+    /// an obstacle: what lies beyond it is another surface). `None` if the track has fewer
+    /// than three points or spans under 5 cm.
+    fn direction(&self, params: &Perception, sensor: usize) -> Option<(Real, Real)> {
+        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); TRACK_POINTS];
+        let n = self.track(sensor, |age| age <= params.fit_m, &mut track);
+        let track = &track[..n];
+        let mut len = track.len().min(1);
+        for k in 1..track.len() {
+            let (dx, dy) = (track[k].1 - track[k - 1].1, track[k].2 - track[k - 1].2);
+            if dx * dx + dy * dy > TRACK_JUMP_M * TRACK_JUMP_M {
+                break;
+            }
+            len = k + 1;
+        }
+        let track = &track[..len];
+        if track.len() < 3 {
+            return None;
+        }
+        let n = track.len() as Real;
+        let mx = track.iter().map(|t| t.1).sum::<Real>() / n;
+        let my = track.iter().map(|t| t.2).sum::<Real>() / n;
+        let (mut cxx, mut cxy, mut cyy) = (0.0, 0.0, 0.0);
+        for &(_, x, y) in track {
+            let (dx, dy) = (x - mx, y - my);
+            cxx += dx * dx;
+            cxy += dx * dy;
+            cyy += dy * dy;
+        }
+        let angle = 0.5 * crate::real::atan2(2.0 * cxy, cxx - cyy);
+        let (ux, uy) = (crate::real::cos(angle), crate::real::sin(angle));
+        // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
+        let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
+        if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
+            return None;
+        }
+        // Across the axis the points must lie within the sensor's noise of a line (a
+        // standard deviation under 1 cm): a track round a corner is two surfaces.
+        let across = (cxx * uy * uy - 2.0 * cxy * ux * uy + cyy * ux * ux) / n;
+        if across.is_nan() || across >= 0.01 * 0.01 {
+            return None;
+        }
+        Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
+    }
+
+    /// Sensor `sensor`'s kept points whose age (m of travel) passes `within`, as `(age, x,
+    /// y)`, newest first, in `out` (as many as fit); returns how many.
+    fn track(
+        &self,
+        sensor: usize,
+        within: impl Fn(Real) -> bool,
+        out: &mut [(Real, Real, Real)],
+    ) -> usize {
+        let mut n = 0;
+        for p in &self.points {
+            if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
+                out[n] = (p.age_m, p.x, p.y);
+                n += 1;
+            }
+        }
+        out[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        n
+    }
+
+    /// The direction (unit, forward) the lane runs in relative to the heading, if there is a
+    /// lane and it runs within [`STEEP_RAD`] of the heading.
+    fn lane_direction(&self) -> Option<(Real, Real)> {
+        self.lane
+            .direction_rad(self.heading_rad)
+            .filter(|a| crate::real::fabs(*a) < STEEP_RAD)
+            .map(|a| (crate::real::cos(a), crate::real::sin(a)))
+    }
+
+    /// Whether wall sensor `sensor` (on `side`, +1 left) came on the surface it sees now by
+    /// a jump nearer: walking its points kept within `memory_m` from the newest, the first
+    /// step across the heading of more than [`TRACK_JUMP_M`] leads out, away from the
+    /// robot.
+    fn jumped_nearer(&self, params: &Perception, sensor: usize, side: i8) -> bool {
+        let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
+        let n = self.track(sensor, |age| age < params.memory_m, &mut track);
+        let side = Real::from(side);
+        track[..n]
+            .windows(2)
+            .map(|w| side * (w[1].2 - w[0].2))
+            .find(|d| crate::real::fabs(*d) > TRACK_JUMP_M)
+            .is_some_and(|d| d > 0.0)
+    }
+}
+
+#[cfg(test)]
+impl Memory {
+    /// Turns the heading in the odometry frame by `angle_rad`.
+    pub(crate) fn turn(&mut self, angle_rad: Real) {
+        self.heading_rad += angle_rad;
+    }
+
+    /// The kept points, free slots included.
+    pub(crate) fn kept(&self) -> &[Point] {
+        &self.points
+    }
+}
+
+/// The direction (unit, forward) of the line from hit `rear` to hit `front` of one side,
+/// if neither is near the fold and the line runs within [`STEEP_RAD`] of the heading
+/// (steeper, the two hits are on two surfaces, as at the edge of an opening).
+fn pair_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
+    if rear.near_fold || front.near_fold {
+        return None;
+    }
+    line_direction(rear, front)
+}
+
+/// The direction (unit, forward) of the line from hit `rear` to hit `front`, if it runs
+/// within [`STEEP_RAD`] of the heading.
+fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
+    let (dx, dy) = (front.x - rear.x, front.y - rear.y);
+    if dx.is_nan() || dx <= 0.0 || crate::real::fabs(crate::real::atan2(dy, dx)) > STEEP_RAD {
+        return None;
+    }
+    let d = crate::real::sqrt(dx * dx + dy * dy);
+    Some((dx / d, dy / d))
+}
