@@ -1,7 +1,7 @@
 //! The assist: the operator's command plus a steering correction, less a braking force
 //! (eq. 11-12), behind the fail-safe layer, one step at a time.
 //!
-//! [`Assist::step`] runs the [pipeline](pipeline): gate, guard, perceive, decide, limit,
+//! [`Assist::step`] runs the [pipeline]: gate, guard, perceive, decide, limit,
 //! brake. The assist keeps a small fixed state (the safety functions' memory and
 //! perception's) and allocates nothing; it never panics and gives a finite, in-limit output
 //! for any input, NaN and infinities included.
@@ -50,7 +50,7 @@ impl core::fmt::Display for Deadlock {
 ///
 /// It starts latched at rest: built or reset, it gives no drive force, and brakes a robot
 /// that is already rolling to rest, until a fresh command with the force neutral (within
-/// [`Settings::neutral_force_n`]) has passed its watchdog ([`Active::WATCHDOG`] says so).
+/// [`Settings::neutral_force_n`]) has passed its watchdog ([`Active::WATCHDOG`](crate::Active::WATCHDOG) says so).
 ///
 /// # Example
 /// ```
@@ -160,7 +160,7 @@ impl<const N: usize> Assist<N> {
     ///   watchdog and used by the latch and the range guard.
     /// - `operator`: the operator's command (`delta_d`, `f_d` of eq. 11-12).
     /// - `readings`: one per sensor, in configuration order. Missing readings are faults of
-    ///   kind [`FaultKind::Missing`]; extra ones are ignored.
+    ///   kind [`FaultKind::Missing`](crate::FaultKind::Missing); extra ones are ignored.
     /// - `speed_mps`: the robot's forward speed `u_x` from odometry, for braking against
     ///   the motion; invalid values are a fault, never standstill.
     ///

@@ -292,9 +292,6 @@ fn guard<const N: usize>(
     } else {
         force_op
     };
-
-    // A point-based law, if chosen: from the guarded distances, in place of the shaped
-    // sums. Each sensor's guarded distance becomes a hit in the rear-axle frame.
     Screening {
         frozen,
         latched,

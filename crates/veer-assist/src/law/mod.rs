@@ -1,5 +1,5 @@
 //! The laws that turn the guarded readings into a correction and a braking force, each a
-//! [`Decide`](decide::Decide):
+//! [`Decide`]:
 //!
 //! - [`shaping`] and [`paper`]: the paper's law, eq. 11-14 and 28-29;
 //! - [`lookahead`]: veer's own law, on the scene [`perception`](crate::perception) gives;

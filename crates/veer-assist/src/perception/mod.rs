@@ -1,7 +1,7 @@
 //! What the sensors saw, for the laws that read points (veer's own and the baselines): each
 //! guarded distance as a [beam and a hit](beam), kept and moved with the robot by dead
-//! reckoning in perception's [memory](memory), [carried through fold-back](fold), extended
-//! ahead along a side's wall, [bridged](bridge) between forward hits, with the [lane](lane)
+//! reckoning in perception's [memory], [carried through fold-back](fold), extended
+//! ahead along a side's wall, [bridged](bridge) between forward hits, with the [lane]
 //! the walls make; the outcome each step is one [`Scene`](scene::Scene).
 use crate::perception::lane::LaneParams;
 use crate::real::Real;

@@ -1,4 +1,4 @@
-//! The fail-safe layer every law sits behind: the operator command's [watchdog](watchdog),
+//! The fail-safe layer every law sits behind: the operator command's [watchdog],
 //! the [stop latch and odometry check](latch), the [range guard](guard) and the
 //! [degraded mode](degraded).
 pub(crate) mod degraded;

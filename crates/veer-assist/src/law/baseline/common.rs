@@ -1,5 +1,5 @@
 //! What the baselines share: how a speed becomes braking ([`SpeedMapping`]), their inputs
-//! ([`Inputs`], from the step's [`Scene`]) and the way a baseline becomes a [`Decide`].
+//! ([`Inputs`], from the step's [`Scene`]) and the way a baseline becomes a [`Decide`](crate::law::decide::Decide).
 use crate::real::Real;
 
 use crate::body::{Footprint, check_fields};
