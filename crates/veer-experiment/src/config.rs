@@ -45,7 +45,7 @@ pub struct ExperimentConfig {
     pub robot_layout: Option<veer_sim::robot::Layout>,
     /// Thresholds the run must meet (`[target]`, [`crate::target`]): with them the report
     /// has a target section and the command's exit follows its checks alone. Default: none.
-    pub target: Option<crate::target::Target>,
+    pub target: Option<Target>,
 }
 
 impl Default for ExperimentConfig {
@@ -205,6 +205,34 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(text: &str, label: &str) -> Re
             None => format!("{label}: field `{path}`: {msg}"),
         }
     })
+}
+
+/// The thresholds of a target (`[target]`, [`crate::target`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Target {
+    /// Collisions with the assist may be at most this share of the manual ones (first
+    /// trials, same seeds), 0 to 1.
+    pub collision_share_max: f64,
+    /// Mean time with the assist over mean manual time, over runs where both reached the
+    /// goal, may be at most this.
+    pub time_ratio_max: f64,
+}
+
+impl Target {
+    /// Checks the values.
+    ///
+    /// # Errors
+    /// The first bad field, as text.
+    pub fn validate(&self) -> Result<(), String> {
+        if !(0.0..=1.0).contains(&self.collision_share_max) {
+            return Err("field `target.collision_share_max`: must be 0 to 1".into());
+        }
+        if !(self.time_ratio_max.is_finite() && self.time_ratio_max > 0.0) {
+            return Err("field `target.time_ratio_max`: must be a finite number > 0".into());
+        }
+        Ok(())
+    }
 }
 
 #[cfg(test)]

@@ -6,39 +6,12 @@
 //! assist on the same seed (as in [`crate::suite`]). A course is harmed if the operators
 //! collide more often with the assist than manually, or reach the goal less often.
 
+pub use crate::config::Target;
 use crate::protocol::{Cell, Plan};
 use crate::report::Check;
 use crate::statistics::ratio_of_means;
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fmt::Write as _;
-
-/// The thresholds of a target.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Target {
-    /// Collisions with the assist may be at most this share of the manual ones (first
-    /// trials, same seeds), 0 to 1.
-    pub collision_share_max: f64,
-    /// Mean time with the assist over mean manual time, over runs where both reached the
-    /// goal, may be at most this.
-    pub time_ratio_max: f64,
-}
-
-impl Target {
-    /// Checks the values.
-    ///
-    /// # Errors
-    /// The first bad field, as text.
-    pub fn validate(&self) -> Result<(), String> {
-        if !(0.0..=1.0).contains(&self.collision_share_max) {
-            return Err("field `target.collision_share_max`: must be 0 to 1".into());
-        }
-        if !(self.time_ratio_max.is_finite() && self.time_ratio_max > 0.0) {
-            return Err("field `target.time_ratio_max`: must be a finite number > 0".into());
-        }
-        Ok(())
-    }
-}
 
 /// One course's outcome, manual first trials against the assisted runs of the same seeds.
 #[derive(Clone, Debug, PartialEq, Serialize)]
