@@ -14,7 +14,9 @@ use crate::perception::beam::{Hit, Ray};
 use crate::perception::bridge::bridge;
 use crate::perception::fold::Carried;
 use crate::perception::lane::{Lane, SideWall};
-use crate::perception::scene::{AHEAD_POINTS, ASSUMED_POINTS, FREE, MEMORY_POINTS, Point, Scene};
+use crate::perception::scene::{
+    AHEAD_POINTS, ASSUMED_POINTS, FREE, Front, MEMORY_POINTS, Point, Scene,
+};
 
 /// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
 /// the lane.
@@ -227,6 +229,7 @@ impl Memory {
         // then surfaces bridged between forward-looking hits.
         let mut ahead = [FREE; ASSUMED_POINTS];
         let mut walls: [Option<SideWall>; 2] = [None; 2];
+        let mut fronts: [Option<Front>; 2] = [None; 2];
         let middle_x = params.rear_axle_m + 0.5 * (params.front_m - params.rear_m);
 
         for (k, side) in [1i8, -1].into_iter().enumerate() {
@@ -265,6 +268,14 @@ impl Memory {
             // across the heading (more than `STEEP_RAD` off it) is the face of something the
             // robot is passing, seen edge-on: it is not extended ahead.
             let (ux, uy) = known.unwrap_or((1.0, 0.0));
+            let (fx, fy) = known.or(lane).unwrap_or((1.0, 0.0));
+            fronts[k] = Some(Front {
+                x: anchor.x,
+                y: anchor.y,
+                ux: fx,
+                uy: fy,
+                sensor: i as u8,
+            });
             if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
                 continue;
             }
@@ -318,6 +329,11 @@ impl Memory {
         } else {
             0.0
         };
+        let looks_ahead = if rays.is_empty() {
+            hits.iter().flatten().any(|h| !h.side_looking)
+        } else {
+            rays.iter().any(|r| !r.side_looking)
+        };
         Scene {
             points: &self.points,
             memory_m: params.memory_m,
@@ -325,6 +341,8 @@ impl Memory {
             walls,
             lane_steer_rad,
             beams: &[],
+            fronts,
+            looks_ahead,
         }
     }
 

@@ -69,6 +69,23 @@ pub(crate) struct Scene<'a> {
     /// Each sensor's guarded distance and its rate (`None`: no return, or a frozen reading).
     #[cfg_attr(not(feature = "baselines"), allow(dead_code))]
     pub beams: &'a [Option<Beam>],
+    /// Per side (left, right), this step's foremost hit of its side-looking sensors and the
+    /// direction its wall is taken to run in.
+    pub fronts: [Option<Front>; 2],
+    /// Whether a sensor looks ahead (not sideways): then the way ahead is its to see.
+    pub looks_ahead: bool,
+}
+
+/// A side's foremost wall hit this step, in the rear-axle frame, and the direction (unit,
+/// forward) its wall runs in: its own track's, the lane's, or the heading.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Front {
+    pub x: Real,
+    pub y: Real,
+    pub ux: Real,
+    pub uy: Real,
+    /// The sensor that saw it.
+    pub sensor: u8,
 }
 
 impl<'a> Scene<'a> {
@@ -81,6 +98,8 @@ impl<'a> Scene<'a> {
             walls: [None; 2],
             lane_steer_rad: 0.0,
             beams,
+            fronts: [None; 2],
+            looks_ahead: false,
         }
     }
 
