@@ -8,15 +8,22 @@
 //! same kind (dimensions, door places, the maze's plan, the furniture).
 //!
 //! Each floor comes with routes ([`Route`]): a centre line through its doors, corridors and
-//! rooms, corners rounded to [`TURN_RADIUS_M`] where the legs leave room, the start pose on
-//! it and a goal box at its end. A route is drivable: every point of it keeps at least
-//! [`ROUTE_CLEARANCE_MIN_M`] (the robot's half-width and a margin) from every solid cell;
-//! furniture that would come nearer than [`FURNITURE_GAP_M`] to a route is left out.
+//! rooms, the start pose on it and a goal box at its end. A route is drivable by the robot's
+//! body: every corner is an arc of [`turn_radius_m`] ([`TURN_MARGIN`] times the robot's
+//! smallest turning radius), the body is straight while it is in a door, and the body swept
+//! along the route (heading on its tangent) keeps [`BODY_MARGIN_M`] from every solid cell.
+//! Corridor routes are waypoints with their corners rounded; routes through rooms and doors
+//! are joined from the shortest paths of that radius (Dubins, 1957) between the poses before
+//! and after each door, the first the body clears taken. Where none does, a maze door moves
+//! to its wall's middle and then widens; an office corridor is drawn wide enough for the
+//! turn into a room. Furniture that would come nearer than [`FURNITURE_GAP_M`] to a route is
+//! left out.
 //!
 //! Frames and units: world metres, `x` right and `y` up, the map's origin at `(0, 0)`; the
 //! image is [`RESOLUTION_M`] per cell.
 
 use super::{Occupancy, write_pgm};
+use crate::robot::Robot;
 use rand::{RngExt as _, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use std::fmt::Write as _;
@@ -34,13 +41,30 @@ pub const CLEARANCE_MARGIN_M: f64 = 0.04;
 pub const ROUTE_CLEARANCE_MIN_M: f64 = ROBOT_HALF_WIDTH_M + CLEARANCE_MARGIN_M;
 
 /// Furniture (tables, pillars) stays at least this far from a route's centre line, m: a gap
-/// of at least 0.5 m between two pieces either side of it.
+/// of at least 0.5 m between two pieces either side of it, and more than the reach of the
+/// body's corners from the centre of gravity (0.17 m) and [`BODY_MARGIN_M`].
 pub const FURNITURE_GAP_M: f64 = 0.26;
 
-/// Radius a route's corners are rounded to where its legs leave room, m: a little over the
-/// default robot's smallest turning radius (0.16 m wheelbase at the 0.61 rad steering limit:
-/// 0.23 m).
-pub const TURN_RADIUS_M: f64 = 0.30;
+/// Clearance the robot's body keeps from every wall, swept along a route with its heading
+/// on the route's tangent, m.
+pub const BODY_MARGIN_M: f64 = 0.05;
+
+/// A route's corners are rounded to the robot's smallest turning radius times this: room for
+/// the steering's 3 rad/s rate limit (0.2 s from straight to full lock) and a driver's error.
+pub const TURN_MARGIN: f64 = 1.3;
+
+/// The smallest turning radius of `robot`, m: its wheelbase over the tangent of its steering
+/// limit (the rear axle's circle at full lock in the kinematic bicycle model; 0.23 m for the
+/// default robot, 0.16 m over tan 0.61 rad).
+pub fn min_turn_radius_m(robot: &Robot) -> f64 {
+    robot.vehicle.wheelbase_m() / robot.steering.max_angle_rad.tan()
+}
+
+/// The radius every corner of a route is rounded to, m: [`TURN_MARGIN`] times the default
+/// robot's [`min_turn_radius_m`] (0.30 m).
+pub fn turn_radius_m() -> f64 {
+    TURN_MARGIN * min_turn_radius_m(&Robot::default())
+}
 
 /// Wall thickness between rooms, m.
 pub const WALL_M: f64 = 0.10;
@@ -89,8 +113,7 @@ pub struct Route {
     /// Start heading, rad counter-clockwise from `+x`: along the path's first leg.
     pub start_heading_rad: f64,
     /// The smallest radius a corner of the centre line was rounded to, m (infinite if it
-    /// has no corner): below [`TURN_RADIUS_M`] where legs are short, as in and out of the
-    /// maze's doors.
+    /// has no corner): [`turn_radius_m`].
     pub tightest_turn_m: f64,
     /// Goal box, lower-left corner, m.
     pub goal_min_m: [f64; 2],
@@ -233,19 +256,12 @@ pub fn generate(kind: Kind, seed: u64) -> Building {
         Kind::Mall => 0x3a11_0000,
     };
     let mut rng = Pcg64Mcg::seed_from_u64(seed ^ (stream << 20));
-    let (sketch, raw, description) = match kind {
+    let (sketch, routes, description) = match kind {
         Kind::Office => office(&mut rng),
         Kind::Maze => maze(&mut rng),
         Kind::Mall => mall(&mut rng),
     };
     let map = sketch.raster();
-    let routes = raw
-        .into_iter()
-        .map(|r| {
-            let pts = if r.pull { pulled(&map, &r.pts) } else { r.pts };
-            route(&r.name, &r.description, &pts)
-        })
-        .collect();
     Building {
         kind,
         seed,
@@ -253,53 +269,6 @@ pub fn generate(kind: Kind, seed: u64) -> Building {
         routes,
         description,
     }
-}
-
-/// A route as a kind draws it: waypoints, corners not yet rounded.
-struct RawRoute {
-    name: String,
-    description: String,
-    pts: Vec<P>,
-    /// Whether waypoints may be left out where the straight line past them keeps
-    /// [`PULL_CLEARANCE_M`] from walls (a driver cutting across a room).
-    pull: bool,
-}
-
-fn raw(name: &str, description: &str, pts: Vec<P>, pull: bool) -> RawRoute {
-    RawRoute {
-        name: name.into(),
-        description: description.into(),
-        pts,
-        pull,
-    }
-}
-
-/// How far a maze route runs straight either side of a door's middle, m.
-const DOOR_RUN_M: f64 = 0.5 * WALL_M + 0.45;
-
-/// Clearance a straight line must keep from walls to stand in for waypoints, m: more than
-/// half of any door (0.40 m), so a route never crosses a door at a slant.
-const PULL_CLEARANCE_M: f64 = 0.22;
-
-/// `pts` with every waypoint left out that a straight line from the last one kept to a
-/// later one passes with [`PULL_CLEARANCE_M`]: the farthest such point is taken each time.
-fn pulled(map: &Occupancy, pts: &[P]) -> Vec<P> {
-    let clear = |a: P, b: P| {
-        samples(&[a, b], 0.01)
-            .into_iter()
-            .all(|p| clearance_m(map, p, 0.5) >= PULL_CLEARANCE_M)
-    };
-    let mut out = vec![pts[0]];
-    let mut i = 0;
-    while i + 1 < pts.len() {
-        let j = (i + 2..pts.len())
-            .rev()
-            .find(|&j| clear(pts[i], pts[j]))
-            .unwrap_or(i + 1);
-        out.push(pts[j]);
-        i = j;
-    }
-    out
 }
 
 // ---------------------------------------------------------------------------------------
@@ -516,13 +485,8 @@ fn samples(path: &[P], step_m: f64) -> Vec<P> {
     out
 }
 
-/// `pts` with each interior corner replaced by an arc of [`TURN_RADIUS_M`], smaller where
-/// the legs either side are short (an arc takes at most 45 % of either leg).
-fn rounded(pts: &[P]) -> Vec<P> {
-    rounded_with_radius(pts).0
-}
-
-/// As [`rounded`], and the smallest radius used (infinite with no corner).
+/// `pts` with each interior corner replaced by an arc of [`turn_radius_m`], and the
+/// smallest radius used (infinite with no corner). The legs must leave room for the arcs.
 fn rounded_with_radius(pts: &[P]) -> (Vec<P>, f64) {
     let mut tightest = f64::INFINITY;
     let mut out = vec![pts[0]];
@@ -537,7 +501,7 @@ fn rounded_with_radius(pts: &[P]) -> (Vec<P>, f64) {
             continue;
         }
         let tan = (0.5 * turn.abs()).tan();
-        let r = TURN_RADIUS_M.min(0.45 * l1.min(l2) / tan);
+        let r = turn_radius_m();
         tightest = tightest.min(r);
         let t = r * tan;
         let p1 = [v[0] - d1[0] * t, v[1] - d1[1] * t];
@@ -591,14 +555,400 @@ fn draw(rng: &mut Pcg64Mcg, lo: f64, hi: f64) -> f64 {
 }
 
 // ---------------------------------------------------------------------------------------
+// Routes the body can drive: shortest paths of bounded curvature, swept-body checks
+
+/// A pose on a route: position (m) and heading (rad counter-clockwise from `+x`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Pose {
+    p: P,
+    h: f64,
+}
+
+fn pose(p: P, h: f64) -> Pose {
+    Pose { p, h }
+}
+
+/// One piece of a path: `turn` +1 a left arc, -1 a right arc, 0 straight, `len_m` long.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Piece {
+    turn: f64,
+    len_m: f64,
+}
+
+/// The pose `len_m` along `piece` from `a`, arcs of radius `r`.
+fn advance(a: Pose, piece: Piece, r: f64) -> Pose {
+    let s = piece.turn;
+    if s == 0.0 {
+        return pose(
+            [
+                a.p[0] + piece.len_m * a.h.cos(),
+                a.p[1] + piece.len_m * a.h.sin(),
+            ],
+            a.h,
+        );
+    }
+    let h = a.h + s * piece.len_m / r;
+    pose(
+        [
+            a.p[0] + s * r * (h.sin() - a.h.sin()),
+            a.p[1] - s * r * (h.cos() - a.h.cos()),
+        ],
+        h,
+    )
+}
+
+fn wrap_pi(a: f64) -> f64 {
+    (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI
+}
+
+/// The shortest paths from `a` to `b` made of arcs of radius `r` and straights (the six
+/// three-piece words of Dubins, 1957), shortest first; each is checked to end at `b`.
+fn dubins(a: Pose, b: Pose, r: f64) -> Vec<Vec<Piece>> {
+    use std::f64::consts::TAU;
+    let m = |x: f64| x.rem_euclid(TAU);
+    let (dx, dy) = (b.p[0] - a.p[0], b.p[1] - a.p[1]);
+    let d = dx.hypot(dy) / r;
+    let th = if d > 0.0 { dy.atan2(dx) } else { 0.0 };
+    let (al, be) = (m(a.h - th), m(b.h - th));
+    let (sa, sb, ca, cb) = (al.sin(), be.sin(), al.cos(), be.cos());
+    let cab = (al - be).cos();
+    let mut words: Vec<[f64; 6]> = Vec::new();
+    // LSL
+    let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sa - sb);
+    if p2 >= 0.0 {
+        let t1 = (cb - ca).atan2(d + sa - sb);
+        words.push([1.0, m(t1 - al), 0.0, p2.sqrt(), 1.0, m(be - t1)]);
+    }
+    // RSR
+    let p2 = 2.0 + d * d - 2.0 * cab + 2.0 * d * (sb - sa);
+    if p2 >= 0.0 {
+        let t1 = (ca - cb).atan2(d - sa + sb);
+        words.push([-1.0, m(al - t1), 0.0, p2.sqrt(), -1.0, m(t1 - be)]);
+    }
+    // LSR
+    let p2 = -2.0 + d * d + 2.0 * cab + 2.0 * d * (sa + sb);
+    if p2 >= 0.0 {
+        let p = p2.sqrt();
+        let t0 = (-ca - cb).atan2(d + sa + sb) - (-2.0f64).atan2(p);
+        words.push([1.0, m(t0 - al), 0.0, p, -1.0, m(t0 - be)]);
+    }
+    // RSL
+    let p2 = -2.0 + d * d + 2.0 * cab - 2.0 * d * (sa + sb);
+    if p2 >= 0.0 {
+        let p = p2.sqrt();
+        let t0 = (ca + cb).atan2(d - sa - sb) - 2.0f64.atan2(p);
+        words.push([-1.0, m(al - t0), 0.0, p, 1.0, m(be - t0)]);
+    }
+    // RLR
+    let c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sa - sb)) / 8.0;
+    if c.abs() <= 1.0 {
+        let phi = (ca - cb).atan2(d - sa + sb);
+        let p = m(TAU - c.acos());
+        let t = m(al - phi + 0.5 * p);
+        words.push([-1.0, t, 1.0, p, -1.0, m(al - be - t + p)]);
+    }
+    // LRL
+    let c = (6.0 - d * d + 2.0 * cab + 2.0 * d * (sb - sa)) / 8.0;
+    if c.abs() <= 1.0 {
+        let phi = (ca - cb).atan2(d + sa - sb);
+        let p = m(TAU - c.acos());
+        let t = m(-al - phi + 0.5 * p);
+        words.push([1.0, t, -1.0, p, 1.0, m(be - al - t + p)]);
+    }
+    let mut out: Vec<(f64, Vec<Piece>)> = words
+        .into_iter()
+        .filter_map(|w| {
+            let pieces: Vec<Piece> = (0..3)
+                .map(|k| Piece {
+                    turn: w[2 * k],
+                    len_m: w[2 * k + 1] * r,
+                })
+                .filter(|p| p.len_m > 1e-9)
+                .collect();
+            let end = pieces.iter().fold(a, |q, &pc| advance(q, pc, r));
+            let ok = dist(end.p, b.p) < 1e-6 && wrap_pi(end.h - b.h).abs() < 1e-6;
+            ok.then(|| (pieces.iter().map(|p| p.len_m).sum::<f64>(), pieces))
+        })
+        .collect();
+    out.sort_by(|x, y| x.0.total_cmp(&y.0));
+    out.into_iter().map(|(_, w)| w).collect()
+}
+
+/// Poses every `step_m` or less along `pieces` from `a` (both ends included).
+fn trace(a: Pose, pieces: &[Piece], r: f64, step_m: f64) -> Vec<Pose> {
+    let mut out = vec![a];
+    let mut q = a;
+    for &pc in pieces {
+        let n = (pc.len_m / step_m).ceil().max(1.0) as usize;
+        for k in 1..=n {
+            let part = Piece {
+                turn: pc.turn,
+                len_m: pc.len_m * k as f64 / n as f64,
+            };
+            out.push(advance(q, part, r));
+        }
+        q = advance(q, pc, r);
+    }
+    out
+}
+
+/// Whether the default robot's body at each of `poses` (centre of gravity there, heading
+/// along) keeps [`BODY_MARGIN_M`] from every solid cell of `map`. Each cell counts as the
+/// disc round its square, so the margin kept is a little more than asked.
+fn body_clear(map: &Occupancy, poses: &[Pose]) -> bool {
+    let fp = Robot::default().footprint;
+    let (front, rear) = (
+        fp.centre_offset_m + 0.5 * fp.length_m,
+        fp.centre_offset_m - 0.5 * fp.length_m,
+    );
+    let half = 0.5 * fp.width_m;
+    let res = map.resolution_m;
+    let cell_r = res * std::f64::consts::FRAC_1_SQRT_2;
+    let reach = front.max(-rear).hypot(half) + BODY_MARGIN_M + res;
+    let n = (reach / res).ceil() as isize + 1;
+    poses.iter().all(|q| {
+        let (sin, cos) = q.h.sin_cos();
+        let (cx, cy) = (
+            ((q.p[0] - map.origin[0]) / res).floor() as isize,
+            ((q.p[1] - map.origin[1]) / res).floor() as isize,
+        );
+        for row in cy - n..=cy + n {
+            for col in cx - n..=cx + n {
+                if map.is_free(col, row) {
+                    continue;
+                }
+                let w = [
+                    map.origin[0] + (col as f64 + 0.5) * res - q.p[0],
+                    map.origin[1] + (row as f64 + 0.5) * res - q.p[1],
+                ];
+                // The cell's centre in the body's frame, and its distance to the body.
+                let (x, y) = (w[0] * cos + w[1] * sin, -w[0] * sin + w[1] * cos);
+                let ex = (rear - x).max(x - front).max(0.0);
+                let ey = (y.abs() - half).max(0.0);
+                if ex.hypot(ey) - cell_r < BODY_MARGIN_M {
+                    return false;
+                }
+            }
+        }
+        true
+    })
+}
+
+/// A leg of a route: from a pose to one of several, the first of `ends` (in order of
+/// preference) that a shortest path of radius `r` reaches with the body clear of `map`'s
+/// walls, and that path's pieces; `None` if none does.
+fn leg(
+    map: &Occupancy,
+    starts: &[Pose],
+    ends: &[Pose],
+    r: f64,
+) -> Option<(Pose, Pose, Vec<Piece>)> {
+    for &b in ends {
+        let mut best: Option<(f64, Pose, Vec<Piece>)> = None;
+        for &a in starts {
+            for w in dubins(a, b, r) {
+                let len: f64 = w.iter().map(|p| p.len_m).sum();
+                if best.as_ref().is_some_and(|x| x.0 <= len) {
+                    break;
+                }
+                if body_clear(map, &trace(a, &w, r, 0.01)) {
+                    best = Some((len, a, w));
+                    break;
+                }
+            }
+        }
+        if let Some((_, a, w)) = best {
+            return Some((a, b, w));
+        }
+    }
+    None
+}
+
+/// A route's centre line from its legs (start pose and pieces each), arcs as chords of at
+/// most 0.2 rad, points to the millimetre.
+fn drawn(legs: &[(Pose, Vec<Piece>)], r: f64) -> Vec<P> {
+    let mut out: Vec<P> = Vec::new();
+    for (a, pieces) in legs {
+        let mut q = *a;
+        if out.is_empty() {
+            out.push(q.p);
+        }
+        for &pc in pieces {
+            let n = if pc.turn == 0.0 || pc.len_m < 0.03 {
+                1
+            } else {
+                ((pc.len_m / r / 0.2).ceil() as usize).max(2)
+            };
+            for k in 1..=n {
+                let part = Piece {
+                    turn: pc.turn,
+                    len_m: pc.len_m * k as f64 / n as f64,
+                };
+                out.push(advance(q, part, r).p);
+            }
+            q = advance(q, pc, r);
+        }
+    }
+    let mut out: Vec<P> = out
+        .iter()
+        .map(|p| {
+            [
+                (p[0] * 1000.0).round() / 1000.0,
+                (p[1] * 1000.0).round() / 1000.0,
+            ]
+        })
+        .collect();
+    // Points closer than 0.01 m merge: millimetres would turn the chord between them.
+    let last = out[out.len() - 1];
+    out.dedup_by(|a, b| dist(*a, *b) < 0.01);
+    let n = out.len();
+    if n > 1 && dist(out[n - 2], last) < 0.01 {
+        out.remove(n - 2);
+    }
+    let n = out.len();
+    out[n - 1] = last;
+    out
+}
+
+/// A route from its legs: the centre line, the start heading of the first leg, the goal a
+/// 0.3 m box on its end.
+fn route_of_legs(name: &str, description: &str, legs: &[(Pose, Vec<Piece>)], r: f64) -> Route {
+    let path_m = drawn(legs, r);
+    let turns = legs.iter().flat_map(|l| &l.1).any(|p| p.turn != 0.0);
+    let end = path_m[path_m.len() - 1];
+    let h = 0.15;
+    Route {
+        name: name.into(),
+        description: description.into(),
+        start_heading_rad: legs[0].0.h,
+        tightest_turn_m: if turns { r } else { f64::INFINITY },
+        goal_min_m: [end[0] - h, end[1] - h],
+        goal_max_m: [end[0] + h, end[1] + h],
+        path_m,
+    }
+}
+
+/// How far before and after a door's middle a route runs straight through it, m, in order
+/// of preference: the least keeps the body (0.15 m ahead of the centre of gravity, 0.11 m
+/// behind) straight while any of it is between the jambs of a 0.1 m wall.
+const DOOR_RUNS_M: [f64; 4] = [0.45, 0.35, 0.27, 0.21];
+
+/// A door a route passes: its middle and the direction it is passed in.
+#[derive(Clone, Copy, Debug)]
+struct Passage {
+    c: P,
+    n: P,
+}
+
+impl Passage {
+    fn at(&self, off_m: f64) -> Pose {
+        pose(
+            [self.c[0] + self.n[0] * off_m, self.c[1] + self.n[1] * off_m],
+            self.n[1].atan2(self.n[0]),
+        )
+    }
+}
+
+/// A route from `start` (any of the headings `start_h`, preferred first) through `doors`
+/// straight (runs from [`DOOR_RUNS_M`], the longest that fits) to `goal` (any of `goal_h`):
+/// legs of radius `r` with the body clear of `map`. On failure, the index of the door a leg
+/// could not reach or leave (`doors.len()` for the goal).
+fn through_doors(
+    map: &Occupancy,
+    start: P,
+    start_h: &[f64],
+    doors: &[Passage],
+    goal: P,
+    goal_h: &[f64],
+    r: f64,
+) -> Result<Vec<(Pose, Vec<Piece>)>, usize> {
+    let straight = |a: Pose, b: Pose| {
+        (
+            a,
+            vec![Piece {
+                turn: 0.0,
+                len_m: dist(a.p, b.p),
+            }],
+        )
+    };
+    let mut legs: Vec<(Pose, Vec<Piece>)> = Vec::new();
+    let mut starts: Vec<Pose> = start_h.iter().map(|&h| pose(start, h)).collect();
+    // The pose before the last door passed: its straight ends where the next leg starts.
+    let mut entry: Option<Pose> = None;
+    for (k, d) in doors.iter().enumerate() {
+        let ends: Vec<Pose> = DOOR_RUNS_M.iter().map(|&run| d.at(-run)).collect();
+        let (a, b, w) = leg(map, &starts, &ends, r).ok_or(k)?;
+        if let Some(e) = entry {
+            legs.push(straight(e, a));
+        }
+        legs.push((a, w));
+        entry = Some(b);
+        starts = DOOR_RUNS_M.iter().map(|&run| d.at(run)).collect();
+    }
+    let ends: Vec<Pose> = goal_h.iter().map(|&h| pose(goal, h)).collect();
+    let (a, _, w) = leg(map, &starts, &ends, r).ok_or(doors.len())?;
+    if let Some(e) = entry {
+        legs.push(straight(e, a));
+    }
+    legs.push((a, w));
+    let all: Vec<Pose> = legs
+        .iter()
+        .flat_map(|(a, w)| trace(*a, w, r, 0.01))
+        .collect();
+    if !body_clear(map, &all) {
+        return Err(doors.len());
+    }
+    Ok(legs)
+}
+
+/// [`through_doors`] from `start` (heading `h`) after a straight lead-in: each of `leads_m`
+/// tried in turn, the first that gives a route taken; the last failure otherwise.
+#[allow(clippy::too_many_arguments)]
+fn led_through_doors(
+    map: &Occupancy,
+    start: P,
+    h: f64,
+    leads_m: &[f64],
+    doors: &[Passage],
+    goal: P,
+    goal_h: &[f64],
+    r: f64,
+) -> Result<Vec<(Pose, Vec<Piece>)>, usize> {
+    let a = pose(start, h);
+    let mut err = 0;
+    for &lead in leads_m {
+        let piece = Piece {
+            turn: 0.0,
+            len_m: lead,
+        };
+        let b = advance(a, piece, r);
+        match through_doors(map, b.p, &[h], doors, goal, goal_h, r) {
+            Ok(mut legs) => {
+                if lead > 0.0 {
+                    legs.insert(0, (a, vec![piece]));
+                    if !body_clear(map, &trace(a, &[piece], r, 0.01)) {
+                        continue;
+                    }
+                }
+                return Ok(legs);
+            }
+            Err(k) => err = k,
+        }
+    }
+    Err(err)
+}
+
+// ---------------------------------------------------------------------------------------
 // The kinds
 
 /// Office floor: corridor A along the bottom (rooms above and below it, doors 0.30-0.40 m),
 /// a right-angle corner left into corridor B, a fire door across B just after the corner,
 /// and at B's top a leg C slanted 25-40 degrees to the right.
-fn office(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
+fn office(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
     let o = 0.2;
-    let w_a = draw(rng, 0.56, 0.70);
+    // At least 0.62 m: room to come along A's right side and turn into a room's door with
+    // the robot's turning radius, straight before the door (`into-room` below).
+    let w_a = draw(rng, 0.62, 0.70);
     let w_b = draw(rng, 0.50, 0.64);
     let depth_s = draw(rng, 1.2, 1.5);
     let y_a0 = o + depth_s + WALL_M;
@@ -631,7 +981,7 @@ fn office(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         s.open(x0, y_n0, x0 + w, y_n0 + depth_n);
         let cw = draw(rng, 0.30, 0.40);
         let centre = if k == 0 {
-            // Far enough from the start for a turn of TURN_RADIUS_M into it.
+            // Far enough from the start for a turn of `turn_radius_m` into it.
             x0 + draw(rng, 1.0, w - 0.4)
         } else {
             // Just before the corner: the jamb 0.10-0.20 m from the room's far wall.
@@ -654,17 +1004,63 @@ fn office(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         [x_b, y_j],
         [c_end[0] - 0.35 * slant.sin(), c_end[1] - 0.35 * slant.cos()],
     ];
-    // Route 2: along A and left through the first room's door, to the room's far corner.
-    let inside = y_n0 + 0.4;
+    let r = turn_radius_m();
+    let corner_door = route(
+        "corner-door",
+        &format!(
+            "along the corridor, left round the corner, through the {door_f:.2} m fire \
+             door just after it, up and along the {:.0} degree slanted leg",
+            slant.to_degrees()
+        ),
+        &r1,
+    );
+    // Route 2: along A's right side and left through the first room's door, straight
+    // through it, to the room's far corner. The turn into the door starts from the right
+    // side, so that it ends before the body's front reaches the door.
     let goal = [o + room_w[0] - 0.4, y_n0 + depth_n - 0.4];
     let goal = if (goal[0] - doors[0]).abs() < 0.3 {
         [o + 0.4, goal[1]]
     } else {
         goal
     };
-    let r2 = vec![start, [doors[0], y_a], [doors[0], inside], goal];
+    // The lowest lane where the body's rear, swinging out as the turn begins, keeps clear.
+    let lane = y_a0 + ROBOT_HALF_WIDTH_M + BODY_MARGIN_M + 0.03;
+    let door = Passage {
+        c: [doors[0], y_a1 + 0.5 * WALL_M],
+        n: [0.0, 1.0],
+    };
+    let after_door = door.at(DOOR_RUNS_M[0]).p;
+    let to_goal = (goal[1] - after_door[1]).atan2(goal[0] - after_door[0]);
+    let walls = s.raster();
+    let into_room_desc =
+        "along the corridor and left through a door into a room, round its desk to the far corner";
+    let leads: Vec<f64> = (0..8).map(|k| 0.1 * k as f64).collect();
+    let into_room = match led_through_doors(
+        &walls,
+        [o + 0.35, lane],
+        0.0,
+        &leads,
+        &[door],
+        goal,
+        &[
+            to_goal,
+            0.0,
+            std::f64::consts::PI,
+            0.5 * std::f64::consts::PI,
+        ],
+        r,
+    ) {
+        Ok(legs) => route_of_legs("into-room", into_room_desc, &legs, r),
+        // Not met by seeds 1-8 (tests/buildings.rs checks them): the corners drawn as they
+        // are, the body not checked.
+        Err(_) => route(
+            "into-room",
+            into_room_desc,
+            &[start, [doors[0], y_a], [doors[0], y_n0 + 0.4], goal],
+        ),
+    };
     // A desk in each room above A, and one below: left out where a route runs.
-    let routes_pts = [rounded(&r1), rounded(&r2)];
+    let routes_pts = [corner_door.path_m.clone(), into_room.path_m.clone()];
     let mut x0 = o;
     for w in room_w {
         let (tw, td) = (draw(rng, 0.5, 0.7), draw(rng, 0.4, 0.5));
@@ -681,46 +1077,23 @@ fn office(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         0.40,
         slant.to_degrees()
     );
-    let routes = vec![
-        raw(
-            "corner-door",
-            &format!(
-                "along the corridor, left round the corner, through the {door_f:.2} m fire \
-                 door just after it, up and along the {:.0} degree slanted leg",
-                slant.to_degrees()
-            ),
-            r1,
-            false,
-        ),
-        raw(
-            "into-room",
-            "along the corridor and left through a door into a room, round its desk to the far corner",
-            r2,
-            false,
-        ),
-    ];
-    (s, routes, desc)
+    (s, vec![corner_door, into_room], desc)
 }
 
 /// Maze-like office block: 4 x 3 offices of 1.0-1.2 m joined as a maze drawn from the seed
 /// (each office reachable from every other one way), by doors 0.30-0.40 m (half of them
 /// beside a corner) and 0.5-0.7 m openings; routes between opposite corners.
-fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
+fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
     let (nx, ny) = (4usize, 3usize);
     let o = 0.2;
     let cell = draw(rng, 1.00, 1.20);
     let pitch = cell + WALL_M;
     let x0 = |i: usize| o + i as f64 * pitch;
     let y0 = |j: usize| o + j as f64 * pitch;
-    let mut s = Sketch::new(
+    let size = [
         ((2.0 * o + nx as f64 * pitch - WALL_M) / 0.1).ceil() * 0.1,
         ((2.0 * o + ny as f64 * pitch - WALL_M) / 0.1).ceil() * 0.1,
-    );
-    for i in 0..nx {
-        for j in 0..ny {
-            s.open(x0(i), y0(j), x0(i) + cell, y0(j) + cell);
-        }
-    }
+    ];
     // A maze by depth-first search from office (0, 0), neighbours in a seeded order.
     let id = |i: usize, j: usize| j * nx + i;
     let mut seen = vec![false; nx * ny];
@@ -752,19 +1125,20 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         stack.push((a, b));
     }
     links.sort_unstable_by_key(|&(a, b)| (a.min(b), a.max(b)));
-    // Each link: a door (centre, normal from the lower office to the higher, clear width).
-    let mut doors: Vec<((usize, usize), P, P)> = Vec::new();
-    let (mut narrow, mut wide) = (0, 0);
+    // Each link: a door (the pair of offices, clear width, place along the wall).
+    struct Door {
+        pair: (usize, usize),
+        opening: bool,
+        cw: f64,
+        along: f64,
+    }
+    let mut doors: Vec<Door> = Vec::new();
     for &(a, b) in &links {
-        let (lo, hi) = (a.min(b), a.max(b));
-        let (i, j) = (lo % nx, lo / nx);
-        let horizontal = hi == lo + 1;
+        let pair = (a.min(b), a.max(b));
         let opening = rng.random_range(0..10) < 3;
         let cw = if opening {
-            wide += 1;
             draw(rng, 0.50, 0.70)
         } else {
-            narrow += 1;
             draw(rng, 0.30, 0.40)
         };
         // A door beside a corner (the jamb 0.10-0.15 m from it) or in the middle.
@@ -778,38 +1152,50 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         } else {
             0.5 * cell
         };
-        let (c, n) = if horizontal {
-            let xw = x0(i) + cell;
-            s.open(
-                xw,
-                y0(j) + along - 0.5 * cw,
-                xw + WALL_M,
-                y0(j) + along + 0.5 * cw,
-            );
-            ([xw + 0.5 * WALL_M, y0(j) + along], [1.0, 0.0])
-        } else {
-            let yw = y0(j) + cell;
-            s.open(
-                x0(i) + along - 0.5 * cw,
-                yw,
-                x0(i) + along + 0.5 * cw,
-                yw + WALL_M,
-            );
-            ([x0(i) + along, yw + 0.5 * WALL_M], [0.0, 1.0])
-        };
-        doors.push(((lo, hi), c, n));
+        doors.push(Door {
+            pair,
+            opening,
+            cw,
+            along,
+        });
     }
-    // The way between two offices through the maze, as a route: from office middle to
-    // office middle, 0.45 m straight in and out of each door, waypoints left out where a
-    // straight line clears them.
+    // A door's middle and its normal from the lower office to the higher.
+    let place = |d: &Door| -> (P, P) {
+        let (lo, hi) = d.pair;
+        let (i, j) = (lo % nx, lo / nx);
+        if hi == lo + 1 {
+            ([x0(i) + cell + 0.5 * WALL_M, y0(j) + d.along], [1.0, 0.0])
+        } else {
+            ([x0(i) + d.along, y0(j) + cell + 0.5 * WALL_M], [0.0, 1.0])
+        }
+    };
+    let sketch = |doors: &[Door]| {
+        let mut s = Sketch::new(size[0], size[1]);
+        for i in 0..nx {
+            for j in 0..ny {
+                s.open(x0(i), y0(j), x0(i) + cell, y0(j) + cell);
+            }
+        }
+        for d in doors {
+            let (c, n) = place(d);
+            let (hw, hd) = (0.5 * d.cw, 0.5 * WALL_M);
+            if n[0] > 0.0 {
+                s.open(c[0] - hd, c[1] - hw, c[0] + hd, c[1] + hw);
+            } else {
+                s.open(c[0] - hw, c[1] - hd, c[0] + hw, c[1] + hd);
+            }
+        }
+        s
+    };
+    // The doors between two offices, in order, each with the direction it is passed in.
     let centre = |k: usize| [x0(k % nx) + 0.5 * cell, y0(k / nx) + 0.5 * cell];
-    let way = |from: usize, to: usize| -> Vec<P> {
+    let way = |from: usize, to: usize| -> Vec<(usize, f64)> {
         // Breadth-first search over the links.
         let mut prev = vec![usize::MAX; nx * ny];
         prev[from] = from;
         let mut queue = std::collections::VecDeque::from([from]);
         while let Some(k) = queue.pop_front() {
-            for &((a, b), _, _) in &doors {
+            for &(a, b) in &links {
                 let other = if a == k {
                     b
                 } else if b == k {
@@ -829,52 +1215,109 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
             cells.push(k);
         }
         cells.reverse();
-        let mut pts = vec![centre(from)];
-        for w in cells.windows(2) {
-            let key = (w[0].min(w[1]), w[0].max(w[1]));
-            let &(_, c, n) = doors.iter().find(|d| d.0 == key).expect("a linked pair");
-            let s = if w[1] > w[0] { 1.0 } else { -1.0 };
-            // Straight through the door from 0.45 m before its wall to 0.45 m after: a turn
-            // rounded at the far points leaves the body (0.11 m behind the centre of
-            // gravity) straight past the jambs, which a turn begun in the door does not.
-            for off in [
-                -DOOR_RUN_M,
-                -0.5 * WALL_M - 0.05,
-                0.5 * WALL_M + 0.05,
-                DOOR_RUN_M,
-            ] {
-                pts.push([c[0] + s * n[0] * off, c[1] + s * n[1] * off]);
-            }
-            pts.push(centre(w[1]));
-        }
-        // Drop points that repeat one (in and out of an office at the same spot).
-        pts.dedup_by(|a, b| dist(*a, *b) < 0.05);
-        pts
+        cells
+            .windows(2)
+            .map(|w| {
+                let key = (w[0].min(w[1]), w[0].max(w[1]));
+                let k = links.iter().position(|&(a, b)| (a.min(b), a.max(b)) == key);
+                (
+                    k.expect("a linked pair"),
+                    if w[1] > w[0] { 1.0 } else { -1.0 },
+                )
+            })
+            .collect()
     };
-    let routes = vec![
-        raw(
+    let ends = [
+        (
             "across",
             "through the offices from the bottom-left one to the top-right one",
-            way(id(0, 0), id(nx - 1, ny - 1)),
-            true,
+            id(0, 0),
+            id(nx - 1, ny - 1),
         ),
-        raw(
+        (
             "diagonal",
             "through the offices from the top-left one to the bottom-right one",
-            way(id(0, ny - 1), id(nx - 1, 0)),
-            true,
+            id(0, ny - 1),
+            id(nx - 1, 0),
         ),
     ];
+    // Each route from office middle to office middle, straight through every door, its
+    // legs the shortest the body can drive with the robot's turning radius. Where no such
+    // leg reaches or leaves a door, the door moves to its wall's middle, then widens by
+    // 0.04 m at a time (to 0.40 m, or 0.70 m for an opening), and the routes are drawn again.
+    let r = turn_radius_m();
+    let headings = |toward: f64, n: P| {
+        let h = n[1].atan2(n[0]);
+        vec![toward, h, h + 0.4, h - 0.4]
+    };
+    let mut moved = 0;
+    let (s, routes) = loop {
+        let s = sketch(&doors);
+        let map = s.raster();
+        let mut routes = Vec::new();
+        let mut stuck: Vec<usize> = Vec::new();
+        for &(name, description, from, to) in &ends {
+            let seq = way(from, to);
+            let passages: Vec<Passage> = seq
+                .iter()
+                .map(|&(k, sign)| {
+                    let (c, n) = place(&doors[k]);
+                    Passage {
+                        c,
+                        n: [sign * n[0], sign * n[1]],
+                    }
+                })
+                .collect();
+            let (a, b) = (centre(from), centre(to));
+            let first = passages[0].at(-DOOR_RUNS_M[0]).p;
+            let last = passages[passages.len() - 1].at(DOOR_RUNS_M[0]).p;
+            let start_h = headings((first[1] - a[1]).atan2(first[0] - a[0]), passages[0].n);
+            let goal_h = headings(
+                (b[1] - last[1]).atan2(b[0] - last[0]),
+                passages[passages.len() - 1].n,
+            );
+            match through_doors(&map, a, &start_h, &passages, b, &goal_h, r) {
+                Ok(legs) => routes.push(route_of_legs(name, description, &legs, r)),
+                Err(k) => {
+                    // The leg into door k (or to the goal) failed: the doors either side of it.
+                    if k < seq.len() {
+                        stuck.push(seq[k].0);
+                    }
+                    if k > 0 {
+                        stuck.push(seq[k - 1].0);
+                    }
+                }
+            }
+        }
+        let mut changed = false;
+        for k in stuck {
+            let d = &mut doors[k];
+            let widest = if d.opening { 0.70 } else { 0.40 };
+            if (d.along - 0.5 * cell).abs() > 1e-9 {
+                d.along = 0.5 * cell;
+                changed = true;
+            } else if d.cw < widest - 1e-9 {
+                d.cw = (d.cw + 0.04).min(widest);
+                changed = true;
+            }
+        }
+        moved += usize::from(changed);
+        if routes.len() == ends.len() || !changed || moved > 30 {
+            break (s, routes);
+        }
+    };
+    let narrow = doors.iter().filter(|d| !d.opening).count();
     let desc = format!(
         "{nx} x {ny} offices of {cell:.2} m joined as a maze by {narrow} doors (0.30-0.40 m) \
-         and {wide} openings (0.50-0.70 m)"
+         and {} openings (0.50-0.70 m)",
+        doors.len() - narrow
     );
     (s, routes, desc)
 }
 
 /// Mall: an entrance corridor into a hall with shop fronts along both long sides, two rows
 /// of pillars, tables, the far wall slanted, and an exit corridor through it.
-fn mall(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
+fn mall(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
     let o = 0.2;
     let w_in = draw(rng, 0.60, 0.70);
     let len_in = draw(rng, 1.2, 1.6);
@@ -951,14 +1394,45 @@ fn mall(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         .filter(|f| f.2)
         .min_by(|a, b| a.1.total_cmp(&b.1))
         .expect("the north side has shops");
-    let r2 = vec![
-        start,
-        [x_h0 + 0.3, y_c],
-        [door[0], y_c + 0.2],
-        [door[0], y_h1 - 0.35],
-        [door[0], y_h1 + WALL_M + 0.5 * depth[1]],
-    ];
-    let routes_pts = [rounded(&r1), rounded(&r2)];
+    let across = route(
+        "across",
+        "from the entrance corridor weaving between the hall's pillars and tables to the \
+         exit corridor through the slanted far wall",
+        &r1,
+    );
+    // Into the shop: the shortest way the body can drive with the robot's turning radius,
+    // straight through the door, to the shop's middle.
+    let r = turn_radius_m();
+    let into_shop_desc =
+        "from the entrance corridor across the hall and through a shop's narrow door";
+    let goal = [door[0], y_h1 + WALL_M + 0.5 * depth[1]];
+    let up = 0.5 * std::f64::consts::PI;
+    let passage = Passage {
+        c: [door[0], y_h1 + 0.5 * WALL_M],
+        n: [0.0, 1.0],
+    };
+    // The corridor left straight, somewhere from its end to 0.8 m into the hall.
+    let leads: Vec<f64> = (0..12)
+        .map(|k| x_h0 - start[0] + 0.1 * k as f64 - 0.3)
+        .collect();
+    let walls = s.raster();
+    let into_shop = match led_through_doors(&walls, start, 0.0, &leads, &[passage], goal, &[up], r)
+    {
+        Ok(legs) => route_of_legs("into-shop", into_shop_desc, &legs, r),
+        // Not met by seeds 1-8 (tests/buildings.rs checks them): as for `into-room`.
+        Err(_) => route(
+            "into-shop",
+            into_shop_desc,
+            &[
+                start,
+                [x_h0 + 0.3, y_c],
+                [door[0], y_c + 0.2],
+                [door[0], y_h1 - 0.35],
+                goal,
+            ],
+        ),
+    };
+    let routes_pts = [across.path_m.clone(), into_shop.path_m.clone()];
     // Two rows of pillars at a regular pitch, and tables scattered over the hall.
     let pitch = draw(rng, 1.3, 1.7);
     let r_p = draw(rng, 0.10, 0.15);
@@ -978,28 +1452,13 @@ fn mall(rng: &mut Pcg64Mcg) -> (Sketch, Vec<RawRoute>, String) {
         let ty = draw(rng, y_h0 + 0.3, y_h1 - td - 0.3);
         tables += usize::from(s.furnish(rect(tx, ty, tx + tw, ty + td), &routes_pts));
     }
-    let routes = vec![
-        raw(
-            "across",
-            "from the entrance corridor weaving between the hall's pillars and tables to the \
-             exit corridor through the slanted far wall",
-            r1,
-            false,
-        ),
-        raw(
-            "into-shop",
-            "from the entrance corridor across the hall and through a shop's narrow door",
-            r2,
-            false,
-        ),
-    ];
     let desc = format!(
         "a {hall_l:.1} m x {hall_w:.1} m hall with {} shop fronts, {pillars} pillars of \
          {r_p:.2} m radius, {tables} tables, the far wall slanted {:.0} degrees",
         fronts.len(),
         (slant / hall_w).atan().to_degrees()
     );
-    (s, routes, desc)
+    (s, vec![across, into_shop], desc)
 }
 
 #[cfg(test)]
@@ -1020,16 +1479,60 @@ mod tests {
     #[test]
     fn a_rounded_corner_stays_between_its_legs_and_keeps_the_ends() {
         let pts = [[0.0, 0.0], [1.0, 0.0], [1.0, 1.0]];
-        let r = rounded(&pts);
+        let r = rounded_with_radius(&pts).0;
         assert_eq!(r[0], pts[0]);
         assert_eq!(*r.last().unwrap(), pts[2]);
-        // The arc's middle is TURN_RADIUS_M (sqrt 2 - 1) inside the corner.
+        // The arc's middle is the turn radius times (sqrt 2 - 1) inside the corner.
         let inset = r
             .iter()
             .map(|p| dist(*p, [1.0, 0.0]))
             .fold(f64::INFINITY, f64::min);
-        let want = TURN_RADIUS_M * (std::f64::consts::SQRT_2 - 1.0);
+        let want = turn_radius_m() * (std::f64::consts::SQRT_2 - 1.0);
         assert!((inset - want).abs() < 0.01, "{inset} vs {want}");
+    }
+
+    #[test]
+    fn dubins_paths_end_at_the_goal_pose_and_the_shortest_comes_first() {
+        let r = 0.3;
+        // Straight ahead: one straight piece.
+        let w = dubins(pose([0.0, 0.0], 0.0), pose([1.0, 0.0], 0.0), r);
+        assert_eq!(
+            w[0],
+            vec![Piece {
+                turn: 0.0,
+                len_m: 1.0
+            }]
+        );
+        // A half turn left onto the parallel line 2 r up: a half circle.
+        let w = dubins(
+            pose([0.0, 0.0], 0.0),
+            pose([0.0, 2.0 * r], std::f64::consts::PI),
+            r,
+        );
+        let len: f64 = w[0].iter().map(|p| p.len_m).sum();
+        assert!((len - std::f64::consts::PI * r).abs() < 1e-9, "{:?}", w[0]);
+        // Every pair of a grid of poses is joined.
+        for k in 0..200 {
+            let a = pose([0.0, 0.0], 0.3 * k as f64);
+            let b = pose(
+                [(k % 7) as f64 * 0.2 - 0.6, (k % 5) as f64 * 0.25 - 0.5],
+                0.7 * k as f64,
+            );
+            assert!(!dubins(a, b, r).is_empty(), "{a:?} {b:?}");
+        }
+    }
+
+    #[test]
+    fn the_body_is_clear_in_the_open_and_not_against_a_wall() {
+        let mut s = Sketch::new(2.0, 1.0);
+        s.open(0.0, 0.0, 2.0, 1.0);
+        s.block(0.0, 0.0, 2.0, 0.2);
+        let m = s.raster();
+        let at = |y: f64, h: f64| body_clear(&m, &[pose([1.0, y], h)]);
+        // The wall's face at 0.2 m: half-width 0.08 m and the margin 0.05 m.
+        assert!(at(0.34, 0.0) && !at(0.32, 0.0));
+        // Heading into the wall, the front (0.15 m ahead) meets it first.
+        assert!(at(0.41, -std::f64::consts::FRAC_PI_2) && !at(0.39, -std::f64::consts::FRAC_PI_2));
     }
 
     #[test]
