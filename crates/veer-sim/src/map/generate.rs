@@ -1277,7 +1277,28 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
                 passages[passages.len() - 1].n,
             );
             match through_doors(&map, a, &start_h, &passages, b, &goal_h, r) {
-                Ok(legs) => routes.push(route_of_legs(name, description, &legs, r)),
+                Ok(legs) => {
+                    // A door the route runs straight through for less than 0.34 m either
+                    // side of its middle (a turn just before or after it) widens, for the
+                    // driver's error coming out of the turn.
+                    for (&(k, _), d) in seq.iter().zip(&passages) {
+                        let short = legs.iter().any(|(a, w)| {
+                            let v = [a.p[0] - d.c[0], a.p[1] - d.c[1]];
+                            let t = v[0] * d.n[0] + v[1] * d.n[1];
+                            let off = v[0] * d.n[1] - v[1] * d.n[0];
+                            w.len() == 1
+                                && w[0].turn == 0.0
+                                && off.abs() < 1e-6
+                                && t < 0.0
+                                && w[0].len_m + t > 0.0
+                                && (-t < 0.34 || w[0].len_m + t < 0.34)
+                        });
+                        if short {
+                            stuck.push(k);
+                        }
+                    }
+                    routes.push(route_of_legs(name, description, &legs, r));
+                }
                 Err(k) => {
                     // The leg into door k (or to the goal) failed: the doors either side of it.
                     if k < seq.len() {
@@ -1290,10 +1311,17 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
             }
         }
         let mut changed = false;
+        let drawn = routes.len() == ends.len();
         for k in stuck {
             let d = &mut doors[k];
             let widest = if d.opening { 0.70 } else { 0.40 };
-            if (d.along - 0.5 * cell).abs() > 1e-9 {
+            if drawn {
+                // Both routes drawn: only short runs widen their doors.
+                if d.cw < widest - 1e-9 {
+                    d.cw = (d.cw + 0.04).min(widest);
+                    changed = true;
+                }
+            } else if (d.along - 0.5 * cell).abs() > 1e-9 {
                 d.along = 0.5 * cell;
                 changed = true;
             } else if d.cw < widest - 1e-9 {
@@ -1302,7 +1330,7 @@ fn maze(rng: &mut Pcg64Mcg) -> (Sketch, Vec<Route>, String) {
             }
         }
         moved += usize::from(changed);
-        if routes.len() == ends.len() || !changed || moved > 30 {
+        if !changed || moved > 30 {
             break (s, routes);
         }
     };
