@@ -18,6 +18,8 @@ pub enum Problem {
     NotBelowRangeMax,
     /// Larger than the documented maximum for this field.
     TooLarge,
+    /// Smaller than the documented minimum for this field (a minimum above zero).
+    TooSmall,
     /// A sensor's `side` disagrees with where its beam points.
     BeamAgainstSide,
     /// A sensor's `side` disagrees with where it sits (`lateral_m` on the other side).
@@ -39,6 +41,7 @@ impl fmt::Display for Problem {
             Problem::ZeroRootDegree => "root degree n must be a positive integer",
             Problem::NotBelowRangeMax => "must be below range_max_m",
             Problem::TooLarge => "is larger than the documented maximum",
+            Problem::TooSmall => "is smaller than the documented minimum",
             Problem::BeamAgainstSide => {
                 "points to the other side than `side` says (a left sensor must look left, a right one right)"
             }

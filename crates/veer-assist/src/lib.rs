@@ -45,7 +45,8 @@
 
 // The layout, bottom up (a module imports only modules below it; DESIGN.md, "Why is
 // veer-assist laid out by concern?"):
-// - shared types: `real`, `error`, `reading`, `operator`, `mount`, `body`, `status`, `limits`;
+// - shared types: `real`, `error`, `param`, `reading`, `operator`, `mount`, `body`, `status`,
+//   `limits`, `lookahead_params` (the law's parameters, which perception reads too);
 // - `perception`: beams, hits, the dead-reckoned memory, fold-back carrying, bridging, the
 //   lane; one `Scene` per step;
 // - `law`: the paper's law (`shaping`, `paper`), veer's (`lookahead`), the baselines, each a
@@ -59,8 +60,10 @@ mod error;
 pub mod hal;
 mod law;
 mod limits;
+mod lookahead_params;
 mod mount;
 mod operator;
+pub mod param;
 mod perception;
 pub mod preset;
 mod reading;

@@ -30,6 +30,7 @@ pub enum FaultPolicy {
     Stop,
 }
 
+crate::params! {
 /// How implausible range readings are handled before the laws see them.
 ///
 /// Two things make a cheap IR reading jump *outward* (farther) without the wall moving: a
@@ -51,62 +52,48 @@ pub enum FaultPolicy {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
-pub struct RangeGuard {
+pub struct RangeGuard in "range_guard." {
     /// Whether the guard acts (default true).
-    pub enabled: bool,
+    pub enabled: bool = true => [from 0.0, 1.0],
     /// Fastest plausible outward change of a reading, m/s (default 1.5: three times the
     /// default robot's top speed).
-    pub max_range_rate_mps: Real,
+    pub max_range_rate_mps: Real = 1.5 => [from 0.01, 50.0],
     /// Allowance for noise on top of the rate, m (default 0.03: twice the GP2Y0A21's noise at
     /// 0.8 m).
-    pub noise_margin_m: Real,
+    pub noise_margin_m: Real = 0.03 => [from 0.0, 0.5],
     /// Longest time an implausible outward jump is held at the last plausible distance, s
     /// (default 0.2: five samples of a GP2Y0A21).
-    pub hold_s: Real,
+    pub hold_s: Real = 0.2 => [from 0.0, 5.0],
     /// A reading within this of the minimum range, m, counts as "near the fold" (default
     /// 0.03).
-    pub fold_band_m: Real,
+    pub fold_band_m: Real = 0.03 => [from 0.0, 0.5],
     /// Longest time a jump from near the fold is read as the minimum range, s (default 0.6:
     /// at the default robot's top speed of 0.5 m/s, 0.3 m, about the body's length).
-    pub fold_hold_s: Real,
+    pub fold_hold_s: Real = 0.6 => [from 0.0, 5.0],
     /// Longest distance the robot travels while a jump from near the fold is read as the
     /// minimum range, m (default 0.3): the hold ends at whichever of this and `fold_hold_s`
     /// comes first, so a faster robot does not go farther on a near reading (at the default
     /// robot's speeds, up to 0.5 m/s, the time ends it first).
-    pub fold_hold_m: Real,
+    pub fold_hold_m: Real = 0.3 => [from 0.0, 10.0],
     /// A jump from within this of the minimum range, m, reads as fold-back when a same-side
     /// partner confirms the wall (default 0.07: a body edge 3-4 cm from a face that stands
     /// 0.12 m out of a wall 0.15-0.17 m away, as the experiment's box).
-    pub pair_fold_band_m: Real,
+    pub pair_fold_band_m: Real = 0.07 => [from 0.0, 0.5],
     /// How close the partner's reading must be to the jumping sensor's last distance, m
     /// (default 0.05).
-    pub pair_fold_match_m: Real,
+    pub pair_fold_match_m: Real = 0.05 => [from 0.0, 0.5],
     /// A sensor that reports no return for this long, s, while another sensor on its side
     /// sees a wall within `silent_partner_m`, is taken as dead and reads that sensor's
     /// distance instead (default 0.5: at the default robot's speed the 8 cm between a
     /// side's two sensors pass an opening's edge in 0.16 s, so a real opening makes both
     /// silent long before).
-    pub silent_after_s: Real,
+    pub silent_after_s: Real = 0.5 => [from 0.0, 10.0],
     /// See `silent_after_s`, m (default 0.4: half the sensors' range).
-    pub silent_partner_m: Real,
+    pub silent_partner_m: Real = 0.4 => [from 0.0, 10.0],
+}
 }
 
 impl RangeGuard {
-    /// The defaults, as `Default` gives them, for `const` configuration.
-    pub const DEFAULT: RangeGuard = RangeGuard {
-        enabled: true,
-        max_range_rate_mps: 1.5,
-        noise_margin_m: 0.03,
-        hold_s: 0.2,
-        fold_band_m: 0.03,
-        fold_hold_s: 0.6,
-        fold_hold_m: 0.3,
-        pair_fold_band_m: 0.07,
-        pair_fold_match_m: 0.05,
-        silent_after_s: 0.5,
-        silent_partner_m: 0.4,
-    };
-
     /// For a point-based law (`lookahead` and the baselines that share its perception),
     /// which carries a wall through fold-back by odometry itself: a jump from near the fold
     /// reads as the minimum range for 0.3 s, and the pair rule is off. Measured on the
@@ -130,12 +117,7 @@ impl RangeGuard {
     }
 }
 
-impl Default for RangeGuard {
-    fn default() -> Self {
-        RangeGuard::DEFAULT
-    }
-}
-
+crate::params! {
 /// The degraded mode: slower while the sensing is known to be degraded (see
 /// `degraded.rs` for what counts). A safety function that cannot trust its
 /// sensors fully reduces speed, as mobile-robot safety standards ask of reduced sensing;
@@ -146,41 +128,25 @@ impl Default for RangeGuard {
     derive(serde::Serialize, serde::Deserialize),
     serde(default, deny_unknown_fields)
 )]
-pub struct DegradedMode {
+pub struct DegradedMode in "degraded." {
     /// Whether the mode acts (default true).
-    pub enabled: bool,
+    pub enabled: bool = true => [from 0.0, 1.0],
     /// The operator's force is limited to this share of `drive_force_max_n` (default 0.75:
     /// the default robot's top speed falls from 0.49 to 0.40 m/s; 0.5 was slow enough that
     /// most runs with a dead sensor missed a 30 s course limit, 0.85 let a stuck sensor
     /// collide again in the fault campaign).
-    pub force_share: Real,
+    pub force_share: Real = 0.75 => [above 0.0, 1.0],
     /// The mode lasts this long after the last sign of degraded sensing, s (default 1.0);
     /// also the window in which `flaky_holds` holds make a sensor flaky.
-    pub hold_s: Real,
+    pub hold_s: Real = 1.0 => [from 0.0, 10.0],
     /// A distance unchanged to the bit for this long while the robot moves faster than
     /// 0.05 m/s is frozen, s (default 0.2: five GP2Y0A21 samples, whose noise changes
     /// every one).
-    pub frozen_after_s: Real,
+    pub frozen_after_s: Real = 0.2 => [from 0.001, 10.0],
     /// This many held outward jumps of one sensor within `hold_s` make it flaky (default 3;
     /// at most 8).
-    pub flaky_holds: u32,
+    pub flaky_holds: u32 = 3 => [from 1.0, 8.0],
 }
-
-impl DegradedMode {
-    /// The defaults, as `Default` gives them, for `const` configuration.
-    pub const DEFAULT: DegradedMode = DegradedMode {
-        enabled: true,
-        force_share: 0.75,
-        hold_s: 1.0,
-        frozen_after_s: 0.2,
-        flaky_holds: 3,
-    };
-}
-
-impl Default for DegradedMode {
-    fn default() -> Self {
-        DegradedMode::DEFAULT
-    }
 }
 
 /// Settings shared by all sensors.
@@ -282,35 +248,18 @@ impl Settings {
     /// # Errors
     /// [`ConfigError::Setting`] naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        let l = &self.limits;
-        let g = &self.range_guard;
+        self.limits.check_params()?;
         let positive = [
-            ("steer_max_rad", l.steer_max_rad),
-            ("correction_max_rad", l.correction_max_rad),
-            ("drive_force_max_n", l.drive_force_max_n),
-            ("brake_force_max_n", l.brake_force_max_n),
             ("watchdog_timeout_s", self.watchdog_timeout_s),
             ("brake_fade_speed_mps", self.brake_fade_speed_mps),
             ("speed_max_mps", self.speed_max_mps),
             ("brake_decel_mps2", self.brake_decel_mps2),
             ("reverse_gate_mps", self.reverse_gate_mps),
-            ("range_guard.max_range_rate_mps", g.max_range_rate_mps),
         ];
         let non_negative = [
             ("clock_skew_s", self.clock_skew_s),
             ("neutral_force_n", self.neutral_force_n),
             ("fault_hold_s", self.fault_hold_s),
-            ("range_guard.noise_margin_m", g.noise_margin_m),
-            ("range_guard.hold_s", g.hold_s),
-            ("range_guard.fold_band_m", g.fold_band_m),
-            ("range_guard.fold_hold_s", g.fold_hold_s),
-            ("range_guard.fold_hold_m", g.fold_hold_m),
-            ("range_guard.pair_fold_band_m", g.pair_fold_band_m),
-            ("range_guard.pair_fold_match_m", g.pair_fold_match_m),
-            ("range_guard.silent_after_s", g.silent_after_s),
-            ("range_guard.silent_partner_m", g.silent_partner_m),
-            ("degraded.hold_s", self.degraded.hold_s),
-            ("degraded.frozen_after_s", self.degraded.frozen_after_s),
         ];
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
         for (field, v) in positive {
@@ -329,18 +278,10 @@ impl Settings {
                 return err(field, Problem::Negative);
             }
         }
+        self.range_guard.check_params()?;
+        self.degraded.check_params()?;
         if self.watchdog_timeout_s > WATCHDOG_TIMEOUT_MAX_S {
             return err("watchdog_timeout_s", Problem::TooLarge);
-        }
-        let share = self.degraded.force_share;
-        if !(share.is_finite() && share > 0.0 && share <= 1.0) {
-            return err("degraded.force_share", Problem::NotAShare);
-        }
-        if self.degraded.flaky_holds == 0 {
-            return err("degraded.flaky_holds", Problem::NotPositive);
-        }
-        if self.degraded.flaky_holds > 8 {
-            return err("degraded.flaky_holds", Problem::TooLarge);
         }
         if self.fault_clear_cycles == 0 {
             return err("fault_clear_cycles", Problem::NotPositive);

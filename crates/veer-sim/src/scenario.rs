@@ -17,6 +17,7 @@ use crate::vehicle::{SteeringActuator, VehicleParams};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
+use veer_assist::param::{Kind, Params, SetError};
 pub mod bounds;
 
 use veer_assist::{
@@ -236,104 +237,98 @@ struct AssistFile {
     speed_max_mps: f64,
     brake_decel_mps2: f64,
     reverse_gate_mps: f64,
-    range_guard: RangeGuardFile,
+    range_guard: OverlayFile,
     degraded: DegradedMode,
-    lookahead: Option<LookaheadFile>,
+    lookahead: Option<OverlayFile>,
 }
 
-/// `[assist.range_guard]`: any field of [`RangeGuard`]; those not given are those of the
-/// law that runs ([`RangeGuard::for_law`]: the point-based laws' guard differs from the
-/// shaped laws').
-#[derive(Debug, Deserialize, Default, Clone, Copy)]
-#[serde(default, deny_unknown_fields)]
-struct RangeGuardFile {
-    enabled: Option<bool>,
-    max_range_rate_mps: Option<f64>,
-    noise_margin_m: Option<f64>,
-    hold_s: Option<f64>,
-    fold_band_m: Option<f64>,
-    fold_hold_s: Option<f64>,
-    fold_hold_m: Option<f64>,
-    pair_fold_band_m: Option<f64>,
-    pair_fold_match_m: Option<f64>,
-    silent_after_s: Option<f64>,
-    silent_partner_m: Option<f64>,
+/// A table of declared parameters as the file gives it (`[assist.range_guard]`,
+/// `[assist.lookahead]`): any subset of the struct's fields ([`Params::PARAMS`]), set over a
+/// base through the struct's `set` ([`Overlay::read`]). Unknown keys and values of the wrong
+/// kind are refused by name there; ranges are checked on the document first
+/// ([`bounds::check`], from the same declarations).
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(transparent)]
+struct OverlayFile(toml::Table);
+
+/// The keys of an [`OverlayFile`], checked: each a parameter of `T` with a value it holds.
+#[derive(Debug, Clone, PartialEq)]
+struct Overlay<T> {
+    keys: Vec<(&'static str, f64)>,
+    of: std::marker::PhantomData<T>,
 }
 
-impl RangeGuardFile {
-    /// The guard for `law`: its own ([`RangeGuard::for_law`]) under these keys.
-    fn for_law(&self, law: &Law) -> RangeGuard {
-        self.over(RangeGuard::for_law(law))
-    }
-
-    fn over(&self, base: RangeGuard) -> RangeGuard {
-        let pick = |v: Option<f64>, d: f64| v.unwrap_or(d);
-        RangeGuard {
-            enabled: self.enabled.unwrap_or(base.enabled),
-            max_range_rate_mps: pick(self.max_range_rate_mps, base.max_range_rate_mps),
-            noise_margin_m: pick(self.noise_margin_m, base.noise_margin_m),
-            hold_s: pick(self.hold_s, base.hold_s),
-            fold_band_m: pick(self.fold_band_m, base.fold_band_m),
-            fold_hold_s: pick(self.fold_hold_s, base.fold_hold_s),
-            fold_hold_m: pick(self.fold_hold_m, base.fold_hold_m),
-            pair_fold_band_m: pick(self.pair_fold_band_m, base.pair_fold_band_m),
-            pair_fold_match_m: pick(self.pair_fold_match_m, base.pair_fold_match_m),
-            silent_after_s: pick(self.silent_after_s, base.silent_after_s),
-            silent_partner_m: pick(self.silent_partner_m, base.silent_partner_m),
+impl<T: Params> Overlay<T> {
+    /// The keys of `file`, the table at `path` (`assist.lookahead`), checked against `T`.
+    fn read(file: &OverlayFile, path: &str) -> Result<Overlay<T>, Invalid> {
+        let mut keys = Vec::new();
+        for (k, v) in &file.0 {
+            let at = format!("{path}.{}", veer_input::excerpt(k));
+            let Some(p) = T::PARAMS.iter().find(|p| p.name == k) else {
+                let near = nearest(k, T::PARAMS.iter().map(|p| p.name))
+                    .map_or_else(String::new, |n| format!(" (did you mean `{n}`?)"));
+                let all: Vec<String> = T::PARAMS.iter().map(|p| format!("`{}`", p.name)).collect();
+                return Err((
+                    at,
+                    format!(
+                        "unknown field `{}`{near}, expected one of {}",
+                        veer_input::excerpt(k),
+                        all.join(", ")
+                    ),
+                ));
+            };
+            let x = match (p.kind, v) {
+                (Kind::Bool, toml::Value::Boolean(b)) => f64::from(u8::from(*b)),
+                (Kind::Real, toml::Value::Float(x)) => *x,
+                (Kind::Real | Kind::Count, toml::Value::Integer(i)) => *i as f64,
+                (kind, _) => return Err((at, SetError::WrongKind(kind).to_string())),
+            };
+            let mut probe = T::default();
+            probe
+                .set(p.name, x)
+                .map_err(|e| (at.clone(), e.to_string()))?;
+            keys.push((p.name, x));
         }
+        Ok(Overlay {
+            keys,
+            of: std::marker::PhantomData,
+        })
     }
-}
 
-/// `[assist.lookahead]`: any field of [`Lookahead`]; the body fields default to the robot's.
-#[derive(Debug, Deserialize, Default)]
-#[serde(default, deny_unknown_fields)]
-struct LookaheadFile {
-    front_m: Option<f64>,
-    rear_m: Option<f64>,
-    half_width_m: Option<f64>,
-    wheelbase_m: Option<f64>,
-    rear_axle_m: Option<f64>,
-    comfort_m: Option<f64>,
-    margin_m: Option<f64>,
-    headway_s: Option<f64>,
-    stop_margin_m: Option<f64>,
-    memory_m: Option<f64>,
-    spacing_m: Option<f64>,
-    fit_m: Option<f64>,
-    extrapolate_m: Option<f64>,
-    lane_preview_m: Option<f64>,
-    lane_max_rad: Option<f64>,
-    lane_hold_m: Option<f64>,
-    intent_rad: Option<f64>,
-    conflict_rad: Option<f64>,
-    conflict_speed_mps: Option<f64>,
-}
-
-impl LookaheadFile {
-    fn over(&self, base: Lookahead) -> Lookahead {
-        let pick = |v: Option<f64>, d: f64| v.unwrap_or(d);
-        Lookahead {
-            front_m: pick(self.front_m, base.front_m),
-            rear_m: pick(self.rear_m, base.rear_m),
-            half_width_m: pick(self.half_width_m, base.half_width_m),
-            wheelbase_m: pick(self.wheelbase_m, base.wheelbase_m),
-            rear_axle_m: pick(self.rear_axle_m, base.rear_axle_m),
-            comfort_m: pick(self.comfort_m, base.comfort_m),
-            margin_m: pick(self.margin_m, base.margin_m),
-            headway_s: pick(self.headway_s, base.headway_s),
-            stop_margin_m: pick(self.stop_margin_m, base.stop_margin_m),
-            memory_m: pick(self.memory_m, base.memory_m),
-            spacing_m: pick(self.spacing_m, base.spacing_m),
-            fit_m: pick(self.fit_m, base.fit_m),
-            extrapolate_m: pick(self.extrapolate_m, base.extrapolate_m),
-            lane_preview_m: pick(self.lane_preview_m, base.lane_preview_m),
-            lane_max_rad: pick(self.lane_max_rad, base.lane_max_rad),
-            lane_hold_m: pick(self.lane_hold_m, base.lane_hold_m),
-            intent_rad: pick(self.intent_rad, base.intent_rad),
-            conflict_rad: pick(self.conflict_rad, base.conflict_rad),
-            conflict_speed_mps: pick(self.conflict_speed_mps, base.conflict_speed_mps),
+    /// `base` under these keys.
+    fn over(&self, mut base: T) -> T {
+        for &(k, x) in &self.keys {
+            // Each key and value was checked against `T` when read.
+            if base.set(k, x).is_err() {
+                debug_assert!(false, "overlay key `{k}` was checked when read");
+            }
         }
+        base
     }
+}
+
+/// The name in `names` nearest `key` by edit distance, if it is near enough to be a typo
+/// (at most a third of its length away).
+fn nearest<'a>(key: &str, names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
+    fn distance(a: &str, b: &str) -> usize {
+        let b: Vec<char> = b.chars().collect();
+        let mut row: Vec<usize> = (0..=b.len()).collect();
+        for (i, ca) in a.chars().enumerate() {
+            let mut prev = row[0];
+            row[0] = i + 1;
+            for (j, &cb) in b.iter().enumerate() {
+                let here = row[j + 1];
+                row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(here + 1);
+                prev = here;
+            }
+        }
+        row[b.len()]
+    }
+    names
+        .map(|n| (distance(key, n), n))
+        .filter(|&(d, n)| d * 3 <= n.len().max(3))
+        .min_by_key(|&(d, _)| d)
+        .map(|(_, n)| n)
 }
 
 impl Default for AssistFile {
@@ -356,7 +351,7 @@ impl Default for AssistFile {
             speed_max_mps: s.speed_max_mps,
             brake_decel_mps2: s.brake_decel_mps2,
             reverse_gate_mps: s.reverse_gate_mps,
-            range_guard: RangeGuardFile::default(),
+            range_guard: OverlayFile::default(),
             degraded: DegradedMode::DEFAULT,
             lookahead: None,
         }
@@ -578,7 +573,7 @@ pub struct Scenario {
     pub shapes: Vec<Shape>,
     /// The `[assist.range_guard]` keys the file gave: they stay over the guard of whichever
     /// law [`Scenario::use_preset`] and its kin put in.
-    range_guard_keys: RangeGuardFile,
+    range_guard_keys: Overlay<RangeGuard>,
 }
 
 impl Scenario {
@@ -775,7 +770,9 @@ impl Scenario {
         settings: Settings,
     ) -> Result<(), String> {
         let settings = Settings {
-            range_guard: self.range_guard_keys.for_law(&settings.law),
+            range_guard: self
+                .range_guard_keys
+                .over(RangeGuard::for_law(&settings.law)),
             ..settings
         };
         let sensors = &self.setup.robot.sensors;
@@ -1151,7 +1148,12 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
 
     // Assist
     let a = &f.assist;
-    let range_guard_keys = a.range_guard;
+    let range_guard_keys = Overlay::<RangeGuard>::read(&a.range_guard, "assist.range_guard")?;
+    let lookahead_keys = a
+        .lookahead
+        .as_ref()
+        .map(|t| Overlay::<Lookahead>::read(t, "assist.lookahead"))
+        .transpose()?;
     let base = veer_presets::by_name(&a.preset).ok_or_else(|| {
         (
             "assist.preset".to_string(),
@@ -1200,7 +1202,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         }
         .body();
         match base.settings.law.with_footprint(body) {
-            Law::Lookahead(l) => Law::Lookahead(a.lookahead.as_ref().map_or(l, |k| k.over(l))),
+            Law::Lookahead(l) => Law::Lookahead(lookahead_keys.as_ref().map_or(l, |k| k.over(l))),
             law => law,
         }
     };
@@ -1256,7 +1258,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         speed_max_mps: a.speed_max_mps,
         brake_decel_mps2: a.brake_decel_mps2,
         reverse_gate_mps: a.reverse_gate_mps,
-        range_guard: a.range_guard.for_law(&law_setting),
+        range_guard: range_guard_keys.over(RangeGuard::for_law(&law_setting)),
         degraded: a.degraded,
         law: law_setting,
     };
@@ -1483,6 +1485,55 @@ mod tests {
         assert_eq!(e.line, Some(line), "{text:?}: {e}");
         assert!(e.to_string().starts_with(&format!("t.toml:{line}:")), "{e}");
         e
+    }
+
+    /// `[assist.lookahead]` and `[assist.range_guard]` are read through the assist's
+    /// declarations: an unknown key, a value of the wrong kind or out of its declared range
+    /// is refused with the file, line and key; a near miss is named.
+    #[test]
+    fn a_bad_declared_key_or_value_names_file_line_and_key() {
+        let la = "[assist]\npreset = \"lookahead\"\n[assist.lookahead]\n";
+        let e = refused(
+            &format!("{la}headway = 1.0\n"),
+            "assist.lookahead.headway",
+            4,
+        );
+        assert!(e.message.contains("unknown field `headway`"), "{e}");
+        assert!(e.message.contains("did you mean `headway_s`?"), "{e}");
+        let e = refused(&format!("{la}zzz = 1.0\n"), "assist.lookahead.zzz", 4);
+        assert!(!e.message.contains("did you mean"), "{e}");
+        let e = refused(
+            &format!("{la}margin_m = 5.0\n"),
+            "assist.lookahead.margin_m",
+            4,
+        );
+        assert!(e.message.contains("must be in [0, 1]"), "{e}");
+        let e = refused(
+            &format!("{la}headway_s = \"x\"\n"),
+            "assist.lookahead.headway_s",
+            4,
+        );
+        assert!(e.message.contains("must be a number"), "{e}");
+        // The lower end of a range that excludes it is the assist's to refuse.
+        let e = refused(
+            &format!("{la}front_m = 0.0\n"),
+            "assist.lookahead.front_m",
+            4,
+        );
+        assert!(e.message.contains("greater than zero"), "{e}");
+        let e = refused(
+            "[assist.range_guard]\nenabled = 1\n",
+            "assist.range_guard.enabled",
+            2,
+        );
+        assert!(e.message.contains("must be true or false"), "{e}");
+        // Integers are numbers, and the keys given are set over the preset's values.
+        let s = Scenario::parse(&format!("{la}memory_m = 1\n"), "t.toml", "t").unwrap();
+        let Law::Lookahead(l) = s.assist.settings().law else {
+            panic!("not the lookahead law")
+        };
+        assert_eq!(l.memory_m, 1.0);
+        assert_eq!(l.comfort_m, Lookahead::DEFAULT.comfort_m);
     }
 
     /// A preset put in later brings its law's range guard, under the file's own keys.
@@ -1780,6 +1831,39 @@ mod tests {
             doc.contains(&table),
             "docs/scenarios.md lacks the current bounds table:\n{table}"
         );
+    }
+
+    /// `docs/scenarios.md` prints each declared table of the assist as its declaration
+    /// gives it (keys, defaults, ranges, doc comments), between `<!-- BEGIN params KEY -->`
+    /// and `<!-- END params -->`. `VEER_REGENERATE=1 cargo test -p veer-sim --lib
+    /// documented_params` rewrites them.
+    #[test]
+    fn the_documented_params_are_the_declared_ones() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../docs/scenarios.md");
+        let doc = std::fs::read_to_string(path).unwrap();
+        let mut out = doc.clone();
+        for (table, params) in bounds::declared_tables() {
+            let begin = format!("<!-- BEGIN params {table} -->\n");
+            let end = "<!-- END params -->";
+            let i = out
+                .find(&begin)
+                .unwrap_or_else(|| panic!("{path} lacks `{begin}`"))
+                + begin.len();
+            let j = i + out[i..]
+                .find(end)
+                .unwrap_or_else(|| panic!("{path}: `{begin}` is not closed"));
+            out.replace_range(i..j, &bounds::params_markdown(params));
+        }
+        if out != doc {
+            if std::env::var_os("VEER_REGENERATE").is_some_and(|v| v == "1") {
+                std::fs::write(path, &out).unwrap();
+            } else {
+                panic!(
+                    "docs/scenarios.md's parameter tables differ from the declarations; \
+                     rewrite them with VEER_REGENERATE=1 cargo test -p veer-sim --lib documented_params"
+                );
+            }
+        }
     }
 
     #[test]

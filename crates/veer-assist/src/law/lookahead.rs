@@ -3,145 +3,25 @@
 //! decision on the [`Scene`] it gives.
 use crate::real::Real;
 
-use crate::body::{Body, Footprint, check_fields};
+use crate::body::{Body, Footprint};
 use crate::error::{ConfigError, Problem};
 use crate::law::decide::{Decide, Decision, Request, Verdict};
 use crate::law::path::PathCheck;
 use crate::perception::Perception;
 use crate::perception::scene::{Point, Scene};
 use crate::status::Contribution;
-/// veer's own law, `lookahead`: keep the operator's command unless the path it leads to
-/// comes too close to a wall the sensors have seen, and then change it as little as keeps the
-/// path clear; brake only as much as the free path ahead is short of the stopping distance.
-///
-/// Where the paper's law (eq. 11-12) pushes away from every wall it sees, so that at a side
-/// opening the other wall's push is left unopposed, this law never acts on a wall that is not
-/// in the robot's way. It draws on:
-/// - the curvature-velocity method (Simmons 1996) and the dynamic window (Fox, Burgard and
-///   Thrun 1997): the robot's motion over the next moments is an arc of constant curvature,
-///   and the distance it can go along that arc before its body touches an obstacle is the
-///   measure of danger;
-/// - shared-control minimal intervention (as in wheelchair assistance, and safety filters
-///   generally): the command closest to the operator's that is still safe is the one sent;
-/// - occupancy from sparse range sensors by dead reckoning: each range reading is a point of
-///   the wall in the body frame, kept and moved with the robot's odometry for a short
-///   distance, so the walls beside and behind the sensors are known, and a wall the front
-///   sensor of a side still sees is assumed to continue ahead in the direction its recent
-///   points line up in.
-///
-/// Frame (internal): origin at the rear axle, `x` forward, `y` left, metres. The motion model
-/// is the kinematic bicycle, curvature `tan(delta) / wheelbase` about the rear axle; at the
-/// robot's speeds (under 1 m/s, lateral acceleration well below the tyres' grip) the slip of
-/// eq. 3-10 changes the arc little, and the margin covers the difference.
-///
-/// # Parameters
-///
-/// Lengths in metres,
-/// times in seconds, body extents measured from the centre of gravity.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lookahead {
-    /// Body extent ahead of the centre of gravity, m (default 0.15, veer's robot).
-    pub front_m: Real,
-    /// Body extent behind the centre of gravity, m (default 0.11).
-    pub rear_m: Real,
-    /// Half the body's width, m (default 0.08).
-    pub half_width_m: Real,
-    /// Wheelbase `a + b`, m (default 0.16, Table 1).
-    pub wheelbase_m: Real,
-    /// Distance `b` of the rear axle behind the centre of gravity, m (default 0.07).
-    pub rear_axle_m: Real,
-    /// Clearance the steering keeps between the body and any seen wall point when it can,
-    /// m (default 0.12: the side sensors sit on the body's edge, and a Sharp GP2Y0A21 reads
-    /// nothing true below 0.10 m, where it folds back; 2 cm more for noise and the servo's
-    /// lag).
-    pub comfort_m: Real,
-    /// Clearance kept when the comfort clearance cannot be (a narrow corridor), and the one
-    /// braking works to, m (default 0.03: about eight times the IR noise at 0.3 m).
-    pub margin_m: Real,
-    /// Time headway: the free path wanted beyond the stopping distance, as time at the
-    /// current speed, s (default 1.0: a steering change has room to act before braking is
-    /// needed). A steering is judged over that free path or the body's length
-    /// (`front_m + rear_m`), whichever is longer; braking works to the free path.
-    pub headway_s: Real,
-    /// Free path always wanted, even at rest, m (default 0.02).
-    pub stop_margin_m: Real,
-    /// Travel over which seen wall points are kept, m (default 0.5: twice the body length,
-    /// so the rear of the body knows the corner of an opening it turns past).
-    pub memory_m: Real,
-    /// Travel between two kept points of one sensor, m (default 0.02).
-    pub spacing_m: Real,
-    /// Travel over which a side's front sensor's points are fitted to find its wall's
-    /// direction, m
-    /// (default 0.12: about six points of each side sensor, so a bend shows within a body
-    /// length).
-    pub fit_m: Real,
-    /// How far a wall a side's front sensor still sees is assumed to continue ahead, m
-    /// (default 0.5).
-    pub extrapolate_m: Real,
-    /// Lane keeping: distance ahead of the point on the lane's centre line it aims at, m
-    /// (default 0.6: about 1.3 s at the robot's speed, a gentle return).
-    pub lane_preview_m: Real,
-    /// Largest lane-keeping steering either way, rad (default 0.25: enough to follow a 30
-    /// degree bend at the robot's speed with the operator's hand still).
-    pub lane_max_rad: Real,
-    /// Travel without a seen wall after which the lane is forgotten, m (default 2.0).
-    pub lane_hold_m: Real,
-    /// Operator steering at and beyond which the operator means it (a turn, a swerve), rad
-    /// (default 0.7, 40 degrees: about full stick, 0.66 rad one way and 0.75 the other by
-    /// eq. 30 with `V_0` = 2.65 V on a 0-5 V stick). Below it, the more the operator
-    /// steers, the less lane keeping is added and the nearer the clearance the steering
-    /// must keep comes down from `comfort_m` to `margin_m`, both linearly.
-    pub intent_rad: Real,
-    /// Braking for overruling a driver who means to steer, rad (default 0.3). The conflict
-    /// is the law's steering minus the operator's, in size, times the operator's intent
-    /// (the operator's steering, in size, over `intent_rad`, at most 1): braking is full
-    /// when it reaches this. The driver may see what the sensors do not, and a slower
-    /// robot gives both time; a large value turns it off.
-    pub conflict_rad: Real,
-    /// Speed a conflict slows the robot to, m/s (default 0.2, about 40 % of the robot's
-    /// speed): its braking fades out from twice this speed down to it, so a conflict slows
-    /// the robot and never holds it at rest.
-    pub conflict_speed_mps: Real,
-}
+
+pub use crate::lookahead_params::Lookahead;
 
 impl Lookahead {
-    /// The defaults, as `Default` gives them, for `const` configuration.
-    pub const DEFAULT: Lookahead = Lookahead {
-        front_m: 0.15,
-        rear_m: 0.11,
-        half_width_m: 0.08,
-        wheelbase_m: 0.16,
-        rear_axle_m: 0.07,
-        comfort_m: 0.12,
-        margin_m: 0.03,
-        headway_s: 1.0,
-        stop_margin_m: 0.02,
-        memory_m: 0.5,
-        spacing_m: 0.02,
-        fit_m: 0.12,
-        extrapolate_m: 0.5,
-        lane_preview_m: 0.6,
-        lane_max_rad: 0.25,
-        lane_hold_m: 2.0,
-        intent_rad: 0.7,
-        conflict_rad: 0.3,
-        conflict_speed_mps: 0.2,
-    };
-}
-
-impl Default for Lookahead {
-    fn default() -> Self {
-        Lookahead::DEFAULT
-    }
-}
-
-impl Lookahead {
-    /// Checks every field: finite, lengths and times positive (the rear axle may be at the
-    /// centre of gravity).
+    /// Checks every field against its declared range ([`Lookahead::PARAMS`]), then the
+    /// relations between them: the body's (the rear axle within the body), and the hard
+    /// margin at most the comfort clearance.
     ///
     /// # Errors
     /// [`ConfigError::Setting`] naming the field as `lookahead.FIELD`.
     pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check_params()?;
         self.footprint().validate([
             "lookahead.front_m",
             "lookahead.rear_m",
@@ -149,37 +29,7 @@ impl Lookahead {
             "lookahead.wheelbase_m",
             "lookahead.rear_axle_m",
         ])?;
-        check_fields(
-            &[
-                ("lookahead.comfort_m", self.comfort_m),
-                ("lookahead.margin_m", self.margin_m),
-                ("lookahead.headway_s", self.headway_s),
-                ("lookahead.stop_margin_m", self.stop_margin_m),
-                ("lookahead.memory_m", self.memory_m),
-                ("lookahead.spacing_m", self.spacing_m),
-                ("lookahead.fit_m", self.fit_m),
-                ("lookahead.extrapolate_m", self.extrapolate_m),
-                ("lookahead.lane_preview_m", self.lane_preview_m),
-                ("lookahead.lane_hold_m", self.lane_hold_m),
-                ("lookahead.intent_rad", self.intent_rad),
-                ("lookahead.conflict_rad", self.conflict_rad),
-                ("lookahead.conflict_speed_mps", self.conflict_speed_mps),
-            ],
-            &[("lookahead.lane_max_rad", self.lane_max_rad)],
-        )?;
         let err = |field, problem| Err(ConfigError::Setting { field, problem });
-        // Lengths a robot could have: no margin or memory beyond 10 m.
-        for (field, v) in [
-            ("lookahead.margin_m", self.margin_m),
-            ("lookahead.memory_m", self.memory_m),
-            ("lookahead.fit_m", self.fit_m),
-            ("lookahead.extrapolate_m", self.extrapolate_m),
-            ("lookahead.headway_s", self.headway_s),
-        ] {
-            if v > 10.0 {
-                return err(field, Problem::TooLarge);
-            }
-        }
         if self.margin_m > self.comfort_m {
             return err("lookahead.margin_m", Problem::TooLarge);
         }
@@ -211,18 +61,7 @@ impl Lookahead {
     /// What this law's perception needs: its body, memory and lane keeping.
     pub(crate) fn perception_params(&self) -> Perception {
         Perception {
-            front_m: self.front_m,
-            rear_m: self.rear_m,
-            half_width_m: self.half_width_m,
-            wheelbase_m: self.wheelbase_m,
-            rear_axle_m: self.rear_axle_m,
-            memory_m: self.memory_m,
-            spacing_m: self.spacing_m,
-            fit_m: self.fit_m,
-            extrapolate_m: self.extrapolate_m,
-            lane_preview_m: self.lane_preview_m,
-            lane_max_rad: self.lane_max_rad,
-            lane_hold_m: self.lane_hold_m,
+            law: *self,
             lane_keeping: true,
         }
     }

@@ -3,8 +3,8 @@
 //! reckoning in perception's [memory], [carried through fold-back](fold), extended
 //! ahead along a side's wall, [bridged](bridge) between forward hits, with the [lane]
 //! the walls make; the outcome each step is one [`Scene`](scene::Scene).
+use crate::lookahead_params::Lookahead;
 use crate::perception::lane::LaneParams;
-use crate::real::Real;
 
 pub(crate) mod beam;
 pub(crate) mod bridge;
@@ -13,27 +13,25 @@ pub(crate) mod lane;
 pub(crate) mod memory;
 pub(crate) mod scene;
 
-/// What perception needs to know of the robot and how long it remembers, from the law it
-/// serves ([`Lookahead`](crate::Lookahead)'s fields of the same names; the baselines use
-/// the defaults on their own body). Lengths in metres, body extents from the centre of
-/// gravity.
+/// What perception needs to know of the robot and how long it remembers: the parameters of
+/// the law it serves, [`Lookahead`], whose fields it reads (`front_m`, `rear_m`,
+/// `half_width_m`, `wheelbase_m`, `rear_axle_m`, `memory_m`, `spacing_m`, `fit_m`,
+/// `extrapolate_m`, `lane_preview_m`, `lane_max_rad`, `lane_hold_m`; declared there once);
+/// the baselines use its defaults on their own body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Perception {
-    pub front_m: Real,
-    pub rear_m: Real,
-    pub half_width_m: Real,
-    pub wheelbase_m: Real,
-    pub rear_axle_m: Real,
-    pub memory_m: Real,
-    pub spacing_m: Real,
-    pub fit_m: Real,
-    pub extrapolate_m: Real,
-    pub lane_preview_m: Real,
-    pub lane_max_rad: Real,
-    pub lane_hold_m: Real,
+    /// The law's parameters, read through `Deref`.
+    pub law: Lookahead,
     /// Whether the lane-keeping steering is worked out each step (veer's law keeps the
     /// lane; the baselines do not, and their lane stays unknown).
     pub lane_keeping: bool,
+}
+
+impl core::ops::Deref for Perception {
+    type Target = Lookahead;
+    fn deref(&self) -> &Lookahead {
+        &self.law
+    }
 }
 
 impl Perception {

@@ -6,27 +6,36 @@
 //! robot veer was tuned for and far narrower than what makes the arithmetic meaningless; a
 //! value outside is refused with its key, line and range. Relations between keys (a jitter
 //! at most its period, the footprint containing the centre of gravity, a stable physics
-//! step) are checked where the scenario is built. The table is printed in
-//! `docs/scenarios.md` ("Bounds"), and a test keeps the two the same.
+//! step) are checked where the scenario is built. The assist's declared parameters
+//! (`assist.limits`, `assist.range_guard`, `assist.degraded`, `assist.lookahead`) take their
+//! ranges from their declarations ([`veer_assist::param`]), the same the assist validates
+//! against. The table is printed in `docs/scenarios.md` ("Bounds"), and a test keeps the
+//! two the same.
 
 use std::f64::consts::{PI, TAU};
+use std::sync::LazyLock;
 use toml::{Table, Value};
+use veer_assist::param::{Kind, Param};
+use veer_assist::{DegradedMode, Limits, Lookahead, RangeGuard};
 
 /// The plausible range of one key, both ends included. `key` is the dotted path with `[]`
 /// for any array index (`robot.sensors[].offset_m`); a sensor's own `model` table has the
 /// bounds of `robot.sensor_model`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct Bound {
     /// Dotted key.
-    pub key: &'static str,
+    pub key: String,
     /// Smallest plausible value.
     pub min: f64,
     /// Largest plausible value.
     pub max: f64,
 }
 
-const fn b(key: &'static str, min: f64, max: f64) -> Bound {
-    Bound { key, min, max }
+/// A bound written here.
+type Row = (&'static str, f64, f64);
+
+const fn b(key: &'static str, min: f64, max: f64) -> Row {
+    (key, min, max)
 }
 
 /// World coordinates, m: a building of 20 km across is the largest world.
@@ -35,8 +44,8 @@ const WORLD_M: f64 = 1.0e4;
 /// The longest run a scenario may ask for, s (an hour).
 pub const DURATION_MAX_S: f64 = 3600.0;
 
-/// Every numeric key and its range.
-pub const BOUNDS: &[Bound] = &[
+/// The keys before the assist's declared tables.
+const BEFORE: &[Row] = &[
     b("timing.physics_dt_s", 1.0e-5, 0.01),
     b("timing.control_dt_s", 1.0e-4, 0.5),
     b("timing.duration_s", 0.01, DURATION_MAX_S),
@@ -89,10 +98,10 @@ pub const BOUNDS: &[Bound] = &[
     b("assist.laws[].brake.n", 1.0, 8.0),
     b("assist.laws[].brake.p", 0.0, 1.0e4),
     b("assist.laws[].brake.q", 0.0, 1.0e4),
-    b("assist.limits.steer_max_rad", 0.0, 1.2),
-    b("assist.limits.correction_max_rad", 0.0, 2.5),
-    b("assist.limits.drive_force_max_n", 0.0, 5000.0),
-    b("assist.limits.brake_force_max_n", 0.0, 5000.0),
+];
+
+/// The `[assist]` keys that are not in a declared table.
+const ASSIST: &[Row] = &[
     b("assist.watchdog_timeout_s", 0.001, 2.0),
     b("assist.clock_skew_s", 0.0, 1.0),
     b("assist.neutral_force_n", 0.0, 100.0),
@@ -102,39 +111,10 @@ pub const BOUNDS: &[Bound] = &[
     b("assist.speed_max_mps", 0.01, 20.0),
     b("assist.brake_decel_mps2", 0.01, 50.0),
     b("assist.reverse_gate_mps", 0.0, 2.0),
-    b("assist.range_guard.max_range_rate_mps", 0.01, 50.0),
-    b("assist.range_guard.noise_margin_m", 0.0, 0.5),
-    b("assist.range_guard.hold_s", 0.0, 5.0),
-    b("assist.range_guard.fold_band_m", 0.0, 0.5),
-    b("assist.range_guard.fold_hold_s", 0.0, 5.0),
-    b("assist.range_guard.fold_hold_m", 0.0, 10.0),
-    b("assist.range_guard.pair_fold_band_m", 0.0, 0.5),
-    b("assist.range_guard.pair_fold_match_m", 0.0, 0.5),
-    b("assist.range_guard.silent_after_s", 0.0, 10.0),
-    b("assist.range_guard.silent_partner_m", 0.0, 10.0),
-    b("assist.degraded.force_share", 0.0, 1.0),
-    b("assist.degraded.hold_s", 0.0, 10.0),
-    b("assist.degraded.frozen_after_s", 0.001, 10.0),
-    b("assist.degraded.flaky_holds", 1.0, 8.0),
-    b("assist.lookahead.front_m", 0.0, 3.0),
-    b("assist.lookahead.rear_m", 0.0, 3.0),
-    b("assist.lookahead.half_width_m", 0.01, 1.5),
-    b("assist.lookahead.wheelbase_m", 0.01, 4.0),
-    b("assist.lookahead.rear_axle_m", 0.0, 4.0),
-    b("assist.lookahead.comfort_m", 0.0, 2.0),
-    b("assist.lookahead.margin_m", 0.0, 1.0),
-    b("assist.lookahead.headway_s", 0.0, 10.0),
-    b("assist.lookahead.stop_margin_m", 0.0, 1.0),
-    b("assist.lookahead.memory_m", 0.0, 10.0),
-    b("assist.lookahead.spacing_m", 0.001, 1.0),
-    b("assist.lookahead.fit_m", 0.001, 5.0),
-    b("assist.lookahead.extrapolate_m", 0.0, 10.0),
-    b("assist.lookahead.lane_preview_m", 0.01, 10.0),
-    b("assist.lookahead.lane_max_rad", 0.0, 1.2),
-    b("assist.lookahead.lane_hold_m", 0.0, 100.0),
-    b("assist.lookahead.intent_rad", 0.001, 1.2),
-    b("assist.lookahead.conflict_rad", 0.001, 1.0e6),
-    b("assist.lookahead.conflict_speed_mps", 0.001, 10.0),
+];
+
+/// The keys after them.
+const AFTER: &[Row] = &[
     b("world.walls[].points[][]", -WORLD_M, WORLD_M),
     b("world.polygons[].points[][]", -WORLD_M, WORLD_M),
     b("world.rects[].centre[]", -WORLD_M, WORLD_M),
@@ -170,6 +150,43 @@ pub const BOUNDS: &[Bound] = &[
     b("operator.human.adc_bits", 1.0, 24.0),
     b("operator.human.adc_full_scale_v", 0.1, 100.0),
 ];
+
+/// The assist's declared tables: each table's key and its parameters.
+const DECLARED: [(&str, &[Param]); 4] = [
+    ("assist.limits", Limits::PARAMS),
+    ("assist.range_guard", RangeGuard::PARAMS),
+    ("assist.degraded", DegradedMode::PARAMS),
+    ("assist.lookahead", Lookahead::PARAMS),
+];
+
+/// Every numeric key and its range, in the order of `docs/scenarios.md`.
+pub static BOUNDS: LazyLock<Vec<Bound>> = LazyLock::new(|| {
+    let row = |&(key, min, max): &Row| Bound {
+        key: key.to_string(),
+        min,
+        max,
+    };
+    let declared = |(table, params): (&'static str, &'static [Param])| {
+        // A switch is no number: it has no bound.
+        params
+            .iter()
+            .filter(|p| p.kind != Kind::Bool)
+            .map(move |p| Bound {
+                key: format!("{table}.{}", p.name),
+                min: p.min,
+                max: p.max,
+            })
+    };
+    let [limits, guard, degraded, lookahead] = DECLARED;
+    BEFORE
+        .iter()
+        .map(row)
+        .chain(declared(limits))
+        .chain(ASSIST.iter().map(row))
+        .chain([guard, degraded, lookahead].into_iter().flat_map(declared))
+        .chain(AFTER.iter().map(row))
+        .collect()
+});
 
 /// Arrays of a fixed length: every `[x, y]` point, corner, centre and size.
 pub const FIXED_LENGTH: &[(&str, usize)] = &[
@@ -265,12 +282,53 @@ pub fn show(x: f64) -> String {
 /// The table of [`BOUNDS`] as the Markdown rows of `docs/scenarios.md`.
 pub fn markdown_table() -> String {
     let mut s = String::from("| key | min | max |\n| --- | --- | --- |\n");
-    for b in BOUNDS {
+    for b in BOUNDS.iter() {
         s.push_str(&format!(
             "| `{}` | {} | {} |\n",
             b.key,
             show(b.min),
             show(b.max)
+        ));
+    }
+    s
+}
+
+/// The assist's declared tables, each with its dotted key (`assist.lookahead`).
+pub fn declared_tables() -> [(&'static str, &'static [Param]); 4] {
+    DECLARED
+}
+
+/// The Markdown table of one declared table's parameters, as `docs/scenarios.md` prints
+/// it: each key, its default, its range (`(0, 3]`: 0 excluded) and its doc comment.
+pub fn params_markdown(params: &[Param]) -> String {
+    let mut s = String::from("| key | default | range | meaning |\n| --- | --- | --- | --- |\n");
+    for p in params {
+        let (default, range) = match p.kind {
+            Kind::Bool => (
+                (if p.default == 0.0 { "false" } else { "true" }).to_string(),
+                "true, false".to_string(),
+            ),
+            Kind::Real | Kind::Count => (
+                show(p.default),
+                format!(
+                    "{}{}, {}]",
+                    if p.above_min { "(" } else { "[" },
+                    show(p.min),
+                    show(p.max)
+                ),
+            ),
+        };
+        let meaning = p
+            .doc
+            .lines()
+            .map(str::trim)
+            .filter(|l| !l.is_empty())
+            .collect::<Vec<_>>()
+            .join(" ")
+            .replace('|', "\\|");
+        s.push_str(&format!(
+            "| `{}` | {default} | {range} | {meaning} |\n",
+            p.name
         ));
     }
     s
