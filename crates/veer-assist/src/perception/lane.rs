@@ -39,9 +39,10 @@ const PARALLEL_RAD: Real = 0.15;
 /// the sensors' noise, rad (about 14 degrees: three times the spread of a wall's fitted
 /// direction at the default robot's speed).
 const BEND_RAD: Real = 0.25;
-/// A wall turning off the lane's direction by this or more is an opening's edge or the face
-/// of something beside, not a bend to follow, rad (60 degrees).
-const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
+/// A wall turning off the lane's direction (or the heading) by this or more is an opening's
+/// edge or the face of something beside or across, not a wall alongside, rad (60 degrees):
+/// it is no bend to follow, and memory does not extend it ahead.
+pub(crate) const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 /// Travel over which the lane's direction follows the walls', m (0.1: about the span of
 /// one fit of a wall's direction, `fit_m`).
 const SETTLE_M: Real = 0.1;

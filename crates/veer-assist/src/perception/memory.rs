@@ -13,14 +13,12 @@ use crate::perception::Perception;
 use crate::perception::beam::{Hit, Ray};
 use crate::perception::bridge::bridge;
 use crate::perception::fold::Carried;
-use crate::perception::lane::{Lane, SideWall};
+use crate::perception::lane::{Lane, STEEP_RAD, SideWall};
 use crate::perception::scene::{AHEAD_POINTS, ASSUMED_POINTS, FREE, MEMORY_POINTS, Point, Scene};
 
 /// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
 /// the lane.
 const FOLD_AMBIGUOUS_M: Real = 0.03;
-/// A wall running more than this off the heading is not extended ahead, rad (60 degrees).
-const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
 /// Below this speed a wall is extended ahead only in proportion, m/s.
 const CREEP_MPS: Real = 0.1;
 /// Most points of one sensor's track used for a wall's direction.
