@@ -310,22 +310,8 @@ impl<T: Params> Overlay<T> {
 /// The name in `names` nearest `key` by edit distance, if it is near enough to be a typo
 /// (at most a third of its length away).
 fn nearest<'a>(key: &str, names: impl Iterator<Item = &'a str>) -> Option<&'a str> {
-    fn distance(a: &str, b: &str) -> usize {
-        let b: Vec<char> = b.chars().collect();
-        let mut row: Vec<usize> = (0..=b.len()).collect();
-        for (i, ca) in a.chars().enumerate() {
-            let mut prev = row[0];
-            row[0] = i + 1;
-            for (j, &cb) in b.iter().enumerate() {
-                let here = row[j + 1];
-                row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(here + 1);
-                prev = here;
-            }
-        }
-        row[b.len()]
-    }
     names
-        .map(|n| (distance(key, n), n))
+        .map(|n| (strsim::levenshtein(key, n), n))
         .filter(|&(d, n)| d * 3 <= n.len().max(3))
         .min_by_key(|&(d, _)| d)
         .map(|(_, n)| n)
