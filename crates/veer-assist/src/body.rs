@@ -160,6 +160,75 @@ impl Body {
         .contains(x, y)
     }
 
+    /// A conservative bound on where the body grown by `margin` goes while the rear axle
+    /// travels up to `cap` metres at curvature `kappa` (1/m, left positive): for every point
+    /// [`Sweep::may_reach`] turns down, [`Body::contact`] with the same `kappa` and `margin`
+    /// gives at least `cap`. Worked out once per steering, it spares the exact contact (four
+    /// to eight `atan2`) for the points beside and behind the path.
+    pub fn sweep(&self, kappa: Real, margin: Real, cap: Real) -> Sweep {
+        // Straight (as `Rect::contact`, below 1e-6 1/m) the exact test is already cheap.
+        if kappa.is_nan() || kappa.abs() < 1e-6 {
+            return Sweep::ANY;
+        }
+        let grown = Rect {
+            x0: self.x_rear - margin,
+            x1: self.x_front + margin,
+            w: self.half_width + margin,
+        };
+        // As `Rect::contact`: a right turn mirrored into a left one, about the turning
+        // centre `(0, r)`, where the grown rectangle spans x0..x1 by y0..y1.
+        let sign = if kappa < 0.0 { -1.0 } else { 1.0 };
+        let kappa = kappa.abs();
+        let r = 1.0 / kappa;
+        let (x0, x1) = (grown.x0, grown.x1);
+        let (y0, y1) = (-grown.w - r, grown.w - r);
+        // The radii the rectangle covers about the centre: a point on a circle outside them
+        // never meets it.
+        let near_x = if x0 > 0.0 {
+            x0
+        } else if x1 < 0.0 {
+            -x1
+        } else {
+            0.0
+        };
+        let near_y = if y1 < 0.0 { -y1 } else { 0.0 };
+        let inner = (near_x * near_x + near_y * near_y) * (1.0 - SWEEP_SLACK);
+        let outer = ((x0 * x0).max(x1 * x1) + y0 * y0) * (1.0 + SWEEP_SLACK);
+        // The angles it covers: with the centre off its side (y1 < 0) the rectangle lies
+        // below the centre, within its corners' angles (no wrap in -pi..0). A point turns
+        // clockwise about the centre by `kappa` per metre, so it meets the rectangle within
+        // `cap` only from the angles up to `cap * kappa` beyond them.
+        let mut sector = None;
+        if y1 < 0.0 {
+            let mut lo = Real::INFINITY;
+            let mut hi = Real::NEG_INFINITY;
+            for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
+                let a = crate::real::atan2(y, x);
+                lo = lo.min(a);
+                hi = hi.max(a);
+            }
+            let a = lo - SWEEP_SLACK;
+            let b = hi + cap * kappa + SWEEP_SLACK;
+            let width = b - a;
+            if width < crate::real::consts::TAU - SWEEP_SLACK {
+                sector = Some(Sector {
+                    a: (crate::real::cos(a), crate::real::sin(a)),
+                    b: (crate::real::cos(b), crate::real::sin(b)),
+                    wide: width > crate::real::consts::PI,
+                });
+            }
+        }
+        Sweep {
+            bound: Some(Bound {
+                sign,
+                r,
+                inner,
+                outer,
+                sector,
+            }),
+        }
+    }
+
     /// Arc length the rear axle travels at curvature `kappa` (1/m, left positive) before
     /// the body grown by `margin` reaches the point `(x, y)`; if the point is already inside
     /// the grown body, before the body itself does (0 if inside it). Infinite if never.
@@ -181,6 +250,70 @@ impl Body {
             0.0
         } else {
             own.contact(x, y, kappa)
+        }
+    }
+}
+
+/// Relative slack of [`Sweep`]'s bounds (radians for its angles), far above the rounding
+/// of `Rect::contact` (a few ulps), so the bound never turns down a point the exact
+/// contact puts within the cap.
+const SWEEP_SLACK: Real = 1e4 * Real::EPSILON;
+
+/// A conservative bound on the region a grown body sweeps along an arc ([`Body::sweep`]).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Sweep {
+    /// `None`: no bound (every point may be reached).
+    bound: Option<Bound>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Bound {
+    /// -1 mirrors a right turn into a left one.
+    sign: Real,
+    /// Turning radius, m; the centre is at `(0, r)` after the mirror.
+    r: Real,
+    /// Squared radii about the centre between which the body lies, m^2 (with slack).
+    inner: Real,
+    outer: Real,
+    sector: Option<Sector>,
+}
+
+/// The angles about the turning centre a point must be at to be reached: from `a`
+/// counterclockwise to `b` (unit vectors), more than a half turn if `wide`.
+#[derive(Clone, Copy, Debug)]
+struct Sector {
+    a: (Real, Real),
+    b: (Real, Real),
+    wide: bool,
+}
+
+impl Sweep {
+    const ANY: Sweep = Sweep { bound: None };
+
+    /// Whether the body may reach the point `(x, y)` (rear-axle frame) within the cap:
+    /// `false` only where [`Body::contact`] is at least the cap (NaN inputs: `true`).
+    #[inline]
+    pub fn may_reach(&self, x: Real, y: Real) -> bool {
+        let Some(b) = &self.bound else {
+            return true;
+        };
+        let (qx, qy) = (x, b.sign * y - b.r);
+        let rho2 = qx * qx + qy * qy;
+        if rho2 < b.inner || rho2 > b.outer {
+            return false;
+        }
+        let Some(s) = &b.sector else {
+            return true;
+        };
+        // Cross products with the sector's edges: positive on the counterclockwise side.
+        let from_a = s.a.0 * qy - s.a.1 * qx;
+        let to_b = qx * s.b.1 - qy * s.b.0;
+        if s.wide {
+            // Outside a sector of more than a half turn: strictly within the rest, which is
+            // less than one.
+            !(from_a < 0.0 && to_b < 0.0)
+        } else {
+            !(from_a < 0.0 || to_b < 0.0)
         }
     }
 }
@@ -259,5 +392,90 @@ impl Rect {
             }
         }
         first * r
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn body() -> Body {
+        Body::of(&Footprint::DEFAULT)
+    }
+
+    #[test]
+    fn the_sweep_turns_down_the_walls_beside_and_behind_a_gentle_turn() {
+        let b = body();
+        // Left turn of 2 m radius, 0.12 m margin, over 0.5 m.
+        let sweep = b.sweep(0.5, 0.12, 0.5);
+        // Walls 0.35 m either side, beside and behind the body: not reached.
+        for x in [-0.4, -0.2, 0.0, 0.1] {
+            for y in [0.35, -0.35] {
+                assert!(!sweep.may_reach(x, y), "({x}, {y})");
+                assert!(b.contact(x, y, 0.5, 0.12) >= 0.5);
+            }
+        }
+        // A point ahead on the path may be.
+        assert!(sweep.may_reach(0.5, 0.05));
+        assert!(b.contact(0.5, 0.05, 0.5, 0.12) < 0.5);
+        // Behind on the centre line: reached only after most of a circle (about 12 m), so
+        // turned down within 0.5 m but not without a cap.
+        assert!(!sweep.may_reach(-0.4, 0.0));
+        let around = b.contact(-0.4, 0.0, 0.5, 0.12);
+        assert!(around.is_finite() && around > 10.0, "{around}");
+        assert!(b.sweep(0.5, 0.12, Real::INFINITY).may_reach(-0.4, 0.0));
+        // Straight on there is no bound.
+        assert!(b.sweep(0.0, 0.12, 0.5).may_reach(-0.4, 0.35));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(20_000))]
+        /// Every point the sweep turns down has an exact contact of at least the cap, so a
+        /// scan for the shortest contact below the cap gives the same bits with and without
+        /// it.
+        #[test]
+        fn the_sweep_turns_down_only_points_the_contact_puts_beyond_the_cap(
+            x in -1.5f64..1.5,
+            y in -1.5f64..1.5,
+            kappa in prop_oneof![-8.0f64..8.0, -1e-3f64..1e-3, Just(1e-6), Just(-5.0)],
+            margin in 0.0f64..0.2,
+            cap in 0.0f64..3.0,
+        ) {
+            let (x, y, kappa, margin, cap) =
+                (x as Real, y as Real, kappa as Real, margin as Real, cap as Real);
+            let b = body();
+            if !b.sweep(kappa, margin, cap).may_reach(x, y) {
+                let s = b.contact(x, y, kappa, margin);
+                prop_assert!(s >= cap || s.is_nan(), "({x}, {y}) kappa {kappa} margin {margin}: {s} < {cap}");
+            }
+        }
+
+        /// Points near the edge of the swept region, where rounding would show first.
+        #[test]
+        fn the_sweep_is_safe_at_the_edge_of_the_region(
+            k in 0.05f64..6.0,
+            left in any::<bool>(),
+            angle in -3.2f64..3.2,
+            rim in prop_oneof![Just(0.0f64), Just(1.0f64), 0.0f64..1.0],
+            margin in 0.0f64..0.2,
+            cap in 0.01f64..2.0,
+        ) {
+            // A point on the circle through a corner of the grown body about the turning
+            // centre, at any angle: on the inner or outer rim of the annulus or between.
+            let b = body();
+            let kappa = if left { k } else { -k } as Real;
+            let r = 1.0 / k;
+            let w = b.half_width + margin as Real;
+            let inner = if r > w { r - w } else { 0.0 };
+            let outer = (((b.x_front + margin).powi(2)) + (w + r).powi(2)).sqrt();
+            let rho = inner + (outer - inner) * rim;
+            let (qx, qy) = (rho * angle.cos(), rho * angle.sin());
+            let (x, y) = (qx, if left { qy + r } else { -(qy + r) });
+            if !b.sweep(kappa, margin as Real, cap as Real).may_reach(x, y) {
+                let s = b.contact(x, y, kappa, margin as Real);
+                prop_assert!(s >= cap || s.is_nan(), "({x}, {y}) kappa {kappa}: {s} < {cap}");
+            }
+        }
     }
 }

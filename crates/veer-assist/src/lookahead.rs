@@ -761,8 +761,14 @@ impl Memory {
                 })
                 .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
         };
-        let (op_free, _) = self.free_path(law, ahead, preferred, required, law.margin_m);
-        let (free_m, limit) = self.free_path(law, ahead, steer, required, law.margin_m);
+        let operator = self.free_path(law, ahead, preferred, required, law.margin_m);
+        let op_free = operator.0;
+        // Kept (the common case), the steering's free path is the operator's.
+        let (free_m, limit) = if steer.to_bits() == preferred.to_bits() {
+            operator
+        } else {
+            self.free_path(law, ahead, steer, required, law.margin_m)
+        };
         let limit = if steer != preferred {
             limit.or(self.free_path(law, ahead, preferred, required, top_m).1)
         } else {
@@ -814,7 +820,12 @@ impl Memory {
         margin: Real,
         steer_max_rad: Real,
     ) -> Option<Real> {
-        let clear = |delta: Real| self.free_path(law, ahead, delta, required, margin).0 >= required;
+        // Clear or not is all it needs: the scan stops at the first point within `required`.
+        let clear = |delta: Real| {
+            self.free_path_above(law, ahead, delta, required, margin, required)
+                .0
+                >= required
+        };
         if clear(preferred) {
             return Some(preferred);
         }
@@ -855,7 +866,10 @@ impl Memory {
         let mut best = (preferred, own);
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as Real / (CANDIDATES - 1) as Real;
-            let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
+            // A candidate already shorter than the best cannot win: its scan may stop there.
+            let f = self
+                .free_path_above(law, ahead, delta, required, law.margin_m, best.1)
+                .0;
             let nearer = (delta - preferred).abs() < (best.0 - preferred).abs();
             if f > best.1 || (f == best.1 && nearer) {
                 best = (delta, f);
@@ -969,9 +983,27 @@ impl Memory {
         cap: Real,
         margin: Real,
     ) -> (Real, Option<usize>) {
+        self.free_path_above(law, ahead, delta, cap, margin, Real::NEG_INFINITY)
+    }
+
+    /// [`Memory::free_path`], but it may stop as soon as the free path is below `floor`
+    /// (the value returned is then below `floor` too, the sensor may be another): for a
+    /// caller that only compares it with `floor`.
+    fn free_path_above(
+        &self,
+        law: &Lookahead,
+        ahead: &[Point],
+        delta: Real,
+        cap: Real,
+        margin: Real,
+        floor: Real,
+    ) -> (Real, Option<usize>) {
         let body = Body::of(&law.footprint());
         let kappa = crate::real::tan(delta) / law.wheelbase_m;
         let reach = cap + body.reach + margin;
+        // Points the body cannot reach within `cap` give a contact of at least `cap`: never
+        // shorter than `free`, so they are passed over without the exact contact.
+        let sweep = body.sweep(kappa, margin, cap);
         let mut free = cap;
         let mut limit = None;
         for p in self
@@ -980,13 +1012,16 @@ impl Memory {
             .filter(|p| p.age_m < law.memory_m)
             .chain(ahead.iter().filter(|p| p.age_m == 0.0))
         {
-            if p.x * p.x + p.y * p.y > reach * reach {
+            if p.x * p.x + p.y * p.y > reach * reach || !sweep.may_reach(p.x, p.y) {
                 continue;
             }
             let s = body.contact(p.x, p.y, kappa, margin);
             if s < free {
                 free = s;
                 limit = Some(p.sensor as usize);
+                if free < floor {
+                    break;
+                }
             }
         }
         (free, limit)
