@@ -194,26 +194,25 @@ impl Body {
         let near_y = if y1 < 0.0 { -y1 } else { 0.0 };
         let inner = (near_x * near_x + near_y * near_y) * (1.0 - SWEEP_SLACK);
         let outer = ((x0 * x0).max(x1 * x1) + y0 * y0) * (1.0 + SWEEP_SLACK);
-        // The angles it covers: with the centre off its side (y1 < 0) the rectangle lies
-        // below the centre, within its corners' angles (no wrap in -pi..0). A point turns
-        // clockwise about the centre by `kappa` per metre, so it meets the rectangle within
-        // `cap` only from the angles up to `cap * kappa` beyond them.
+        // The angles it covers: with the centre off its side (y1 < 0) and the rear axle
+        // between the rectangle's ends (x0 <= 0 <= x1, as every valid footprint has it), the
+        // rectangle lies below the centre, between the angles of its inner corners (x0, y1)
+        // and (x1, y1), less than a half turn apart. A point turns clockwise about the centre
+        // by `kappa` per metre, so it meets the rectangle within `cap` only from the angles
+        // up to `cap * kappa` beyond them. The edges are rotated outward by the slack.
         let mut sector = None;
-        if y1 < 0.0 {
-            let mut lo = Real::INFINITY;
-            let mut hi = Real::NEG_INFINITY;
-            for (x, y) in [(x0, y0), (x0, y1), (x1, y0), (x1, y1)] {
-                let a = crate::real::atan2(y, x);
-                lo = lo.min(a);
-                hi = hi.max(a);
-            }
-            let a = lo - SWEEP_SLACK;
-            let b = hi + cap * kappa + SWEEP_SLACK;
-            let width = b - a;
+        if y1 < 0.0 && x0 <= 0.0 && x1 >= 0.0 {
+            let span = crate::real::atan2(y1 * (x0 - x1), x0 * x1 + y1 * y1);
+            let turn = cap * kappa + SWEEP_SLACK;
+            let width = span + turn + SWEEP_SLACK;
             if width < crate::real::consts::TAU - SWEEP_SLACK {
+                let (st, ct) = (crate::real::sin(turn), crate::real::cos(turn));
                 sector = Some(Sector {
-                    a: (crate::real::cos(a), crate::real::sin(a)),
-                    b: (crate::real::cos(b), crate::real::sin(b)),
+                    // (x0, y1) turned clockwise by atan(SWEEP_SLACK) (and lengthened a
+                    // little, which the cross products do not mind).
+                    a: (x0 + SWEEP_SLACK * y1, y1 - SWEEP_SLACK * x0),
+                    // (x1, y1) turned counterclockwise by `turn`.
+                    b: (x1 * ct - y1 * st, x1 * st + y1 * ct),
                     wide: width > crate::real::consts::PI,
                 });
             }
@@ -278,8 +277,8 @@ struct Bound {
     sector: Option<Sector>,
 }
 
-/// The angles about the turning centre a point must be at to be reached: from `a`
-/// counterclockwise to `b` (unit vectors), more than a half turn if `wide`.
+/// The angles about the turning centre a point must be at to be reached: from the direction
+/// of `a` counterclockwise to that of `b` (vectors, not unit), more than a half turn if `wide`.
 #[derive(Clone, Copy, Debug)]
 struct Sector {
     a: (Real, Real),

@@ -722,7 +722,22 @@ impl Memory {
         decel_mps2: Real,
     ) -> Decision {
         let Seen { ahead, walls } = seen;
-        let (ahead, walls) = (&ahead[..], *walls);
+        let walls = *walls;
+        // The points every steering is checked against, gathered once: the kept ones, then
+        // those assumed ahead.
+        let mut gathered = [FREE; SEEN_POINTS];
+        let mut n = 0;
+        for (p, slot) in self
+            .points
+            .iter()
+            .filter(|p| p.age_m < law.memory_m)
+            .chain(ahead.iter().filter(|p| p.age_m == 0.0))
+            .zip(gathered.iter_mut())
+        {
+            *slot = *p;
+            n += 1;
+        }
+        let points = &gathered[..n];
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
         // A steering is judged over at least the body's length: over less, the arc of any
@@ -757,20 +772,20 @@ impl Memory {
                 .find_map(|tier| {
                     let margin =
                         top_m + (law.margin_m - top_m) * tier as Real / (TIERS - 1) as Real;
-                    self.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
+                    self.nearest_clear(law, points, preferred, judged, margin, steer_max_rad)
                 })
-                .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
+                .unwrap_or_else(|| self.longest(law, points, preferred, judged, steer_max_rad))
         };
-        let operator = self.free_path(law, ahead, preferred, required, law.margin_m);
+        let operator = self.free_path(law, points, preferred, required, law.margin_m);
         let op_free = operator.0;
         // Kept (the common case), the steering's free path is the operator's.
         let (free_m, limit) = if steer.to_bits() == preferred.to_bits() {
             operator
         } else {
-            self.free_path(law, ahead, steer, required, law.margin_m)
+            self.free_path(law, points, steer, required, law.margin_m)
         };
         let limit = if steer != preferred {
-            limit.or(self.free_path(law, ahead, preferred, required, top_m).1)
+            limit.or(self.free_path(law, points, preferred, required, top_m).1)
         } else {
             limit
         };
@@ -810,11 +825,12 @@ impl Memory {
 
     /// The steering nearest `preferred` whose path keeps `margin` for `required` metres:
     /// `preferred` itself, or the boundary between it and the nearest such candidate across
-    /// the servo's travel (found by halving); `None` if no candidate does.
+    /// the servo's travel (found by halving); `None` if no candidate does. `points`: the
+    /// points seen, as for [`Memory::free_path`].
     fn nearest_clear(
         &self,
         law: &Lookahead,
-        ahead: &[Point],
+        points: &[Point],
         preferred: Real,
         required: Real,
         margin: Real,
@@ -822,7 +838,7 @@ impl Memory {
     ) -> Option<Real> {
         // Clear or not is all it needs: the scan stops at the first point within `required`.
         let clear = |delta: Real| {
-            self.free_path_above(law, ahead, delta, required, margin, required)
+            self.free_path_above(law, points, delta, required, margin, required)
                 .0
                 >= required
         };
@@ -855,20 +871,20 @@ impl Memory {
     fn longest(
         &self,
         law: &Lookahead,
-        ahead: &[Point],
+        points: &[Point],
         preferred: Real,
         required: Real,
         steer_max_rad: Real,
     ) -> Real {
         let own = self
-            .free_path(law, ahead, preferred, required, law.margin_m)
+            .free_path(law, points, preferred, required, law.margin_m)
             .0;
         let mut best = (preferred, own);
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as Real / (CANDIDATES - 1) as Real;
             // A candidate already shorter than the best cannot win: its scan may stop there.
             let f = self
-                .free_path_above(law, ahead, delta, required, law.margin_m, best.1)
+                .free_path_above(law, points, delta, required, law.margin_m, best.1)
                 .0;
             let nearer = (delta - preferred).abs() < (best.0 - preferred).abs();
             if f > best.1 || (f == best.1 && nearer) {
@@ -938,7 +954,47 @@ impl Memory {
         within: impl Fn(Real) -> bool,
         out: &mut [(Real, Real, Real)],
     ) -> usize {
+        // Fast path: walked backward from the ring's next slot the points come nearly
+        // newest first (a sensor's replaced point may be the one before its newest), so an
+        // insertion sort has little to do. With every age distinct the sorted order is the
+        // only one, whatever the order walked; a tie, or more points than `out` holds (the
+        // slot order decides which are left out), takes the path below, as before.
         let mut n = 0;
+        let mut fast = true;
+        let next = self.next.min(MEMORY_POINTS);
+        let (recent, earlier) = self.points.split_at(next);
+        for p in recent.iter().rev().chain(earlier.iter().rev()) {
+            if p.sensor as usize != sensor || !within(p.age_m) {
+                continue;
+            }
+            if n == out.len() {
+                fast = false;
+                break;
+            }
+            let mut j = n;
+            while j > 0 {
+                match out[j - 1].0.total_cmp(&p.age_m) {
+                    core::cmp::Ordering::Greater => {
+                        out[j] = out[j - 1];
+                        j -= 1;
+                    }
+                    core::cmp::Ordering::Less => break,
+                    core::cmp::Ordering::Equal => {
+                        fast = false;
+                        break;
+                    }
+                }
+            }
+            if !fast {
+                break;
+            }
+            out[j] = (p.age_m, p.x, p.y);
+            n += 1;
+        }
+        if fast {
+            return n;
+        }
+        n = 0;
         for p in &self.points {
             if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
                 out[n] = (p.age_m, p.x, p.y);
@@ -974,16 +1030,17 @@ impl Memory {
     }
 
     /// The free path along steering `delta` (m, capped at `cap`) and the sensor whose point
-    /// limits it.
+    /// limits it, among the points `seen` (the kept and assumed ones, as `decide` gathers
+    /// them).
     fn free_path(
         &self,
         law: &Lookahead,
-        ahead: &[Point],
+        seen: &[Point],
         delta: Real,
         cap: Real,
         margin: Real,
     ) -> (Real, Option<usize>) {
-        self.free_path_above(law, ahead, delta, cap, margin, Real::NEG_INFINITY)
+        self.free_path_above(law, seen, delta, cap, margin, Real::NEG_INFINITY)
     }
 
     /// [`Memory::free_path`], but it may stop as soon as the free path is below `floor`
@@ -992,7 +1049,7 @@ impl Memory {
     fn free_path_above(
         &self,
         law: &Lookahead,
-        ahead: &[Point],
+        seen: &[Point],
         delta: Real,
         cap: Real,
         margin: Real,
@@ -1006,12 +1063,7 @@ impl Memory {
         let sweep = body.sweep(kappa, margin, cap);
         let mut free = cap;
         let mut limit = None;
-        for p in self
-            .points
-            .iter()
-            .filter(|p| p.age_m < law.memory_m)
-            .chain(ahead.iter().filter(|p| p.age_m == 0.0))
-        {
+        for p in seen {
             if p.x * p.x + p.y * p.y > reach * reach || !sweep.may_reach(p.x, p.y) {
                 continue;
             }
@@ -1538,6 +1590,68 @@ mod tests {
         assert!(
             (half.check.conflict_share - 0.5 * full).abs() < 1e-12,
             "{half:?}"
+        );
+    }
+
+    /// `Memory::track` as it was first written: the points in slot order, sorted by age.
+    fn track_by_sorting(
+        m: &Memory,
+        sensor: usize,
+        within: impl Fn(Real) -> bool,
+        out: &mut [(Real, Real, Real)],
+    ) -> usize {
+        let mut n = 0;
+        for p in &m.points {
+            if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
+                out[n] = (p.age_m, p.x, p.y);
+                n += 1;
+            }
+        }
+        out[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        n
+    }
+
+    #[test]
+    fn a_sensors_track_is_its_points_sorted_by_age_whatever_the_ring_holds() {
+        let law = Lookahead::DEFAULT;
+        let mut m = Memory::new();
+        // Speeds that make the ring wrap, a sensor's newest point replaced out of slot
+        // order, a stop (no ageing) and a reversal; sensor 1 sees nothing for a while.
+        let mut fast_or_slow = [0usize; 2];
+        for k in 0..2000 {
+            let t = k as Real * 0.01;
+            let speed = match k % 400 {
+                0..=99 => 0.45,
+                100..=149 => 0.0,
+                150..=199 => -0.2,
+                _ => 0.3 + 0.002 * (k % 50) as Real,
+            };
+            let wiggle = 0.02 * crate::real::sin(0.05 * k as Real);
+            let mut hits = side_hits(0.2 + wiggle, 0.25 - wiggle);
+            if k % 300 > 250 {
+                hits[1] = None;
+            }
+            m.step(&law, t, &hits, &[], 0.0, speed, 0.61, 2.25);
+            for sensor in 0..4 {
+                // Four slots are too few for a fit's points: the slot order picks which fit.
+                for (cap, within) in [
+                    (4, law.fit_m),
+                    (TRACK_POINTS, law.fit_m),
+                    (2 * TRACK_POINTS, law.memory_m),
+                ] {
+                    let mut a = [(0.0, 0.0, 0.0); 2 * TRACK_POINTS];
+                    let mut b = a;
+                    let na = m.track(sensor, |age| age <= within, &mut a[..cap]);
+                    let nb = track_by_sorting(&m, sensor, |age| age <= within, &mut b[..cap]);
+                    assert_eq!((na, &a[..na]), (nb, &b[..nb]), "step {k} sensor {sensor}");
+                    fast_or_slow[usize::from(na == cap)] += 1;
+                }
+            }
+        }
+        // Both tracks that fit and full ones were compared.
+        assert!(
+            fast_or_slow[0] > 0 && fast_or_slow[1] > 0,
+            "{fast_or_slow:?}"
         );
     }
 }
