@@ -560,10 +560,42 @@ impl<const N: usize> Assist<N> {
         // Sensors whose reading is frozen (stuck): the lookahead law leaves their hits out.
         let mut frozen = [false; N];
         let mut degraded_signal = speed_fault;
-        for (i, (((slot, c), guard), health)) in sensors
+        // Each sensor's reading through its range guard, then the roots of the shaped laws
+        // in a loop of their own: each root is a long chain of dependent multiplications,
+        // and side by side the sensors' chains overlap (the same operations, the same bits).
+        let mut guarded = [(None, SensorStatus::NoReturn); N];
+        for (i, ((slot, guard), g)) in sensors
+            .iter()
+            .zip(state.guards.iter_mut())
+            .zip(guarded.iter_mut())
+            .enumerate()
+        {
+            let Some(p) = slot else { break };
+            let reading = readings
+                .get(i)
+                .copied()
+                .unwrap_or(Reading::Fault(FaultKind::Missing));
+            *g = guarded_distance(
+                settings,
+                p,
+                guard,
+                now_s,
+                reading,
+                partner_m[i],
+                speed,
+                &mut fault_stop,
+            );
+        }
+        let mut roots = [0.0; N];
+        for ((slot, g), root) in sensors.iter().zip(&guarded).zip(roots.iter_mut()) {
+            let Some(p) = slot else { break };
+            if let (Some(plan), Some(d)) = (p.shared_root, g.0) {
+                *root = plan.eval(d);
+            }
+        }
+        for (i, ((slot, c), health)) in sensors
             .iter()
             .zip(contributions.iter_mut())
-            .zip(state.guards.iter_mut())
             .zip(state.health.iter_mut())
             .enumerate()
         {
@@ -574,16 +606,10 @@ impl<const N: usize> Assist<N> {
                 .unwrap_or(Reading::Fault(FaultKind::Missing));
             // Field by field: building a whole `Contribution` and copying it stalled on store
             // forwarding of its one-byte status, a third of the step's time.
-            let (steer, brake_n, distance_m, status) = contribution(
-                settings,
-                p,
-                guard,
-                now_s,
-                reading,
-                partner_m[i],
-                speed,
-                &mut fault_stop,
-            );
+            let (steer, brake_n, distance_m, status) = match guarded[i] {
+                (Some(d), status) => law(p, d, roots[i], status),
+                (None, status) => (0.0, 0.0, None, status),
+            };
             active.set(Active::RANGE_HELD, status == SensorStatus::Held);
             active.set(Active::SENSOR_SILENT, status == SensorStatus::Substituted);
             let raw_m = match reading {
@@ -825,11 +851,12 @@ impl<const N: usize> Assist<N> {
     }
 }
 
-/// One sensor's contribution after the range guard; sets `stop` for a fault under
+/// One sensor's reading after the range guard: the distance the laws take (`None`: no
+/// contribution) and how the reading was used; sets `stop` for a fault under
 /// [`FaultPolicy::Stop`].
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn contribution(
+fn guarded_distance(
     settings: &Settings,
     p: &Prepared,
     guard: &mut Guard,
@@ -838,7 +865,7 @@ fn contribution(
     partner_m: Real,
     speed_mps: Real,
     stop: &mut bool,
-) -> (Real, Real, Option<Real>, SensorStatus) {
+) -> (Option<Real>, SensorStatus) {
     let mount = &p.config.mount;
     let reading = match reading {
         Reading::Distance(d) => Reading::from_distance_m(d),
@@ -852,11 +879,11 @@ fn contribution(
             guard.forget();
             let status = SensorStatus::Fault(kind);
             return match settings.fault_policy {
-                FaultPolicy::ObstacleAtMinRange => law(p, mount.range_min_m, status),
-                FaultPolicy::Ignore => (0.0, 0.0, None, status),
+                FaultPolicy::ObstacleAtMinRange => (Some(mount.range_min_m), status),
+                FaultPolicy::Ignore => (None, status),
                 FaultPolicy::Stop => {
                     *stop = true;
-                    (0.0, 0.0, None, status)
+                    (None, status)
                 }
             };
         }
@@ -869,33 +896,37 @@ fn contribution(
         partner_m,
         speed_mps,
     );
-    let (d, status) = match guarded {
-        Guarded::Accepted(d) if d == Real::INFINITY => {
-            return (0.0, 0.0, None, SensorStatus::NoReturn);
-        }
+    match guarded {
+        Guarded::Accepted(d) if d == Real::INFINITY => (None, SensorStatus::NoReturn),
         Guarded::Accepted(d) if d < mount.range_min_m => {
-            (mount.range_min_m, SensorStatus::ClampedToMin)
+            (Some(mount.range_min_m), SensorStatus::ClampedToMin)
         }
-        Guarded::Accepted(d) => (d, SensorStatus::Measured),
-        Guarded::Held(d) => (d.max(mount.range_min_m), SensorStatus::Held),
-        Guarded::FoldBack => (mount.range_min_m, SensorStatus::FoldBack),
-        Guarded::Substituted(d) => (d.max(mount.range_min_m), SensorStatus::Substituted),
-    };
-    law(p, d, status)
+        Guarded::Accepted(d) => (Some(d), SensorStatus::Measured),
+        Guarded::Held(d) => (Some(d.max(mount.range_min_m)), SensorStatus::Held),
+        Guarded::FoldBack => (Some(mount.range_min_m), SensorStatus::FoldBack),
+        Guarded::Substituted(d) => (Some(d.max(mount.range_min_m)), SensorStatus::Substituted),
+    }
 }
 
 /// The shaping laws at distance `d` (within the sensor's window): `(signed g, h, d, status)`.
+/// `root` is the shared root `RootPlan::eval(d)` when the sensor has one (unused without).
 #[inline]
-fn law(p: &Prepared, d: Real, status: SensorStatus) -> (Real, Real, Option<Real>, SensorStatus) {
+fn law(
+    p: &Prepared,
+    d: Real,
+    root: Real,
+    status: SensorStatus,
+) -> (Real, Real, Option<Real>, SensorStatus) {
     let mount = &p.config.mount;
     let (g, h) = match p.shared_root {
-        Some(plan) => {
-            let r = plan.eval(d);
-            (
-                p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
-                p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
-            )
-        }
+        Some(_) => (
+            p.config
+                .steer
+                .value_with_root(d, root, p.steer_inv_root_max),
+            p.config
+                .brake
+                .value_with_root(d, root, p.brake_inv_root_max),
+        ),
         None => (
             p.config.steer.value(d, mount.range_max_m),
             p.config.brake.value(d, mount.range_max_m),

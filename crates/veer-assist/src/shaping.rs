@@ -104,27 +104,43 @@ impl RootPlan {
         }
     }
 
-    #[inline]
+    #[inline(always)]
     pub(crate) fn eval(&self, x: Real) -> Real {
+        // One copy of the passes per degree: with `n` known the power is a straight run of
+        // multiplications and the guess's division a multiplication, the same operations
+        // in the same order as a loop over `n` (so the same bits), without its branches and
+        // its 64-bit division.
         match self.n {
             1 => 1.0 / x,
             2 => 1.0 / crate::real::sqrt(x),
             3 => inv_cbrt(x),
-            4..=8 if (ROOT_DOMAIN.0..=ROOT_DOMAIN.1).contains(&x) => {
-                let [c1, c2, c3, c4] = self.c;
-                let mut r = Real::from_bits(self.magic - x.to_bits() / self.n as crate::real::Bits);
-                for _ in 0..3 {
-                    let mut p = r;
-                    for _ in 1..self.n {
-                        p *= r;
-                    }
-                    let e = 1.0 - x * p;
-                    r += r * e * (c1 + e * (c2 + e * (c3 + e * c4)));
-                }
-                r
-            }
+            4 => self.eval_degree::<4>(x),
+            5 => self.eval_degree::<5>(x),
+            6 => self.eval_degree::<6>(x),
+            7 => self.eval_degree::<7>(x),
+            8 => self.eval_degree::<8>(x),
             n => crate::real::pow(x, -1.0 / n as Real),
         }
+    }
+
+    /// `x^(-1/N)` for `self.n == N` in 4..=8: three fourth-order passes from a bit-level
+    /// guess within the root domain, `pow` outside it.
+    #[inline(always)]
+    fn eval_degree<const N: u32>(&self, x: Real) -> Real {
+        if !(ROOT_DOMAIN.0..=ROOT_DOMAIN.1).contains(&x) {
+            return crate::real::pow(x, -1.0 / N as Real);
+        }
+        let [c1, c2, c3, c4] = self.c;
+        let mut r = Real::from_bits(self.magic - x.to_bits() / N as crate::real::Bits);
+        for _ in 0..3 {
+            let mut p = r;
+            for _ in 1..N {
+                p *= r;
+            }
+            let e = 1.0 - x * p;
+            r += r * e * (c1 + e * (c2 + e * (c3 + e * c4)));
+        }
+        r
     }
 }
 
@@ -336,6 +352,36 @@ mod tests {
             }
         }
         assert_eq!(RootPlan::new(4).eval(16.0), 0.5);
+    }
+
+    #[test]
+    fn each_degrees_own_passes_give_the_bits_of_the_loop_over_the_degree() {
+        // The passes as a loop over a run-time degree, as they were written first.
+        fn looped(plan: &RootPlan, x: Real) -> Real {
+            let [c1, c2, c3, c4] = plan.c;
+            let mut r = Real::from_bits(plan.magic - x.to_bits() / plan.n as crate::real::Bits);
+            for _ in 0..3 {
+                let mut p = r;
+                for _ in 1..plan.n {
+                    p *= r;
+                }
+                let e = 1.0 - x * p;
+                r += r * e * (c1 + e * (c2 + e * (c3 + e * c4)));
+            }
+            r
+        }
+        for n in 4..=8 {
+            let plan = RootPlan::new(n);
+            let mut x: Real = 1e-4;
+            while x < 1e4 {
+                assert_eq!(
+                    plan.eval(x).to_bits(),
+                    looped(&plan, x).to_bits(),
+                    "n {n}, {x}"
+                );
+                x *= 1.0007;
+            }
+        }
     }
 
     #[test]

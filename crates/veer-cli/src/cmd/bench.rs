@@ -32,6 +32,224 @@ pub struct Args {
     /// and with a linear scan (up to 10,000), in one run.
     #[arg(long)]
     pub sweep: bool,
+    /// The closed loop against a bare loop written by hand with the same vehicle model,
+    /// ray casts, contact test and the paper's law (eq. 11-12 summed directly, no fail-safe
+    /// layer, no sensor noise, timing or odometry model): three rounds, in each the two
+    /// loops taking turns for `--seconds` each, one core, and the ratio of steps per second
+    /// (shaped laws only).
+    #[arg(long)]
+    pub bare: bool,
+}
+
+/// Rounds of `--bare`.
+const BARE_ROUNDS: usize = 3;
+
+/// Steps per second of the bare loop on `sc` over at least `seconds`: from the start pose,
+/// the on/off operator's push, each 1 ms step four ray casts (each sensor's rays), the shaped
+/// laws summed, the servo, RK4 and the footprint's contact test, an episode ending at the
+/// goal, a contact or the duration.
+fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, f64)> {
+    use veer_sim::geometry::{PreparedRect, Vec2};
+    use veer_sim::vehicle::{VehicleInput, VehicleModel, VehicleState};
+    let setup = &sc.setup;
+    let Some(assist) = &setup.assist else {
+        return Err(CliError::input("--bare: the scenario has no assist"));
+    };
+    if !assist.settings().law.is_shaped() {
+        return Err(CliError::input(
+            "--bare: the bare loop is the paper's law; use a shaped preset (veer-calibrated, paper-table1)",
+        ));
+    }
+    let dt = setup.timing.physics_dt_s;
+    let model = VehicleModel::new(setup.robot.vehicle);
+    let k = veer_sim::sim::integration_steps(&setup.robot.vehicle, dt);
+    let h = dt / k as f64;
+    let fp = &setup.robot.footprint;
+    // Each sensor: its shaping laws and mount, and its rays in the body frame.
+    struct Beam {
+        config: veer_assist::SensorConfig,
+        rays: Vec<(f64, f64)>,
+        /// Braking over steering when both are the same root law but for the gain (as in
+        /// the shipped presets): one root serves both, as in the assist.
+        brake_per_steer: Option<f64>,
+    }
+    let beams: Vec<Beam> = setup
+        .robot
+        .sensors
+        .iter()
+        .enumerate()
+        .filter_map(|(i, spec)| {
+            let config = *assist.sensor(i)?;
+            let n = (spec.model.beam_rays as usize).clamp(1, 8);
+            let rays = (0..n)
+                .map(|k| {
+                    let frac = if n == 1 {
+                        0.0
+                    } else {
+                        k as f64 / (n - 1) as f64 - 0.5
+                    };
+                    let a = spec.mount.beam_angle_rad + frac * spec.model.beam_width_rad;
+                    (a.cos(), a.sin())
+                })
+                .collect();
+            use veer_assist::Shaping::{Root, RootContinuous};
+            let brake_per_steer = match (config.steer, config.brake) {
+                (Root { gain: a, n }, Root { gain: b, n: m })
+                | (RootContinuous { gain: a, n }, RootContinuous { gain: b, n: m })
+                    if n == m && a != 0.0 =>
+                {
+                    Some(b / a)
+                }
+                _ => None,
+            };
+            Some(Beam {
+                config,
+                rays,
+                brake_per_steer,
+            })
+        })
+        .collect();
+    let limits = assist.settings().limits;
+    let op = OnOff::default();
+    let start = Instant::now();
+    let mut steps = 0u64;
+    while start.elapsed().as_secs_f64() < seconds {
+        let mut state = VehicleState {
+            x_m: setup.start.x_m,
+            y_m: setup.start.y_m,
+            heading_rad: setup.start.heading_rad,
+            ux_mps: 0.0,
+            uy_mps: 0.0,
+            yaw_rate_radps: 0.0,
+        };
+        let mut servo = setup.robot.steering;
+        servo.reset(0.0);
+        let mut t = 0.0;
+        let (mut sin, mut cos) = state.heading_rad.sin_cos();
+        let mut n = 0u64;
+        while t < setup.timing.duration_s {
+            let cmd = op.command(true, t);
+            // The paper's law: the operator's command, plus each sensor's correction, less
+            // its braking, limited; braking never drives the robot backward.
+            let (mut steer, mut brake) = (cmd.steer_rad, 0.0);
+            for b in &beams {
+                let m = &b.config.mount;
+                let ox = state.x_m + cos * m.offset_m - sin * m.lateral_m;
+                let oy = state.y_m + sin * m.offset_m + cos * m.lateral_m;
+                let mut nearest = f64::INFINITY;
+                for &(c, s) in &b.rays {
+                    let dir = Vec2::new(cos * c - sin * s, sin * c + cos * s);
+                    if let Some(d) =
+                        setup
+                            .world
+                            .cast_ray(Vec2::new(ox, oy), dir, m.range_max_m.min(nearest))
+                    {
+                        nearest = nearest.min(d);
+                    }
+                }
+                if nearest.is_finite() {
+                    let d = nearest.max(m.range_min_m);
+                    let g = b.config.steer.value(d, m.range_max_m);
+                    steer += m.side.steer_sign() * g;
+                    brake += match b.brake_per_steer {
+                        Some(k) => k * g,
+                        None => b.config.brake.value(d, m.range_max_m),
+                    };
+                }
+            }
+            let smax = limits.steer_max_rad;
+            let steer = steer.clamp(-smax, smax);
+            let brake = brake.min(limits.brake_force_max_n);
+            let force = if state.ux_mps > 0.0 {
+                cmd.force_n - brake
+            } else {
+                (cmd.force_n - brake).max(0.0)
+            };
+            let wheel = servo.step(steer, dt);
+            let input = VehicleInput {
+                wheel_angle_rad: wheel,
+                drive_force_n: force,
+            };
+            let mut next = model.rk4_step(&state, &input, h);
+            for _ in 1..k {
+                next = model.rk4_step(&next, &input, h);
+            }
+            n += 1;
+            t = n as f64 * dt;
+            (sin, cos) = next.heading_rad.sin_cos();
+            state = next;
+            let centre = Vec2::new(
+                state.x_m + cos * fp.centre_offset_m,
+                state.y_m + sin * fp.centre_offset_m,
+            );
+            let rect = PreparedRect::from_axes(
+                centre,
+                Vec2::new(cos, sin),
+                fp.length_m / 2.0,
+                fp.width_m / 2.0,
+            );
+            if setup.world.prepared_rect_contact(&rect).is_some()
+                || setup.goal.is_some_and(|g| g.contains(state.x_m, state.y_m))
+                || !state.x_m.is_finite()
+            {
+                break;
+            }
+        }
+        steps += n;
+    }
+    Ok((steps, start.elapsed().as_secs_f64()))
+}
+
+/// Slices of a `--bare` round: the two loops take turns this often, so a machine whose load
+/// changes slows both alike.
+const BARE_SLICES: usize = 10;
+
+/// `--bare`: rounds of the closed loop and the bare loop, taking turns, and their ratios.
+fn bare(args: &Args, sc: &Scenario) -> CliResult {
+    let mut sim = Simulator::new(sc.setup.clone());
+    measure(&mut sim, 0.2, 0);
+    bare_rate(sc, 0.2)?;
+    let slice = args.seconds / BARE_SLICES as f64;
+    let mut rows = Vec::new();
+    for round in 0..BARE_ROUNDS {
+        let (mut closed_steps, mut closed_s, mut bare_steps, mut bare_s) = (0, 0.0, 0, 0.0);
+        for k in 0..BARE_SLICES {
+            let (steps, elapsed, _) = measure(&mut sim, slice, 1 + k as u64);
+            closed_steps += steps;
+            closed_s += elapsed;
+            let (steps, elapsed) = bare_rate(sc, slice)?;
+            bare_steps += steps;
+            bare_s += elapsed;
+        }
+        let closed = closed_steps as f64 / closed_s;
+        let bare = bare_steps as f64 / bare_s;
+        rows.push((closed, bare, closed / bare));
+        if !args.json {
+            outln!(
+                "round {}: closed loop {closed:>10.0} steps/s, bare loop {bare:>10.0} steps/s: {:.2} of the bare loop",
+                round + 1,
+                closed / bare
+            );
+        }
+    }
+    let mut ratios: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    if args.json {
+        outln!(
+            "{}",
+            serde_json::json!({
+                "scenario": sc.name,
+                "rounds": rows.iter().map(|r| serde_json::json!({
+                    "steps_per_s": r.0, "bare_steps_per_s": r.1, "ratio": r.2,
+                })).collect::<Vec<_>>(),
+                "median_ratio": median,
+            })
+        );
+    } else {
+        outln!("median: {median:.2} of the bare loop");
+    }
+    Ok(())
 }
 
 /// The world sizes of `--sweep`, segments (the first is the scenario as it is).
@@ -151,6 +369,15 @@ pub fn run(args: &Args) -> CliResult {
         return Err(CliError::input("--seconds: must be a positive number"));
     }
     let sc = prepare(args)?;
+    if args.bare {
+        if !args.json {
+            outln!(
+                "{}: the closed loop against a bare loop of the same model, casts and law, one core",
+                sc.name
+            );
+        }
+        return bare(args, &sc);
+    }
     if args.sweep {
         if !args.json {
             outln!(
