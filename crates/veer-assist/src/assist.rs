@@ -258,6 +258,18 @@ struct Prepared {
     brake_inv_root_max: Real,
     /// The root both laws share (same degree), so one root serves both.
     shared_root: Option<RootPlan>,
+    /// Bit `j`: sensor `j` (below 64) is this one's partner for the silent-sensor check
+    /// ([`partners`]).
+    partners: u64,
+}
+
+/// Whether sensor `o` is a partner of sensor `p` for the silent-sensor check of the range
+/// guard: on the same side and looking the same way (within 10 degrees), so a
+/// forward-looking sensor's silence says nothing of the side wall.
+fn partners(p: &SensorConfig, o: &SensorConfig) -> bool {
+    let (a, b) = (p.mount.beam_angle_rad, o.mount.beam_angle_rad);
+    o.mount.side == p.mount.side
+        && crate::real::cos(a - b).partial_cmp(&PARTNER_COS) != Some(core::cmp::Ordering::Less)
 }
 
 /// The safety functions' memory, one per assist.
@@ -373,11 +385,18 @@ impl<const N: usize> Assist<N> {
                 (Some(a), Some(b)) if a == b => Some(RootPlan::new(a)),
                 _ => None,
             };
+            let mut mask = 0;
+            for (j, o) in sensors.iter().enumerate().take(64) {
+                if j != index && partners(s, o) {
+                    mask |= 1 << j;
+                }
+            }
             *slot = Some(Prepared {
                 config: *s,
                 steer_inv_root_max: max_root(&s.steer),
                 brake_inv_root_max: max_root(&s.brake),
                 shared_root,
+                partners: mask,
             });
         }
         Ok(Assist {
@@ -539,13 +558,13 @@ impl<const N: usize> Assist<N> {
             let Some(p) = slot else { break };
             for (j, other) in sensors.iter().enumerate() {
                 let Some(o) = other else { break };
-                // A partner is on the same side and looks the same way (within 10 degrees):
-                // a forward-looking sensor's silence says nothing of the side wall.
-                let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
-                if j == i
-                    || o.config.mount.side != p.config.mount.side
-                    || crate::real::cos(a - b) < PARTNER_COS
-                {
+                // Worked out once in `new` for the first 64 sensors.
+                let partner = if j < 64 {
+                    p.partners >> j & 1 == 1
+                } else {
+                    j != i && partners(&p.config, &o.config)
+                };
+                if !partner {
                     continue;
                 }
                 if let Some(&Reading::Distance(d)) = readings.get(j)
