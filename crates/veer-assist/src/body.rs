@@ -462,17 +462,21 @@ mod tests {
         ) {
             // A point on the circle through a corner of the grown body about the turning
             // centre, at any angle: on the inner or outer rim of the annulus or between.
+            let (k, angle, rim, margin, cap) =
+                (k as Real, angle as Real, rim as Real, margin as Real, cap as Real);
             let b = body();
-            let kappa = if left { k } else { -k } as Real;
+            let kappa = if left { k } else { -k };
             let r = 1.0 / k;
-            let w = b.half_width + margin as Real;
+            let w = b.half_width + margin;
             let inner = if r > w { r - w } else { 0.0 };
-            let outer = (((b.x_front + margin).powi(2)) + (w + r).powi(2)).sqrt();
+            let outer = crate::real::sqrt(
+                (b.x_front + margin) * (b.x_front + margin) + (w + r) * (w + r),
+            );
             let rho = inner + (outer - inner) * rim;
-            let (qx, qy) = (rho * angle.cos(), rho * angle.sin());
+            let (qx, qy) = (rho * crate::real::cos(angle), rho * crate::real::sin(angle));
             let (x, y) = (qx, if left { qy + r } else { -(qy + r) });
-            if !b.sweep(kappa, margin as Real, cap as Real).may_reach(x, y) {
-                let s = b.contact(x, y, kappa, margin as Real);
+            if !b.sweep(kappa, margin, cap).may_reach(x, y) {
+                let s = b.contact(x, y, kappa, margin);
                 prop_assert!(s >= cap || s.is_nan(), "({x}, {y}) kappa {kappa}: {s} < {cap}");
             }
         }
