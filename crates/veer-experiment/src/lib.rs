@@ -8,11 +8,16 @@
 //!   cap) and the assisted worst case (the on/off operator, steering and braking by the
 //!   assist alone), seeded per trial by a fixed hash, run in parallel in a fixed order.
 //! - [`statistics`]: mean, standard deviation, t-based and bootstrap 95 % intervals.
-//! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours.
+//! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours; [`check`]:
+//!   the one type of every check (the paper's claim, the suite's, the benchmark's).
+//! - [`work`]: the experiment as units of work, run whole ([`work::run_experiment`]) or
+//!   split across machines and merged.
 //! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
 //! - [`tune`]: the documented, reproducible search behind the `veer-calibrated` preset.
 //! - [`suite`]: the course suite's measures per course and operator, and the checks of an
 //!   assist that does no harm.
+//! - [`target`]: a configuration's thresholds (share of manual collisions left, harm per
+//!   course, time ratio), checked per preset.
 //! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
 //!   same seeds without it.
 //! - [`benchmark`]: every assist (today's baselines, the paper's law, veer's own) on the
@@ -24,6 +29,7 @@
 //! `veer-assist`.
 
 pub mod benchmark;
+pub mod check;
 pub mod config;
 pub mod faults;
 pub mod knobs;
@@ -33,5 +39,6 @@ pub mod report;
 pub mod shard;
 pub mod statistics;
 pub mod suite;
+pub mod target;
 pub mod tune;
 pub mod work;
