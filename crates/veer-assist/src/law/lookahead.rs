@@ -8,7 +8,7 @@ use crate::error::{ConfigError, Problem};
 use crate::law::decide::{Decide, Decision, Request, Verdict};
 use crate::law::path::PathCheck;
 use crate::perception::Perception;
-use crate::perception::scene::{ASSUMED_POINTS, FREE, Point, Scene};
+use crate::perception::scene::{ASSUMED_POINTS, FREE, MEMORY_POINTS, Point, Scene};
 use crate::status::Contribution;
 
 pub use crate::lookahead_params::Lookahead;
@@ -153,6 +153,21 @@ impl Arcs<'_> {
         decel_mps2: Real,
     ) -> Choice {
         let (ahead, walls) = (&scene.ahead[..], scene.walls);
+        // The kept points every steering is checked against, gathered once (in order).
+        let mut gathered = [FREE; MEMORY_POINTS];
+        let mut n = 0;
+        for (p, slot) in self
+            .points
+            .iter()
+            .filter(|p| p.age_m < law.memory_m)
+            .zip(gathered.iter_mut())
+        {
+            *slot = *p;
+            n += 1;
+        }
+        let kept = Arcs {
+            points: &gathered[..n],
+        };
         let u = speed.max(0.0);
         let required = u * u / (2.0 * decel_mps2) + u * law.headway_s + law.stop_margin_m;
         // What the braking works to: the seen points and the end of the way known to be free
@@ -186,14 +201,20 @@ impl Arcs<'_> {
                 .find_map(|tier| {
                     let margin =
                         top_m + (law.margin_m - top_m) * tier as Real / (TIERS - 1) as Real;
-                    self.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
+                    kept.nearest_clear(law, ahead, preferred, judged, margin, steer_max_rad)
                 })
-                .unwrap_or_else(|| self.longest(law, ahead, preferred, judged, steer_max_rad))
+                .unwrap_or_else(|| kept.longest(law, ahead, preferred, judged, steer_max_rad))
         };
-        let (op_free, _) = self.free_path(law, &known, preferred, required, law.margin_m);
-        let (free_m, limit) = self.free_path(law, &known, steer, required, law.margin_m);
+        let operator = kept.free_path(law, &known, preferred, required, law.margin_m);
+        let op_free = operator.0;
+        // Kept (the common case), the steering's free path is the operator's.
+        let (free_m, limit) = if steer.to_bits() == preferred.to_bits() {
+            operator
+        } else {
+            kept.free_path(law, &known, steer, required, law.margin_m)
+        };
         let limit = if steer != preferred {
-            limit.or(self.free_path(law, ahead, preferred, required, top_m).1)
+            limit.or(kept.free_path(law, ahead, preferred, required, top_m).1)
         } else {
             limit
         };
@@ -286,7 +307,12 @@ impl Arcs<'_> {
         margin: Real,
         steer_max_rad: Real,
     ) -> Option<Real> {
-        let clear = |delta: Real| self.free_path(law, ahead, delta, required, margin).0 >= required;
+        // Clear or not is all it needs: the scan stops at the first point within `required`.
+        let clear = |delta: Real| {
+            self.free_path_above(law, ahead, delta, required, margin, required)
+                .0
+                >= required
+        };
         if clear(preferred) {
             return Some(preferred);
         }
@@ -327,7 +353,10 @@ impl Arcs<'_> {
         let mut best = (preferred, own);
         for c in 0..CANDIDATES {
             let delta = -steer_max_rad + 2.0 * steer_max_rad * c as Real / (CANDIDATES - 1) as Real;
-            let f = self.free_path(law, ahead, delta, required, law.margin_m).0;
+            // A candidate already shorter than the best cannot win: its scan may stop there.
+            let f = self
+                .free_path_above(law, ahead, delta, required, law.margin_m, best.1)
+                .0;
             let nearer = (delta - preferred).abs() < (best.0 - preferred).abs();
             if f > best.1 || (f == best.1 && nearer) {
                 best = (delta, f);
@@ -351,9 +380,27 @@ impl Arcs<'_> {
         cap: Real,
         margin: Real,
     ) -> (Real, Option<usize>) {
+        self.free_path_above(law, ahead, delta, cap, margin, Real::NEG_INFINITY)
+    }
+
+    /// [`Arcs::free_path`], but it may stop as soon as the free path is below `floor` (the
+    /// value returned is then below `floor` too, the sensor may be another): for a caller
+    /// that only compares it with `floor`.
+    fn free_path_above(
+        &self,
+        law: &Lookahead,
+        ahead: &[Point],
+        delta: Real,
+        cap: Real,
+        margin: Real,
+        floor: Real,
+    ) -> (Real, Option<usize>) {
         let body = Body::of(&law.footprint());
         let kappa = crate::real::tan(delta) / law.wheelbase_m;
         let reach = cap + body.reach + margin;
+        // Points the body cannot reach within `cap` give a contact of at least `cap`: never
+        // shorter than `free`, so they are passed over without the exact contact.
+        let sweep = body.sweep(kappa, margin, cap);
         let mut free = cap;
         let mut limit = None;
         for p in self
@@ -362,13 +409,16 @@ impl Arcs<'_> {
             .filter(|p| p.age_m < law.memory_m)
             .chain(ahead.iter().filter(|p| p.age_m == 0.0))
         {
-            if p.x * p.x + p.y * p.y > reach * reach {
+            if p.x * p.x + p.y * p.y > reach * reach || !sweep.may_reach(p.x, p.y) {
                 continue;
             }
             let s = body.contact(p.x, p.y, kappa, margin);
             if s < free {
                 free = s;
                 limit = Some(p.sensor as usize);
+                if free < floor {
+                    break;
+                }
             }
         }
         (free, limit)

@@ -71,16 +71,32 @@ impl Decide for Paper<'_> {
     ) -> Decision {
         let mut correction = 0.0;
         let mut brake = 0.0;
-        for (slot, c) in self.sensors.iter().zip(shares.iter_mut()) {
-            let Some(p) = slot else { break };
-            let (steer, brake_n) = match c.distance_m {
-                Some(d) => law(p, d),
-                None => (0.0, 0.0),
-            };
-            correction += steer;
-            brake += brake_n;
-            c.steer_rad = steer;
-            c.brake_n = brake_n;
+        // Eight sensors at a time, the shared roots first in a loop of their own: each root
+        // is a long chain of dependent multiplications, and side by side the sensors'
+        // chains overlap (the same operations, the same bits).
+        for (sensors, shares) in self
+            .sensors
+            .chunks(ROOT_BATCH)
+            .zip(shares.chunks_mut(ROOT_BATCH))
+        {
+            let mut roots = [0.0; ROOT_BATCH];
+            for ((slot, c), root) in sensors.iter().zip(shares.iter()).zip(roots.iter_mut()) {
+                let Some(p) = slot else { break };
+                if let (Some(plan), Some(d)) = (p.shared_root, c.distance_m) {
+                    *root = plan.eval(d);
+                }
+            }
+            for ((slot, c), &root) in sensors.iter().zip(shares.iter_mut()).zip(roots.iter()) {
+                let Some(p) = slot else { break };
+                let (steer, brake_n) = match c.distance_m {
+                    Some(d) => law(p, d, root),
+                    None => (0.0, 0.0),
+                };
+                correction += steer;
+                brake += brake_n;
+                c.steer_rad = steer;
+                c.brake_n = brake_n;
+            }
         }
         Decision {
             correction_rad: correction,
@@ -91,18 +107,23 @@ impl Decide for Paper<'_> {
     }
 }
 
-/// The shaping laws at distance `d` (within the sensor's window): `(signed g, h)`.
+/// Sensors whose shared roots [`Paper`] works out side by side.
+const ROOT_BATCH: usize = 8;
+
+/// The shaping laws at distance `d` (within the sensor's window): `(signed g, h)`. `root`
+/// is the shared root `RootPlan::eval(d)` when the sensor has one (unused without).
 #[inline]
-fn law(p: &Prepared, d: Real) -> (Real, Real) {
+fn law(p: &Prepared, d: Real, root: Real) -> (Real, Real) {
     let mount = &p.config.mount;
     let (g, h) = match p.shared_root {
-        Some(plan) => {
-            let r = plan.eval(d);
-            (
-                p.config.steer.value_with_root(d, r, p.steer_inv_root_max),
-                p.config.brake.value_with_root(d, r, p.brake_inv_root_max),
-            )
-        }
+        Some(_) => (
+            p.config
+                .steer
+                .value_with_root(d, root, p.steer_inv_root_max),
+            p.config
+                .brake
+                .value_with_root(d, root, p.brake_inv_root_max),
+        ),
         None => (
             p.config.steer.value(d, mount.range_max_m),
             p.config.brake.value(d, mount.range_max_m),

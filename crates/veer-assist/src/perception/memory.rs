@@ -399,7 +399,47 @@ impl Memory {
         within: impl Fn(Real) -> bool,
         out: &mut [(Real, Real, Real)],
     ) -> usize {
+        // Fast path: walked backward from the ring's next slot the points come nearly
+        // newest first (a sensor's replaced point may be the one before its newest), so an
+        // insertion sort has little to do. With every age distinct the sorted order is the
+        // only one, whatever the order walked; a tie, or more points than `out` holds (the
+        // slot order decides which are left out), takes the path below, as before.
         let mut n = 0;
+        let mut fast = true;
+        let next = self.next.min(MEMORY_POINTS);
+        let (recent, earlier) = self.points.split_at(next);
+        for p in recent.iter().rev().chain(earlier.iter().rev()) {
+            if p.sensor as usize != sensor || !within(p.age_m) {
+                continue;
+            }
+            if n == out.len() {
+                fast = false;
+                break;
+            }
+            let mut j = n;
+            while j > 0 {
+                match out[j - 1].0.total_cmp(&p.age_m) {
+                    core::cmp::Ordering::Greater => {
+                        out[j] = out[j - 1];
+                        j -= 1;
+                    }
+                    core::cmp::Ordering::Less => break,
+                    core::cmp::Ordering::Equal => {
+                        fast = false;
+                        break;
+                    }
+                }
+            }
+            if !fast {
+                break;
+            }
+            out[j] = (p.age_m, p.x, p.y);
+            n += 1;
+        }
+        if fast {
+            return n;
+        }
+        n = 0;
         for p in &self.points {
             if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
                 out[n] = (p.age_m, p.x, p.y);
@@ -467,4 +507,98 @@ fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
     }
     let d = crate::real::sqrt(dx * dx + dy * dy);
     Some((dx / d, dy / d))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `Memory::track` as it was first written: the points in slot order, sorted by age.
+    fn track_by_sorting(
+        m: &Memory,
+        sensor: usize,
+        within: impl Fn(Real) -> bool,
+        out: &mut [(Real, Real, Real)],
+    ) -> usize {
+        let mut n = 0;
+        for p in &m.points {
+            if p.sensor as usize == sensor && within(p.age_m) && n < out.len() {
+                out[n] = (p.age_m, p.x, p.y);
+                n += 1;
+            }
+        }
+        out[..n].sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
+        n
+    }
+
+    #[test]
+    fn a_sensors_track_is_its_points_sorted_by_age_whatever_the_ring_holds() {
+        // The lookahead law's defaults.
+        let params = Perception {
+            front_m: 0.15,
+            rear_m: 0.11,
+            half_width_m: 0.08,
+            wheelbase_m: 0.16,
+            rear_axle_m: 0.07,
+            memory_m: 0.5,
+            spacing_m: 0.02,
+            fit_m: 0.12,
+            extrapolate_m: 0.5,
+            lane_preview_m: 0.6,
+            lane_max_rad: 0.25,
+            lane_hold_m: 2.0,
+            lane_keeping: true,
+        };
+        let at = |x: Real, y: Real, side| {
+            Some(Hit {
+                x: x + params.rear_axle_m,
+                y,
+                near_fold: false,
+                side_looking: true,
+                side,
+            })
+        };
+        let mut m = Memory::new();
+        // Speeds that make the ring wrap, a sensor's newest point replaced out of slot
+        // order, a stop (no ageing) and a reversal; sensor 1 sees nothing for a while.
+        let mut fit_or_full = [0usize; 2];
+        for k in 0..2000 {
+            let t = k as Real * 0.01;
+            let speed = match k % 400 {
+                0..=99 => 0.45,
+                100..=149 => 0.0,
+                150..=199 => -0.2,
+                _ => 0.3 + 0.002 * (k % 50) as Real,
+            };
+            let wiggle = 0.02 * crate::real::sin(0.05 * k as Real);
+            let (left, right) = (0.28 + wiggle, 0.33 - wiggle);
+            let mut hits = [
+                at(0.10, left, 1),
+                at(0.02, left, 1),
+                at(0.10, -right, -1),
+                at(0.02, -right, -1),
+            ];
+            if k % 300 > 250 {
+                hits[1] = None;
+            }
+            let _ = m.perceive(&params, t, &hits, &[], speed);
+            for sensor in 0..4 {
+                // Four slots are too few for a fit's points: the slot order picks which fit.
+                for (cap, within) in [
+                    (4, params.fit_m),
+                    (TRACK_POINTS, params.fit_m),
+                    (2 * TRACK_POINTS, params.memory_m),
+                ] {
+                    let mut a = [(0.0, 0.0, 0.0); 2 * TRACK_POINTS];
+                    let mut b = a;
+                    let na = m.track(sensor, |age| age <= within, &mut a[..cap]);
+                    let nb = track_by_sorting(&m, sensor, |age| age <= within, &mut b[..cap]);
+                    assert_eq!((na, &a[..na]), (nb, &b[..nb]), "step {k} sensor {sensor}");
+                    fit_or_full[usize::from(na == cap)] += 1;
+                }
+            }
+        }
+        // Both tracks that fit and full ones were compared.
+        assert!(fit_or_full[0] > 0 && fit_or_full[1] > 0, "{fit_or_full:?}");
+    }
 }
