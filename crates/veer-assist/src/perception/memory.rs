@@ -535,18 +535,7 @@ mod tests {
     fn a_sensors_track_is_its_points_sorted_by_age_whatever_the_ring_holds() {
         // The lookahead law's defaults.
         let params = Perception {
-            front_m: 0.15,
-            rear_m: 0.11,
-            half_width_m: 0.08,
-            wheelbase_m: 0.16,
-            rear_axle_m: 0.07,
-            memory_m: 0.5,
-            spacing_m: 0.02,
-            fit_m: 0.12,
-            extrapolate_m: 0.5,
-            lane_preview_m: 0.6,
-            lane_max_rad: 0.25,
-            lane_hold_m: 2.0,
+            law: crate::lookahead_params::Lookahead::DEFAULT,
             lane_keeping: true,
         };
         let at = |x: Real, y: Real, side| {
