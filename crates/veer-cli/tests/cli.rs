@@ -1255,3 +1255,38 @@ fn an_interrupted_run_over_an_older_one_leaves_no_older_results_unmarked() {
     assert_eq!(names, [".veer-outputs", "shard.json"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The main job: its summary opens with one verdict line per claim of the paper, its report
+/// names the configuration as typed from the working directory, and a failed check (the
+/// time ratio) exits with 1, not with bad input's 2.
+#[test]
+fn the_main_job_opens_with_its_verdict_and_a_failed_check_exits_1() {
+    let dir = tmp("verdict");
+    let out = dir.join("out");
+    let o = veer(&["experiment", "--seeds", "1", "--out", out.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    let lines: Vec<&str> = text.lines().collect();
+    for (line, id) in lines
+        .iter()
+        .zip(["(a) Table 2", "(b) The on/off", "(c) Fig. 6"])
+    {
+        assert!(line.starts_with(id), "{line}");
+    }
+    assert!(lines[2].contains("1.074") && lines[3].starts_with("Not in the paper:"));
+    assert!(
+        !text.contains("suite:") && !text.contains(" 1 collisions"),
+        "{text}"
+    );
+    let failed = text.lines().any(|l| l.starts_with("[FAIL]"));
+    assert_eq!(
+        o.status.code(),
+        Some(if failed { 1 } else { 0 }),
+        "{}",
+        stderr(&o)
+    );
+    let md = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        md.contains("Configuration: experiments/paper.toml."),
+        "{md}"
+    );
+}

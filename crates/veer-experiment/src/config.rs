@@ -13,7 +13,9 @@ pub struct ExperimentConfig {
     /// Scenario names (shipped scenarios) or paths of the courses, in report order.
     /// Default: `course-fig4`, `corridor-straight`, `course-fig4-mirrored`.
     pub courses: Vec<String>,
-    /// Human-like operators by name (`veer_sim::operator::human::NAMES`). Default: all six.
+    /// Human-like operators by name (`veer_sim::operator::human::known_names`). Default:
+    /// the set calibrated to the paper's Table 2, `person-1` .. `person-6`
+    /// (`veer_sim::operator::human::PERSONS`).
     pub operators: Vec<String>,
     /// Repetitions per course and operator (operator and sensor noise differ). Default 20.
     pub seeds: u32,
@@ -52,7 +54,7 @@ impl Default for ExperimentConfig {
     fn default() -> Self {
         ExperimentConfig {
             courses: DEFAULT_COURSES.iter().map(|s| s.to_string()).collect(),
-            operators: veer_sim::operator::human::NAMES
+            operators: veer_sim::operator::human::PERSONS
                 .iter()
                 .map(|s| s.to_string())
                 .collect(),
@@ -127,7 +129,9 @@ impl ExperimentConfig {
                 return Err(format!(
                     "field `operators`: unknown operator `{}`; known: {}",
                     veer_input::excerpt(o),
-                    veer_sim::operator::human::NAMES.join(", ")
+                    veer_sim::operator::human::known_names()
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
         }

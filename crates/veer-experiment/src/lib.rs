@@ -10,6 +10,8 @@
 //! - [`statistics`]: mean, standard deviation, t-based and bootstrap 95 % intervals.
 //! - [`report`]: `results.json` and `report.md`, the paper's numbers beside ours; [`check`]:
 //!   the one type of every check (the paper's claim, the suite's, the benchmark's).
+//! - [`verdict`]: one line per claim of the paper, reproduced or not, with the figure, its
+//!   interval and where the method differs; `report.md` and the console open with them.
 //! - [`work`]: the experiment as units of work, run whole ([`work::run_experiment`]) or
 //!   split across machines and merged.
 //! - [`plots`]: Fig. 5-8 and maps of the trajectories, as SVG and PNG.
@@ -41,4 +43,5 @@ pub mod statistics;
 pub mod suite;
 pub mod target;
 pub mod tune;
+pub mod verdict;
 pub mod work;

@@ -3,6 +3,7 @@
 //! and `report.md` (the paper's Table 2 and Fig. 6 beside ours, and Table 1's outcome).
 
 pub use crate::check::Check;
+use crate::check::count;
 use crate::protocol::{Cell, Drive, Plan};
 use crate::statistics::{Estimate, estimate, mean, mean_ci_bootstrap, ratio_of_means, wilson95};
 
@@ -160,10 +161,29 @@ pub struct Results {
     pub mean_time_manual_s: f64,
     /// Mean over operators of their mean assisted (on/off) time, s.
     pub mean_time_assisted_s: f64,
-    /// Ratio of mean assisted to mean manual time over paired runs (both reached the goal).
+    /// The course Table 2's claim is judged on: the paper's (`course-fig4`,
+    /// [`crate::verdict::PAPER_COURSE`]) if the plan has it; `None`: over every course.
+    pub table2_course: Option<String>,
+    /// Mean collisions per manual series over every operator and seed of that course (of
+    /// every course without it).
+    pub manual_collisions_per_series: f64,
+    /// Its percentile bootstrap 95 % interval.
+    pub manual_collisions_per_series_ci95: Option<[f64; 2]>,
+    /// The paper's ratio (Fig. 6): mean on/off worst-case time over mean manual time (each
+    /// series' last trial), over paired cells (both reached the goal).
     pub time_ratio: Option<f64>,
     /// Bootstrap 95 % interval of the ratio.
     pub time_ratio_ci95: Option<[f64; 2]>,
+    /// Cells the ratio is over.
+    pub time_ratio_pairs: usize,
+    /// Not in the paper: the human-like operators' mean time with the assist over their own
+    /// manual time (each series' first trial, the same seed), over cells where both reached
+    /// the goal; `None` without human + assist runs.
+    pub time_ratio_human_assisted: Option<f64>,
+    /// Its bootstrap 95 % interval.
+    pub time_ratio_human_assisted_ci95: Option<[f64; 2]>,
+    /// Cells it is over.
+    pub time_ratio_human_assisted_pairs: usize,
     /// Mean over operators of their human-assisted time, s.
     pub mean_time_human_assisted_s: Option<f64>,
     /// Per course.
@@ -174,10 +194,13 @@ pub struct Results {
     pub comparisons: Vec<Comparison>,
     /// Checks of the paper's claim.
     pub checks: Vec<Check>,
+    /// One line per claim of the paper, reproduced or not ([`crate::verdict`]).
+    pub verdict: Vec<crate::verdict::Claim>,
     /// The course suite's measures for the main preset, per course and per course and
     /// operator (`docs/suite.md`); empty without the human-like operators assisted.
     pub suite: Vec<SuiteRow>,
-    /// The suite's checks of an assist that does no harm, for the main preset.
+    /// The suite's checks of an assist that does no harm, for the main preset, over the
+    /// plan's suite courses (none if it has none, [`crate::suite::is_suite_course`]).
     pub suite_checks: Vec<Check>,
     /// The same plan with each preset of `beside`.
     pub beside: Vec<Beside>,
@@ -385,13 +408,43 @@ pub fn results(
             o.human_assisted.as_ref().and_then(|h| h.time_to_goal_s)
         })
     });
-    let checks = checks(&operators, ratio, pairs.len(), &left_out);
+    let paper_course = plan
+        .courses
+        .iter()
+        .position(|c| c.name == crate::verdict::PAPER_COURSE);
+    let table2_ops = paper_course.map_or(&operators, |k| &per_course[k].operators);
+    let checks = checks(
+        &operators,
+        table2_ops,
+        paper_course.map(|k| plan.courses[k].name.as_str()),
+        ratio,
+        pairs.len(),
+        &left_out,
+    );
+    let per_series: Vec<f64> = cells
+        .iter()
+        .filter(|c| paper_course.is_none_or(|k| c.course == k))
+        .map(|c| f64::from(c.manual.collisions()))
+        .collect();
+    let human_pairs: Vec<(f64, f64)> = cells
+        .iter()
+        .filter_map(|c| {
+            Some((
+                c.human_assisted.as_ref()?.time_to_goal_s?,
+                c.manual.trials.first()?.time_to_goal_s?,
+            ))
+        })
+        .collect();
+    let human_ratio = plan
+        .human_assisted
+        .then(|| ratio_of_means(&human_pairs, bootstrap.0, bootstrap.1))
+        .flatten();
     let (suite, suite_checks) = if plan.human_assisted {
         crate::suite::measure(plan, cells)
     } else {
         (Vec::new(), Vec::new())
     };
-    Results {
+    let mut r = Results {
         schema: "veer-experiment/1".into(),
         preset: preset.into(),
         seeds: plan.seeds,
@@ -401,23 +454,34 @@ pub fn results(
         operators,
         mean_time_manual_s,
         mean_time_assisted_s,
+        table2_course: paper_course.map(|k| plan.courses[k].name.clone()),
+        manual_collisions_per_series: mean(&per_series),
+        manual_collisions_per_series_ci95: mean_ci_bootstrap(
+            &per_series,
+            COUNT_BOOTSTRAP.0,
+            COUNT_BOOTSTRAP.1,
+        ),
         time_ratio: ratio.map(|r| r.0),
         time_ratio_ci95: ratio.map(|r| r.1),
+        time_ratio_pairs: pairs.len(),
+        time_ratio_human_assisted: human_ratio.map(|r| r.0),
+        time_ratio_human_assisted_ci95: human_ratio.map(|r| r.1),
+        time_ratio_human_assisted_pairs: human_pairs.len(),
         mean_time_human_assisted_s,
         per_course,
         paper: PAPER,
         comparisons,
         checks,
+        verdict: Vec::new(),
         suite,
         suite_checks,
         beside: Vec::new(),
         target: None,
-    }
+    };
+    r.verdict = crate::verdict::claims(&r);
+    r
 }
 
-/// The experiment's checks. `pairs` is the number of cells the time ratio is over, and
-/// `left_out` lists per course the cells it leaves out (the assisted or the manual run
-/// never reached the goal) and the course's cells.
 /// A Wilson interval as percentages.
 fn pct(ci: Option<[f64; 2]>) -> String {
     ci.map_or("-".into(), |c| {
@@ -425,8 +489,14 @@ fn pct(ci: Option<[f64; 2]>) -> String {
     })
 }
 
+/// The experiment's checks. `table2_ops` are the operators on the course Table 2's claim
+/// is judged on (`table2_course`; every course if `None`), `pairs` is the number of cells
+/// the time ratio is over, and `left_out` lists per course the cells it leaves out (the
+/// assisted or the manual run never reached the goal) and the course's cells.
 fn checks(
     ops: &[OperatorAgg],
+    table2_ops: &[OperatorAgg],
+    table2_course: Option<&str>,
     ratio: Option<(f64, [f64; 2])>,
     pairs: usize,
     left_out: &[(String, usize, usize)],
@@ -434,29 +504,40 @@ fn checks(
     let coll: u32 = ops.iter().map(|o| o.assisted.collisions_total).sum();
     let runs: usize = ops.iter().map(|o| o.assisted.runs).sum();
     let all_goal = ops.iter().all(|o| o.assisted.all_reached_goal);
-    let half = ops.len() / 2;
-    let unskilled: Vec<String> = ops[half..]
+    let min_share = crate::verdict::SERIES_WITH_COLLISION_MIN;
+    let per_op: Vec<String> = table2_ops
         .iter()
-        .map(|o| format!("{} {:.2}", o.name, o.manual.collisions))
+        .map(|o| {
+            format!(
+                "{} {:.2} per series, {:.0} % of series",
+                o.name,
+                o.manual.collisions,
+                100.0 * o.manual.series_with_collision
+            )
+        })
         .collect();
-    let unskilled_collide = ops[half..].iter().all(|o| o.manual.collisions > 0.0);
+    let all_collide = table2_ops
+        .iter()
+        .all(|o| o.manual.series_with_collision >= min_share);
     let r = ratio.map_or(f64::NAN, |x| x.0);
     let ci = ratio.map(|x| x.1);
-    let paper = PAPER.mean_time_assisted_s / PAPER.mean_time_manual_s;
+    let paper = crate::verdict::paper_time_ratio();
     let mut v = vec![
-        Check {
-            name: "assisted worst case: no collision".into(),
-            pass: coll == 0,
-            detail: format!(
-                "{coll} collisions in {runs} on/off runs (distinct seeds; Wilson 95 % interval \
-                 of the rate {})",
+        Check::over(
+            runs,
+            "assisted worst case: no collision",
+            coll == 0,
+            format!(
+                "{} in {runs} on/off runs (distinct seeds; Wilson 95 % interval of the rate {})",
+                count(coll as usize, "collision"),
                 pct(wilson95(coll as usize, runs))
             ),
-        },
-        Check {
-            name: "assisted worst case: every run reaches the goal".into(),
-            pass: all_goal,
-            detail: {
+        ),
+        Check::over(
+            runs,
+            "assisted worst case: every run reaches the goal",
+            all_goal,
+            {
                 let at: usize = ops
                     .iter()
                     .map(|o| (o.assisted.reached_goal * o.assisted.runs as f64).round() as usize)
@@ -466,21 +547,29 @@ fn checks(
                     pct(wilson95(at, runs))
                 )
             },
-        },
-        Check {
-            name: "manual: the less skilled half collide".into(),
-            pass: unskilled_collide,
-            detail: format!("mean collisions per series: {}", unskilled.join(", ")),
-        },
-        Check {
-            name: format!(
-                "time ratio assisted / manual as the paper's: {paper:.3} inside our 95 % interval"
+        ),
+        Check::over(
+            table2_ops.len(),
+            format!(
+                "manual: every operator collides, in at least {:.0} % of its series on {} \
+                 (Table 2: every one of the paper's six did)",
+                100.0 * min_share,
+                table2_course.map_or("every course".to_string(), |c| format!("`{c}`"))
             ),
-            pass: ci.is_some_and(|c| c[0] <= paper && paper <= c[1]),
-            detail: format!(
-                "{r:.3} (bootstrap 95 % CI {}) over {pairs} cells where both reached the goal; \
-                 left out, one of the two never at the goal: {}",
+            all_collide,
+            per_op.join(", "),
+        ),
+        Check::new(
+            format!(
+                "time ratio, on/off worst case over manual last trial (the paper's Fig. 6 \
+                 ratio): {paper:.3} inside our 95 % interval"
+            ),
+            ci.is_some_and(|c| c[0] <= paper && paper <= c[1]),
+            format!(
+                "{r:.3} (bootstrap 95 % CI {}) over {} where both reached the goal; left out, \
+                 one of the two never at the goal: {}",
                 ci.map_or("-".into(), |c| format!("{:.3}-{:.3}", c[0], c[1])),
+                count(pairs, "cell"),
                 if left_out.is_empty() {
                     "none".to_string()
                 } else {
@@ -491,7 +580,7 @@ fn checks(
                         .join(", ")
                 }
             ),
-        },
+        ),
     ];
     if ops.iter().all(|o| o.human_assisted.is_some()) {
         let worse: Vec<String> = ops
@@ -510,21 +599,26 @@ fn checks(
             let hc = o.human_assisted.as_ref().map_or(0, |x| x.collisions_total);
             (h + hc, m + o.manual.first_trial_collisions)
         });
-        v.push(Check {
-            name: "human + assist: no operator collides more often with the assist than in \
-                   the first manual trial of the same seeds"
-                .into(),
-            pass: worse.is_empty(),
-            detail: format!(
-                "{h} collisions with the assist vs {m} manual over all operators; more with the \
-                 assist: {}",
+        let runs: usize = ops
+            .iter()
+            .filter_map(|o| o.human_assisted.as_ref().map(|x| x.runs))
+            .sum();
+        v.push(Check::over(
+            runs,
+            "human + assist (not in the paper): no operator collides more often with the assist \
+             than in the first manual trial of the same seeds",
+            worse.is_empty(),
+            format!(
+                "{} with the assist vs {} manually over all operators; more with the assist: {}",
+                count(h as usize, "collision"),
+                m,
                 if worse.is_empty() {
                     "none".to_string()
                 } else {
                     worse.join(", ")
                 }
             ),
-        });
+        ));
     }
     v
 }
@@ -591,16 +685,10 @@ pub struct Notes {
     pub run: String,
 }
 
-/// Checks as a markdown list, `- [pass] name: detail`.
+/// Checks as a markdown list, `- [pass] name: detail` (`FAIL`, `not applicable`).
 fn check_lines(w: &mut String, checks: &[Check]) {
     for c in checks {
-        let _ = writeln!(
-            w,
-            "- [{}] {}: {}",
-            if c.pass { "pass" } else { "FAIL" },
-            c.name,
-            c.detail
-        );
+        let _ = writeln!(w, "- {}", c.line());
     }
 }
 
@@ -609,6 +697,14 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
     let mut s = String::new();
     let w = &mut s;
     let _ = writeln!(w, "# The paper's experiment in simulation\n");
+    let _ = writeln!(w, "## Verdict\n");
+    for c in &r.verdict {
+        let _ = writeln!(w, "- {}", c.line());
+    }
+    if let Some(l) = crate::verdict::beyond_the_paper(r) {
+        let _ = writeln!(w, "\n{l}");
+    }
+    let _ = writeln!(w);
     let _ = writeln!(
         w,
         "Preset `{}`; {} courses ({}); {} operators; {} seeds per course and operator; \
@@ -623,24 +719,15 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
         notes.run
     );
     let _ = writeln!(w, "## Checks\n");
-    for c in &r.checks {
-        let _ = writeln!(
-            w,
-            "- [{}] {}: {}",
-            if c.pass { "x" } else { " " },
-            c.name,
-            c.detail
-        );
-    }
+    check_lines(w, &r.checks);
     let _ = writeln!(w, "\n## Table 2: collisions per operator\n");
     let _ = writeln!(
         w,
         "Paper: one series per operator on one course. Here: mean collisions per series \
          over {} seeds x {} courses, with a percentile bootstrap 95 % interval (counts: it \
          never goes below zero), and the share of series with a collision, with a Wilson 95 % \
-         interval. The paper's operator numbers are people; ours are model drivers ordered \
-         from skilled (`operator-1`) to unskilled (`operator-6`), so rows are not the same \
-         people. The paper's assisted column is the on/off worst case, which does not depend \
+         interval. The paper's operator numbers are people; ours are model operators \
+         (docs/experiment.md), so row k is not the paper's operator k. The paper's assisted column is the on/off worst case, which does not depend \
          on the operator: it is given once per course below.\n",
         r.seeds,
         r.courses.len()
@@ -671,6 +758,32 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
             pct(o.manual.series_with_collision_ci95),
             o.manual.trials,
         );
+    }
+    if let Some(c) = r
+        .table2_course
+        .as_ref()
+        .and_then(|n| r.per_course.iter().find(|c| &c.course == n))
+    {
+        let _ = writeln!(
+            w,
+            "\nOn `{}`, the paper's course, where the verdict's claim (a) is judged:\n\n\
+             | operator | manual (mean per series) | 95 % CI | series with a collision | 95 % CI |\n\
+             |---|---|---|---|---|",
+            c.course
+        );
+        for o in &c.operators {
+            let _ = writeln!(
+                w,
+                "| {} | {:.2} | {} | {:.0} % | {} |",
+                o.name,
+                o.manual.collisions,
+                o.manual
+                    .collisions_ci95
+                    .map_or("-".into(), |c| format!("{:.2}-{:.2}", c[0], c[1])),
+                100.0 * o.manual.series_with_collision,
+                pct(o.manual.series_with_collision_ci95),
+            );
+        }
     }
     let _ = writeln!(w, "\n### The on/off worst case, per course\n");
     let _ = writeln!(
@@ -761,7 +874,7 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
     }
     let _ = writeln!(
         w,
-        "\n| | paper | ours |\n|---|---|---|\n| mean time, manual (s) | {:.2} | {:.2} |\n| mean time, assisted (s) | {:.2} | {:.2} |\n| ratio assisted / manual | {:.3} | {} |",
+        "\n| | paper | ours |\n|---|---|---|\n| mean time, manual (s) | {:.2} | {:.2} |\n| mean time, assisted on/off (s) | {:.2} | {:.2} |\n| ratio, on/off worst case / manual last trial (the paper's) | {:.3} | {} |",
         r.paper.mean_time_manual_s,
         r.mean_time_manual_s,
         r.paper.mean_time_assisted_s,
@@ -773,12 +886,23 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
         }
     );
     if let Some(h) = r.mean_time_human_assisted_s {
-        let _ = writeln!(w, "| mean time, human + assist (s) | - | {h:.2} |");
+        let _ = writeln!(
+            w,
+            "| mean time, human + assist (s) | not in the paper | {h:.2} |"
+        );
+    }
+    if let Some(x) = r.time_ratio_human_assisted {
+        let _ = writeln!(
+            w,
+            "| ratio, human + assist / the same operators' manual first trial | not in the paper | {x:.3} (bootstrap 95 % CI {}) |",
+            r.time_ratio_human_assisted_ci95
+                .map_or("-".into(), |c| format!("{:.3}-{:.3}", c[0], c[1]))
+        );
     }
     let _ = writeln!(w, "\n### Per course\n");
     let _ = writeln!(
         w,
-        "| course | manual time (s) | assisted time (s) | ratio | manual collisions per series | assisted collisions |"
+        "| course | manual time (s) | on/off time (s) | ratio on/off / manual | manual collisions per series | on/off collisions |"
     );
     let _ = writeln!(w, "|---|---|---|---|---|---|");
     for c in &r.per_course {
@@ -828,10 +952,11 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
             w,
             "\n## Per course: `{}`\n\nManual: each series' first trial; assisted: the same \
              operator and seed with the assist; on/off: the worst case. `straight line`: \
-             whether the footprint carried straight ahead from the start reaches the goal \
-             (only there can side sensors alone bring the on/off robot home). Time ratio over \
-             cells where both reached the goal; `active`: share of time the assist changed the \
-             command noticeably (`docs/suite.md`).\n\n{}",
+             whether the footprint carried straight from the start, at its heading or along \
+             the centre line's, reaches the goal (only there can side sensors alone bring the \
+             on/off robot home). Time ratio: human + assist over the same cells' manual first \
+             trials where both reached the goal (not the paper's ratio); `active`: share of \
+             time the assist changed the command noticeably (`docs/suite.md`).\n\n{}",
             r.preset,
             crate::suite::markdown_table(&r.suite)
         );
@@ -841,15 +966,15 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
         let _ = writeln!(
             w,
             "\n## Beside: `{}` ({})\n\nThe same courses, operators and seeds. On/off worst \
-             case: {} collisions, {} of {} runs at the goal, time ratio {}. Human-like \
-             operators: {} collisions with the assist against {} manually (first trials).\n\n{}",
+             case: {}, {} of {} runs at the goal, time over manual (the paper's ratio) {}. \
+             Human-like operators: {} with the assist against {} manually (first trials).\n\n{}",
             b.preset,
             b.resolves_to,
-            b.on_off_collisions,
+            count(b.on_off_collisions, "collision"),
             b.on_off_reached,
             b.runs,
             b.time_ratio.map_or("-".into(), |x| format!("{x:.3}")),
-            b.assisted_collisions,
+            count(b.assisted_collisions, "collision"),
             b.manual_collisions,
             crate::suite::markdown_table(&b.suite)
         );
@@ -986,7 +1111,8 @@ pub fn differences(r: &Results) -> String {
          10.12 s. The course geometry of Fig. 4 is not given; veer's courses are about 4.9 m \
          of centre line and the robot's top speed at full stick is veer's assumption \
          (0.49 m/s), so absolute times are not comparable; the time ratio, assisted over \
-         manual, is {} here and 1.074 in the paper.",
+         manual (the paper's ratio: on/off worst case over the manual last trial), is {} \
+         here and 1.074 in the paper.",
         r.mean_time_manual_s,
         r.mean_time_assisted_s,
         r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
@@ -1010,7 +1136,9 @@ pub fn differences(r: &Results) -> String {
     let _ = writeln!(
         s,
         "- Assisted: the worst case (no steering at all) is what the paper reports; ours uses \
-         veer's calibrated gains, not Table 1's (see below), and veer's continuous root law."
+         preset `{}` (section \"The preset used\" above), not Table 1's gains as printed \
+         (section \"Table 1's gains\" above).",
+        r.preset
     );
     s
 }

@@ -12,6 +12,14 @@ use crate::statistics::mean;
 use serde::Serialize;
 use std::fmt::Write as _;
 
+/// Whether `course` is one of the course suite's (`scenarios/suite-*.toml`) or their
+/// held-out variants (`scenarios/heldout/heldout-*.toml`): the courses the suite's checks
+/// are about. A plan without any (the paper's experiment, the building set) gets the
+/// suite's measures per course but none of its checks.
+pub fn is_suite_course(course: &str) -> bool {
+    course.starts_with("suite-") || course.starts_with("heldout-")
+}
+
 /// Collisions with the assist may be at most this share of the manual ones over the suite.
 pub const COLLISION_SHARE_MAX: f64 = 0.10;
 /// The mean time with the assist may be at most this many times the manual one.
@@ -124,7 +132,8 @@ pub fn rows(plan: &Plan, cells: &[Cell], per_operator: bool) -> Vec<SuiteRow> {
     for k in 0..plan.courses.len() {
         let of_course: Vec<&Cell> = cells.iter().filter(|c| c.course == k).collect();
         // One sweep per course, shared by its rows.
-        let clear = plan.courses[k].setup(true).straight_line_clear();
+        let course = &plan.courses[k];
+        let clear = course.setup(true).straight_line_clear_on(course.path_m());
         out.push(SuiteRow::of(plan, k, clear, None, &of_course));
         if per_operator {
             for d in 0..plan.drivers.len() {
@@ -183,30 +192,49 @@ pub fn checks(rows: &[SuiteRow]) -> Vec<Check> {
         }
     };
     vec![
-        Check {
-            name: "suite: on/off with the assist, no collision and every run at the goal on every course with a clear straight line".into(),
-            pass: on_off_bad.is_empty(),
-            detail: format!("{clear} such courses; failing: {}", list(&on_off_bad)),
-        },
-        Check {
-            name: "suite: do no harm, on every course the operators collide no more often with the assist than manually (same seeds)".into(),
-            pass: harm.is_empty(),
-            detail: format!("courses where they do (assisted vs manual): {}", list(&harm)),
-        },
-        Check {
-            name: format!(
+        Check::over(
+            clear,
+            "suite: on/off with the assist, no collision and every run at the goal on every \
+             course with a clear straight line",
+            on_off_bad.is_empty(),
+            format!(
+                "{} such {}; failing: {}",
+                clear,
+                if clear == 1 { "course" } else { "courses" },
+                list(&on_off_bad)
+            ),
+        ),
+        Check::over(
+            courses.len(),
+            "suite: do no harm, on every course the operators collide no more often with the \
+             assist than manually (same seeds)",
+            harm.is_empty(),
+            format!(
+                "courses where they do (assisted vs manual): {}",
+                list(&harm)
+            ),
+        ),
+        Check::over(
+            manual + assisted,
+            format!(
                 "suite: collisions with the assist at most {:.0} % of manual ones",
                 COLLISION_SHARE_MAX * 100.0
             ),
-            pass: share <= COLLISION_SHARE_MAX,
-            detail: format!("{assisted} vs {manual} ({:.1} %)", share * 100.0),
-        },
+            share <= COLLISION_SHARE_MAX,
+            if manual + assisted == 0 {
+                "no collision manually or with the assist".to_string()
+            } else {
+                format!("{assisted} vs {manual} ({:.1} %)", share * 100.0)
+            },
+        ),
     ]
 }
 
-/// The suite's time check: assisted over manual time of every cell where both the manual
-/// first trial and the assisted run reached the goal.
-pub fn time_check(cells: &[Cell]) -> Check {
+/// The suite's time check: time with the assist over the same operators' manual time
+/// (each series' first trial, the same seed), over every cell where both reached the goal.
+/// Not the paper's ratio (its assisted runs are the on/off worst case): it is not set
+/// against the paper's 1.074.
+pub fn time_check(cells: &[&Cell]) -> Check {
     let (mut a, mut m, mut n) = (0.0, 0.0, 0usize);
     for c in cells {
         if let (Some(x), Some(y)) = (
@@ -219,19 +247,35 @@ pub fn time_check(cells: &[Cell]) -> Check {
         }
     }
     let r = if n > 0 { a / m } else { f64::NAN };
-    Check {
-        name: format!("suite: mean time with the assist over manual at most {TIME_RATIO_MAX:.2}"),
-        pass: r <= TIME_RATIO_MAX,
-        detail: format!("{r:.3} over {n} paired runs (paper: {:.3})", 10.12 / 9.42),
-    }
+    Check::new(
+        format!(
+            "suite: time with the assist over the same operators' manual time (human + \
+             assist, not in the paper) at most {TIME_RATIO_MAX:.2}"
+        ),
+        r <= TIME_RATIO_MAX,
+        format!("{r:.3} over {}", crate::check::count(n, "paired run")),
+    )
 }
 
-/// The suite's rows (per course and per course and operator) and all its checks, the time
-/// check last.
+/// The suite's rows (per course and per course and operator, every course of the plan)
+/// and its checks over the plan's suite courses ([`is_suite_course`]), the time check
+/// last; no check at all if the plan has no suite course.
 pub fn measure(plan: &Plan, cells: &[Cell]) -> (Vec<SuiteRow>, Vec<Check>) {
     let rows = rows(plan, cells, true);
-    let mut all = checks(&rows);
-    all.push(time_check(cells));
+    let suite_rows: Vec<SuiteRow> = rows
+        .iter()
+        .filter(|r| is_suite_course(&r.course))
+        .cloned()
+        .collect();
+    if suite_rows.is_empty() {
+        return (rows, Vec::new());
+    }
+    let mut all = checks(&suite_rows);
+    let suite_cells: Vec<&Cell> = cells
+        .iter()
+        .filter(|c| is_suite_course(&plan.courses[c.course].name))
+        .collect();
+    all.push(time_check(&suite_cells));
     (rows, all)
 }
 
@@ -335,5 +379,27 @@ mod tests {
                 .iter()
                 .all(|c| c.pass)
         );
+    }
+
+    #[test]
+    fn a_suite_check_over_no_course_is_not_applicable() {
+        // No course with a clear straight line: the on/off check has nothing to check.
+        let c = checks(&[row("a", false, 5, 0, 3), row("b", false, 4, 0, 0)]);
+        assert!(!c[0].applicable && !c[0].failed(), "{c:?}");
+        assert_eq!(c[0].verdict(), "not applicable");
+        assert!(c[0].detail.starts_with("0 such courses"), "{}", c[0].detail);
+        assert!(c[1].applicable && c[1].pass && c[2].applicable && c[2].pass);
+        // One clear course: "1 such course", and it applies.
+        let c = checks(&[row("a", true, 5, 0, 0)]);
+        assert!(c[0].applicable && c[0].pass && c[0].detail.starts_with("1 such course;"));
+        // No collision at all, manually or with the assist: no share to take.
+        let c = checks(&[row("a", true, 0, 0, 0)]);
+        assert!(
+            !c[2].applicable && c[2].verdict() == "not applicable",
+            "{c:?}"
+        );
+        // Only the suite's own courses (and their held-out variants) are suite courses.
+        assert!(is_suite_course("suite-hall") && is_suite_course("heldout-hall"));
+        assert!(!is_suite_course("course-fig4") && !is_suite_course("corridor-straight"));
     }
 }

@@ -155,24 +155,25 @@ fn checks(
     };
     let r = ratio.map_or(f64::NAN, |x| x.0);
     vec![
-        Check {
-            name: format!(
+        Check::over(
+            manual + assisted,
+            format!(
                 "target: collisions with the assist at most {:.0} % of the manual ones (first \
                  trials, same seeds)",
                 target.collision_share_max * 100.0
             ),
-            pass: share_pass,
-            detail: format!(
+            share_pass,
+            format!(
                 "{assisted} vs {manual} ({} left)",
                 share_left.map_or("-".into(), |s| format!("{:.1} %", s * 100.0))
             ),
-        },
-        Check {
-            name: "target: do no harm on any course: with the assist no more collisions and no \
-                   fewer runs at the goal than manually"
-                .into(),
-            pass: harmed.is_empty(),
-            detail: format!(
+        ),
+        Check::over(
+            courses.len(),
+            "target: do no harm on any course: with the assist no more collisions and no \
+             fewer runs at the goal than manually",
+            harmed.is_empty(),
+            format!(
                 "{} of {} courses harmed: {}",
                 harmed.len(),
                 courses.len(),
@@ -182,19 +183,20 @@ fn checks(
                     harmed.join(", ")
                 }
             ),
-        },
-        Check {
-            name: format!(
-                "target: mean time with the assist over manual at most {:.2}",
+        ),
+        Check::new(
+            format!(
+                "target: time with the assist over the same operators' manual time (human + \
+                 assist, not in the paper) at most {:.2}",
                 target.time_ratio_max
             ),
-            pass: r <= target.time_ratio_max,
-            detail: format!(
-                "{r:.3} (bootstrap 95 % CI {}) over {} paired runs",
+            r <= target.time_ratio_max,
+            format!(
+                "{r:.3} (bootstrap 95 % CI {}) over {}",
                 ratio.map_or("-".into(), |x| format!("{:.3}-{:.3}", x.1[0], x.1[1])),
-                paired
+                crate::check::count(paired, "paired run")
             ),
-        },
+        ),
     ]
 }
 
@@ -203,7 +205,9 @@ pub fn markdown(reports: &[&TargetReport]) -> String {
     let mut s = String::from(
         "## Target\n\nManual: each series' first trial; with the assist: the same operator \
          and seed. A course is harmed if the operators collide more often with the assist or \
-         reach the goal less often. The command's exit follows the first preset's checks.\n\n\
+         reach the goal less often. The time ratio is the operators' time with the assist over \
+         their own manual time (human + assist, not in the paper, so not set against its \
+         1.074). The command's exit follows the first preset's checks.\n\n\
          | preset | manual coll. | assisted coll. | share left | courses harmed | time ratio | \
          95 % CI | paired |\n| --- | ---: | ---: | ---: | ---: | ---: | --- | ---: |\n",
     );
@@ -248,13 +252,7 @@ pub fn markdown(reports: &[&TargetReport]) -> String {
         }
         s.push('\n');
         for c in &r.checks {
-            let _ = writeln!(
-                s,
-                "- [{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
+            let _ = writeln!(s, "- {}", c.line());
         }
     }
     s.push('\n');
@@ -338,6 +336,14 @@ mod tests {
         );
         // No time ratio at all fails the time check.
         assert!(!c[2].pass && c[2].detail.contains("over 0 paired runs"));
+        // No collision manually or with the assist: no share to take.
+        let c = checks(&T, &[course("a", 0, 0, 30, 30)], Some((1.0, [0.9, 1.1])), 1);
+        assert!(!c[0].applicable && !c[0].failed(), "{c:?}");
+        assert!(
+            c[2].detail.ends_with("over 1 paired run"),
+            "{}",
+            c[2].detail
+        );
     }
 
     #[test]

@@ -1,7 +1,7 @@
 //! The paper's claim, checked in simulation at small sizes (opt-level 2 test profile):
 //! the assisted worst case never collides and always reaches the goal with the calibrated
-//! preset, the less skilled operators collide when driving manually, the time ratio is
-//! near the paper's, Table 1 as printed does not move the robot, and results do not
+//! preset, every operator of the Table 2 set collides when driving manually, the time
+//! ratio is set against the paper's, the report opens with one verdict line per claim, Table 1 as printed does not move the robot, and results do not
 //! depend on the number of threads.
 
 use indicatif::ProgressBar;
@@ -49,33 +49,52 @@ fn calibrated_worst_case_never_collides_and_always_arrives() {
 }
 
 /// A reduced reproduction (3 seeds): the report's safety checks pass (no assisted
-/// collision, every assisted run at the goal, the less skilled half collide manually). The
-/// time check (ratio assisted / manual in [0.9, 1.3]) is reported as it comes out: with
-/// the datasheet sensor defaults the retuned assist is slower than that (1.445 on the full
-/// run), and the check says so rather than being widened.
+/// collision, every assisted run at the goal, every operator collides manually in at least
+/// half of its series). The time check (the paper's 1.074 inside our interval of the on/off
+/// over manual ratio) is reported as it comes out, and the verdict says the same.
 #[test]
 fn reduced_reproduction_passes_the_safety_checks() {
     let cfg = config(3);
     let exp = work::run_experiment(&cfg, scenarios(&DEFAULT_COURSES), &ProgressBar::hidden())
         .expect("runs");
     let r = &exp.results;
-    let ratio = r.time_ratio.expect("paired runs");
+    let ci = r.time_ratio_ci95.expect("paired runs");
+    let holds = ci[0] <= 1.0743 && 1.0743 <= ci[1];
+    // Table 2's claim is judged on the paper's course; at 3 series per operator whether
+    // each collides in half of them is chance (tests/operators.rs holds the calibration).
+    let fig4 = &r.per_course[0];
+    assert_eq!(r.table2_course.as_deref(), Some(fig4.course.as_str()));
+    let all_collide = fig4
+        .operators
+        .iter()
+        .all(|o| o.manual.series_with_collision >= 0.5);
     for c in &r.checks {
         if c.name.starts_with("time ratio") {
-            assert_eq!(
-                c.pass,
-                (0.9..=1.3).contains(&ratio),
-                "{}: {}",
-                c.name,
-                c.detail
+            assert_eq!(c.pass, holds, "{}: {}", c.name, c.detail);
+            assert!(
+                c.name.contains("on/off worst case over manual"),
+                "{}",
+                c.name
             );
+        } else if c.name.starts_with("manual:") {
+            assert_eq!(c.pass, all_collide, "{}: {}", c.name, c.detail);
         } else {
-            assert!(c.pass, "{}: {}", c.name, c.detail);
+            assert!(c.pass && c.applicable, "{}: {}", c.name, c.detail);
         }
     }
-    // the unskilled end collides more than the skilled end
-    let coll: Vec<f64> = r.operators.iter().map(|o| o.manual.collisions).collect();
-    assert!(coll[5] > coll[0], "{coll:?}");
+    // The verdict: one line per claim, in order, agreeing with the checks.
+    let ids: Vec<char> = r.verdict.iter().map(|c| c.id).collect();
+    assert_eq!(ids, ['a', 'b', 'c']);
+    assert_eq!(r.verdict[0].reproduced, all_collide);
+    assert!(r.verdict[1].reproduced);
+    assert_eq!(r.verdict[2].reproduced, holds);
+    assert!(r.verdict[2].line().contains(if holds {
+        ": reproduced."
+    } else {
+        ": not reproduced."
+    }));
+    // No suite course in the paper's plan: no suite check.
+    assert!(r.suite_checks.is_empty() && r.beside.iter().all(|b| b.checks.is_empty()));
     // Table 1 as printed: the robot does not move on any course (braking >= full stick)
     let table1 = &r.comparisons[0];
     assert_eq!((table1.steer_scale, table1.brake_scale), (1.0, 1.0));
@@ -90,6 +109,20 @@ fn reduced_reproduction_passes_the_safety_checks() {
     // the outputs render
     let md = report::markdown(r, &report::Notes::default());
     assert!(md.contains("Table 2") && md.contains("9.42"));
+    let opening: Vec<&str> = md.lines().take(7).collect();
+    assert_eq!(
+        opening[..4],
+        [
+            "# The paper's experiment in simulation",
+            "",
+            "## Verdict",
+            ""
+        ]
+    );
+    for (line, id) in opening[4..].iter().zip(["(a)", "(b)", "(c)"]) {
+        assert!(line.starts_with(&format!("- {id} ")), "{line}");
+    }
+    assert!(!md.contains("see below") && !md.contains(" 1 collisions"));
     let json = serde_json::to_value(r).unwrap();
     for key in [
         "operators",

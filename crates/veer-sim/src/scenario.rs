@@ -402,7 +402,8 @@ pub struct OperatorSpec {
     /// Constant force (`constant`), N. Default 0.3.
     pub force_n: f64,
     /// Built-in human operator (`human`): `"operator-1"` (skilled) .. `"operator-6"`
-    /// (unskilled). Default: `operator-1`'s parameters.
+    /// (unskilled), or the Table 2 set `"person-1"` .. `"person-6"`. Default:
+    /// `operator-1`'s parameters.
     pub name: Option<String>,
     /// Human parameter overrides (`human`), applied over `name`'s: any field of
     /// [`HumanParams`], e.g. `human = { delay_s = 0.3 }`.
@@ -460,7 +461,7 @@ impl OperatorSpec {
                     format!(
                         "unknown operator `{}`; known: {}",
                         veer_input::excerpt(n),
-                        human::NAMES.join(", ")
+                        human::known_names().collect::<Vec<_>>().join(", ")
                     ),
                 )
             })?,

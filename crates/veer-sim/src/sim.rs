@@ -129,8 +129,27 @@ impl Setup {
     /// the goal (or 20 m, with no goal) without touching the world: a course the on/off
     /// operator can finish without any steering. Swept in 1 cm steps.
     pub fn straight_line_clear(&self) -> bool {
+        self.clear_along(self.start.heading_rad)
+    }
+
+    /// Whether the course runs straight from the start to the goal: the footprint carried
+    /// from the start position, at the start heading or along the centre line `path_m`
+    /// where the start lies beside it, reaches the goal without touching the world.
+    ///
+    /// A start angled toward a wall on purpose (the Fig. 2 case, an initial deviation for
+    /// the assist to correct) does not make a straight corridor "blocked": the heading an
+    /// operator who never steers needs is the corridor's, which side sensors can bring the
+    /// robot to. A jog, a corner or a box across the centre line's direction still blocks.
+    /// With fewer than two distinct path points only the start heading is tried.
+    pub fn straight_line_clear_on(&self, path_m: &[[f64; 2]]) -> bool {
+        self.straight_line_clear()
+            || path_heading_near(path_m, self.start.x_m, self.start.y_m)
+                .is_some_and(|h| self.clear_along(h))
+    }
+
+    fn clear_along(&self, h: f64) -> bool {
         let f = &self.robot.footprint;
-        let (x0, y0, h) = (self.start.x_m, self.start.y_m, self.start.heading_rad);
+        let (x0, y0) = (self.start.x_m, self.start.y_m);
         let (sin, cos) = h.sin_cos();
         let mut d = 0.0;
         while d <= 20.0 {
@@ -153,6 +172,26 @@ impl Setup {
         }
         self.goal.is_none()
     }
+}
+
+/// The heading, rad, of the segment of `path_m` nearest to `(x, y)` (the first of equals),
+/// or `None` without a segment of non-zero length.
+fn path_heading_near(path_m: &[[f64; 2]], x: f64, y: f64) -> Option<f64> {
+    let mut best: Option<(f64, f64)> = None;
+    for w in path_m.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+        let len2 = dx * dx + dy * dy;
+        if len2 <= 1e-18 {
+            continue;
+        }
+        let t = (((x - a[0]) * dx + (y - a[1]) * dy) / len2).clamp(0.0, 1.0);
+        let d2 = (x - a[0] - t * dx).powi(2) + (y - a[1] - t * dy).powi(2);
+        if best.is_none_or(|(bd, _)| d2 < bd) {
+            best = Some((d2, dy.atan2(dx)));
+        }
+    }
+    best.map(|(_, h)| h)
 }
 
 /// The first contact of a run.

@@ -166,6 +166,33 @@ fn straight_line_clear_tells_courses_apart() {
 }
 
 #[test]
+fn an_angled_start_does_not_block_a_straight_corridor() {
+    // Carried along its start heading (5 degrees toward the right wall) the footprint
+    // meets that wall; along the corridor's own line it reaches the goal.
+    let straight = shipped("corridor-straight");
+    assert!(!straight.setup.straight_line_clear());
+    assert!(straight.setup.straight_line_clear_on(&straight.path_m));
+    for name in ["suite-angled-start-left", "suite-angled-start-right"] {
+        let s = shipped(name);
+        assert!(s.setup.straight_line_clear_on(&s.path_m), "{name}");
+    }
+    // A jog, a corner or a box across the line still blocks.
+    for name in [
+        "course-fig4",
+        "course-fig4-mirrored",
+        "suite-corner-90-left",
+        "suite-swerve",
+        "suite-t-junction",
+    ] {
+        let s = shipped(name);
+        assert!(!s.setup.straight_line_clear_on(&s.path_m), "{name}");
+    }
+    // Clear along the start heading stays clear.
+    let hall = shipped("suite-hall");
+    assert!(hall.setup.straight_line_clear_on(&hall.path_m));
+}
+
+#[test]
 fn the_on_off_robot_is_steered_round_bends_even_with_a_biased_outer_side() {
     // The paper's course (two 30 degree bends) and a 45 degree corner, with an operator who
     // never steers: the lane follows each bend's inner wall from where it turns. With the

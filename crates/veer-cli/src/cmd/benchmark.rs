@@ -358,12 +358,7 @@ fn finish(
             );
         }
         for c in &checks {
-            outln!(
-                "[{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
+            outln!("[{}] {}: {}", c.verdict(), c.name, c.detail);
         }
         outln!(
             "wrote {} files to {} ({elapsed:.1} s)",
@@ -371,7 +366,11 @@ fn finish(
             out_dir.display()
         );
     }
-    checks_verdict(checks.iter().all(|c| c.pass), "benchmark", "benchmark.md")
+    checks_verdict(
+        !checks.iter().any(|c| c.failed()),
+        "benchmark",
+        "benchmark.md",
+    )
 }
 
 #[allow(clippy::too_many_arguments)] // one call, from `run`

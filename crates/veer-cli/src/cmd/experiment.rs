@@ -7,6 +7,7 @@ use crate::error::{CliError, CliResult};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+use veer_experiment::check::count;
 use veer_experiment::config::ExperimentConfig;
 use veer_experiment::plots;
 use veer_experiment::protocol::{self, trial_seed};
@@ -54,7 +55,7 @@ pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String, P
         Some(p) => {
             let cfg = ExperimentConfig::load(&p).map_err(CliError::input)?;
             let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
-            Ok((cfg, p.display().to_string(), dir))
+            Ok((cfg, shown_path(&p), dir))
         }
         None => Ok((
             ExperimentConfig::default(),
@@ -62,6 +63,27 @@ pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String, P
             PathBuf::new(),
         )),
     }
+}
+
+/// `path` as a reader would type it from the working directory: relative to it when the
+/// file lies under it (`experiments/paper.toml`, not `.../crates/veer-cli/../../experiments/
+/// paper.toml`), else absolute, with `.` and `..` resolved; as given if it cannot be
+/// resolved.
+pub fn shown_path(path: &Path) -> String {
+    match (
+        std::fs::canonicalize(path),
+        std::env::current_dir().and_then(std::fs::canonicalize),
+    ) {
+        (Ok(p), Ok(cwd)) => relative_to(&p, &cwd),
+        (Ok(p), Err(_)) => p.display().to_string(),
+        _ => path.display().to_string(),
+    }
+}
+
+/// `path` relative to `dir` if it lies under it, else `path` itself (both resolved).
+fn relative_to(path: &Path, dir: &Path) -> String {
+    path.strip_prefix(dir)
+        .map_or_else(|_| path.display().to_string(), |r| r.display().to_string())
 }
 
 /// A rayon pool of `threads` workers (all cores if `None`).
@@ -437,6 +459,9 @@ fn write(
     let written = out.commit()?;
     let elapsed = started.elapsed().as_secs_f64();
 
+    for line in summary_verdict(r) {
+        outln!("{line}");
+    }
     outln!(
         "{} operators x {} courses x {} seeds, preset {} ({elapsed:.1} s)",
         plan.drivers.len(),
@@ -464,42 +489,40 @@ fn write(
         );
     }
     outln!(
-        "mean time: manual {:.2} s, assisted {:.2} s, ratio {} (paper 9.42 s, 10.12 s, 1.074)",
+        "mean time: manual {:.2} s, on/off assisted {:.2} s; the paper's ratio, on/off over \
+         manual, {} (paper 9.42 s, 10.12 s, 1.074)",
         r.mean_time_manual_s,
         r.mean_time_assisted_s,
         r.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
     );
     let show = |checks: &[veer_experiment::report::Check]| {
         for c in checks {
-            outln!(
-                "[{}] {}: {}",
-                if c.pass { "pass" } else { "FAIL" },
-                c.name,
-                c.detail
-            );
+            outln!("{}", c.line());
         }
     };
     show(&r.checks);
     show(&r.suite_checks);
     for b in &r.beside {
         outln!(
-            "beside, {} ({}): on/off {} collisions, {}/{} at the goal; human-like operators {} \
-             collisions with the assist, {} manually",
+            "beside, {} ({}): on/off {}, {}/{} at the goal, time over manual (the paper's \
+             ratio) {}; human-like operators {} with the assist, {} manually",
             b.preset,
             b.resolves_to,
-            b.on_off_collisions,
+            count(b.on_off_collisions, "collision"),
             b.on_off_reached,
             b.runs,
-            b.assisted_collisions,
+            b.time_ratio.map_or("-".into(), |x| format!("{x:.3}")),
+            count(b.assisted_collisions, "collision"),
             b.manual_collisions
         );
         show(&b.checks);
     }
     for t in &targets {
         outln!(
-            "target, {}: {} collisions with the assist, {} manually; time ratio {}",
+            "target, {}: {} with the assist, {} manually; time with the assist over manual \
+             (human + assist, not in the paper) {}",
             t.preset,
-            t.assisted_collisions,
+            count(t.assisted_collisions, "collision"),
             t.manual_collisions,
             t.time_ratio.map_or("-".into(), |x| format!("{x:.3}"))
         );
@@ -508,13 +531,52 @@ fn write(
     outln!("wrote {} files to {}", written.len(), out_dir.display());
     // With a target, its checks of the main preset decide the exit; the rest is reported.
     if let Some(t) = &r.target {
-        return checks_verdict(t.checks.iter().all(|c| c.pass), "target", "report.md");
+        return checks_verdict(!t.checks.iter().any(|c| c.failed()), "target", "report.md");
     }
-    let all_pass = r
+    let all_pass = !r
         .checks
         .iter()
         .chain(&r.suite_checks)
         .chain(r.beside.iter().flat_map(|b| &b.checks))
-        .all(|c| c.pass);
+        .any(|c| c.failed());
     checks_verdict(all_pass, "experiment", "report.md")
+}
+
+/// The console summary's opening: one line per claim of the paper, then the human +
+/// assist ratio (not in the paper), as `report.md` opens.
+pub fn summary_verdict(r: &report::Results) -> Vec<String> {
+    let mut v: Vec<String> = r.verdict.iter().map(|c| c.line()).collect();
+    v.extend(veer_experiment::verdict::beyond_the_paper(r));
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_configuration_is_shown_relative_to_the_working_directory() {
+        let root = Path::new("/w/veer");
+        assert_eq!(
+            relative_to(Path::new("/w/veer/experiments/paper.toml"), root),
+            "experiments/paper.toml"
+        );
+        assert_eq!(
+            relative_to(Path::new("/elsewhere/paper.toml"), root),
+            "/elsewhere/paper.toml"
+        );
+        // The fallback beside the sources, seen from the working directory (the crate's
+        // folder under `cargo test`): resolved, with no `..` left in it.
+        let beside = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml");
+        let shown = shown_path(&beside);
+        assert!(!shown.contains(".."), "{shown}");
+        assert!(shown.ends_with("experiments/paper.toml"), "{shown}");
+        let here = Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml");
+        assert_eq!(shown_path(&here), "Cargo.toml");
+        // A path that does not resolve is shown as given.
+        assert_eq!(
+            shown_path(Path::new("no/such/file.toml")),
+            "no/such/file.toml"
+        );
+    }
 }

@@ -18,7 +18,8 @@ use veer_report::plot::{self, Figure, Series, Style};
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// Experiment configuration whose courses, operators and master seed to use (default
-    /// as for `veer experiment`).
+    /// as for `veer experiment`, but with the skilled-to-unskilled `operator-1` ..
+    /// `operator-6` in place of the paper's Table 2 set: a fault is tried on the spread).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output folder.
@@ -78,7 +79,15 @@ fn setup(
     assist_preset: Option<&str>,
     only: &[String],
 ) -> CliResult<Setup> {
-    let (cfg, source, dir) = load_config(config)?;
+    let (mut cfg, source, dir) = load_config(config)?;
+    if config.is_none() {
+        // The default configuration is the paper's experiment, whose operators are the
+        // Table 2 set; the campaign tries each fault on the skilled-to-unskilled spread.
+        cfg.operators = veer_sim::operator::human::NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+    }
     if seeds == 0 || seeds > 10_000 {
         return Err(CliError::input("--seeds: must be 1 to 10000"));
     }

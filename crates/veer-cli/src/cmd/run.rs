@@ -29,8 +29,8 @@ pub struct Args {
     #[arg(long, value_name = "FILE")]
     pub replay: Option<PathBuf>,
     /// Drive with this operator instead of the scenario's: `on-off` (the paper's worst
-    /// case) or a human-like one (`operator-1` .. `operator-6`; needs the scenario's
-    /// `course.path`).
+    /// case) or a human-like one (`operator-1` .. `operator-6`, `person-1` .. `person-6`;
+    /// needs the scenario's `course.path`).
     #[arg(long, value_name = "NAME", conflicts_with = "replay")]
     pub operator: Option<String>,
     /// Output folder (default `out/run/NAME`).
@@ -101,7 +101,9 @@ pub fn run(args: &Args) -> CliResult {
             n => {
                 return Err(CliError::input(format!(
                     "--operator: unknown operator `{n}`; known: on-off, {}",
-                    veer_sim::operator::human::NAMES.join(", ")
+                    veer_sim::operator::human::known_names()
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 )));
             }
         };

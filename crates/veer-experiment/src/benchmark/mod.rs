@@ -140,7 +140,9 @@ impl BenchmarkConfig {
                 return Err(format!(
                     "field `operators`: unknown operator `{}`; known: {}",
                     veer_input::excerpt(o),
-                    veer_sim::operator::human::NAMES.join(", ")
+                    veer_sim::operator::human::known_names()
+                        .collect::<Vec<_>>()
+                        .join(", ")
                 ));
             }
         }
@@ -821,6 +823,7 @@ pub fn checks(summaries: &[AssistSummary]) -> Vec<Check> {
     let mut out = vec![Check {
         name: "all six families present".into(),
         pass: missing.is_empty(),
+        applicable: true,
         detail: if missing.is_empty() {
             format!(
                 "{} assists: {}",
@@ -843,6 +846,7 @@ pub fn checks(summaries: &[AssistSummary]) -> Vec<Check> {
             out.push(Check {
                 name: name.into(),
                 pass: false,
+                applicable: true,
                 detail: "`recommended` was not run".into(),
             });
         }
@@ -878,6 +882,7 @@ pub fn checks(summaries: &[AssistSummary]) -> Vec<Check> {
     out.push(Check {
         name: "recommended has the fewest collisions".into(),
         pass: fewer.is_empty(),
+        applicable: true,
         detail: if fewer.is_empty() {
             format!(
                 "{} of {} runs; the next fewest: {}{held_note}",
@@ -916,6 +921,7 @@ pub fn checks(summaries: &[AssistSummary]) -> Vec<Check> {
     out.push(Check {
         name: "recommended on the Pareto front".into(),
         pass: dominating.is_empty(),
+        applicable: true,
         detail: if dominating.is_empty() {
             format!(
                 "{} collisions at time ratio {:.3}; none has as few collisions and a lower ratio",

@@ -87,13 +87,7 @@ pub fn markdown(
     );
     md.push_str("## Checks\n\n");
     for c in checks {
-        let _ = writeln!(
-            md,
-            "- [{}] {}: {}",
-            if c.pass { "pass" } else { "FAIL" },
-            c.name,
-            c.detail
-        );
+        let _ = writeln!(md, "- [{}] {}: {}", c.verdict(), c.name, c.detail);
     }
     let table =
         |md: &mut String, title: &str, pick: &dyn Fn(&AssistSummary) -> Option<&Measures>| {

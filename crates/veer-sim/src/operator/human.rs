@@ -45,7 +45,9 @@ use std::collections::VecDeque;
 use std::f64::consts::PI;
 use veer_assist::{Joystick, OperatorCommand};
 
-/// Names of the built-in operators, from skilled (`operator-1`) to unskilled (`operator-6`).
+/// Names of the skilled-to-unskilled set, from skilled (`operator-1`, who seldom collides)
+/// to unskilled (`operator-6`): the spread the course suite, the benchmark, the fault
+/// campaign and `veer tune` drive with.
 pub const NAMES: [&str; 6] = [
     "operator-1",
     "operator-2",
@@ -54,6 +56,21 @@ pub const NAMES: [&str; 6] = [
     "operator-5",
     "operator-6",
 ];
+
+/// Names of the set calibrated to the paper's Table 2, the operators of the paper's
+/// experiment (`experiments/paper.toml`): six model people who each collide in most
+/// manual series on `course-fig4`, 1-3 times per series before a clean run, as every one
+/// of the paper's six did (12 collisions in 6 series). `person-k` is not the paper's
+/// operator k: they differ in speed and steadiness, not in rank (DESIGN.md, "Why are the
+/// paper's experiment's operators a set of their own?").
+pub const PERSONS: [&str; 6] = [
+    "person-1", "person-2", "person-3", "person-4", "person-5", "person-6",
+];
+
+/// Every built-in operator's name: the skilled-to-unskilled set, then the Table 2 set.
+pub fn known_names() -> impl Iterator<Item = &'static str> {
+    NAMES.iter().chain(PERSONS.iter()).copied()
+}
 
 /// Everything that makes one driver differ from another. Every field has a default (the
 /// skilled `operator-1`), so a scenario may set only what it changes.
@@ -208,6 +225,31 @@ const TABLE: [[f64; 16]; 6] = [
     [0.46, 0.20, 0.70, 0.70, 0.45, 0.70, 1.10, 0.18, 0.8, 0.15, 0.5, 0.20, 0.95, 0.60, 4.0, 1.5],
 ];
 
+/// The Table 2 set ([`PERSONS`]), columns as [`TABLE`]. Calibrated on `course-fig4`
+/// driving manually in the experiment's series (master seed 1, not the experiment's 2015;
+/// `crates/veer-experiment/tests/operators.rs`), aiming at Table 2's pooled rate (2
+/// collisions per series, a collision in two thirds of the trials); the test holds each to
+/// 1-3 collisions per series and a collision in at least 60 % of series, the six means
+/// summing to 10-14 (the paper's 12; docs/experiment.md).
+/// The reaction delay sets most of the rate (above about 0.4 s the two-point steering
+/// overshoots the jog); each person gets there another way:
+/// 1. brisk (full speed), a steady hand, few lapses, late (0.48 s);
+/// 2. slow (0.41 m/s), a shaky hand on both sticks, late (0.48 s);
+/// 3. steady and unhurried (0.46 m/s), the latest (0.49 s);
+/// 4. quick (0.31 s) but often inattentive: a lapse every 3.6 s, 1 s long on average;
+/// 5. brisk, noisy, corrects weakly (gain 0.8), 0.39 s;
+/// 6. slow (0.43 m/s), weak gains (0.9), lapses of 0.9 s every 5.6 s, 0.41 s.
+#[rustfmt::skip]
+const TABLE2: [[f64; 16]; 6] = [
+    // delay near  far   kfar knear kI   gain  sStd  sHz  fStd  fHz  lapse lapMean speed kp   ki
+    [0.48, 0.22, 0.75, 0.75, 0.40, 0.65, 1.10, 0.10, 0.6, 0.10, 0.4, 0.08, 0.50, 0.49, 4.0, 1.5],
+    [0.48, 0.22, 0.75, 0.75, 0.40, 0.65, 1.10, 0.24, 0.8, 0.15, 0.4, 0.12, 0.70, 0.41, 3.5, 1.5],
+    [0.49, 0.22, 0.75, 0.75, 0.40, 0.65, 1.10, 0.11, 0.6, 0.10, 0.4, 0.08, 0.60, 0.46, 3.5, 1.5],
+    [0.31, 0.22, 0.75, 0.75, 0.40, 0.65, 1.10, 0.12, 0.6, 0.10, 0.4, 0.28, 1.00, 0.47, 3.5, 1.5],
+    [0.39, 0.22, 0.75, 0.75, 0.40, 0.65, 0.80, 0.18, 0.6, 0.10, 0.4, 0.10, 0.50, 0.49, 4.0, 1.5],
+    [0.41, 0.22, 0.75, 0.75, 0.40, 0.65, 0.90, 0.13, 0.6, 0.10, 0.4, 0.18, 0.90, 0.43, 3.5, 1.5],
+];
+
 fn from_row(r: &[f64; 16]) -> HumanParams {
     HumanParams {
         delay_s: r[0],
@@ -230,7 +272,7 @@ fn from_row(r: &[f64; 16]) -> HumanParams {
     }
 }
 
-/// The built-in operator called `name` (one of [`NAMES`]), if there is one.
+/// The built-in operator called `name` (one of [`NAMES`] or [`PERSONS`]), if there is one.
 ///
 /// # Example
 /// ```
@@ -238,13 +280,17 @@ fn from_row(r: &[f64; 16]) -> HumanParams {
 /// let skilled = human::named("operator-1").unwrap();
 /// let unskilled = human::named("operator-6").unwrap();
 /// assert!(skilled.delay_s < unskilled.delay_s);
+/// assert!(human::named("person-4").is_some());
 /// assert!(human::named("operator-7").is_none());
 /// ```
 pub fn named(name: &str) -> Option<HumanParams> {
-    NAMES
-        .iter()
-        .position(|n| *n == name)
-        .map(|i| from_row(&TABLE[i]))
+    let find = |names: &[&str; 6], table: &[[f64; 16]; 6]| {
+        names
+            .iter()
+            .position(|n| *n == name)
+            .map(|i| from_row(&table[i]))
+    };
+    find(&NAMES, &TABLE).or_else(|| find(&PERSONS, &TABLE2))
 }
 
 /// `n` operators drawn at random (deterministic in `seed`).
@@ -610,6 +656,28 @@ mod tests {
             assert!(w[0].speed_mps < w[1].speed_mps);
         }
         assert_eq!(named("operator-1").unwrap(), HumanParams::default());
+    }
+
+    #[test]
+    fn the_table2_set_is_known_valid_and_not_six_copies() {
+        let all: Vec<HumanParams> = PERSONS.iter().map(|n| named(n).unwrap()).collect();
+        assert!(all.iter().all(|p| p.validate().is_ok()));
+        let names: Vec<&str> = known_names().collect();
+        assert_eq!(names.len(), 12);
+        assert!(names.contains(&"person-6") && names.contains(&"operator-1"));
+        // A spread of speed and steadiness, not one driver six times.
+        let spread = |f: fn(&HumanParams) -> f64| {
+            let v: Vec<f64> = all.iter().map(f).collect();
+            v.iter().cloned().fold(f64::MIN, f64::max) - v.iter().cloned().fold(f64::MAX, f64::min)
+        };
+        assert!(spread(|p| p.speed_mps) >= 0.05);
+        assert!(spread(|p| p.steer_noise_std_v) >= 0.1);
+        assert!(spread(|p| p.lapse_rate_per_s) >= 0.15);
+        for (i, a) in all.iter().enumerate() {
+            for b in &all[i + 1..] {
+                assert_ne!(a, b);
+            }
+        }
     }
 
     #[test]
