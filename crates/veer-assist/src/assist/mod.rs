@@ -8,7 +8,7 @@
 use crate::real::Real;
 
 use crate::assist::output::AssistOutput;
-use crate::assist::pipeline::{Outcome, State, cycle};
+use crate::assist::pipeline::{Outcome, Partners, State, cycle};
 use crate::error::ConfigError;
 use crate::law::paper::{Prepared, SensorConfig};
 use crate::operator::OperatorCommand;
@@ -72,6 +72,8 @@ impl core::fmt::Display for Deadlock {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Assist<const N: usize> {
     sensors: [Option<Prepared>; N],
+    /// The range guard's partner sets, from the mounts.
+    partners: Partners<N>,
     len: usize,
     settings: Settings,
     state: State<N>,
@@ -99,6 +101,7 @@ impl<const N: usize> Assist<N> {
             *slot = Some(Prepared::new(s));
         }
         Ok(Assist {
+            partners: Partners::new(&prepared),
             sensors: prepared,
             len: sensors.len(),
             settings,
@@ -223,12 +226,14 @@ impl<const N: usize> Assist<N> {
     ) -> Outcome {
         let Assist {
             sensors,
+            partners,
             settings,
             state,
             len,
         } = self;
         cycle(
             sensors,
+            partners,
             *len,
             settings,
             state,

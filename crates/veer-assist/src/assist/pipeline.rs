@@ -32,6 +32,47 @@ use crate::status::{Active, Contribution, SensorStatus};
 /// 15 degrees apart (a fan across the front) see a side wall and the open way ahead.
 const PARTNER_COS: Real = 0.984_807_753_012_208_f64 as Real;
 
+/// Each sensor's partners for the range guard's silent-sensor check: the other sensors on
+/// its side whose beams look the same way (within 10 degrees, [`PARTNER_COS`]). They
+/// depend on the mounts only, so they are worked out once, when the assist is built.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Partners<const N: usize> {
+    /// Sensor `i`'s partners' indices in configuration order, then [`Partners::END`].
+    of: [[u8; N]; N],
+}
+
+impl<const N: usize> Partners<N> {
+    /// Marks the end of a sensor's partner list.
+    const END: u8 = u8::MAX;
+
+    /// The partners of `sensors` (in configuration order, `None` past the last one).
+    pub(crate) fn new(sensors: &[Option<Prepared>; N]) -> Partners<N> {
+        // Indices are stored in a byte, and one value marks the end.
+        const { assert!(N < u8::MAX as usize, "Assist<N>: at most 254 sensors") };
+        let mut of = [[Self::END; N]; N];
+        for (i, (list, slot)) in of.iter_mut().zip(sensors.iter()).enumerate() {
+            let Some(p) = slot else { break };
+            let mut k = 0;
+            for (j, other) in sensors.iter().enumerate() {
+                let Some(o) = other else { break };
+                // A partner is on the same side and looks the same way: a
+                // forward-looking sensor's silence says nothing of the side wall.
+                let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
+                if j == i
+                    || o.config.mount.side != p.config.mount.side
+                    || crate::real::cos(a - b) < PARTNER_COS
+                {
+                    continue;
+                }
+                // `j < N < END`, so the cast keeps it.
+                list[k] = j as u8;
+                k += 1;
+            }
+        }
+        Partners { of }
+    }
+}
+
 /// The safety functions' memory and perception's, one per assist.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct State<const N: usize> {
@@ -82,6 +123,7 @@ pub(crate) struct Outcome {
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn cycle<const N: usize>(
     sensors: &[Option<Prepared>; N],
+    partners: &Partners<N>,
     len: usize,
     settings: &Settings,
     state: &mut State<N>,
@@ -95,6 +137,7 @@ pub(crate) fn cycle<const N: usize>(
     let gate = gate(settings, state, now_s, operator, speed_mps, &mut active);
     let screening = guard(
         sensors,
+        partners,
         settings,
         state,
         now_s,
@@ -119,9 +162,11 @@ pub(crate) fn cycle<const N: usize>(
         contributions,
         &mut beams,
     );
+    // A law that reads no points gets the one empty scene, not a fresh one each step.
+    let scene = scene.as_ref().unwrap_or(&NO_POINTS);
     let decision = decide(
         law,
-        &scene,
+        scene,
         settings,
         &gate,
         &screening,
@@ -203,6 +248,7 @@ pub(crate) struct Screening<const N: usize> {
 #[allow(clippy::too_many_arguments)]
 fn guard<const N: usize>(
     sensors: &[Option<Prepared>; N],
+    partners: &Partners<N>,
     settings: &Settings,
     state: &mut State<N>,
     now_s: Real,
@@ -215,22 +261,15 @@ fn guard<const N: usize>(
     let drive_max = settings.limits.drive_force_max_n;
     let force_op = gate.force_op_n;
     let mut fault_stop = false;
-    // Each sensor's nearest same-side partner reading, for the silent-sensor check.
+    // Each sensor's nearest partner reading, for the silent-sensor check.
     let mut partner_m = [Real::INFINITY; N];
-    for (i, (pi, slot)) in partner_m.iter_mut().zip(sensors.iter()).enumerate() {
-        let Some(p) = slot else { break };
-        for (j, other) in sensors.iter().enumerate() {
-            let Some(o) = other else { break };
-            // A partner is on the same side and looks the same way (within 10 degrees):
-            // a forward-looking sensor's silence says nothing of the side wall.
-            let (a, b) = (p.config.mount.beam_angle_rad, o.config.mount.beam_angle_rad);
-            if j == i
-                || o.config.mount.side != p.config.mount.side
-                || crate::real::cos(a - b) < PARTNER_COS
-            {
-                continue;
-            }
-            if let Some(&Reading::Distance(d)) = readings.get(j)
+    for ((pi, of), slot) in partner_m.iter_mut().zip(&partners.of).zip(sensors) {
+        if slot.is_none() {
+            break;
+        }
+        for &j in of.iter().take_while(|&&j| j != Partners::<N>::END) {
+            let j = usize::from(j);
+            if let (Some(&Reading::Distance(d)), Some(Some(o))) = (readings.get(j), sensors.get(j))
                 && d >= 0.0
                 && d <= o.config.mount.range_max_m
             {
@@ -299,10 +338,14 @@ fn guard<const N: usize>(
     }
 }
 
+/// The scene of a law that reads no points.
+const NO_POINTS: Scene<'static> = Scene::without_points(&[]);
+
 /// Stage 3: for a law that reads points, each sensor's guarded distance as a beam and, if
 /// the law needs perception, as a hit in the rear-axle frame through perception's memory.
 /// Without a measured speed the kept points cannot be moved with the robot: they are
-/// forgotten (perception then knows only what its sensors see now).
+/// forgotten (perception then knows only what its sensors see now). `None` for a law that
+/// reads no points.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn perceive<'a, const N: usize>(
@@ -317,12 +360,12 @@ fn perceive<'a, const N: usize>(
     screening: &Screening<N>,
     contributions: &[Contribution; N],
     beams: &'a mut [Option<Beam>; N],
-) -> Scene<'a> {
+) -> Option<Scene<'a>> {
     if gate.speed_fault {
         memory.forget();
     }
     if !law.reads_points() {
-        return Scene::without_points(&[]);
+        return None;
     }
     // The perception: `lookahead`'s own, or its defaults on the baseline's body.
     let perception = law.perception();
@@ -342,10 +385,7 @@ fn perceive<'a, const N: usize>(
     {
         let Some(p) = slot else { break };
         let m = &p.config.mount;
-        let (sin_b, cos_b) = (
-            crate::real::sin(m.beam_angle_rad),
-            crate::real::cos(m.beam_angle_rad),
-        );
+        let (sin_b, cos_b) = (p.sin_beam, p.cos_beam);
         let side = match m.side {
             crate::mount::Side::Left => 1,
             crate::mount::Side::Right => -1,
@@ -390,13 +430,13 @@ fn perceive<'a, const N: usize>(
     let finite_speed = if speed.is_finite() { speed } else { 0.0 };
     let beams: &'a [Option<Beam>; N] = beams;
     let beams = &beams[..n];
-    match perception {
+    Some(match perception {
         Some(p) => Scene {
             beams,
             ..memory.perceive(&p, now_s, &hits[..n], rays, finite_speed)
         },
         None => Scene::without_points(beams),
-    }
+    })
 }
 
 /// Stage 4: the law on the scene, with the operator's command within the servo's travel.
@@ -531,5 +571,58 @@ fn brake<const N: usize>(
     Braked {
         force_n,
         brake_n: brake_applied,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::law::paper::SensorConfig;
+    use crate::law::shaping::Shaping;
+    use crate::mount::SensorMount;
+
+    fn prepared(mount: SensorMount) -> Option<Prepared> {
+        Some(Prepared::new(&SensorConfig {
+            mount,
+            steer: Shaping::Off,
+            brake: Shaping::Off,
+        }))
+    }
+
+    /// Sensor `i`'s partners, in order.
+    fn of<const N: usize>(p: &Partners<N>, i: usize) -> &[u8] {
+        let list = &p.of[i];
+        let n = list
+            .iter()
+            .position(|&j| j == Partners::<N>::END)
+            .unwrap_or(N);
+        &list[..n]
+    }
+
+    #[test]
+    fn partners_are_the_sides_other_sensors_looking_the_same_way() {
+        let left_fan =
+            SensorMount::left(0.12, 0.08).with_beam_angle_rad(75.0_f64.to_radians() as Real);
+        let sensors = [
+            prepared(SensorMount::left(0.1, 0.08)),
+            prepared(SensorMount::left(-0.1, 0.08)),
+            prepared(SensorMount::right(0.1, 0.08)),
+            prepared(SensorMount::right(-0.1, 0.08)),
+            // 15 degrees toward the front: it sees the way ahead, not the side wall.
+            prepared(left_fan),
+            prepared(SensorMount::left(0.0, 0.08)),
+            None,
+            None,
+        ];
+        let p = Partners::new(&sensors);
+        assert_eq!(of(&p, 0), [1, 5]);
+        assert_eq!(of(&p, 1), [0, 5]);
+        assert_eq!(of(&p, 2), [3]);
+        assert_eq!(of(&p, 3), [2]);
+        assert!(of(&p, 4).is_empty());
+        assert_eq!(of(&p, 5), [0, 1]);
+        for i in 6..8 {
+            assert!(of(&p, i).is_empty());
+        }
     }
 }

@@ -28,6 +28,10 @@ pub(crate) struct Prepared {
     brake_inv_root_max: Real,
     /// The root both laws share (same degree), so one root serves both.
     shared_root: Option<RootPlan>,
+    /// Sine and cosine of the beam angle (the mount is fixed): the beam's direction in the
+    /// body frame, for perception.
+    pub sin_beam: Real,
+    pub cos_beam: Real,
 }
 
 impl Prepared {
@@ -46,6 +50,8 @@ impl Prepared {
             steer_inv_root_max: max_root(&s.steer),
             brake_inv_root_max: max_root(&s.brake),
             shared_root,
+            sin_beam: crate::real::sin(s.mount.beam_angle_rad),
+            cos_beam: crate::real::cos(s.mount.beam_angle_rad),
         }
     }
 }
