@@ -235,6 +235,9 @@ pub struct SensorState {
     held: Reading,
     /// Up to a few samples in flight (latency longer than the period).
     pending: [Option<Pending>; 4],
+    /// The earliest `visible_at_s` among `pending`, s (`+inf`: none): until then there is
+    /// nothing to publish.
+    next_visible_s: f64,
     stuck_until_s: f64,
     stuck_value: Reading,
     /// Precomputed ray directions in the body frame (cos, sin of beam angle offsets).
@@ -260,6 +263,7 @@ impl SensorState {
             next_update_s: 0.0,
             held: Reading::NoReturn,
             pending: [None; 4],
+            next_visible_s: f64::INFINITY,
             stuck_until_s: f64::NEG_INFINITY,
             stuck_value: Reading::NoReturn,
             rays_body,
@@ -288,14 +292,20 @@ impl SensorState {
         fault_rng: &mut R,
     ) {
         let model = &spec.model;
-        // Publish samples whose latency has passed.
-        for slot in &mut self.pending {
-            if let Some(p) = *slot
-                && p.visible_at_s <= t_s + 1e-12
-            {
-                self.held = p.reading;
-                *slot = None;
+        // Publish samples whose latency has passed (none before the earliest is due).
+        if self.next_visible_s <= t_s + 1e-12 {
+            let mut next = f64::INFINITY;
+            for slot in &mut self.pending {
+                if let Some(p) = *slot {
+                    if p.visible_at_s <= t_s + 1e-12 {
+                        self.held = p.reading;
+                        *slot = None;
+                    } else {
+                        next = next.min(p.visible_at_s);
+                    }
+                }
             }
+            self.next_visible_s = next;
         }
         if t_s + 1e-12 < self.next_update_s {
             return;
@@ -328,6 +338,13 @@ impl SensorState {
                 visible_at_s,
                 reading: sample,
             });
+            // A slot still pending may have been replaced: the earliest is worked out anew.
+            self.next_visible_s = self
+                .pending
+                .iter()
+                .flatten()
+                .map(|p| p.visible_at_s)
+                .fold(f64::INFINITY, f64::min);
         }
     }
 
@@ -535,6 +552,29 @@ mod tests {
         assert_distance(read(&s, &w2, 0.02, &mut st, &mut rng), 0.30);
         assert_distance(read(&s, &w1, 0.034, &mut st, &mut rng), 0.30);
         assert_distance(read(&s, &w1, 0.035, &mut st, &mut rng), 0.40);
+    }
+
+    #[test]
+    fn samples_in_flight_show_in_order_each_after_its_latency() {
+        // Latency of 2.5 periods: three samples in flight at once.
+        let mut rng = Pcg64Mcg::seed_from_u64(1);
+        let s = spec(IrModel {
+            latency_s: 0.025,
+            ..IrModel::ideal(0.01)
+        });
+        let mut st = SensorState::new(&s);
+        // The wall at 0.30 + 0.01 k m for the sample at k * 0.01 s.
+        let wall = |k: usize| wall_at(0.38 + 0.01 * k as f64);
+        for step in 0..200 {
+            let t = step as f64 * 0.001;
+            let k = step / 10; // the sample period this step is in
+            let r = read(&s, &wall(k), t, &mut st, &mut rng);
+            // The newest sample whose latency has passed: taken at `t - 0.025` or before.
+            match (step as f64 - 25.0) / 10.0 {
+                x if x < 0.0 => assert_eq!(r, Reading::NoReturn, "{t} s"),
+                x => assert_distance(r, 0.30 + 0.01 * x.floor()),
+            }
+        }
     }
 
     #[test]

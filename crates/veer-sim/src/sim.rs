@@ -346,6 +346,10 @@ impl Simulator {
             Some(top) => 1.5 * top.abs(),
             None => v.force_max_n / v.mass_kg * t_s,
         } + 1.0;
+        // The speed is at most `|u_x| + |u_y|`: well within the reach, no root is needed.
+        if (s.ux_mps.abs() + s.uy_mps.abs()) * (1.0 + 1e-9) < reach {
+            return None;
+        }
         let speed = s.speed_mps();
         (speed > reach).then(|| SimFailure {
             t_s,
