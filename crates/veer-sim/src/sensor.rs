@@ -334,17 +334,21 @@ impl SensorState {
                     ka.total_cmp(&kb)
                 })
                 .expect("four slots");
+            let replaced = slot.is_some();
             *slot = Some(Pending {
                 visible_at_s,
                 reading: sample,
             });
-            // A slot still pending may have been replaced: the earliest is worked out anew.
-            self.next_visible_s = self
-                .pending
-                .iter()
-                .flatten()
-                .map(|p| p.visible_at_s)
-                .fold(f64::INFINITY, f64::min);
+            self.next_visible_s = if replaced {
+                // A sample still in flight was dropped: the earliest is worked out anew.
+                self.pending
+                    .iter()
+                    .flatten()
+                    .map(|p| p.visible_at_s)
+                    .fold(f64::INFINITY, f64::min)
+            } else {
+                self.next_visible_s.min(visible_at_s)
+            };
         }
     }
 

@@ -232,6 +232,8 @@ pub struct Simulator {
     physics_steps: u64,
     /// RK4 steps per physics step ([`integration_steps`]).
     integration_steps: usize,
+    /// Physics steps per control period ([`Timing::substeps`]).
+    substeps: usize,
     /// Why the current run has no result, once it has none.
     failure: Option<SimFailure>,
     obs: Observation,
@@ -388,6 +390,7 @@ impl Simulator {
             step_count: 0,
             physics_steps: 0,
             integration_steps,
+            substeps: setup.timing.substeps(),
             failure: None,
             obs: Observation {
                 t_s: 0.0,
@@ -630,7 +633,7 @@ impl Simulator {
 
         let timing = self.setup.timing;
         let dt = timing.physics_dt_s;
-        let mut substeps = timing.substeps();
+        let mut substeps = self.substeps;
         if timing.control_late_max_s > 0.0 {
             let late_max = (timing.control_late_max_s / dt).round() as usize;
             substeps += (self.fault_rng.random::<f64>() * (late_max + 1) as f64) as usize;

@@ -305,15 +305,18 @@ fn guard<const N: usize>(
             speed,
             &mut fault_stop,
         );
-        active.set(Active::RANGE_HELD, status == SensorStatus::Held);
-        active.set(Active::SENSOR_SILENT, status == SensorStatus::Substituted);
+        active.set(Active::RANGE_HELD, matches!(status, SensorStatus::Held));
+        active.set(
+            Active::SENSOR_SILENT,
+            matches!(status, SensorStatus::Substituted),
+        );
         let raw_m = match reading {
             Reading::Distance(d) => d,
             _ => Real::NAN,
         };
         degraded_signal |= health.degraded(&settings.degraded, now_s, raw_m, status, moving);
         frozen[i] = health.frozen(&settings.degraded, now_s);
-        active.set(Active::FOLD_BACK, status == SensorStatus::FoldBack);
+        active.set(Active::FOLD_BACK, matches!(status, SensorStatus::FoldBack));
         c.distance_m = distance_m;
         c.status = status;
     }

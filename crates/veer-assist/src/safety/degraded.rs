@@ -60,7 +60,7 @@ impl SensorHealth {
             self.same_since_s = now_s;
             false
         };
-        let held = status == SensorStatus::Held;
+        let held = matches!(status, SensorStatus::Held);
         if held && !self.was_held {
             self.hold_onsets_s.rotate_left(1);
             self.hold_onsets_s[HOLDS - 1] = now_s;
