@@ -1,7 +1,9 @@
 //! `veer bench`: closed-loop throughput on `course-fig4`: 4 IR sensors, assist on, the
-//! on/off operator, no logging; the assist, the operator and every sensor run at the
-//! physics rate (1 ms), so each step is one RK4 step, four ray casts, one assist step and
-//! one footprint collision test.
+//! on/off operator, no logging; the assist and the operator run at the physics rate
+//! (1 ms), and every sensor's mean period is that step, so each step is one RK4 step, one
+//! assist step and one footprint collision test. The sensors keep their datasheet jitter
+//! (+-9.6 ms, beyond the period), so a sensor samples (casts its rays) about one step in
+//! three.
 
 use super::common::load_scenario;
 use crate::error::{CliError, CliResult};
