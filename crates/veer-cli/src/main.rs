@@ -75,6 +75,7 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    cmd::common::install_builtin();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Profile(args) => cmd::profile::run(&args),

@@ -289,7 +289,8 @@ enum WireDone {
     Drive(WireDrive),
 }
 
-/// Shard `i` of `n`'s results as JSON.
+/// Shard `i` of `n`'s results as JSON, carrying `inputs`: what `veer merge` needs to
+/// build the same work again (the configuration and flags the shard ran; `Null`: none).
 ///
 /// # Errors
 /// Serialisation, which does not fail for these types.
@@ -297,6 +298,7 @@ pub fn shard_json(
     work: &Work,
     shard: (u32, u32),
     done: &[(usize, Done)],
+    inputs: serde_json::Value,
 ) -> Result<String, String> {
     let done = done
         .iter()
@@ -315,7 +317,14 @@ pub fn shard_json(
             (*k, w)
         })
         .collect();
-    shard::write("experiment", &work.fingerprint, shard, work.len(), done)
+    shard::write_with_inputs(
+        "experiment",
+        &work.fingerprint,
+        shard,
+        work.len(),
+        done,
+        inputs,
+    )
 }
 
 /// Every unit's result from shard files `(label, text)`, checked: the same inputs, the same
@@ -528,7 +537,7 @@ mod tests {
                 assert!(complete);
                 (
                     format!("s{i}.json"),
-                    shard_json(work, (i, n), &done).unwrap(),
+                    shard_json(work, (i, n), &done, serde_json::Value::Null).unwrap(),
                 )
             })
             .collect()

@@ -298,6 +298,19 @@ pub fn open_regular(path: &Path) -> Result<File, InputError> {
 /// The file is not a regular file, cannot be read, or is longer than `limit_bytes`.
 pub fn read_bytes(path: impl AsRef<Path>, limit_bytes: u64) -> Result<Vec<u8>, InputError> {
     let path = path.as_ref();
+    if builtin::is_builtin(path) {
+        let bytes = builtin::get(path).ok_or_else(|| InputError::Io {
+            path: path.to_path_buf(),
+            source: io::Error::new(io::ErrorKind::NotFound, "no such built-in file"),
+        })?;
+        if bytes.len() as u64 > limit_bytes {
+            return Err(InputError::TooLarge {
+                path: path.to_path_buf(),
+                limit_bytes,
+            });
+        }
+        return Ok(bytes.to_vec());
+    }
     let file = open_regular(path)?;
     let mut out = Vec::new();
     // One byte past the limit tells a file of exactly the limit from a longer one.
@@ -396,10 +409,132 @@ pub fn read_text(path: impl AsRef<Path>, limit_bytes: u64) -> Result<String, Inp
     })
 }
 
+/// Files built into the program (the shipped scenarios and experiment configurations of
+/// the `veer` binary), read through [`read_bytes`] and [`read_text`] under the path
+/// `<built-in>/RELATIVE` as if they were on disk: a copied or installed binary finds them
+/// without the source tree. A program installs its table once with [`install`]; paths
+/// under [`ROOT`] are served from it and from nowhere else.
+pub mod builtin {
+    use std::path::{Component, Path, PathBuf};
+    use std::sync::OnceLock;
+
+    /// The first component of a built-in file's path.
+    pub const ROOT: &str = "<built-in>";
+
+    /// A built-in file: its path below [`ROOT`] (`/`-separated, e.g.
+    /// `scenarios/course-fig4.toml`) and its bytes.
+    pub type Entry = (&'static str, &'static [u8]);
+
+    static FILES: OnceLock<&'static [Entry]> = OnceLock::new();
+
+    /// Installs the table of built-in files; later calls are ignored (one table per
+    /// process).
+    pub fn install(files: &'static [Entry]) {
+        let _ = FILES.set(files);
+    }
+
+    fn files() -> &'static [Entry] {
+        FILES.get().copied().unwrap_or(&[])
+    }
+
+    /// Whether `path` is under [`ROOT`] (whether or not such a file is built in).
+    pub fn is_builtin(path: &Path) -> bool {
+        path.components().next() == Some(Component::Normal(ROOT.as_ref()))
+    }
+
+    /// `path` below [`ROOT`] with `.` and `..` resolved (`None`: not under it, or `..`
+    /// past it), `/`-separated.
+    pub fn relative(path: &Path) -> Option<String> {
+        if !is_builtin(path) {
+            return None;
+        }
+        let mut parts: Vec<&str> = Vec::new();
+        for c in path.components().skip(1) {
+            match c {
+                Component::CurDir => {}
+                Component::ParentDir => {
+                    parts.pop()?;
+                }
+                Component::Normal(p) => parts.push(p.to_str()?),
+                Component::RootDir | Component::Prefix(_) => return None,
+            }
+        }
+        Some(parts.join("/"))
+    }
+
+    /// `path` with `.` and `..` below [`ROOT`] resolved (`<built-in>/experiments/../a` is
+    /// `<built-in>/a`); any other path as it is.
+    pub fn normalize(path: &Path) -> PathBuf {
+        relative(path).map_or_else(|| path.to_path_buf(), |r| Path::new(ROOT).join(r))
+    }
+
+    /// The bytes of the built-in file at `path`, if there is one.
+    pub fn get(path: &Path) -> Option<&'static [u8]> {
+        let rel = relative(path)?;
+        files()
+            .iter()
+            .find(|(name, _)| *name == rel)
+            .map(|(_, bytes)| *bytes)
+    }
+
+    /// The path of the built-in file `relative` (`scenarios/course-fig4.toml`), if there
+    /// is one: `<built-in>/scenarios/course-fig4.toml`.
+    pub fn path_of(relative: &str) -> Option<PathBuf> {
+        let p = Path::new(ROOT).join(relative);
+        get(&p).map(|_| normalize(&p))
+    }
+
+    /// The built-in files directly in the folder `dir` (`scenarios`), their names only,
+    /// in the table's order.
+    pub fn list(dir: &str) -> Vec<&'static str> {
+        files()
+            .iter()
+            .filter_map(|(name, _)| name.strip_prefix(dir)?.strip_prefix('/'))
+            .filter(|rest| !rest.contains('/'))
+            .collect()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::io::Write;
+
+    #[test]
+    fn built_in_files_are_read_under_their_root_and_only_there() {
+        static TABLE: [builtin::Entry; 2] = [
+            ("scenarios/a.toml", b"name = \"a\"\n"),
+            ("scenarios/maps/m.yaml", b"0123456789"),
+        ];
+        builtin::install(&TABLE);
+        let root = Path::new(builtin::ROOT);
+        assert_eq!(
+            read_text(root.join("scenarios/a.toml"), 100).unwrap(),
+            "name = \"a\"\n"
+        );
+        // `..` and `.` resolve below the root, as a configuration's relative paths do.
+        let via = root.join("experiments/../scenarios/./maps/m.yaml");
+        assert_eq!(read_bytes(&via, 10).unwrap(), b"0123456789");
+        assert!(matches!(
+            read_bytes(&via, 9).unwrap_err(),
+            InputError::TooLarge { limit_bytes: 9, .. }
+        ));
+        let missing = read_bytes(root.join("scenarios/b.toml"), 100).unwrap_err();
+        assert!(
+            missing
+                .to_string()
+                .starts_with("<built-in>/scenarios/b.toml: ")
+        );
+        assert!(read_bytes(root.join("../scenarios/a.toml"), 100).is_err());
+        // The same relative path on disk is not the built-in file.
+        assert!(read_bytes("scenarios/a.toml", 100).is_err());
+        assert_eq!(builtin::list("scenarios"), ["a.toml"]);
+        assert_eq!(
+            builtin::path_of("scenarios/maps/m.yaml"),
+            Some(root.join("scenarios/maps/m.yaml"))
+        );
+        assert_eq!(builtin::path_of("scenarios/none.toml"), None);
+    }
 
     #[test]
     fn a_file_within_the_limit_is_read_whole_and_one_past_it_is_refused() {

@@ -36,6 +36,64 @@ pub const BASE_TIME_CONSTANT_S: f64 = 0.1;
 /// How long the robot stays at rest with a neutral stick after the node first answers, s.
 pub const SETTLE_S: f64 = 0.5;
 
+/// How long the base keeps driving on the newest filtered command by default, s: after
+/// that without a new one it brakes to a stop, as a real base's command timeout does
+/// ([`SimRosConfig::cmd_timeout_s`]).
+pub const CMD_TIMEOUT_S: f64 = 0.5;
+
+/// The base's command timeout: the newest filtered command holds for `timeout_s` after it
+/// arrived; then the set-point is a stop (zero speed, straight wheels) until a new one
+/// arrives. Times are seconds on one clock.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CommandTimeout {
+    /// How long a command holds, s (> 0).
+    pub timeout_s: f64,
+    /// When the newest command arrived, s.
+    last_s: f64,
+    /// Whether the set-point is a stop for lack of commands.
+    lapsed: bool,
+}
+
+/// What [`CommandTimeout::set_point`] says.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Hold {
+    /// The command is fresh: drive on it.
+    Fresh,
+    /// No command for longer than the timeout, and this is the first cycle of it: stop
+    /// (and say so).
+    Lapsed,
+    /// Still no command: stop.
+    Stopped,
+}
+
+impl CommandTimeout {
+    /// A timeout of `timeout_s`, with a command taken as arrived at `now_s`.
+    pub fn new(timeout_s: f64, now_s: f64) -> CommandTimeout {
+        CommandTimeout {
+            timeout_s,
+            last_s: now_s,
+            lapsed: false,
+        }
+    }
+
+    /// A command arrived at `now_s`.
+    pub fn arrived(&mut self, now_s: f64) {
+        self.last_s = now_s;
+        self.lapsed = false;
+    }
+
+    /// The set-point `(steer rad, speed m/s)` at `now_s` for the newest command `filtered`,
+    /// and whether it holds.
+    pub fn set_point(&mut self, now_s: f64, filtered: (f64, f64)) -> ((f64, f64), Hold) {
+        if now_s - self.last_s <= self.timeout_s {
+            return (filtered, Hold::Fresh);
+        }
+        let first = !self.lapsed;
+        self.lapsed = true;
+        ((0.0, 0.0), if first { Hold::Lapsed } else { Hold::Stopped })
+    }
+}
+
 /// How `veer sim-ros` is started.
 #[derive(Clone, Debug)]
 pub struct SimRosConfig {
@@ -49,6 +107,9 @@ pub struct SimRosConfig {
     pub network: Network,
     /// How long to wait for the node's first command before giving up, s.
     pub wait_s: f64,
+    /// How long the base drives on a filtered command without a newer one before it brakes
+    /// to a stop, s (> 0; [`CMD_TIMEOUT_S`] by default).
+    pub cmd_timeout_s: f64,
 }
 
 enum CmdIn {
@@ -78,6 +139,10 @@ struct Bridge<R: RangeMessage> {
     frame_ids: Vec<String>,
     /// Newest filtered command: (steer rad, speed m/s).
     filtered: (f64, f64),
+    /// The base's command timeout, on [`wall_s`].
+    timeout: CommandTimeout,
+    /// The output topic, for the warning.
+    cmd_out_topic: String,
     period: Duration,
     next: Instant,
     stop: Arc<AtomicBool>,
@@ -200,11 +265,22 @@ impl<R: RangeMessage> Operator for Bridge<R> {
         } else {
             self.next = now;
         }
-        self.take_filtered();
+        let now_s = wall_s();
+        if self.take_filtered() {
+            self.timeout.arrived(now_s);
+        }
+        let (set_point, hold) = self.timeout.set_point(now_s, self.filtered);
+        if hold == Hold::Lapsed {
+            eprintln!(
+                "warning: no filtered command on `{}` for {} s (has the node stopped?): the \
+                 base brakes to a stop until one arrives",
+                self.cmd_out_topic, self.timeout.timeout_s
+            );
+        }
         let (steer, v_set) = if self.stop.load(Ordering::Relaxed) {
             (0.0, 0.0)
         } else {
-            self.filtered
+            set_point
         };
         OperatorCommand {
             steer_rad: steer,
@@ -314,6 +390,8 @@ pub fn run<R: RangeMessage>(cfg: &SimRosConfig, stop: Arc<AtomicBool>) -> Result
         cmd_out,
         frame_ids: p.sensor_names.clone(),
         filtered: (0.0, 0.0),
+        timeout: CommandTimeout::new(cfg.cmd_timeout_s, wall_s()),
+        cmd_out_topic: p.cmd_out_topic.clone(),
         period: Duration::from_secs_f64(scenario.setup.timing.control_dt_s),
         next: Instant::now(),
         stop: stop.clone(),
@@ -348,6 +426,7 @@ pub fn run<R: RangeMessage>(cfg: &SimRosConfig, stop: Arc<AtomicBool>) -> Result
         }
     }
     bridge.next = Instant::now();
+    bridge.timeout.arrived(wall_s());
     let summary = episode::run(&mut sim, &mut bridge, cfg.seed, false)
         .map(|(s, _)| s)
         .map_err(|f| format!("{}: {f}", scenario.name))?;
@@ -357,4 +436,25 @@ pub fn run<R: RangeMessage>(cfg: &SimRosConfig, stop: Arc<AtomicBool>) -> Result
     // Leave the robot commanded to rest.
     bridge.publish_operator(&OperatorCommand::idle(0.0), wall_s());
     Ok(summary)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{CommandTimeout, Hold};
+
+    /// The base drives on the newest command for the timeout, then stops (saying so once)
+    /// until a new command arrives: a node that quits leaves the robot at rest, not driving
+    /// on its last command.
+    #[test]
+    fn a_command_holds_for_the_timeout_then_the_base_stops_until_a_new_one() {
+        let mut t = CommandTimeout::new(0.5, 10.0);
+        let drive = (0.1, 0.3);
+        assert_eq!(t.set_point(10.4, drive), (drive, Hold::Fresh));
+        assert_eq!(t.set_point(10.5, drive), (drive, Hold::Fresh));
+        assert_eq!(t.set_point(10.51, drive), ((0.0, 0.0), Hold::Lapsed));
+        assert_eq!(t.set_point(30.0, drive), ((0.0, 0.0), Hold::Stopped));
+        t.arrived(30.0);
+        assert_eq!(t.set_point(30.2, drive), (drive, Hold::Fresh));
+        assert_eq!(t.set_point(31.0, drive), ((0.0, 0.0), Hold::Lapsed));
+    }
 }

@@ -322,7 +322,7 @@ impl Default for AssistFile {
         let s = Settings::default();
         AssistFile {
             enabled: true,
-            preset: "paper-table1".into(),
+            preset: veer_presets::RECOMMENDED.into(),
             steer_scale: 1.0,
             brake_scale: 1.0,
             laws: None,
@@ -553,6 +553,11 @@ pub struct Scenario {
     pub assist: SimAssist,
     /// Who drives.
     pub operator: OperatorSpec,
+    /// The assist preset the assist was made from, as a run names it: the file's
+    /// `[assist] preset` (`recommended` without one) or the last [`Scenario::use_preset`]'s
+    /// name; with `, laws from the file` when the file gives `[[assist.laws]]`, and `custom`
+    /// after [`Scenario::use_laws`] or [`Scenario::use_point_law`].
+    pub assist_preset: String,
     /// The course's centre line, m (for human-like operators and maps); may be empty.
     pub path_m: Vec<[f64; 2]>,
     /// The world as shapes (for drawing).
@@ -657,6 +662,9 @@ impl Scenario {
     }
 }
 
+/// [`Scenario::assist_preset`] once a program has set the laws itself.
+pub const CUSTOM_PRESET: &str = "custom";
+
 impl Scenario {
     /// Replaces the assist's law with preset `name`'s (scaled), keeping the scenario's
     /// sensor mounts and settings. A shaped preset's four laws go to the first four sensors,
@@ -700,13 +708,16 @@ impl Scenario {
             }
             law => {
                 settings.law = law;
-                return self
-                    .use_point_law_with(settings)
-                    .map_err(|e| format!("preset `{name}`: {e}"));
+                self.use_point_law_with(settings)
+                    .map_err(|e| format!("preset `{name}`: {e}"))?;
+                self.assist_preset = name.to_string();
+                return Ok(());
             }
         };
         self.use_laws_with(&laws, settings)
-            .map_err(|e| format!("preset `{name}`: {e}"))
+            .map_err(|e| format!("preset `{name}`: {e}"))?;
+        self.assist_preset = name.to_string();
+        Ok(())
     }
 
     /// Replaces the assist's law with the point-based law `law` (`lookahead` or a
@@ -723,7 +734,9 @@ impl Scenario {
             law,
             ..*self.assist.settings()
         };
-        self.use_point_law_with(settings)
+        self.use_point_law_with(settings)?;
+        self.assist_preset = CUSTOM_PRESET.into();
+        Ok(())
     }
 
     fn use_point_law_with(&mut self, settings: Settings) -> Result<(), String> {
@@ -745,7 +758,9 @@ impl Scenario {
             law: Law::Shaped,
             ..*self.assist.settings()
         };
-        self.use_laws_with(laws, settings)
+        self.use_laws_with(laws, settings)?;
+        self.assist_preset = CUSTOM_PRESET.into();
+        Ok(())
     }
 
     /// The assist with `laws` and `settings`, whose range guard is the law's
@@ -1166,7 +1181,9 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         !own || a.laws.is_none(),
         "assist.laws",
         format!(
-            "preset `{}` uses a point-based law, which has no per-sensor laws",
+            "preset `{}` uses a point-based law, which has no per-sensor laws (give \
+             `preset = \"paper-table1\"` or `\"veer-calibrated\"` for them; without a \
+             `preset` the assist is `recommended`)",
             a.preset
         ),
     )?;
@@ -1271,6 +1288,11 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         }
         other => ("assist".into(), other.to_string()),
     })?;
+    let assist_preset = if a.laws.is_some() {
+        format!("{}, laws from the file", a.preset)
+    } else {
+        a.preset.clone()
+    };
 
     // World
     let pt = |p: &[f64; 2], path: String| -> Result<Vec2, Invalid> {
@@ -1450,6 +1472,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         setup,
         assist,
         operator: f.operator,
+        assist_preset,
         path_m: f.course.path,
         shapes,
         range_guard_keys,
@@ -1522,6 +1545,33 @@ mod tests {
         assert_eq!(l.comfort_m, Lookahead::DEFAULT.comfort_m);
     }
 
+    /// Without `[assist] preset` the assist is the recommended one (the lookahead law), not
+    /// the paper's Table 1 (which brakes the robot to a standstill on the shipped courses),
+    /// and the scenario names the preset it was made from.
+    #[test]
+    fn without_a_preset_the_assist_is_the_recommended_one_and_named() {
+        let s = Scenario::parse("", "t.toml", "t").unwrap();
+        assert!(matches!(s.assist.settings().law, Law::Lookahead(_)));
+        assert_eq!(s.assist_preset, "recommended");
+        let mut s =
+            Scenario::parse("[assist]\npreset = \"paper-table1\"\n", "t.toml", "t").unwrap();
+        assert_eq!(s.assist.settings().law, Law::Shaped);
+        assert_eq!(s.assist_preset, "paper-table1");
+        s.use_preset("zones", 1.0, 1.0).unwrap();
+        assert_eq!(s.assist_preset, "zones");
+        assert!(s.use_preset("nonesuch", 1.0, 1.0).is_err());
+        assert_eq!(s.assist_preset, "zones");
+        s.use_laws(&[(Shaping::Off, Shaping::Off); 4]).unwrap();
+        assert_eq!(s.assist_preset, CUSTOM_PRESET);
+        // Per-sensor laws need a shaped preset, and the refusal says which.
+        let laws = "[[assist.laws]]\nsteer = { law = \"off\" }\nbrake = { law = \"off\" }\n";
+        let e = refused(&laws.repeat(4), "assist.laws", 1);
+        assert!(e.message.contains("paper-table1"), "{e}");
+        let text = format!("[assist]\npreset = \"veer-calibrated\"\n{}", laws.repeat(4));
+        let s = Scenario::parse(&text, "t.toml", "t").unwrap();
+        assert_eq!(s.assist_preset, "veer-calibrated, laws from the file");
+    }
+
     /// A preset put in later brings its law's range guard, under the file's own keys.
     #[test]
     fn the_range_guard_follows_the_law_under_the_files_keys() {
@@ -1556,7 +1606,8 @@ mod tests {
     /// line.
     #[test]
     fn the_assist_tables_read_into_the_assist_types() {
-        let text = "[assist]\nfault_policy = \"stop\"\n[assist.limits]\nsteer_max_rad = 0.5\n\
+        let text = "[assist]\npreset = \"paper-table1\"\nfault_policy = \"stop\"\n\
+                    [assist.limits]\nsteer_max_rad = 0.5\n\
                     [assist.range_guard]\nfold_band_m = 0.03\n[assist.degraded]\nhold_s = 0.4\n";
         let s = Scenario::parse(text, "t.toml", "t").unwrap();
         let got = *s.assist.settings();
@@ -1744,12 +1795,22 @@ mod tests {
             2,
         );
         refused("[course]\npath = [[0, 0], [1]]\n", "course.path[1]", 2);
+        // Per-sensor laws are a shaped preset's.
+        let shaped = "[assist]\npreset = \"paper-table1\"\n";
         let laws =
             "[[assist.laws]]\nsteer = { law = \"off\", gain = 1 }\nbrake = { law = \"off\" }\n";
-        let e = refused(&laws.repeat(4), "assist.laws[0].steer.gain", 2);
+        let e = refused(
+            &format!("{shaped}{}", laws.repeat(4)),
+            "assist.laws[0].steer.gain",
+            4,
+        );
         assert!(e.message.contains("takes no"), "{e}");
         let laws = "[[assist.laws]]\nsteer = { law = \"linear\", p = 1, q = 1, n = 2 }\nbrake = { law = \"off\" }\n";
-        refused(&laws.repeat(4), "assist.laws[0].steer.n", 2);
+        refused(
+            &format!("{shaped}{}", laws.repeat(4)),
+            "assist.laws[0].steer.n",
+            4,
+        );
     }
 
     #[test]
@@ -1910,6 +1971,8 @@ offset_m = 0.1
 name = "r"
 side = "right"
 offset_m = 0.1
+[assist]
+preset = "paper-table1"
 [[assist.laws]]
 steer = { law = "root-continuous", gain = 0.05, n = 2 }
 brake = { law = "off" }
@@ -1926,7 +1989,8 @@ brake = { law = "root", gain = 0.1, n = 1 }
             s.assist.sensor(0).unwrap().steer,
             Shaping::RootContinuous { gain: 0.05, n: 2 }
         );
-        let e = err("[[robot.sensors]]\nname = \"l\"\nside = \"left\"\noffset_m = 0.1\n");
+        let e = err("[assist]\npreset = \"paper-table1\"\n\
+             [[robot.sensors]]\nname = \"l\"\nside = \"left\"\noffset_m = 0.1\n");
         assert_eq!(e.field.as_deref(), Some("assist.laws"), "{e}");
     }
 }

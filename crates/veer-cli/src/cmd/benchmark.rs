@@ -145,16 +145,7 @@ pub fn merge(
 
 /// The configuration and the folder its paths are relative to.
 fn load(arg: Option<&Path>) -> CliResult<(BenchmarkConfig, String, PathBuf)> {
-    let path = match arg {
-        Some(p) => p.to_path_buf(),
-        None => [
-            PathBuf::from("experiments/benchmark.toml"),
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/benchmark.toml"),
-        ]
-        .into_iter()
-        .find(|p| p.is_file())
-        .ok_or_else(|| CliError::input("no experiments/benchmark.toml here; pass --config FILE"))?,
-    };
+    let path = super::experiment::config_path(arg, "experiments/benchmark.toml")?;
     let label = path.display().to_string();
     let text = veer_input::read_text(&path, limit::CONFIG_BYTES)
         .map_err(|e| CliError::input(e.to_string()))?;
@@ -194,7 +185,10 @@ pub fn run(args: &Args) -> CliResult {
     let field = st.field();
     let out = super::common::outputs("--out", &args.out)?;
     if let Some((i, n)) = shard {
-        return run_shard(&st, (i, n), &pool, out);
+        let inputs = serde_json::json!({
+            "config": st.label, "seeds": args.seeds, "assists": args.assists,
+        });
+        return run_shard(&st, (i, n), &pool, out, inputs);
     }
     let pb = progress("benchmark");
     pb.set_length(benchmark::jobs(&st.contenders, &field).len() as u64);
@@ -204,12 +198,14 @@ pub fn run(args: &Args) -> CliResult {
     finish(&st, runs, args.seeds, out, args.json, started)
 }
 
-/// Shard `i` of `n`: its trials, to `out/shard.json`.
+/// Shard `i` of `n`: its trials, to `out/shard.json`, carrying `inputs` (the flags it ran,
+/// for `veer merge`).
 fn run_shard(
     st: &Setup,
     (i, n): (u32, u32),
     pool: &rayon::ThreadPool,
     mut o: Outputs,
+    inputs: serde_json::Value,
 ) -> CliResult {
     use rayon::prelude::*;
     use veer_experiment::shard::{self, WireDrive};
@@ -232,8 +228,8 @@ fn run_shard(
             .collect()
     });
     let count = done.len();
-    let text =
-        shard::write("benchmark", &st.fingerprint, (i, n), total, done).map_err(CliError::run)?;
+    let text = shard::write_with_inputs("benchmark", &st.fingerprint, (i, n), total, done, inputs)
+        .map_err(CliError::run)?;
     let file = o.dir().join("shard.json");
     o.add("shard.json", text);
     o.commit()?;

@@ -1,34 +1,67 @@
-//! Helpers shared by the subcommands: finding scenarios by path or by name.
+//! Helpers shared by the subcommands: finding scenarios and configurations by path or by
+//! name, in the working directory first, then among the files built into the binary.
 
 use crate::error::{CliError, CliResult};
 use std::path::{Path, PathBuf};
+use veer_input::builtin;
 use veer_report::output::Outputs;
 use veer_sim::scenario::Scenario;
 
-/// Where the shipped scenarios live: `scenarios/` in the current folder, else beside the
-/// source tree the binary was built from.
-pub fn scenario_dirs() -> Vec<PathBuf> {
-    let mut dirs = vec![PathBuf::from("scenarios")];
-    dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios"));
-    dirs
+mod files {
+    include!(concat!(env!("OUT_DIR"), "/builtin_files.rs"));
+}
+
+/// Makes the shipped scenarios and experiment configurations built into the binary
+/// readable under `<built-in>/` ([`veer_input::builtin`]); every lookup below calls it.
+pub fn install_builtin() {
+    builtin::install(files::FILES);
+}
+
+/// A shipped file named by its path relative to the source tree (`experiments/paper.toml`,
+/// `scenarios/course-fig4.toml`): that file in the working directory if it is there, else
+/// the copy built into the binary, else `None`.
+pub fn shipped(relative: &str) -> Option<PathBuf> {
+    install_builtin();
+    let here = PathBuf::from(relative);
+    if here.is_file() {
+        return Some(here);
+    }
+    builtin::path_of(relative)
+}
+
+/// A file given on the command line or in a configuration: `path` if it is there (or is
+/// built in), else, for a relative path, the built-in copy of that path (a shipped file
+/// named as in the source tree), else `path` as given, which its reader refuses by name.
+pub fn resolve(path: &Path) -> PathBuf {
+    install_builtin();
+    if path.exists() || builtin::is_builtin(path) || path.is_absolute() {
+        return builtin::normalize(path);
+    }
+    path.to_str()
+        .and_then(builtin::path_of)
+        .unwrap_or_else(|| path.to_path_buf())
 }
 
 /// Resolves `arg` as a path to a scenario file, or as the name of a shipped scenario
-/// (`course-fig4` for `scenarios/course-fig4.toml`).
+/// (`course-fig4` for `scenarios/course-fig4.toml` in the working directory, else built
+/// into the binary).
 pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
+    install_builtin();
     let p = PathBuf::from(arg);
     // A path that is there but is no regular file (a directory, `/dev/zero`) goes to the
     // reader, which refuses it by what it is.
     if p.is_file() || (arg.contains('/') && p.exists()) {
         return Ok(p);
     }
+    if builtin::get(&p).is_some() {
+        return Ok(builtin::normalize(&p));
+    }
     if !arg.contains('/') && !arg.ends_with(".toml") {
-        for d in scenario_dirs() {
-            let candidate = d.join(format!("{arg}.toml"));
-            if candidate.is_file() {
-                return Ok(candidate);
-            }
+        if let Some(found) = shipped(&format!("scenarios/{arg}.toml")) {
+            return Ok(found);
         }
+    } else if let Some(found) = p.to_str().and_then(builtin::path_of) {
+        return Ok(found);
     }
     let names = shipped_names();
     let nearest = names
@@ -43,19 +76,21 @@ pub fn find_scenario(arg: &str) -> CliResult<PathBuf> {
     )))
 }
 
-/// The names of the shipped scenarios, sorted.
+/// The names of the shipped scenarios (built in, and any in `scenarios/` here), sorted.
 fn shipped_names() -> Vec<String> {
-    let mut names: Vec<String> = scenario_dirs()
-        .iter()
-        .find_map(|d| std::fs::read_dir(d).ok())
+    install_builtin();
+    let here = std::fs::read_dir("scenarios")
         .into_iter()
         .flatten()
-        .filter_map(|e| {
-            let name = e.ok()?.file_name().into_string().ok()?;
-            name.strip_suffix(".toml").map(str::to_string)
-        })
+        .filter_map(|e| e.ok()?.file_name().into_string().ok());
+    let mut names: Vec<String> = builtin::list("scenarios")
+        .into_iter()
+        .map(str::to_string)
+        .chain(here)
+        .filter_map(|name| name.strip_suffix(".toml").map(str::to_string))
         .collect();
     names.sort();
+    names.dedup();
     names
 }
 
@@ -154,7 +189,7 @@ pub fn load_course(dir: &Path, label: &str, arg: &str) -> CliResult<Scenario> {
 /// The file of a course named in a configuration (as [`load_course`] finds it).
 pub fn course_path(dir: &Path, label: &str, arg: &str) -> CliResult<PathBuf> {
     if arg.contains('/') || arg.ends_with(".toml") {
-        Ok(dir.join(arg))
+        Ok(builtin::normalize(&dir.join(arg)))
     } else {
         find_scenario(arg).map_err(|e| CliError::input(format!("{label}: {e}")))
     }

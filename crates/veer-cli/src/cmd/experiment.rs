@@ -18,8 +18,8 @@ use veer_report::plot::{self, Figure};
 /// Arguments of `veer experiment`.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// Configuration file (default: `experiments/paper.toml` if it exists, else built-in
-    /// defaults).
+    /// Configuration file or shipped configuration's name (default: `experiments/paper.toml`
+    /// here, else the copy built into `veer`).
     #[arg(long)]
     pub config: Option<PathBuf>,
     /// Output folder.
@@ -37,31 +37,48 @@ pub struct Args {
     pub shard: Option<String>,
 }
 
-/// The configuration: `--config`, else `experiments/paper.toml` here or beside the
-/// sources, else the defaults. Returns it with a label saying where it came from and the
-/// folder its course paths are relative to.
+/// The configuration: `--config` (a file, or the name of a shipped configuration such as
+/// `faults-fan`), else `experiments/paper.toml` here, else the copy built into the binary.
+/// Returns it with a label saying where it came from and the folder its course paths are
+/// relative to. A configuration named but not found is an error naming it.
 pub fn load_config(arg: Option<&Path>) -> CliResult<(ExperimentConfig, String, PathBuf)> {
-    let found = match arg {
-        Some(p) => Some(p.to_path_buf()),
-        None => [
-            PathBuf::from("experiments/paper.toml"),
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
-        ]
-        .into_iter()
-        .find(|p| p.is_file()),
-    };
-    match found {
+    let p = config_path(arg, "experiments/paper.toml")?;
+    let cfg = ExperimentConfig::load(&p).map_err(CliError::input)?;
+    let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
+    Ok((cfg, p.display().to_string(), dir))
+}
+
+/// The file of a configuration: `arg` ([`super::common::resolve`]d; a bare name `NAME`
+/// that is no file here is the shipped `experiments/NAME.toml`), else the shipped file
+/// `default` (`experiments/paper.toml`), here or built in.
+///
+/// # Errors
+/// `--config`: the file named is neither here nor built in.
+pub fn config_path(arg: Option<&Path>, default: &str) -> CliResult<PathBuf> {
+    use super::common::{resolve, shipped};
+    let p = match arg {
         Some(p) => {
-            let cfg = ExperimentConfig::load(&p).map_err(CliError::input)?;
-            let dir = p.parent().map(Path::to_path_buf).unwrap_or_default();
-            Ok((cfg, p.display().to_string(), dir))
+            let bare = p.to_str().filter(|s| !s.contains('/') && !s.contains('.'));
+            match bare {
+                Some(name) if !p.exists() => {
+                    shipped(&format!("experiments/{name}.toml")).unwrap_or_else(|| p.to_path_buf())
+                }
+                _ => resolve(p),
+            }
         }
-        None => Ok((
-            ExperimentConfig::default(),
-            "built-in defaults".into(),
-            PathBuf::new(),
-        )),
+        None => shipped(default).ok_or_else(|| {
+            CliError::input(format!(
+                "no {default} here nor built in; pass --config FILE"
+            ))
+        })?,
+    };
+    if !p.is_file() && veer_input::builtin::get(&p).is_none() {
+        return Err(CliError::input(format!(
+            "--config: {}: no such configuration file (nor a shipped one of that name)",
+            p.display()
+        )));
     }
+    Ok(p)
 }
 
 /// A rayon pool of `threads` workers (all cores if `None`).
@@ -280,7 +297,14 @@ pub fn run(args: &Args) -> CliResult {
         }
         out.add(
             "shard.json",
-            veer_experiment::work::shard_json(&work, (i, n), &done).map_err(CliError::run)?,
+            veer_experiment::work::shard_json(
+                &work,
+                (i, n),
+                &done,
+                // What `veer merge` needs to build the same work: the flags this shard ran.
+                serde_json::json!({ "config": source, "seeds": args.seeds }),
+            )
+            .map_err(CliError::run)?,
         );
         let written = out.commit()?;
         outln!(

@@ -24,9 +24,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "out/faults")]
     pub out: PathBuf,
-    /// Seeds per course and operator.
-    #[arg(long, default_value_t = 10, allow_hyphen_values = true)]
-    pub seeds: u32,
+    /// Seeds per course and operator (default: the configuration's `seeds`).
+    #[arg(long, allow_hyphen_values = true)]
+    pub seeds: Option<u32>,
     /// The assist to test (default: the configuration's preset).
     #[arg(long)]
     pub assist_preset: Option<String>,
@@ -74,11 +74,12 @@ impl Setup {
 /// The campaign of `--config`, `--seeds`, `--assist-preset` and `--only`.
 fn setup(
     config: Option<&std::path::Path>,
-    seeds: u32,
+    seeds: Option<u32>,
     assist_preset: Option<&str>,
     only: &[String],
 ) -> CliResult<Setup> {
     let (cfg, source, dir) = load_config(config)?;
+    let seeds = seeds.unwrap_or(cfg.seeds);
     if seeds == 0 || seeds > 10_000 {
         return Err(CliError::input("--seeds: must be 1 to 10000"));
     }
@@ -149,7 +150,7 @@ pub fn merge(
     out: Outputs,
 ) -> CliResult {
     let started = Instant::now();
-    let st = setup(config, seeds.unwrap_or(10), assist_preset, only)?;
+    let st = setup(config, seeds, assist_preset, only)?;
     let campaign = st.campaign();
     let results = campaign
         .read_shards(&st.fingerprint, files)
@@ -187,8 +188,20 @@ pub fn run(args: &Args) -> CliResult {
                 .collect()
         });
         let count = done.len();
-        let text = veer_experiment::shard::write("faults", &st.fingerprint, (i, n), total, done)
-            .map_err(CliError::run)?;
+        // What `veer merge` needs to build the same campaign: the flags this shard ran.
+        let inputs = serde_json::json!({
+            "config": st.source, "seeds": args.seeds,
+            "assist_preset": args.assist_preset, "only": args.only,
+        });
+        let text = veer_experiment::shard::write_with_inputs(
+            "faults",
+            &st.fingerprint,
+            (i, n),
+            total,
+            done,
+            inputs,
+        )
+        .map_err(CliError::run)?;
         out.add("shard.json", text);
         out.commit()?;
         outln!(
@@ -198,7 +211,7 @@ pub fn run(args: &Args) -> CliResult {
         return Ok(());
     }
     let pb = progress("faults");
-    pb.set_length((list.len() * courses.len() * (drivers.len() + 1)) as u64 * args.seeds as u64);
+    pb.set_length((list.len() * courses.len() * (drivers.len() + 1)) as u64 * st.seeds as u64);
     let tick = || pb.inc(1);
     let summaries = pool
         .install(|| campaign.run(&tick))

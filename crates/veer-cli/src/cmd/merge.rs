@@ -2,11 +2,40 @@
 //! `shard.json`) combined into exactly the files of the unsharded run, dispatched by the
 //! shard files' `command`: `experiment`, `benchmark` and `faults` (one round), and `veer
 //! tune`'s two rounds: `tune` shards (stage 1) merge into `DIR/stage1.json`, `tune-stage2`
-//! shards with `--stage1 FILE` into `DIR/tune-result.json`. Tune shard files carry their
-//! configuration, so their merges take no other flags.
+//! shards with `--stage1 FILE` into `DIR/tune-result.json`. Shard files carry their
+//! configuration (tune shards) or the configuration file and flags they ran (the others), so
+//! a merge takes no other flags.
 
 use crate::error::{CliError, CliResult};
 use std::path::PathBuf;
+
+/// The flags an `experiment`, `benchmark` or `faults` shard ran with, as its file carries
+/// them (`inputs`): the merge uses them where its own command line leaves them out.
+#[derive(serde::Deserialize, Default, Debug, PartialEq)]
+#[serde(default, deny_unknown_fields)]
+struct Carried {
+    config: Option<PathBuf>,
+    seeds: Option<u32>,
+    assists: Vec<String>,
+    assist_preset: Option<String>,
+    only: Vec<String>,
+}
+
+/// The flags the first shard file carries (none for a shard written without them); the
+/// shards' fingerprints then check that every shard ran the same inputs.
+fn carried(files: &[(String, String)]) -> CliResult<Carried> {
+    let Some((label, text)) = files.first() else {
+        return Ok(Carried::default());
+    };
+    match veer_experiment::shard::inputs_of(text) {
+        serde_json::Value::Null => Ok(Carried::default()),
+        v => serde_json::from_value(v).map_err(|_| {
+            CliError::input(format!(
+                "{label}: field `inputs`: not the flags of a veer shard"
+            ))
+        }),
+    }
+}
 
 /// Arguments of `veer merge`.
 #[derive(clap::Args, Debug)]
@@ -18,10 +47,10 @@ pub struct Args {
     /// Output folder.
     #[arg(long)]
     pub out: PathBuf,
-    /// The configuration the shards ran (as given to them).
+    /// The configuration the shards ran (default: the one their files name).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// The `--seeds` the shards ran with, if any.
+    /// The `--seeds` the shards ran with (default: as their files say).
     #[arg(long, allow_hyphen_values = true)]
     pub seeds: Option<u32>,
     /// The `--assists` benchmark shards ran with, if any.
@@ -94,27 +123,33 @@ pub fn run(args: &Args) -> CliResult {
             "{flag}: `veer tune` shards carry their configuration; leave it out"
         )));
     }
+    let carried = if tune {
+        Carried::default()
+    } else {
+        carried(&files)?
+    };
+    let config = args.config.clone().or(carried.config);
+    let config = config.as_deref();
+    let seeds = args.seeds.or(carried.seeds);
+    let assists = if args.assists.is_empty() {
+        carried.assists
+    } else {
+        args.assists.clone()
+    };
+    let assist_preset = args.assist_preset.clone().or(carried.assist_preset);
+    let only = if args.only.is_empty() {
+        carried.only
+    } else {
+        args.only.clone()
+    };
     match command.as_deref() {
         Some("tune") => super::tune::merge_stage1(&files, out),
         Some("tune-stage2") => super::tune::merge_stage2(&files, args.stage1.as_deref(), out),
-        Some("experiment") => {
-            super::experiment::merge(&files, args.config.as_deref(), args.seeds, out)
+        Some("experiment") => super::experiment::merge(&files, config, seeds, out),
+        Some("benchmark") => super::benchmark::merge(&files, config, &assists, seeds, out),
+        Some("faults") => {
+            super::faults::merge(&files, config, seeds, assist_preset.as_deref(), &only, out)
         }
-        Some("benchmark") => super::benchmark::merge(
-            &files,
-            args.config.as_deref(),
-            &args.assists,
-            args.seeds,
-            out,
-        ),
-        Some("faults") => super::faults::merge(
-            &files,
-            args.config.as_deref(),
-            args.seeds,
-            args.assist_preset.as_deref(),
-            &args.only,
-            out,
-        ),
         Some(other) => Err(CliError::input(format!(
             "{} shard cannot be merged (`veer experiment`, `veer benchmark`, `veer faults` \
              and `veer tune` shard)",

@@ -49,6 +49,12 @@ fn curves(name: &str) -> CliResult<Vec<Curve>> {
             veer_presets::NAMES.join(", ")
         ))
     })?;
+    if !p.settings.law.is_shaped() {
+        return Err(CliError::input(format!(
+            "--preset: `{name}` uses a point-based law, which has no shaping laws over \
+             distance to draw (the shaped presets: paper-fig5, paper-table1, veer-calibrated)"
+        )));
+    }
     // The presets are symmetric: the left sensors (first half) carry every distinct law.
     let mut out = Vec::new();
     for (i, s) in p

@@ -47,6 +47,10 @@ pub struct SimArgs {
     /// How long to wait for the node's first filtered command, s.
     #[arg(long, value_name = "S", default_value_t = 30.0)]
     pub wait_s: f64,
+    /// The base's command timeout: with no new filtered command for this long it brakes to
+    /// a stop (and says so on standard error) until one arrives, s.
+    #[arg(long, value_name = "S", default_value_t = veer_ros::simros::CMD_TIMEOUT_S)]
+    pub cmd_timeout_s: f64,
     /// Print the summary as JSON on standard output.
     #[arg(long)]
     pub json: bool,
@@ -167,6 +171,12 @@ pub fn run_sim(args: &SimArgs) -> CliResult {
             args.wait_s
         )));
     }
+    if !(args.cmd_timeout_s.is_finite() && args.cmd_timeout_s > 0.0) {
+        return Err(CliError::input(format!(
+            "--cmd-timeout-s: must be a positive number of seconds (got {})",
+            args.cmd_timeout_s
+        )));
+    }
     let seed = args.seed.unwrap_or(scenario.seed);
     let cfg = SimRosConfig {
         scenario,
@@ -174,6 +184,7 @@ pub fn run_sim(args: &SimArgs) -> CliResult {
         params: params(&args.params)?,
         network: Network::from_env().map_err(CliError::input)?,
         wait_s: args.wait_s,
+        cmd_timeout_s: args.cmd_timeout_s,
     };
     let d = distro(&args.distro)?;
     let stop = super::common::ctrl_c()?;

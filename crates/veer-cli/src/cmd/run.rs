@@ -46,6 +46,19 @@ pub struct Args {
     pub mcap: Option<PathBuf>,
 }
 
+/// `summary.json`: the run's summary after the names of what ran.
+#[derive(serde::Serialize)]
+struct Named<'a> {
+    /// The scenario's name.
+    scenario: &'a str,
+    /// Who drove (`on-off`, `operator-3`, `replay of FILE`, `constant command`).
+    operator: &'a str,
+    /// The assist preset (`null`: the assist was off).
+    assist_preset: Option<&'a str>,
+    #[serde(flatten)]
+    summary: &'a veer_sim::episode::Summary,
+}
+
 /// Checks `--mcap FILE` before anything runs: FILE names a file in a folder that exists.
 fn check_mcap(file: &Path) -> CliResult {
     let folder = match file.parent() {
@@ -203,17 +216,30 @@ pub fn run(args: &Args) -> CliResult {
             .and_then(|stream| stream.finish())
             .map_err(|e| CliError::run(format!("--mcap: {}: {e}", file.display())))?;
     }
-    let json = serde_json::to_string_pretty(&summary).map_err(|e| CliError::run(e.to_string()))?;
+    // What ran, named: the scenario, the operator and the assist preset (none when off).
+    let preset = summary.assist.then_some(scenario.assist_preset.as_str());
+    let named = Named {
+        scenario: &scenario.name,
+        operator: &driver,
+        assist_preset: preset,
+        summary: &summary,
+    };
+    let json = serde_json::to_string_pretty(&named).map_err(|e| CliError::run(e.to_string()))?;
     out.add("summary.json", format!("{json}\n"));
+    let what = format!(
+        "{}, {}, operator {driver}",
+        scenario.name,
+        preset.map_or("assist off".to_string(), |p| format!("assist {p}"))
+    );
+    let mut map = veer_experiment::plots::run_map(&scenario, &traj);
+    if let Some(f) = map.first_mut() {
+        f.title = format!("{what}: the run");
+    }
     let figures = [
-        (
-            "map",
-            veer_experiment::plots::run_map(&scenario, &traj),
-            420,
-        ),
+        ("map", map, 420),
         (
             "timeseries",
-            veer_experiment::plots::time_panels(&format!("{}:", scenario.name), &traj),
+            veer_experiment::plots::time_panels(&format!("{what}:"), &traj),
             300,
         ),
     ];
@@ -236,7 +262,7 @@ pub fn run(args: &Args) -> CliResult {
         outln!(
             "{} (assist {}, operator {driver}, seed {seed}): {outcome}",
             scenario.name,
-            if summary.assist { "on" } else { "off" }
+            preset.map_or("off".to_string(), |p| format!("on, preset {p}"))
         );
         for p in written {
             outln!("wrote {}", p.display());

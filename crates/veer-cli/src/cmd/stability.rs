@@ -19,8 +19,8 @@ pub struct Args {
     /// Scenario TOML file, or the name of a shipped scenario (`course-fig4`): takes the robot (vehicle, sensor mounts) and the assist (laws,
     /// limits) from it. The corridor is still the straight one of `--half-width-m`.
     pub scenario: Option<String>,
-    /// Assist preset whose laws to use (default `paper-table1`; with a scenario, replaces
-    /// the scenario's laws).
+    /// Assist preset whose laws to use (default `veer-calibrated`, the preset `veer
+    /// experiment` runs the paper's law with; with a scenario, replaces the scenario's laws).
     #[arg(long)]
     pub preset: Option<String>,
     /// Scale on every steering law (1 = as in the preset).
@@ -56,6 +56,10 @@ pub struct Args {
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
+
+/// The preset analysed without `--preset` or a scenario: the one `experiments/paper.toml`
+/// runs the paper's law with.
+const DEFAULT_PRESET: &str = "veer-calibrated";
 
 /// Maps an analysis input error to the command-line argument that set it.
 fn arg_error(e: AnalysisError) -> CliError {
@@ -101,7 +105,7 @@ fn setup(args: &Args) -> CliResult<Setup> {
             }
         }
         None => {
-            let name = args.preset.as_deref().unwrap_or("paper-table1");
+            let name = args.preset.as_deref().unwrap_or(DEFAULT_PRESET);
             let p = veer_presets::by_name(name).ok_or_else(|| unknown(name))?;
             Setup::from_preset(&p, args.speed_mps, args.half_width_m)
         }
@@ -158,7 +162,7 @@ fn table(r: &Report, args: &Args) -> String {
         (Some(p), Some(sc)) => format!("`{sc}` with preset `{p}`"),
         (Some(p), None) => format!("`{p}`"),
         (None, Some(sc)) => format!("`{sc}` (its own assist)"),
-        (None, None) => "`paper-table1`".to_string(),
+        (None, None) => format!("`{DEFAULT_PRESET}` (the experiment's preset of the paper's law)"),
     };
     writeln!(
         w,
@@ -231,9 +235,12 @@ fn table(r: &Report, args: &Args) -> String {
         "\nmax real part {:.5e} 1/s: {}",
         r.max_real,
         match r.verdict {
-            "stable" => "STABLE",
-            "unstable" => "UNSTABLE (a mode grows)",
-            _ => "MARGINAL (a mode with |re| < 1e-9 1/s: nothing restores it, nothing makes it grow)",
+            // The settling time beside the verdict: stable can still mean minutes.
+            "stable" => format!("STABLE, 2 % settling time {}", opt(r.settling_time_s, "s")),
+            "unstable" => "UNSTABLE (a mode grows)".into(),
+            _ =>
+                "MARGINAL (a mode with |re| < 1e-9 1/s: nothing restores it, nothing makes it grow)"
+                    .into(),
         }
     )
     .unwrap();
