@@ -2,7 +2,7 @@
 """Finds circles of module imports inside each crate of the workspace (DESIGN.md, "Code
 layout", why module dependencies point one way).
 
-For every crate under crates/ and ci/nostd-check, each target root (the paths Cargo.toml
+For every crate under crates/ and .ci/nostd-check, each target root (the paths Cargo.toml
 gives, and src/lib.rs, src/main.rs, src/bin/NAME.rs, src/bin/NAME/main.rs) is followed
 through its `mod NAME;` declarations to the files of its module tree; a root in another
 crate's directory (veer-assist-f32 builds veer-assist's source) is read with that crate. Each file is a node; file F depends on file G when F's own code
@@ -655,7 +655,7 @@ def crate_dirs(root, exclude):
         for name in sorted(os.listdir(crates)):
             if name not in exclude and os.path.isfile(os.path.join(crates, name, "Cargo.toml")):
                 dirs.append(os.path.join("crates", name))
-    for extra in ("ci/nostd-check",):
+    for extra in (".ci/nostd-check",):
         if os.path.basename(extra) not in exclude and os.path.isfile(os.path.join(root, extra, "Cargo.toml")):
             dirs.append(extra)
     return dirs

@@ -9,7 +9,7 @@
 # Each task runs `veer experiment --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT`: the
 # same share of the work on any node, written to its own folder. `veer merge` then writes
 # exactly the files of the unsharded run (docs/experiment.md, "On a cluster"). Pass the same
-# --config and --seeds to every shard and to the merge.
+# --config and --seeds to every shard; the shard files carry them to the merge.
 #SBATCH --job-name=veer-experiment
 #SBATCH --cpus-per-task=4
 #SBATCH --time=01:00:00

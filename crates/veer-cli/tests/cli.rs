@@ -756,13 +756,12 @@ fn a_sharded_experiment_merges_into_the_unsharded_files_byte_for_byte() {
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("shard.json")]);
     }
+    // The shards carry the flags they ran (`--seeds 2`): the merge needs none.
     ok(veer(&[
         "merge",
         &d("s2"),
         &d("s0"),
         &d("s1"),
-        "--seeds",
-        "2",
         "--out",
         &d("merged"),
     ]));
@@ -849,9 +848,8 @@ fn a_sharded_benchmark_merges_into_the_unsharded_files_byte_for_byte() {
     }
     let merged = d("merged");
     let (s0, s1) = (d("s0"), d("s1"));
-    let mut a = vec!["merge", &s1, &s0, "--out", &merged];
-    a.extend(common);
-    ok(veer(&a));
+    // The shards carry `--seeds` and `--assists`: the merge needs neither.
+    ok(veer(&["merge", &s1, &s0, "--out", &merged]));
     assert!(same_files(&dir.join("whole"), &dir.join("merged")) >= 5);
     // Shards of a benchmark are not an experiment's.
     let o = veer(&["merge", &s0, &d("nothing"), "--out", &d("bad")]);
@@ -972,12 +970,11 @@ fn a_sharded_fault_campaign_merges_into_the_unsharded_files_byte_for_byte() {
         let o = veer(&a);
         assert!(o.status.success(), "{}", stderr(&o));
     }
-    let mut a = vec!["merge", &s0, &s1, "--out", &merged];
-    a.extend(common);
-    ok(veer(&a));
+    // The shards carry `--seeds` and `--only`: the merge needs neither.
+    ok(veer(&["merge", &s0, &s1, "--out", &merged]));
     assert!(same_files(&dir.join("whole"), &dir.join("merged")) >= 4);
-    // Merged with other options, the shards are refused.
-    let o = veer(&["merge", &s0, &s1, "--out", &d("bad"), "--seeds", "2"]);
+    // Merged with other options than they ran, the shards are refused.
+    let o = veer(&["merge", &s0, &s1, "--out", &d("bad"), "--only", "link-loss"]);
     assert!(
         stderr(&o).contains("made from other inputs"),
         "{}",
@@ -1254,4 +1251,123 @@ fn an_interrupted_run_over_an_older_one_leaves_no_older_results_unmarked() {
     names.sort();
     assert_eq!(names, [".veer-outputs", "shard.json"]);
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `veer faults` runs the configuration's `seeds` unless `--seeds` says otherwise.
+#[test]
+fn faults_take_the_configurations_seeds() {
+    let dir = tmp("faults-seeds");
+    let cfg = dir.join("one.toml");
+    std::fs::write(
+        &cfg,
+        "courses = [\"corridor-straight\"]\noperators = [\"operator-1\"]\nseeds = 1\n",
+    )
+    .unwrap();
+    let faults_json = |extra: &[&str], name: &str| {
+        let out = dir.join(name);
+        let mut a = vec![
+            "faults",
+            "--config",
+            cfg.to_str().unwrap(),
+            "--only",
+            "link-loss",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        a.extend(extra);
+        let o = veer(&a);
+        assert!(o.status.code().is_some_and(|c| c <= 1), "{}", stderr(&o));
+        let j: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("faults.json")).unwrap()).unwrap();
+        j["seeds"].as_u64().unwrap()
+    };
+    assert_eq!(faults_json(&[], "own"), 1);
+    assert_eq!(faults_json(&["--seeds", "2"], "flag"), 2);
+}
+
+/// `veer stability` without a preset analyses the experiment's preset of the paper's law
+/// and shows the settling time beside the verdict; `veer profile` refuses a point-based
+/// law as `veer stability` does, rather than drawing zeros.
+#[test]
+fn stability_defaults_to_the_experiments_preset_and_profile_refuses_a_point_law() {
+    let o = veer(&["stability"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("stability of `veer-calibrated`"), "{text}");
+    assert!(text.contains(": STABLE, 2 % settling time "), "{text}");
+    let dir = tmp("profile-point-law");
+    let out = dir.join("o");
+    for preset in ["recommended", "zones"] {
+        let o = veer(&[
+            "profile",
+            "--preset",
+            preset,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{preset}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains("--preset") && e.contains("point-based law"),
+            "{e}"
+        );
+        assert!(!out.exists(), "nothing written");
+    }
+}
+
+/// `veer run` names what ran: the run line, `summary.json` and the plots' titles carry
+/// the scenario, the assist preset and the operator.
+#[test]
+fn a_run_names_its_scenario_preset_and_operator() {
+    let out = tmp("run-named");
+    let o = veer(&[
+        "run",
+        "corridor-straight",
+        "--assist-preset",
+        "zones",
+        "--operator",
+        "operator-2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let line = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        line.starts_with("corridor-straight (assist on, preset zones, operator operator-2, seed "),
+        "{line}"
+    );
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "corridor-straight");
+    assert_eq!(summary["operator"], "operator-2");
+    assert_eq!(summary["assist_preset"], "zones");
+    for name in ["map", "timeseries"] {
+        let svg = std::fs::read_to_string(out.join(format!("{name}.svg"))).unwrap();
+        assert!(
+            svg.contains("corridor-straight, assist zones, operator operator-2"),
+            "{name}"
+        );
+    }
+    // With the assist off there is no preset to name.
+    let o = veer(&[
+        "run",
+        "open-loop-turn",
+        "--json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(summary["assist_preset"], serde_json::Value::Null);
+    assert_eq!(summary["operator"], "constant command");
+}
+
+/// `veer sim-ros --cmd-timeout-s` takes a positive number of seconds.
+#[test]
+fn sim_ros_refuses_a_command_timeout_that_is_not_positive() {
+    for bad in ["0", "-1", "NaN"] {
+        let o = veer(&["sim-ros", "course-fig4", "--cmd-timeout-s", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--cmd-timeout-s"), "{}", stderr(&o));
+    }
 }

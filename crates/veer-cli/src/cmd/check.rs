@@ -21,7 +21,7 @@ pub fn run(args: &Args) -> CliResult {
         match result {
             Ok(s) => {
                 outln!(
-                    "{f}: ok ({}, {} sensors, {} wall segments, {} circles, assist {})",
+                    "{f}: ok ({}, {} sensors, {} wall segments, {} circles, assist {} ({}))",
                     s.name,
                     s.setup.robot.sensors.len(),
                     s.setup.world.segment_count(),
@@ -30,7 +30,8 @@ pub fn run(args: &Args) -> CliResult {
                         "on"
                     } else {
                         "off"
-                    }
+                    },
+                    s.assist_preset
                 );
                 // Accepted, but worth a warning: the robot could never move between close
                 // walls (Table 1 read in SI units is such a configuration).

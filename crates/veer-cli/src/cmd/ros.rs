@@ -49,7 +49,12 @@ pub struct SimArgs {
     pub wait_s: f64,
     /// The base's command timeout: with no new filtered command for this long it brakes to
     /// a stop (and says so on standard error) until one arrives, s.
-    #[arg(long, value_name = "S", default_value_t = veer_ros::simros::CMD_TIMEOUT_S)]
+    #[arg(
+        long,
+        value_name = "S",
+        default_value_t = veer_ros::simros::CMD_TIMEOUT_S,
+        allow_negative_numbers = true
+    )]
     pub cmd_timeout_s: f64,
     /// Print the summary as JSON on standard output.
     #[arg(long)]
