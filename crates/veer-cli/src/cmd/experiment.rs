@@ -72,7 +72,9 @@ pub fn config_path(arg: Option<&Path>, default: &str) -> CliResult<PathBuf> {
             ))
         })?,
     };
-    if !p.is_file() && veer_input::builtin::get(&p).is_none() {
+    // A path that is there but no regular file (`/dev/zero`) goes to the reader, which
+    // refuses it by what it is.
+    if !p.exists() && veer_input::builtin::get(&p).is_none() {
         return Err(CliError::input(format!(
             "--config: {}: no such configuration file (nor a shipped one of that name)",
             p.display()
