@@ -106,5 +106,59 @@ pub struct Lookahead in "lookahead." {
     /// speed): its braking fades out from twice this speed down to it, so a conflict slows
     /// the robot and never holds it at rest.
     pub conflict_speed_mps: Real = 0.2 => [from 0.001, 10.0],
+    /// With no clear path, another steering is sent only if its free path is longer than
+    /// the operator's by this, m (default 0.05), so the steering does not swing for a gain
+    /// that is within the sensors' noise.
+    pub longer_m: Real = 0.05 => [from 0.0, 1.0],
+    /// Speed at and above which a seen wall is extended ahead its whole `extrapolate_m`,
+    /// m/s; below it the extension shrinks in proportion, so creeping the robot finds the
+    /// wall by itself and a wall extended across the path cannot hold it at rest for good
+    /// (default 0.1).
+    pub extrapolate_speed_mps: Real = 0.1 => [above 0.0, 10.0],
+    /// Longest time between two steps over which the kept points are moved by odometry, s;
+    /// after a longer gap they would have moved by an unknown amount and are forgotten
+    /// (default 0.2: twenty control periods at 100 Hz, five GP2Y0A21 samples).
+    pub memory_gap_s: Real = 0.2 => [above 0.0, 10.0],
+    /// A gap between neighbouring points of one sensor's track beyond which they are taken
+    /// to lie on different surfaces (the edge of an opening or of an obstacle), m (default
+    /// 0.05: the point spacing, 0.02 m, plus the range guard's noise allowance, 0.03 m).
+    pub track_jump_m: Real = 0.05 => [above 0.0, 1.0],
+    /// A track gives its wall's direction only if its points spread along it at least as
+    /// much as points spread evenly over this length, m (default 0.05: shorter, the noise
+    /// across it turns the fitted direction by more than a bend).
+    pub fit_span_m: Real = 0.05 => [above 0.0, 1.0],
+    /// ... and only if they lie within this standard deviation of a line across it, m
+    /// (default 0.01: about the IR noise at 0.3 m; a track round a corner is two surfaces).
+    pub fit_across_m: Real = 0.01 => [above 0.0, 0.5],
+    /// A wall turning off the lane's direction (or the heading) by more than this is an
+    /// opening's edge or the face of something beside or across, not a wall alongside, rad
+    /// (default pi/3, 60 degrees): it is no bend to follow, memory does not extend it ahead,
+    /// and two hits on a line this steep are on two surfaces.
+    pub steep_rad: Real = crate::real::consts::FRAC_PI_3 => [above 0.0, core::f64::consts::FRAC_PI_2],
+    /// Lane keeping: two sides' walls are a corridor if their directions differ by less
+    /// than this, rad (default 0.15).
+    pub lane_parallel_rad: Real = 0.15 => [above 0.0, 1.0],
+    /// Lane keeping: a wall turning off the lane's direction by this or more is a bend (or
+    /// an opening), not the sensors' noise, rad (default 0.25, about 14 degrees: three times
+    /// the spread of a wall's fitted direction at the default robot's speed).
+    pub lane_bend_rad: Real = 0.25 => [above 0.0, 1.5],
+    /// Lane keeping: travel over which the lane's direction follows the walls', m (default
+    /// 0.1: about the span of one fit of a wall's direction, `fit_m`).
+    pub lane_settle_m: Real = 0.1 => [above 0.0, 10.0],
+    /// Two forward-looking hits at most this far apart are taken as one surface and
+    /// bridged, m (default 0.4: a little more than twice the default robot's width, an
+    /// obstacle the robot could not pass between).
+    pub bridge_m: Real = 0.4 => [from 0.0, 5.0],
+    /// A wall carried through fold-back says nothing of a beam that meets it at an angle
+    /// whose sine is below this (the beam runs along it; default 0.17, about 10 degrees).
+    pub grazing_sin: Real = 0.17 => [from 0.0, 1.0],
+    /// Longest time a wall carried through fold-back overrides farther readings, s
+    /// (default 0.6: twice the range guard's hold for a fold-back jump for this law). Slow
+    /// or at rest the robot cannot close much on a wall in that time, and a wall that was
+    /// not straight (a pillar) stops holding it.
+    pub fold_carry_s: Real = 0.6 => [from 0.0, 10.0],
+    /// Travel over which a wall carried through fold-back overrides farther readings, m
+    /// (default 0.3: about two body lengths; at the robot's 0.5 m/s, 0.6 s).
+    pub fold_carry_m: Real = 0.3 => [from 0.0, 10.0],
 }
 }

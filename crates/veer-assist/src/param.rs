@@ -210,6 +210,9 @@ macro_rules! __param_open {
 /// with `above` (the value must exceed `MIN`) or `from` (`MIN` included) and type `Real`,
 /// `bool` (range `[from 0.0, 1.0]`) or `u32`. The struct's own attributes and doc pass
 /// through; `field_prefix` is what [`ConfigError::Setting`] puts before a field's name.
+/// After the braces, an optional `and { ... }`, each field a doc comment and
+/// `pub name: Type = DEFAULT,`, declares fields that are not parameters (nested tables, choices): they are in the struct and its
+/// `DEFAULT`, and in none of the rest.
 /// Generated: the struct, `Default`, and in an `impl`:
 /// - `pub const DEFAULT: Self`;
 /// - `pub const PARAMS: &'static [Param]`, in declaration order;
@@ -226,6 +229,14 @@ macro_rules! params {
                 $fvis:vis $field:ident : $ty:ident = $default:expr => [$lo:ident $min:expr, $max:expr]
             ),* $(,)?
         }
+        $(
+            and {
+                $(
+                    $(#[doc = $xdoc:literal])*
+                    $xvis:vis $xfield:ident : $xty:ty = $xdefault:expr
+                ),* $(,)?
+            }
+        )?
     ) => {
         $(#[$sattr])*
         $svis struct $name {
@@ -233,12 +244,17 @@ macro_rules! params {
                 $(#[doc = $doc])*
                 $fvis $field: $ty,
             )*
+            $($(
+                $(#[doc = $xdoc])*
+                $xvis $xfield: $xty,
+            )*)?
         }
 
         impl $name {
             /// The defaults, as `Default` gives them, for `const` configuration.
             pub const DEFAULT: $name = $name {
                 $($field: $default,)*
+                $($($xfield: $xdefault,)*)?
             };
 
             /// Every parameter, in declaration order: name, range, default, doc.

@@ -6,7 +6,7 @@
 //! [`Assist::new`](crate::Assist::new)) refuses any value the step could not honour.
 use crate::real::Real;
 
-use crate::error::{ConfigError, Problem};
+use crate::error::ConfigError;
 use crate::law::Law;
 use crate::limits::Limits;
 
@@ -149,82 +149,63 @@ pub struct DegradedMode in "degraded." {
 }
 }
 
-/// Settings shared by all sensors.
+crate::params! {
+/// Settings shared by all sensors: the scalars are declared parameters (each with its
+/// range, checked by [`Settings::validate`], and its key in a scenario file's `[assist]`
+/// table); the nested tables and choices follow them.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Settings {
-    /// Output bounds.
-    pub limits: Limits,
-    /// What a faulted reading does.
-    pub fault_policy: FaultPolicy,
+pub struct Settings in "" {
     /// The operator's command counts only while its stamp is at most this old, seconds
     /// (default 0.25 s: 25 cycles at 100 Hz, 12 frames of a 50 Hz link). A command that goes
-    /// stale trips the watchdog stop (see [`Settings::neutral_force_n`]).
-    pub watchdog_timeout_s: Real,
+    /// stale trips the watchdog stop (see `neutral_force_n`). At most 2 s
+    /// (`WATCHDOG_TIMEOUT_MAX_S`).
+    pub watchdog_timeout_s: Real = 0.25 => [from 0.001, 2.0],
     /// A stamp up to this far in the future, seconds, is accepted as clock skew between
     /// the operator's clock and the controller's (default 0.02 s); beyond it the command is
     /// stale.
-    pub clock_skew_s: Real,
+    pub clock_skew_s: Real = 0.02 => [from 0.0, 1.0],
     /// After a watchdog stop, the assist brakes to rest and holds until a fresh command with
     /// `|force_n|` at most this arrives (default 0.05 N: the 0.22 V dead band of eq. 31's
     /// stick around `V_0`), so a link that comes back does not lurch the robot forward.
-    pub neutral_force_n: Real,
+    pub neutral_force_n: Real = 0.05 => [from 0.0, 100.0],
     /// Below this speed, m/s, the part of the braking force that exceeds the operator's
     /// push fades out linearly to zero at standstill, so braking stops the robot and holds it
     /// but never drives it the other way (default 0.1 m/s). It must be well above what the
     /// full brake changes the speed by in one control period (3.0 N on 1.33 kg over 10 ms:
     /// 0.023 m/s) and above the encoder's resolution (9.4 mm/s at 10 ms), or the brake
     /// chatters through zero on a delayed, quantised speed.
-    pub brake_fade_speed_mps: Real,
-    /// A latched stop (a fault under [`FaultPolicy::Stop`], or invalid odometry) lasts at
+    pub brake_fade_speed_mps: Real = 0.1 => [above 0.0, 2.0],
+    /// A latched stop (a fault under the `stop` fault policy, or invalid odometry) lasts at
     /// least this long after the last fault, seconds (default 0.5 s).
-    pub fault_hold_s: Real,
-    /// ... and releases only after this many consecutive clean cycles (default 10).
-    pub fault_clear_cycles: u32,
+    pub fault_hold_s: Real = 0.5 => [from 0.0, 10.0],
+    /// A latched stop releases only after this many consecutive clean cycles (default 10).
+    pub fault_clear_cycles: u32 = 10 => [from 1.0, 10_000.0],
     /// An odometry speed beyond this magnitude, m/s, is a fault (default 3.0 m/s: six times
     /// the default robot's top speed).
-    pub speed_max_mps: Real,
+    pub speed_max_mps: Real = 3.0 => [from 0.01, 20.0],
     /// Deceleration the brake limit gives the robot with nothing else resisting, m/s^2
-    /// (default 2.25, just under 3.0 N / 1.33 kg). Used only while odometry is invalid: the assist then
-    /// brakes against the last valid speed and estimates the speed from this.
-    pub brake_decel_mps2: Real,
+    /// (default 2.25, just under 3.0 N / 1.33 kg). Used only while odometry is invalid: the
+    /// assist then brakes against the last valid speed and estimates the speed from this.
+    pub brake_decel_mps2: Real = 2.25 => [from 0.01, 50.0],
     /// Reversing faster than this, m/s, the steering corrections are off; between it and
     /// standstill they fade out linearly (default 0.05). Why: with the side sensors ahead of
     /// the centre of gravity and front steering, the linearised loop of eq. 20-26 grows in
     /// reverse whether the corrections keep their sign or are mirrored (`veer stability
     /// --speed-mps -0.3`); braking still acts against the motion.
-    pub reverse_gate_mps: Real,
+    pub reverse_gate_mps: Real = 0.05 => [above 0.0, 2.0],
+}
+and {
+    /// Output bounds.
+    pub limits: Limits = Limits::DEFAULT,
+    /// What a faulted reading does.
+    pub fault_policy: FaultPolicy = FaultPolicy::ObstacleAtMinRange,
     /// Outward jumps of range readings (dropouts, fold-back).
-    pub range_guard: RangeGuard,
+    pub range_guard: RangeGuard = RangeGuard::DEFAULT,
     /// Slower while the sensing is degraded.
-    pub degraded: DegradedMode,
+    pub degraded: DegradedMode = DegradedMode::DEFAULT,
     /// The law (default: the paper's, [`Law::Shaped`]).
-    pub law: Law,
+    pub law: Law = Law::Shaped,
 }
-
-impl Settings {
-    /// The defaults, as `Default` gives them, for `const` configuration.
-    pub const DEFAULT: Settings = Settings {
-        limits: Limits::DEFAULT,
-        fault_policy: FaultPolicy::ObstacleAtMinRange,
-        watchdog_timeout_s: 0.25,
-        clock_skew_s: 0.02,
-        neutral_force_n: 0.05,
-        brake_fade_speed_mps: 0.1,
-        fault_hold_s: 0.5,
-        fault_clear_cycles: 10,
-        speed_max_mps: 3.0,
-        brake_decel_mps2: 2.25,
-        reverse_gate_mps: 0.05,
-        range_guard: RangeGuard::DEFAULT,
-        degraded: DegradedMode::DEFAULT,
-        law: Law::Shaped,
-    };
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Settings::DEFAULT
-    }
 }
 
 impl Settings {
@@ -249,43 +230,9 @@ impl Settings {
     /// [`ConfigError::Setting`] naming the field.
     pub fn validate(&self) -> Result<(), ConfigError> {
         self.limits.check_params()?;
-        let positive = [
-            ("watchdog_timeout_s", self.watchdog_timeout_s),
-            ("brake_fade_speed_mps", self.brake_fade_speed_mps),
-            ("speed_max_mps", self.speed_max_mps),
-            ("brake_decel_mps2", self.brake_decel_mps2),
-            ("reverse_gate_mps", self.reverse_gate_mps),
-        ];
-        let non_negative = [
-            ("clock_skew_s", self.clock_skew_s),
-            ("neutral_force_n", self.neutral_force_n),
-            ("fault_hold_s", self.fault_hold_s),
-        ];
-        let err = |field, problem| Err(ConfigError::Setting { field, problem });
-        for (field, v) in positive {
-            if !v.is_finite() {
-                return err(field, Problem::NonFinite);
-            }
-            if v <= 0.0 {
-                return err(field, Problem::NotPositive);
-            }
-        }
-        for (field, v) in non_negative {
-            if !v.is_finite() {
-                return err(field, Problem::NonFinite);
-            }
-            if v < 0.0 {
-                return err(field, Problem::Negative);
-            }
-        }
+        self.check_params()?;
         self.range_guard.check_params()?;
         self.degraded.check_params()?;
-        if self.watchdog_timeout_s > WATCHDOG_TIMEOUT_MAX_S {
-            return err("watchdog_timeout_s", Problem::TooLarge);
-        }
-        if self.fault_clear_cycles == 0 {
-            return err("fault_clear_cycles", Problem::NotPositive);
-        }
         self.law.validate()
     }
 }
@@ -297,6 +244,7 @@ pub const WATCHDOG_TIMEOUT_MAX_S: Real = 2.0;
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::error::Problem;
 
     #[test]
     fn defaults_are_valid_and_each_bad_field_is_named() {
@@ -320,6 +268,39 @@ mod tests {
             ..Settings::DEFAULT
         };
         assert!(s.validate().is_err());
+        let s = Settings {
+            reverse_gate_mps: 0.0,
+            ..Settings::DEFAULT
+        };
+        assert_eq!(
+            s.validate(),
+            Err(ConfigError::Setting {
+                field: "reverse_gate_mps",
+                problem: Problem::NotPositive
+            })
+        );
+    }
+
+    #[test]
+    fn the_scalars_are_declared_with_their_defaults() {
+        assert_eq!(Settings::PARAMS.len(), 9);
+        assert_eq!(Settings::PARAMS[8].name, "reverse_gate_mps");
+        let mut s = Settings::DEFAULT;
+        assert_eq!(s.get("fault_clear_cycles"), Some(10.0));
+        assert_eq!(s.get("limits"), None, "a nested table is no parameter");
+        s.set("brake_fade_speed_mps", 0.2).unwrap();
+        assert_eq!(s.brake_fade_speed_mps, 0.2);
+        // The watchdog's cap is its declared maximum.
+        s.watchdog_timeout_s = WATCHDOG_TIMEOUT_MAX_S;
+        assert_eq!(s.validate(), Ok(()));
+        s.watchdog_timeout_s = WATCHDOG_TIMEOUT_MAX_S * 1.001;
+        assert_eq!(
+            s.validate(),
+            Err(ConfigError::Setting {
+                field: "watchdog_timeout_s",
+                problem: Problem::TooLarge
+            })
+        );
     }
 
     #[test]

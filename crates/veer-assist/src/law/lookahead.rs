@@ -67,9 +67,6 @@ impl Lookahead {
     }
 }
 
-/// With no clear path, another steering is sent only if its free path is longer than the
-/// operator's by this, m.
-const LONGER_M: Real = 0.05;
 /// Clearances tried, from the comfort clearance down to the hard margin.
 const TIERS: usize = 4;
 /// Speed the robot is let on at where the way ahead is not known to be free
@@ -363,7 +360,7 @@ impl Arcs<'_> {
             }
         }
         // Only a clearly longer path is worth leaving the operator's for.
-        if best.1 >= own + LONGER_M {
+        if best.1 >= own + law.longer_m {
             best.0
         } else {
             preferred
@@ -888,7 +885,7 @@ mod tests {
         let front = law.rear_axle_m + law.front_m;
         // Three beams from the front edge: 30 degrees left, straight ahead, 30 degrees
         // right. The outer two meet the walls of a 0.36 m corridor 0.24 m ahead, 0.36 m
-        // apart (within `BRIDGE_M`).
+        // apart (within `bridge_m`).
         let ray = |y: Real, angle: Real| Ray {
             x: front,
             y,

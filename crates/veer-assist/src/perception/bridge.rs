@@ -7,10 +7,6 @@ use crate::perception::Perception;
 use crate::perception::beam::{Hit, Ray};
 use crate::perception::scene::{AHEAD_POINTS, ASSUMED_POINTS, BRIDGE_POINTS, Point};
 
-/// Two forward-looking hits at most this far apart are taken as one surface, m (a little
-/// more than twice the default robot's width: an obstacle the robot could not pass between).
-pub const BRIDGE_M: Real = 0.4;
-
 /// Fills the bridged points into `ahead` after the walls extended ahead (from
 /// `2 * AHEAD_POINTS` on), from this step's `hits` and, if not empty, each sensor's `rays`.
 pub(crate) fn bridge(
@@ -51,7 +47,7 @@ pub(crate) fn bridge(
         };
         let (dx, dy) = (b.x - a.x, b.y - a.y);
         let gap = crate::real::sqrt(dx * dx + dy * dy);
-        if gap > BRIDGE_M {
+        if gap > params.bridge_m {
             continue;
         }
         let parts = ((gap / 0.02) as usize).clamp(1, BRIDGE_POINTS);

@@ -15,23 +15,14 @@
 //! on the robot faster; along the heading if none), or across the beam (forward sensors,
 //! which see a face). It is dropped when odometry says
 //! the robot has moved back out of the band, when the beam runs along it, or after
-//! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
+//! `fold_carry_m` of travel or `fold_carry_s` (a wall that really ended is believed then;
+//! both in [`Lookahead`](crate::Lookahead)).
 //!
 //! Frame: the rear-axle frame of [perception](crate::perception), `x` forward, `y` left, m.
 use crate::real::Real;
 
+use crate::perception::Perception;
 use crate::perception::beam::{Hit, Ray};
-
-/// Travel over which a carried wall overrides farther readings, m (0.3: about two body
-/// lengths; at the robot's 0.5 m/s, 0.6 s).
-pub const FOLD_HOLD_M: Real = 0.3;
-/// Longest time a carried wall overrides farther readings, s (0.6: twice the range guard's
-/// hold for a fold-back jump). Slow or at rest the robot cannot close much on a wall in that
-/// time, and a wall that was not straight (a pillar) stops holding it.
-pub const FOLD_HOLD_S: Real = 0.6;
-/// Below this sine of the angle between beam and carried wall the beam runs along the wall
-/// and says nothing of it (about 10 degrees).
-const GRAZING_SIN: Real = 0.17;
 
 /// One sensor's carried wall: a point of it and its direction, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -81,12 +72,12 @@ impl Carried {
     /// it is held no longer, the beam runs along it, or the wall would be at or behind the
     /// beam's start: the robot would be touching it, so the carried line is wrong, as for a
     /// curved surface extended along its tangent).
-    fn along(&self, ray: &Ray, now_s: Real) -> Option<Real> {
-        if !(self.travel_m <= FOLD_HOLD_M && now_s - self.since_s <= FOLD_HOLD_S) {
+    fn along(&self, params: &Perception, ray: &Ray, now_s: Real) -> Option<Real> {
+        if !(self.travel_m <= params.fold_carry_m && now_s - self.since_s <= params.fold_carry_s) {
             return None;
         }
         let cross = ray.ux * self.uy - ray.uy * self.ux;
-        if cross.is_nan() || crate::real::fabs(cross) < GRAZING_SIN {
+        if cross.is_nan() || crate::real::fabs(cross) < params.grazing_sin {
             return None;
         }
         let (px, py) = (self.x - ray.x, self.y - ray.y);
@@ -104,6 +95,7 @@ impl Carried {
     /// guard's to judge.
     pub(crate) fn apply(
         &mut self,
+        params: &Perception,
         ray: &Ray,
         now_s: Real,
         hit: Option<Hit>,
@@ -122,7 +114,7 @@ impl Carried {
             self.last_s = now_s;
             (rise, allowed)
         };
-        if let Some(r) = self.along(ray, now_s).filter(|&r| r <= ray.fold_m) {
+        if let Some(r) = self.along(params, ray, now_s).filter(|&r| r <= ray.fold_m) {
             if let Some(h) = hit
                 && measured <= r
             {
@@ -161,6 +153,12 @@ impl Carried {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The law's default perception.
+    const P: Perception = Perception {
+        law: crate::Lookahead::DEFAULT,
+        lane_keeping: false,
+    };
 
     /// A left sensor at the origin looking left, minimum range 0.10 m, band 0.03 m.
     const LEFT: Ray = Ray {
@@ -202,7 +200,7 @@ mod tests {
         for k in 0..steps.min(64) {
             let read = if d < 0.10 { 0.01 / d.max(1e-6) } else { d };
             let seen = if read > 0.8 { None } else { hit(read) };
-            let got = c.apply(&LEFT, k as Real * DT, seen, || Some(wall));
+            let got = c.apply(&P, &LEFT, k as Real * DT, seen, || Some(wall));
             used[k] = got.map_or(Real::INFINITY, |h| h.y);
             truth[k] = d;
             // Straight on, 1 cm forward: along the beam the wall comes nearer by
@@ -252,44 +250,46 @@ mod tests {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
         let mut t = 0.0;
-        assert_eq!(c.apply(&LEFT, t, hit(0.11), || along), hit(0.11));
+        assert_eq!(c.apply(&P, &LEFT, t, hit(0.11), || along), hit(0.11));
         // The reading rises 1 cm per step beside a wall odometry says is still 0.11 m
-        // away: folded, for FOLD_HOLD_M of travel; then believed.
+        // away: folded, for P.fold_carry_m of travel; then believed.
         let mut read = 0.11;
         let mut travelled = 0.0;
-        while travelled < FOLD_HOLD_M - 0.011 {
+        while travelled < P.fold_carry_m - 0.011 {
             c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
             (travelled, read, t) = (travelled + 0.01, read + 0.01, t + DT);
-            let got = c.apply(&LEFT, t, hit(read), || along).expect("carried");
+            let got = c.apply(&P, &LEFT, t, hit(read), || along).expect("carried");
             assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
         }
         c.moved(0.02, 0.0, 1.0, 0.0, 0.02);
         assert_eq!(
-            c.apply(&LEFT, t + DT, hit(read + 0.01), || along),
+            c.apply(&P, &LEFT, t + DT, hit(read + 0.01), || along),
             hit(read + 0.01)
         );
         // A jump from the band (the end of a wall, or a lost return) is left to the range
         // guard: believed here at once.
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.11), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, DT, hit(0.30), || along), hit(0.30));
-        c.apply(&LEFT, 2.0 * DT, hit(0.11), || along);
+        assert_eq!(c.apply(&P, &LEFT, DT, hit(0.30), || along), hit(0.30));
+        c.apply(&P, &LEFT, 2.0 * DT, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, 3.0 * DT, None, || along), None);
+        assert_eq!(c.apply(&P, &LEFT, 3.0 * DT, None, || along), None);
     }
 
     #[test]
     fn at_rest_the_carried_wall_holds_for_its_time_only() {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || along);
         // Not moving, the reading creeps up (a pillar's curve, or noise): carried at first,
-        // believed once FOLD_HOLD_S has passed.
-        let got = c.apply(&LEFT, 0.1, hit(0.15), || along).expect("carried");
+        // believed once P.fold_carry_s has passed.
+        let got = c
+            .apply(&P, &LEFT, 0.1, hit(0.15), || along)
+            .expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
         assert_eq!(
-            c.apply(&LEFT, FOLD_HOLD_S + 0.01, hit(0.15), || along),
+            c.apply(&P, &LEFT, P.fold_carry_s + 0.01, hit(0.15), || along),
             hit(0.15)
         );
     }
@@ -300,14 +300,16 @@ mod tests {
         // step, but over 40 ms it is smooth (1.5 m/s * 0.04 s + 0.03 m = 0.09 m).
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || along);
         for k in 1..4 {
             assert!(
-                c.apply(&LEFT, 0.01 * k as Real, hit(0.12), || along)
+                c.apply(&P, &LEFT, 0.01 * k as Real, hit(0.12), || along)
                     .is_some()
             );
         }
-        let got = c.apply(&LEFT, 0.04, hit(0.19), || along).expect("carried");
+        let got = c
+            .apply(&P, &LEFT, 0.04, hit(0.19), || along)
+            .expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
     }
 
@@ -318,12 +320,12 @@ mod tests {
         // line was wrong (a pillar's tangent), and the reading is believed again.
         let wall = Some((crate::real::sqrt(0.5), -crate::real::sqrt(0.5)));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || wall);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || wall);
         c.moved(0.06, 0.0, 1.0, 0.0, 0.06);
-        let got = c.apply(&LEFT, DT, hit(0.14), || wall).expect("carried");
+        let got = c.apply(&P, &LEFT, DT, hit(0.14), || wall).expect("carried");
         assert!((got.y - 0.06).abs() < 1e-9, "{got:?}");
         c.moved(0.07, 0.0, 1.0, 0.0, 0.07);
-        assert_eq!(c.apply(&LEFT, 2.0 * DT, hit(0.16), || wall), hit(0.16));
+        assert_eq!(c.apply(&P, &LEFT, 2.0 * DT, hit(0.16), || wall), hit(0.16));
     }
 
     #[test]
@@ -345,18 +347,20 @@ mod tests {
             })
         };
         let mut c = Carried::NONE;
-        assert_eq!(c.apply(&ahead, 0.0, at(0.12), || None), at(0.12));
+        assert_eq!(c.apply(&P, &ahead, 0.0, at(0.12), || None), at(0.12));
         // 4 cm closer the face is at 0.08 m and the sensor reads 0.125 m.
         c.moved(0.04, 0.0, 1.0, 0.0, 0.04);
-        let got = c.apply(&ahead, DT, at(0.125), || None).expect("carried");
+        let got = c
+            .apply(&P, &ahead, DT, at(0.125), || None)
+            .expect("carried");
         assert!((got.x - 0.08).abs() < 1e-9, "{got:?}");
         // Backing off 5 cm per odometry: 0.13 m, the band's edge, then out of it.
         c.moved(-0.05, 0.0, 1.0, 0.0, 0.05);
         let got = c
-            .apply(&ahead, 2.0 * DT, at(0.13), || None)
+            .apply(&P, &ahead, 2.0 * DT, at(0.13), || None)
             .expect("at the edge");
         assert!((got.x - 0.13).abs() < 1e-9, "{got:?}");
         c.moved(-0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&ahead, 3.0 * DT, at(0.14), || None), at(0.14));
+        assert_eq!(c.apply(&P, &ahead, 3.0 * DT, at(0.14), || None), at(0.14));
     }
 }

@@ -31,21 +31,12 @@ pub(crate) struct LaneParams {
     pub max_rad: Real,
     pub hold_m: Real,
     pub wheelbase_m: Real,
+    /// `lane_parallel_rad`, `lane_bend_rad`, `steep_rad`, `lane_settle_m`.
+    pub parallel_rad: Real,
+    pub bend_rad: Real,
+    pub steep_rad: Real,
+    pub settle_m: Real,
 }
-
-/// Two sides' walls are a corridor if their directions differ by less than this, rad.
-const PARALLEL_RAD: Real = 0.15;
-/// A wall turning off the lane's direction by this or more is a bend (or an opening), not
-/// the sensors' noise, rad (about 14 degrees: three times the spread of a wall's fitted
-/// direction at the default robot's speed).
-const BEND_RAD: Real = 0.25;
-/// A wall turning off the lane's direction (or the heading) by this or more is an opening's
-/// edge or the face of something beside or across, not a wall alongside, rad (60 degrees):
-/// it is no bend to follow, and memory does not extend it ahead.
-pub(crate) const STEEP_RAD: Real = crate::real::consts::FRAC_PI_3;
-/// Travel over which the lane's direction follows the walls', m (0.1: about the span of
-/// one fit of a wall's direction, `fit_m`).
-const SETTLE_M: Real = 0.1;
 
 /// The lane's memory: the half-width of the corridor last seen and the heading its walls
 /// had, in the odometry frame.
@@ -115,7 +106,7 @@ impl Lane {
             (toward * (w.gap_m - half_gap_m), w.angle_rad, true)
         };
         let aim = match (left, right) {
-            (Some(l), Some(r)) if (l.angle_rad - r.angle_rad).abs() < PARALLEL_RAD => {
+            (Some(l), Some(r)) if (l.angle_rad - r.angle_rad).abs() < p.parallel_rad => {
                 self.half_gap_m = 0.5 * (l.gap_m + r.gap_m);
                 Some(centre(l, r))
             }
@@ -135,12 +126,12 @@ impl Lane {
                 let (tl, tr) = (turn(l, 1.0), turn(r, -1.0));
                 let (bend, other, toward) = if tl >= tr { (l, r, 1.0) } else { (r, l, -1.0) };
                 let (most, least) = (tl.max(tr), tl.min(tr));
-                Some(if most >= STEEP_RAD && least.abs() < STEEP_RAD {
+                Some(if most >= p.steep_rad && least.abs() < p.steep_rad {
                     beside(other, -toward, self.half_gap_m)
-                } else if most >= BEND_RAD && least.abs() < BEND_RAD {
+                } else if most >= p.bend_rad && least.abs() < p.bend_rad {
                     let (offset, angle, _) = beside(bend, toward, self.half_gap_m);
                     (offset, angle, false)
-                } else if least <= -BEND_RAD && most.abs() < BEND_RAD {
+                } else if least <= -p.bend_rad && most.abs() < p.bend_rad {
                     // `bend` is the wall that turned the most: here, the one that runs on.
                     let (offset, _, _) = centre(l, r);
                     (offset, bend.angle_rad, false)
@@ -179,11 +170,11 @@ impl Lane {
                 if !settled {
                     (offset, angle)
                 } else if known {
-                    // The walls' direction moves the lane's by the share of `SETTLE_M`
+                    // The walls' direction moves the lane's by the share of `settle_m`
                     // travelled: one fit's noise (a tenth of a radian and more for a wall
                     // 0.5 m off) does not turn the lane, a bend's walls do within a body
                     // length.
-                    let k = (travel_m.abs() / SETTLE_M).min(1.0);
+                    let k = (travel_m.abs() / p.settle_m).min(1.0);
                     self.heading_rad += k * wrap(heading_rad + angle - self.heading_rad);
                     (offset, wrap(self.heading_rad - heading_rad))
                 } else {
@@ -240,6 +231,10 @@ mod tests {
         max_rad: 0.15,
         hold_m: 2.0,
         wheelbase_m: 0.16,
+        parallel_rad: 0.15,
+        bend_rad: 0.25,
+        steep_rad: crate::real::consts::FRAC_PI_3,
+        settle_m: 0.1,
     };
 
     fn wall(gap_m: Real) -> Option<SideWall> {

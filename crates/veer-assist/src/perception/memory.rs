@@ -13,21 +13,13 @@ use crate::perception::Perception;
 use crate::perception::beam::{Hit, Ray};
 use crate::perception::bridge::bridge;
 use crate::perception::fold::Carried;
-use crate::perception::lane::{Lane, STEEP_RAD, SideWall};
+use crate::perception::lane::{Lane, SideWall};
 use crate::perception::scene::{
     AHEAD_POINTS, ASSUMED_POINTS, FREE, Front, MEMORY_POINTS, Point, Scene,
 };
 
-/// Readings up to this beyond a sensor's fold band may be folded ones, m: they do not place
-/// the lane.
-const FOLD_AMBIGUOUS_M: Real = 0.03;
-/// Below this speed a wall is extended ahead only in proportion, m/s.
-const CREEP_MPS: Real = 0.1;
 /// Most points of one sensor's track used for a wall's direction.
 const TRACK_POINTS: usize = 16;
-/// A gap between neighbouring points of one sensor's track beyond which they are taken to
-/// lie on different surfaces, m.
-pub const TRACK_JUMP_M: Real = 0.05;
 
 /// Perception's memory: the kept points, the last step's time and steering, the heading, the
 /// lane and the walls carried through fold-back.
@@ -84,12 +76,12 @@ impl Memory {
         let dt = now_s - self.last_s;
         self.last_s = now_s;
         self.step_m = 0.0;
-        // No motion on the first step, a clock going back, or a gap over 0.2 s (the points
-        // would have moved by an unknown amount: forget them).
+        // No motion on the first step, a clock going back, or a gap over `memory_gap_s`
+        // (the points would have moved by an unknown amount: forget them).
         if !(dt.is_finite() && dt >= 0.0) {
             return;
         }
-        if dt > 0.2 {
+        if dt > params.memory_gap_s {
             self.points = [FREE; MEMORY_POINTS];
             self.carried = [Carried::NONE; 16];
             return;
@@ -173,7 +165,7 @@ impl Memory {
     ) -> Scene<'_> {
         self.advance(params, now_s, speed);
         // The lane's direction, for walls whose own direction is in doubt (below).
-        let lane = self.lane_direction();
+        let lane = self.lane_direction(params);
         let mut carried = [None; 16];
         let n = measured.len().min(16);
         for (i, slot) in carried.iter_mut().enumerate().take(n) {
@@ -190,13 +182,13 @@ impl Memory {
                                 .iter()
                                 .flatten()
                                 .filter(|o| o.side_looking && o.side == h.side)
-                                .find(|o| crate::real::fabs(o.x - h.x) > 0.02)?;
+                                .find(|o| crate::real::fabs(o.x - h.x) > params.spacing_m)?;
                             let (rear, front) = if other.x < h.x {
                                 (other, &h)
                             } else {
                                 (&h, other)
                             };
-                            line_direction(rear, front)
+                            line_direction(params, rear, front)
                         });
                         // The lane's direction too, and of the two the one that closes on
                         // the robot's side the faster: a track that crosses a taper's end
@@ -209,7 +201,7 @@ impl Memory {
                     };
                     // A copy: the closure reads the kept points while the carry changes.
                     let mut carry = self.carried[i];
-                    let hit = carry.apply(ray, now_s, measured[i], wall);
+                    let hit = carry.apply(params, ray, now_s, measured[i], wall);
                     self.carried[i] = carry;
                     hit
                 }
@@ -245,14 +237,18 @@ impl Memory {
                 let rear = hits
                     .iter()
                     .flatten()
-                    .filter(|h| h.side_looking && h.side == side && h.x < anchor.x - 0.02)
+                    .filter(|h| {
+                        h.side_looking && h.side == side && h.x < anchor.x - params.spacing_m
+                    })
                     .max_by(|a, b| a.x.total_cmp(&b.x))?;
-                pair_direction(rear, &anchor)
+                pair_direction(params, rear, &anchor)
             });
             // A reading just above the fold band may be a folded one (a wall nearer than
-            // the minimum range reads farther): it does not place the lane.
+            // the minimum range reads farther): it does not place the lane. "Just above" is
+            // within the range guard's noise allowance of the band (derived: a reading that
+            // noise could have lifted out of the band; 0.03 m on the paper's robot).
             let ambiguous = rays.get(i).is_some_and(|r| {
-                (anchor.x - r.x) * r.ux + (anchor.y - r.y) * r.uy <= r.fold_m + FOLD_AMBIGUOUS_M
+                (anchor.x - r.x) * r.ux + (anchor.y - r.y) * r.uy <= r.fold_m + r.noise_m
             });
             if let (Some((ux, uy)), false) = (known, anchor.near_fold || ambiguous) {
                 // Left normal of the wall line; its distance from the body's middle.
@@ -263,7 +259,7 @@ impl Memory {
                 });
             }
             // A wall of unknown direction is assumed to run along the heading. One that runs
-            // across the heading (more than `STEEP_RAD` off it) is the face of something the
+            // across the heading (more than `steep_rad` off it) is the face of something the
             // robot is passing, seen edge-on: it is not extended ahead.
             let (ux, uy) = known.unwrap_or((1.0, 0.0));
             let (fx, fy) = known.or(lane).unwrap_or((1.0, 0.0));
@@ -274,7 +270,7 @@ impl Memory {
                 uy: fy,
                 sensor: i as u8,
             });
-            if crate::real::fabs(crate::real::atan2(uy, ux)) > STEEP_RAD {
+            if crate::real::fabs(crate::real::atan2(uy, ux)) > params.steep_rad {
                 continue;
             }
             // A surface the sensor came on by a jump nearer stands apart from the wall it
@@ -292,10 +288,11 @@ impl Memory {
             } else {
                 (ux, uy)
             };
-            // Creeping (below `CREEP_MPS`) the robot finds the wall by itself: the guess
-            // shrinks with the speed, so a wall extended across the path cannot hold a
-            // robot at rest for good.
-            let reach = params.extrapolate_m * (speed / CREEP_MPS).clamp(0.0, 1.0);
+            // Creeping (below `extrapolate_speed_mps`) the robot finds the wall by itself:
+            // the guess shrinks with the speed, so a wall extended across the path cannot
+            // hold a robot at rest for good.
+            let reach =
+                params.extrapolate_m * (speed / params.extrapolate_speed_mps).clamp(0.0, 1.0);
             let step = reach / AHEAD_POINTS as Real;
             for (j, slot) in ahead[k * AHEAD_POINTS..(k + 1) * AHEAD_POINTS]
                 .iter_mut()
@@ -346,9 +343,9 @@ impl Memory {
 
     /// The direction (unit, forward) the wall sensor `sensor` sees runs in: the principal
     /// axis of its own kept points within `fit_m` of travel, newest first, up to the first
-    /// jump of more than [`TRACK_JUMP_M`] between neighbours (the edge of an opening or of
+    /// jump of more than `track_jump_m` between neighbours (the edge of an opening or of
     /// an obstacle: what lies beyond it is another surface). `None` if the track has fewer
-    /// than three points or spans under 5 cm.
+    /// than three points or spans under `fit_span_m`.
     fn direction(&self, params: &Perception, sensor: usize) -> Option<(Real, Real)> {
         let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); TRACK_POINTS];
         let n = self.track(sensor, |age| age <= params.fit_m, &mut track);
@@ -356,7 +353,7 @@ impl Memory {
         let mut len = track.len().min(1);
         for k in 1..track.len() {
             let (dx, dy) = (track[k].1 - track[k - 1].1, track[k].2 - track[k - 1].2);
-            if dx * dx + dy * dy > TRACK_JUMP_M * TRACK_JUMP_M {
+            if dx * dx + dy * dy > params.track_jump_m * params.track_jump_m {
                 break;
             }
             len = k + 1;
@@ -377,15 +374,16 @@ impl Memory {
         }
         let angle = 0.5 * crate::real::atan2(2.0 * cxy, cxx - cyy);
         let (ux, uy) = (crate::real::cos(angle), crate::real::sin(angle));
-        // Spread along the axis: a uniform spread of 5 cm has variance 0.05^2 / 12.
+        // Spread along the axis: a uniform spread over `fit_span_m` has variance
+        // `fit_span_m^2 / 12`.
         let spread = (cxx * ux * ux + 2.0 * cxy * ux * uy + cyy * uy * uy) / n;
-        if !(spread.is_finite() && spread > 0.05 * 0.05 / 12.0) {
+        if !(spread.is_finite() && spread > params.fit_span_m * params.fit_span_m / 12.0) {
             return None;
         }
         // Across the axis the points must lie within the sensor's noise of a line (a
-        // standard deviation under 1 cm): a track round a corner is two surfaces.
+        // standard deviation under `fit_across_m`): a track round a corner is two surfaces.
         let across = (cxx * uy * uy - 2.0 * cxy * ux * uy + cyy * ux * ux) / n;
-        if across.is_nan() || across >= 0.01 * 0.01 {
+        if across.is_nan() || across >= params.fit_across_m * params.fit_across_m {
             return None;
         }
         Some(if ux < 0.0 { (-ux, -uy) } else { (ux, uy) })
@@ -451,17 +449,17 @@ impl Memory {
     }
 
     /// The direction (unit, forward) the lane runs in relative to the heading, if there is a
-    /// lane and it runs within [`STEEP_RAD`] of the heading.
-    fn lane_direction(&self) -> Option<(Real, Real)> {
+    /// lane and it runs within `steep_rad` of the heading.
+    fn lane_direction(&self, params: &Perception) -> Option<(Real, Real)> {
         self.lane
             .direction_rad(self.heading_rad)
-            .filter(|a| crate::real::fabs(*a) < STEEP_RAD)
+            .filter(|a| crate::real::fabs(*a) < params.steep_rad)
             .map(|a| (crate::real::cos(a), crate::real::sin(a)))
     }
 
     /// Whether wall sensor `sensor` (on `side`, +1 left) came on the surface it sees now by
     /// a jump nearer: walking its points kept within `memory_m` from the newest, the first
-    /// step across the heading of more than [`TRACK_JUMP_M`] leads out, away from the
+    /// step across the heading of more than `track_jump_m` leads out, away from the
     /// robot.
     fn jumped_nearer(&self, params: &Perception, sensor: usize, side: i8) -> bool {
         let mut track = [(0.0 as Real, 0.0 as Real, 0.0 as Real); 2 * TRACK_POINTS];
@@ -470,7 +468,7 @@ impl Memory {
         track[..n]
             .windows(2)
             .map(|w| side * (w[1].2 - w[0].2))
-            .find(|d| crate::real::fabs(*d) > TRACK_JUMP_M)
+            .find(|d| crate::real::fabs(*d) > params.track_jump_m)
             .is_some_and(|d| d > 0.0)
     }
 }
@@ -489,20 +487,21 @@ impl Memory {
 }
 
 /// The direction (unit, forward) of the line from hit `rear` to hit `front` of one side,
-/// if neither is near the fold and the line runs within [`STEEP_RAD`] of the heading
+/// if neither is near the fold and the line runs within `steep_rad` of the heading
 /// (steeper, the two hits are on two surfaces, as at the edge of an opening).
-fn pair_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
+fn pair_direction(params: &Perception, rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
     if rear.near_fold || front.near_fold {
         return None;
     }
-    line_direction(rear, front)
+    line_direction(params, rear, front)
 }
 
 /// The direction (unit, forward) of the line from hit `rear` to hit `front`, if it runs
-/// within [`STEEP_RAD`] of the heading.
-fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
+/// within `steep_rad` of the heading.
+fn line_direction(params: &Perception, rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
     let (dx, dy) = (front.x - rear.x, front.y - rear.y);
-    if dx.is_nan() || dx <= 0.0 || crate::real::fabs(crate::real::atan2(dy, dx)) > STEEP_RAD {
+    if dx.is_nan() || dx <= 0.0 || crate::real::fabs(crate::real::atan2(dy, dx)) > params.steep_rad
+    {
         return None;
     }
     let d = crate::real::sqrt(dx * dx + dy * dy);
@@ -512,6 +511,35 @@ fn line_direction(rear: &Hit, front: &Hit) -> Option<(Real, Real)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::Lookahead;
+
+    /// The kept points survive a gap between steps up to `memory_gap_s` and are forgotten
+    /// after a longer one (the parameter, not a fixed 0.2 s, decides).
+    #[test]
+    fn a_gap_longer_than_memory_gap_s_forgets_the_points() {
+        let hit = Hit {
+            x: 0.2,
+            y: 0.3,
+            near_fold: false,
+            side_looking: true,
+            side: 1,
+        };
+        let kept_after = |gap_s: Real| {
+            let params = Perception {
+                law: Lookahead {
+                    memory_gap_s: gap_s,
+                    ..Lookahead::DEFAULT
+                },
+                lane_keeping: false,
+            };
+            let mut m = Memory::new();
+            m.perceive(&params, 0.0, &[Some(hit)], &[], 0.3);
+            m.perceive(&params, 0.3, &[None], &[], 0.3);
+            m.kept().iter().filter(|p| p.age_m.is_finite() && p.sensor == 0).count()
+        };
+        assert_eq!(kept_after(Lookahead::DEFAULT.memory_gap_s), 0);
+        assert_eq!(kept_after(0.5), 1);
+    }
 
     /// `Memory::track` as it was first written: the points in slot order, sorted by age.
     fn track_by_sorting(

@@ -16,7 +16,8 @@ pub(crate) mod scene;
 /// What perception needs to know of the robot and how long it remembers: the parameters of
 /// the law it serves, [`Lookahead`], whose fields it reads (`front_m`, `rear_m`,
 /// `half_width_m`, `wheelbase_m`, `rear_axle_m`, `memory_m`, `spacing_m`, `fit_m`,
-/// `extrapolate_m`, `lane_preview_m`, `lane_max_rad`, `lane_hold_m`; declared there once);
+/// `extrapolate_m`, the `lane_*` ones, and those of the fit, the fold-back carry and the
+/// bridging, from `extrapolate_speed_mps` on; declared there once);
 /// the baselines use its defaults on their own body.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub(crate) struct Perception {
@@ -42,6 +43,10 @@ impl Perception {
             max_rad: self.lane_max_rad,
             hold_m: self.lane_hold_m,
             wheelbase_m: self.wheelbase_m,
+            parallel_rad: self.lane_parallel_rad,
+            bend_rad: self.lane_bend_rad,
+            steep_rad: self.steep_rad,
+            settle_m: self.lane_settle_m,
         }
     }
 }

@@ -7,7 +7,8 @@
 //! value outside is refused with its key, line and range. Relations between keys (a jitter
 //! at most its period, the footprint containing the centre of gravity, a stable physics
 //! step) are checked where the scenario is built. The assist's declared parameters
-//! (`assist.limits`, `assist.range_guard`, `assist.degraded`, `assist.lookahead`) take their
+//! (`assist.limits`, the `[assist]` scalars, `assist.range_guard`, `assist.degraded`,
+//! `assist.lookahead`) take their
 //! ranges from their declarations ([`veer_assist::param`]), the same the assist validates
 //! against. The table is printed in `docs/scenarios.md` ("Bounds"), and a test keeps the
 //! two the same.
@@ -16,7 +17,7 @@ use std::f64::consts::{PI, TAU};
 use std::sync::LazyLock;
 use toml::{Table, Value};
 use veer_assist::param::{Kind, Param};
-use veer_assist::{DegradedMode, Limits, Lookahead, RangeGuard};
+use veer_assist::{DegradedMode, Limits, Lookahead, RangeGuard, Settings};
 
 /// The plausible range of one key, both ends included. `key` is the dotted path with `[]`
 /// for any array index (`robot.sensors[].offset_m`); a sensor's own `model` table has the
@@ -100,19 +101,6 @@ const BEFORE: &[Row] = &[
     b("assist.laws[].brake.q", 0.0, 1.0e4),
 ];
 
-/// The `[assist]` keys that are not in a declared table.
-const ASSIST: &[Row] = &[
-    b("assist.watchdog_timeout_s", 0.001, 2.0),
-    b("assist.clock_skew_s", 0.0, 1.0),
-    b("assist.neutral_force_n", 0.0, 100.0),
-    b("assist.brake_fade_speed_mps", 0.0, 2.0),
-    b("assist.fault_hold_s", 0.0, 10.0),
-    b("assist.fault_clear_cycles", 1.0, 10_000.0),
-    b("assist.speed_max_mps", 0.01, 20.0),
-    b("assist.brake_decel_mps2", 0.01, 50.0),
-    b("assist.reverse_gate_mps", 0.0, 2.0),
-];
-
 /// The keys after them.
 const AFTER: &[Row] = &[
     b("world.walls[].points[][]", -WORLD_M, WORLD_M),
@@ -151,9 +139,11 @@ const AFTER: &[Row] = &[
     b("operator.human.adc_full_scale_v", 0.1, 100.0),
 ];
 
-/// The assist's declared tables: each table's key and its parameters.
-const DECLARED: [(&str, &[Param]); 4] = [
+/// The assist's declared tables: each table's key and its parameters (`assist`: the
+/// scalars of the `[assist]` table itself).
+const DECLARED: [(&str, &[Param]); 5] = [
     ("assist.limits", Limits::PARAMS),
+    ("assist", Settings::PARAMS),
     ("assist.range_guard", RangeGuard::PARAMS),
     ("assist.degraded", DegradedMode::PARAMS),
     ("assist.lookahead", Lookahead::PARAMS),
@@ -177,13 +167,10 @@ pub static BOUNDS: LazyLock<Vec<Bound>> = LazyLock::new(|| {
                 max: p.max,
             })
     };
-    let [limits, guard, degraded, lookahead] = DECLARED;
     BEFORE
         .iter()
         .map(row)
-        .chain(declared(limits))
-        .chain(ASSIST.iter().map(row))
-        .chain([guard, degraded, lookahead].into_iter().flat_map(declared))
+        .chain(DECLARED.into_iter().flat_map(declared))
         .chain(AFTER.iter().map(row))
         .collect()
 });
@@ -294,7 +281,7 @@ pub fn markdown_table() -> String {
 }
 
 /// The assist's declared tables, each with its dotted key (`assist.lookahead`).
-pub fn declared_tables() -> [(&'static str, &'static [Param]); 4] {
+pub fn declared_tables() -> [(&'static str, &'static [Param]); 5] {
     DECLARED
 }
 
