@@ -560,6 +560,10 @@ pub struct Scenario {
     /// The `[assist.range_guard]` keys the file gave: they stay over the guard of whichever
     /// law [`Scenario::use_preset`] and its kin put in.
     range_guard_keys: Overlay<RangeGuard>,
+    /// The `[assist.lookahead]` keys the file gave, if any: they stay over the law a
+    /// lookahead preset puts in ([`Scenario::use_preset`]), so a course set run with a
+    /// preset (an experiment, a sweep of one parameter) keeps them.
+    lookahead_keys: Option<Overlay<Lookahead>>,
 }
 
 impl Scenario {
@@ -701,7 +705,7 @@ impl Scenario {
             law => {
                 settings.law = law;
                 return self
-                    .use_point_law_with(settings)
+                    .use_point_law_keeping_keys(settings)
                     .map_err(|e| format!("preset `{name}`: {e}"));
             }
         };
@@ -724,6 +728,20 @@ impl Scenario {
             ..*self.assist.settings()
         };
         self.use_point_law_with(settings)
+    }
+
+    /// As [`Scenario::use_point_law_with`], with the file's `[assist.lookahead]` keys over
+    /// a lookahead law.
+    fn use_point_law_keeping_keys(&mut self, settings: Settings) -> Result<(), String> {
+        let law = match (
+            settings.law.with_footprint(self.setup.robot.body()),
+            &self.lookahead_keys,
+        ) {
+            (Law::Lookahead(l), Some(keys)) => Law::Lookahead(keys.over(l)),
+            (law, _) => law,
+        };
+        let laws = vec![(Shaping::Off, Shaping::Off); self.setup.robot.sensors.len()];
+        self.use_laws_with(&laws, Settings { law, ..settings })
     }
 
     fn use_point_law_with(&mut self, settings: Settings) -> Result<(), String> {
@@ -1453,6 +1471,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         path_m: f.course.path,
         shapes,
         range_guard_keys,
+        lookahead_keys,
     })
 }
 
@@ -1520,6 +1539,28 @@ mod tests {
         };
         assert_eq!(l.memory_m, 1.0);
         assert_eq!(l.comfort_m, Lookahead::DEFAULT.comfort_m);
+    }
+
+    /// A lookahead preset put in later (as an experiment does) keeps the file's
+    /// `[assist.lookahead]` keys over its law, on the robot's body.
+    #[test]
+    fn the_files_lookahead_keys_stay_over_a_preset_put_in_later() {
+        let text = "[assist]\npreset = \"recommended\"\n[assist.lookahead]\nheadway_s = 0.7\n";
+        let mut s = Scenario::parse(text, "t.toml", "t").unwrap();
+        let before = s.assist.settings().law;
+        s.use_preset("recommended", 1.0, 1.0).unwrap();
+        assert_eq!(s.assist.settings().law, before);
+        let Law::Lookahead(l) = s.assist.settings().law else {
+            panic!("not the lookahead law")
+        };
+        assert_eq!(l.headway_s, 0.7);
+        // Without keys the preset's own value.
+        let mut s = Scenario::parse("[assist]\npreset = \"recommended\"\n", "t.toml", "t").unwrap();
+        s.use_preset("lookahead", 1.0, 1.0).unwrap();
+        let Law::Lookahead(l) = s.assist.settings().law else {
+            panic!("not the lookahead law")
+        };
+        assert_eq!(l.headway_s, Lookahead::DEFAULT.headway_s);
     }
 
     /// A preset put in later brings its law's range guard, under the file's own keys.
