@@ -68,7 +68,9 @@ pub struct RangeGuard in "range_guard." {
     /// 0.03).
     pub fold_band_m: Real = 0.03 => [from 0.0, 0.5],
     /// Longest time a jump from near the fold is read as the minimum range, s (default 0.6:
-    /// at the default robot's top speed of 0.5 m/s, 0.3 m, about the body's length).
+    /// at the default robot's top speed of 0.5 m/s, 0.3 m, about the body's length; 0, or
+    /// `fold_hold_m` 0, turns this reading off: the point-based laws' perception holds
+    /// fold-back instead).
     pub fold_hold_s: Real = 0.6 => [from 0.0, 5.0],
     /// Longest distance the robot travels while a jump from near the fold is read as the
     /// minimum range, m (default 0.3): the hold ends at whichever of this and `fold_hold_s`
@@ -95,13 +97,15 @@ pub struct RangeGuard in "range_guard." {
 
 impl RangeGuard {
     /// For a point-based law (`lookahead` and the baselines that share its perception),
-    /// which carries a wall through fold-back by odometry itself: a jump from near the fold
-    /// reads as the minimum range for 0.3 s, and the pair rule is off. Measured on the
-    /// suite's swerve, the 0.6 s hold made `lookahead` collide in 30 of 76 runs against 14
-    /// (DESIGN.md, "Why does a jump beside a wall the other sensor still sees read as
-    /// near?").
+    /// which carries a wall through fold-back by odometry itself (perception's `fold.rs`,
+    /// for `fold_carry_s` or `fold_carry_m` of the law's [`Lookahead`](crate::Lookahead)):
+    /// the guard does not read a jump from near the fold as the minimum range (its fold
+    /// holds are 0, so such a jump is held as any other, `hold_s`), and the pair rule is
+    /// off. One layer holds fold-back: perception, which knows where the wall should be
+    /// (DESIGN.md, "Which layer holds a folded-back reading?").
     pub const POINT_LAW: RangeGuard = RangeGuard {
-        fold_hold_s: 0.3,
+        fold_hold_s: 0.0,
+        fold_hold_m: 0.0,
         pair_fold_band_m: 0.0,
         ..RangeGuard::DEFAULT
     };

@@ -363,7 +363,6 @@ fn perceive<'a, const N: usize>(
             } else {
                 Real::NEG_INFINITY
             },
-            rate_mps: settings.range_guard.max_range_rate_mps,
             noise_m: settings.range_guard.noise_margin_m,
             side_looking,
             side,

@@ -29,9 +29,7 @@ pub(crate) struct Ray {
     /// A distance at or below this is in the fold band: the minimum range plus the band, m
     /// (`-inf` while the range guard is off: no fold band, so no wall is carried).
     pub fold_m: Real,
-    /// Fastest change of the reading that is not a jump, m/s, and the noise allowed on top
-    /// of it, m (the range guard's `max_range_rate_mps` and `noise_margin_m`).
-    pub rate_mps: Real,
+    /// The noise allowed on a reading, m (the range guard's `noise_margin_m`).
     pub noise_m: Real,
     pub side_looking: bool,
     pub side: i8,
@@ -45,7 +43,6 @@ impl Ray {
         ux: 1.0,
         uy: 0.0,
         fold_m: 0.0,
-        rate_mps: 0.0,
         noise_m: 0.0,
         side_looking: false,
         side: 0,

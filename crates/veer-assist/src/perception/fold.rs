@@ -3,11 +3,15 @@
 //!
 //! Below its minimum range a Sharp IR sensor folds back: its output falls again, so a wall
 //! that keeps coming nearer reads *farther*, smoothly, at about the rate the robot closes
-//! on it (veer's model reads `min^2 / d`). The range guard ([`guard`](crate::safety::guard)) catches
-//! the jumps; a smooth rise it cannot tell from a wall falling away. What can tell them
+//! on it (veer's model reads `min^2 / d`), or jumps out when it closes fast. A rise, smooth
+//! or sudden, cannot be told from a wall falling away by the reading alone (the range
+//! guard, which sees only readings, can only hold a jump for a while). What can tell them
 //! apart is the robot's own motion: a wall seen at the edge of the fold, moved with the
 //! robot, says where that wall should be now. While that place is within the fold band, a
 //! reading beyond it is taken as folded, and the sensor reads the carried wall instead.
+//! For the point-based laws this is the only fold-back hold: their range guard does not
+//! read a jump from the fold as near (`fold_hold_s` 0 in
+//! [`RangeGuard::POINT_LAW`](crate::RangeGuard::POINT_LAW)).
 //!
 //! The carried wall is a line through the hit that entered the fold band: along the wall
 //! direction the [memory](crate::perception::memory) gives for it (side sensors: the sensor's own
@@ -35,10 +39,6 @@ pub(crate) struct Carried {
     travel_m: Real,
     /// When the wall entered the fold band, s.
     since_s: Real,
-    /// The last distance measured, m (`+inf`: no return), and when it was first read, s
-    /// (a sensor slower than the control loop repeats its reading).
-    last_m: Real,
-    last_s: Real,
 }
 
 impl Carried {
@@ -49,8 +49,6 @@ impl Carried {
         uy: 0.0,
         travel_m: Real::INFINITY,
         since_s: Real::NAN,
-        last_m: Real::INFINITY,
-        last_s: Real::NAN,
     };
 
     /// Moves the wall by the robot's motion: the rear axle moved `(dx, dy)` and the frame
@@ -89,10 +87,10 @@ impl Carried {
     /// runs in, if known (unit, forward).
     ///
     /// While the carried wall is within the fold band, a reading nearer than it moves it
-    /// there, and a farther one that rose smoothly (since the last new reading, no faster
-    /// than `ray.rate_mps`, plus `ray.noise_m`) is taken as folded: the carried wall's hit
-    /// is used. A jump (or a lost return) drops the carried wall: jumps are the range
-    /// guard's to judge.
+    /// there, and a farther one, whether it rose smoothly or jumped (or the return was
+    /// lost), is taken as folded: the carried wall's hit is used. This is the one fold-back
+    /// hold of the point-based laws (their range guard does not read a jump from the fold
+    /// as near, [`RangeGuard::POINT_LAW`](crate::RangeGuard::POINT_LAW)).
     pub(crate) fn apply(
         &mut self,
         params: &Perception,
@@ -104,16 +102,6 @@ impl Carried {
         let measured = hit.map_or(Real::INFINITY, |h| {
             (h.x - ray.x) * ray.ux + (h.y - ray.y) * ray.uy
         });
-        // The rise since the last new reading, and the rise a wall could make in that time.
-        let (rise, allowed) = if measured == self.last_m {
-            (0.0, ray.noise_m)
-        } else {
-            let rise = measured - self.last_m;
-            let allowed = ray.rate_mps * (now_s - self.last_s) + ray.noise_m;
-            self.last_m = measured;
-            self.last_s = now_s;
-            (rise, allowed)
-        };
         if let Some(r) = self.along(params, ray, now_s).filter(|&r| r <= ray.fold_m) {
             if let Some(h) = hit
                 && measured <= r
@@ -123,15 +111,13 @@ impl Carried {
                 self.y = h.y;
                 return hit;
             }
-            if rise <= allowed {
-                return Some(Hit {
-                    x: ray.x + r * ray.ux,
-                    y: ray.y + r * ray.uy,
-                    near_fold: true,
-                    side_looking: ray.side_looking,
-                    side: ray.side,
-                });
-            }
+            return Some(Hit {
+                x: ray.x + r * ray.ux,
+                y: ray.y + r * ray.uy,
+                near_fold: true,
+                side_looking: ray.side_looking,
+                side: ray.side,
+            });
         }
         self.travel_m = Real::INFINITY;
         if let Some(h) = hit
@@ -167,7 +153,6 @@ mod tests {
         ux: 0.0,
         uy: 1.0,
         fold_m: 0.13,
-        rate_mps: 1.5,
         noise_m: 0.03,
         side_looking: true,
         side: 1,
@@ -246,7 +231,7 @@ mod tests {
     }
 
     #[test]
-    fn a_smooth_rise_is_taken_as_folded_for_the_hold_and_a_jump_at_once_is_not() {
+    fn a_smooth_rise_or_a_jump_is_taken_as_folded_while_the_carried_wall_is_near() {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
         let mut t = 0.0;
@@ -266,15 +251,23 @@ mod tests {
             c.apply(&P, &LEFT, t + DT, hit(read + 0.01), || along),
             hit(read + 0.01)
         );
-        // A jump from the band (the end of a wall, or a lost return) is left to the range
-        // guard: believed here at once.
+        // A jump from the band, or a lost return, is held the same way: this is the point
+        // laws' one fold-back hold (their range guard no longer reads it as near).
         let mut c = Carried::NONE;
         c.apply(&P, &LEFT, 0.0, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&P, &LEFT, DT, hit(0.30), || along), hit(0.30));
-        c.apply(&P, &LEFT, 2.0 * DT, hit(0.11), || along);
+        let got = c
+            .apply(&P, &LEFT, DT, hit(0.30), || along)
+            .expect("carried");
+        assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&P, &LEFT, 3.0 * DT, None, || along), None);
+        let got = c
+            .apply(&P, &LEFT, 2.0 * DT, None, || along)
+            .expect("carried");
+        assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
+        // Once odometry says the robot has moved back out of the band, the jump stands.
+        c.moved(0.0, -0.05, 1.0, 0.0, 0.05);
+        assert_eq!(c.apply(&P, &LEFT, 3.0 * DT, hit(0.30), || along), hit(0.30));
     }
 
     #[test]

@@ -535,7 +535,10 @@ mod tests {
             let mut m = Memory::new();
             m.perceive(&params, 0.0, &[Some(hit)], &[], 0.3);
             m.perceive(&params, 0.3, &[None], &[], 0.3);
-            m.kept().iter().filter(|p| p.age_m.is_finite() && p.sensor == 0).count()
+            m.kept()
+                .iter()
+                .filter(|p| p.age_m.is_finite() && p.sensor == 0)
+                .count()
         };
         assert_eq!(kept_after(Lookahead::DEFAULT.memory_gap_s), 0);
         assert_eq!(kept_after(0.5), 1);

@@ -112,7 +112,8 @@ impl Guard {
             // still on the same wall: a face nearer than the minimum range, read as near.
             let pair_wall = self.last_m <= range_min_m + cfg.pair_fold_band_m
                 && (partner_m - self.last_m).abs() <= cfg.pair_fold_match_m;
-            if self.last_m <= range_min_m + cfg.fold_band_m || pair_wall {
+            let fold_hold = cfg.fold_hold_s > 0.0 && cfg.fold_hold_m > 0.0;
+            if fold_hold && (self.last_m <= range_min_m + cfg.fold_band_m || pair_wall) {
                 self.folded = true;
                 self.fold_travel_m = 0.0;
                 return Guarded::FoldBack;
@@ -222,6 +223,25 @@ mod tests {
     use super::*;
 
     const MIN: Real = 0.10;
+
+    #[test]
+    fn the_point_laws_guard_holds_a_jump_from_the_fold_as_any_other() {
+        // Perception carries the wall for these laws: the guard's fold-back reading is off.
+        let cfg = RangeGuard::POINT_LAW;
+        let mut g = Guard::new();
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 0.3);
+        assert_eq!(
+            g.apply(&cfg, 0.01, 0.40, MIN, Real::INFINITY, 0.3),
+            Guarded::Held(0.11)
+        );
+        let mut g = Guard::new();
+        let cfg = RangeGuard::DEFAULT;
+        g.apply(&cfg, 0.0, 0.11, MIN, Real::INFINITY, 0.3);
+        assert_eq!(
+            g.apply(&cfg, 0.01, 0.40, MIN, Real::INFINITY, 0.3),
+            Guarded::FoldBack
+        );
+    }
 
     #[test]
     fn a_dropout_is_held_then_accepted() {
