@@ -3,11 +3,15 @@
 //!
 //! Below its minimum range a Sharp IR sensor folds back: its output falls again, so a wall
 //! that keeps coming nearer reads *farther*, smoothly, at about the rate the robot closes
-//! on it (veer's model reads `min^2 / d`). The range guard ([`guard`](crate::safety::guard)) catches
-//! the jumps; a smooth rise it cannot tell from a wall falling away. What can tell them
+//! on it (veer's model reads `min^2 / d`), or jumps out when it closes fast. A rise, smooth
+//! or sudden, cannot be told from a wall falling away by the reading alone (the range
+//! guard, which sees only readings, can only hold a jump for a while). What can tell them
 //! apart is the robot's own motion: a wall seen at the edge of the fold, moved with the
 //! robot, says where that wall should be now. While that place is within the fold band, a
 //! reading beyond it is taken as folded, and the sensor reads the carried wall instead.
+//! For the point-based laws this is the only fold-back hold: their range guard does not
+//! read a jump from the fold as near (`fold_hold_s` 0 in
+//! [`RangeGuard::POINT_LAW`](crate::RangeGuard::POINT_LAW)).
 //!
 //! The carried wall is a line through the hit that entered the fold band: along the wall
 //! direction the [memory](crate::perception::memory) gives for it (side sensors: the sensor's own
@@ -15,23 +19,14 @@
 //! on the robot faster; along the heading if none), or across the beam (forward sensors,
 //! which see a face). It is dropped when odometry says
 //! the robot has moved back out of the band, when the beam runs along it, or after
-//! [`FOLD_HOLD_M`] of travel (a wall that really ended is believed then).
+//! `fold_carry_m` of travel or `fold_carry_s` (a wall that really ended is believed then;
+//! both in [`Lookahead`](crate::Lookahead)).
 //!
 //! Frame: the rear-axle frame of [perception](crate::perception), `x` forward, `y` left, m.
 use crate::real::Real;
 
+use crate::perception::Perception;
 use crate::perception::beam::{Hit, Ray};
-
-/// Travel over which a carried wall overrides farther readings, m (0.3: about two body
-/// lengths; at the robot's 0.5 m/s, 0.6 s).
-pub const FOLD_HOLD_M: Real = 0.3;
-/// Longest time a carried wall overrides farther readings, s (0.6: twice the range guard's
-/// hold for a fold-back jump). Slow or at rest the robot cannot close much on a wall in that
-/// time, and a wall that was not straight (a pillar) stops holding it.
-pub const FOLD_HOLD_S: Real = 0.6;
-/// Below this sine of the angle between beam and carried wall the beam runs along the wall
-/// and says nothing of it (about 10 degrees).
-const GRAZING_SIN: Real = 0.17;
 
 /// One sensor's carried wall: a point of it and its direction, in the rear-axle frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -44,10 +39,6 @@ pub(crate) struct Carried {
     travel_m: Real,
     /// When the wall entered the fold band, s.
     since_s: Real,
-    /// The last distance measured, m (`+inf`: no return), and when it was first read, s
-    /// (a sensor slower than the control loop repeats its reading).
-    last_m: Real,
-    last_s: Real,
 }
 
 impl Carried {
@@ -58,8 +49,6 @@ impl Carried {
         uy: 0.0,
         travel_m: Real::INFINITY,
         since_s: Real::NAN,
-        last_m: Real::INFINITY,
-        last_s: Real::NAN,
     };
 
     /// Moves the wall by the robot's motion: the rear axle moved `(dx, dy)` and the frame
@@ -81,12 +70,12 @@ impl Carried {
     /// it is held no longer, the beam runs along it, or the wall would be at or behind the
     /// beam's start: the robot would be touching it, so the carried line is wrong, as for a
     /// curved surface extended along its tangent).
-    fn along(&self, ray: &Ray, now_s: Real) -> Option<Real> {
-        if !(self.travel_m <= FOLD_HOLD_M && now_s - self.since_s <= FOLD_HOLD_S) {
+    fn along(&self, params: &Perception, ray: &Ray, now_s: Real) -> Option<Real> {
+        if !(self.travel_m <= params.fold_carry_m && now_s - self.since_s <= params.fold_carry_s) {
             return None;
         }
         let cross = ray.ux * self.uy - ray.uy * self.ux;
-        if cross.is_nan() || crate::real::fabs(cross) < GRAZING_SIN {
+        if cross.is_nan() || crate::real::fabs(cross) < params.grazing_sin {
             return None;
         }
         let (px, py) = (self.x - ray.x, self.y - ray.y);
@@ -98,12 +87,13 @@ impl Carried {
     /// runs in, if known (unit, forward).
     ///
     /// While the carried wall is within the fold band, a reading nearer than it moves it
-    /// there, and a farther one that rose smoothly (since the last new reading, no faster
-    /// than `ray.rate_mps`, plus `ray.noise_m`) is taken as folded: the carried wall's hit
-    /// is used. A jump (or a lost return) drops the carried wall: jumps are the range
-    /// guard's to judge.
+    /// there, and a farther one, whether it rose smoothly or jumped (or the return was
+    /// lost), is taken as folded: the carried wall's hit is used. This is the one fold-back
+    /// hold of the point-based laws (their range guard does not read a jump from the fold
+    /// as near, [`RangeGuard::POINT_LAW`](crate::RangeGuard::POINT_LAW)).
     pub(crate) fn apply(
         &mut self,
+        params: &Perception,
         ray: &Ray,
         now_s: Real,
         hit: Option<Hit>,
@@ -112,17 +102,7 @@ impl Carried {
         let measured = hit.map_or(Real::INFINITY, |h| {
             (h.x - ray.x) * ray.ux + (h.y - ray.y) * ray.uy
         });
-        // The rise since the last new reading, and the rise a wall could make in that time.
-        let (rise, allowed) = if measured == self.last_m {
-            (0.0, ray.noise_m)
-        } else {
-            let rise = measured - self.last_m;
-            let allowed = ray.rate_mps * (now_s - self.last_s) + ray.noise_m;
-            self.last_m = measured;
-            self.last_s = now_s;
-            (rise, allowed)
-        };
-        if let Some(r) = self.along(ray, now_s).filter(|&r| r <= ray.fold_m) {
+        if let Some(r) = self.along(params, ray, now_s).filter(|&r| r <= ray.fold_m) {
             if let Some(h) = hit
                 && measured <= r
             {
@@ -131,15 +111,13 @@ impl Carried {
                 self.y = h.y;
                 return hit;
             }
-            if rise <= allowed {
-                return Some(Hit {
-                    x: ray.x + r * ray.ux,
-                    y: ray.y + r * ray.uy,
-                    near_fold: true,
-                    side_looking: ray.side_looking,
-                    side: ray.side,
-                });
-            }
+            return Some(Hit {
+                x: ray.x + r * ray.ux,
+                y: ray.y + r * ray.uy,
+                near_fold: true,
+                side_looking: ray.side_looking,
+                side: ray.side,
+            });
         }
         self.travel_m = Real::INFINITY;
         if let Some(h) = hit
@@ -162,6 +140,12 @@ impl Carried {
 mod tests {
     use super::*;
 
+    /// The law's default perception.
+    const P: Perception = Perception {
+        law: crate::Lookahead::DEFAULT,
+        lane_keeping: false,
+    };
+
     /// A left sensor at the origin looking left, minimum range 0.10 m, band 0.03 m.
     const LEFT: Ray = Ray {
         x: 0.0,
@@ -169,7 +153,6 @@ mod tests {
         ux: 0.0,
         uy: 1.0,
         fold_m: 0.13,
-        rate_mps: 1.5,
         noise_m: 0.03,
         side_looking: true,
         side: 1,
@@ -202,7 +185,7 @@ mod tests {
         for k in 0..steps.min(64) {
             let read = if d < 0.10 { 0.01 / d.max(1e-6) } else { d };
             let seen = if read > 0.8 { None } else { hit(read) };
-            let got = c.apply(&LEFT, k as Real * DT, seen, || Some(wall));
+            let got = c.apply(&P, &LEFT, k as Real * DT, seen, || Some(wall));
             used[k] = got.map_or(Real::INFINITY, |h| h.y);
             truth[k] = d;
             // Straight on, 1 cm forward: along the beam the wall comes nearer by
@@ -248,48 +231,58 @@ mod tests {
     }
 
     #[test]
-    fn a_smooth_rise_is_taken_as_folded_for_the_hold_and_a_jump_at_once_is_not() {
+    fn a_smooth_rise_or_a_jump_is_taken_as_folded_while_the_carried_wall_is_near() {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
         let mut t = 0.0;
-        assert_eq!(c.apply(&LEFT, t, hit(0.11), || along), hit(0.11));
+        assert_eq!(c.apply(&P, &LEFT, t, hit(0.11), || along), hit(0.11));
         // The reading rises 1 cm per step beside a wall odometry says is still 0.11 m
-        // away: folded, for FOLD_HOLD_M of travel; then believed.
+        // away: folded, for P.fold_carry_m of travel; then believed.
         let mut read = 0.11;
         let mut travelled = 0.0;
-        while travelled < FOLD_HOLD_M - 0.011 {
+        while travelled < P.fold_carry_m - 0.011 {
             c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
             (travelled, read, t) = (travelled + 0.01, read + 0.01, t + DT);
-            let got = c.apply(&LEFT, t, hit(read), || along).expect("carried");
+            let got = c.apply(&P, &LEFT, t, hit(read), || along).expect("carried");
             assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
         }
         c.moved(0.02, 0.0, 1.0, 0.0, 0.02);
         assert_eq!(
-            c.apply(&LEFT, t + DT, hit(read + 0.01), || along),
+            c.apply(&P, &LEFT, t + DT, hit(read + 0.01), || along),
             hit(read + 0.01)
         );
-        // A jump from the band (the end of a wall, or a lost return) is left to the range
-        // guard: believed here at once.
+        // A jump from the band, or a lost return, is held the same way: this is the point
+        // laws' one fold-back hold (their range guard no longer reads it as near).
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.11), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.11), || along);
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, DT, hit(0.30), || along), hit(0.30));
-        c.apply(&LEFT, 2.0 * DT, hit(0.11), || along);
+        let got = c
+            .apply(&P, &LEFT, DT, hit(0.30), || along)
+            .expect("carried");
+        assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
         c.moved(0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&LEFT, 3.0 * DT, None, || along), None);
+        let got = c
+            .apply(&P, &LEFT, 2.0 * DT, None, || along)
+            .expect("carried");
+        assert!((got.y - 0.11).abs() < 1e-9 && got.near_fold, "{got:?}");
+        // Once odometry says the robot has moved back out of the band, the jump stands.
+        c.moved(0.0, -0.05, 1.0, 0.0, 0.05);
+        assert_eq!(c.apply(&P, &LEFT, 3.0 * DT, hit(0.30), || along), hit(0.30));
     }
 
     #[test]
     fn at_rest_the_carried_wall_holds_for_its_time_only() {
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || along);
         // Not moving, the reading creeps up (a pillar's curve, or noise): carried at first,
-        // believed once FOLD_HOLD_S has passed.
-        let got = c.apply(&LEFT, 0.1, hit(0.15), || along).expect("carried");
+        // believed once P.fold_carry_s has passed.
+        let got = c
+            .apply(&P, &LEFT, 0.1, hit(0.15), || along)
+            .expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
         assert_eq!(
-            c.apply(&LEFT, FOLD_HOLD_S + 0.01, hit(0.15), || along),
+            c.apply(&P, &LEFT, P.fold_carry_s + 0.01, hit(0.15), || along),
             hit(0.15)
         );
     }
@@ -300,14 +293,16 @@ mod tests {
         // step, but over 40 ms it is smooth (1.5 m/s * 0.04 s + 0.03 m = 0.09 m).
         let along = Some((1.0, 0.0));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || along);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || along);
         for k in 1..4 {
             assert!(
-                c.apply(&LEFT, 0.01 * k as Real, hit(0.12), || along)
+                c.apply(&P, &LEFT, 0.01 * k as Real, hit(0.12), || along)
                     .is_some()
             );
         }
-        let got = c.apply(&LEFT, 0.04, hit(0.19), || along).expect("carried");
+        let got = c
+            .apply(&P, &LEFT, 0.04, hit(0.19), || along)
+            .expect("carried");
         assert!((got.y - 0.12).abs() < 1e-9, "{got:?}");
     }
 
@@ -318,12 +313,12 @@ mod tests {
         // line was wrong (a pillar's tangent), and the reading is believed again.
         let wall = Some((crate::real::sqrt(0.5), -crate::real::sqrt(0.5)));
         let mut c = Carried::NONE;
-        c.apply(&LEFT, 0.0, hit(0.12), || wall);
+        c.apply(&P, &LEFT, 0.0, hit(0.12), || wall);
         c.moved(0.06, 0.0, 1.0, 0.0, 0.06);
-        let got = c.apply(&LEFT, DT, hit(0.14), || wall).expect("carried");
+        let got = c.apply(&P, &LEFT, DT, hit(0.14), || wall).expect("carried");
         assert!((got.y - 0.06).abs() < 1e-9, "{got:?}");
         c.moved(0.07, 0.0, 1.0, 0.0, 0.07);
-        assert_eq!(c.apply(&LEFT, 2.0 * DT, hit(0.16), || wall), hit(0.16));
+        assert_eq!(c.apply(&P, &LEFT, 2.0 * DT, hit(0.16), || wall), hit(0.16));
     }
 
     #[test]
@@ -345,18 +340,20 @@ mod tests {
             })
         };
         let mut c = Carried::NONE;
-        assert_eq!(c.apply(&ahead, 0.0, at(0.12), || None), at(0.12));
+        assert_eq!(c.apply(&P, &ahead, 0.0, at(0.12), || None), at(0.12));
         // 4 cm closer the face is at 0.08 m and the sensor reads 0.125 m.
         c.moved(0.04, 0.0, 1.0, 0.0, 0.04);
-        let got = c.apply(&ahead, DT, at(0.125), || None).expect("carried");
+        let got = c
+            .apply(&P, &ahead, DT, at(0.125), || None)
+            .expect("carried");
         assert!((got.x - 0.08).abs() < 1e-9, "{got:?}");
         // Backing off 5 cm per odometry: 0.13 m, the band's edge, then out of it.
         c.moved(-0.05, 0.0, 1.0, 0.0, 0.05);
         let got = c
-            .apply(&ahead, 2.0 * DT, at(0.13), || None)
+            .apply(&P, &ahead, 2.0 * DT, at(0.13), || None)
             .expect("at the edge");
         assert!((got.x - 0.13).abs() < 1e-9, "{got:?}");
         c.moved(-0.01, 0.0, 1.0, 0.0, 0.01);
-        assert_eq!(c.apply(&ahead, 3.0 * DT, at(0.14), || None), at(0.14));
+        assert_eq!(c.apply(&P, &ahead, 3.0 * DT, at(0.14), || None), at(0.14));
     }
 }
