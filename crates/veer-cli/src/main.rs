@@ -72,6 +72,8 @@ enum Command {
     Merge(cmd::merge::Args),
     /// Occupancy-grid maps: draw a building floor and its routes from a seed.
     Map(cmd::map::Args),
+    /// Families of courses drawn from a seed (the Fig. 4 family).
+    Course(cmd::course::Args),
 }
 
 fn main() -> ExitCode {
@@ -94,6 +96,7 @@ fn main() -> ExitCode {
         Command::Calibrate(args) => cmd::calibrate::run(&args),
         Command::Merge(args) => cmd::merge::run(&args),
         Command::Map(args) => cmd::map::run(&args),
+        Command::Course(args) => cmd::course::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -46,6 +46,10 @@ pub struct ExperimentConfig {
     /// Thresholds the run must meet (`[target]`, [`crate::target`]): with them the report
     /// has a target section and the command's exit follows its checks alone. Default: none.
     pub target: Option<Target>,
+    /// The paper's law over a grid of steering and braking scales (`[frontier]`,
+    /// [`crate::frontier`]): `frontier.csv`, a `frontier` key in `results.json`, a report
+    /// section and `frontier.png`. Default: none.
+    pub frontier: Option<crate::frontier::FrontierConfig>,
 }
 
 impl Default for ExperimentConfig {
@@ -68,6 +72,7 @@ impl Default for ExperimentConfig {
             beside: vec![veer_presets::RECOMMENDED.into()],
             robot_layout: None,
             target: None,
+            frontier: None,
         }
     }
 }
@@ -157,6 +162,9 @@ impl ExperimentConfig {
         }
         if !(self.on_off_force_n.is_finite() && self.on_off_force_n > 0.0) {
             return Err("field `on_off_force_n`: must be a finite number > 0".into());
+        }
+        if let Some(f) = &self.frontier {
+            f.validate(self.seeds)?;
         }
         if let Some(t) = &self.target {
             t.validate()?;

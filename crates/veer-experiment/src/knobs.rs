@@ -71,7 +71,7 @@ const WINDOW: &[Knob] = &[
 pub fn knobs(name: &str) -> Option<&'static [Knob]> {
     Some(match name {
         "paper-table1" => &[],
-        "veer-calibrated" => CALIBRATED,
+        "veer-calibrated" | "paper-fig4-tuned" => CALIBRATED,
         "lookahead" | veer_presets::RECOMMENDED => LOOKAHEAD,
         "zones" => ZONES,
         "ttc-brake" => TTC,

@@ -18,6 +18,8 @@
 //!   assist that does no harm.
 //! - [`target`]: a configuration's thresholds (share of manual collisions left, harm per
 //!   course, time ratio), checked per preset.
+//! - [`frontier`]: the paper's law over a grid of steering and braking scales, on the
+//!   experiment's courses and seeds, with the presets of the experiment marked.
 //! - [`faults`]: the fault-injection campaign behind `veer faults`, each fault against the
 //!   same seeds without it.
 //! - [`benchmark`]: every assist (today's baselines, the paper's law, veer's own) on the
@@ -32,6 +34,7 @@ pub mod benchmark;
 pub mod check;
 pub mod config;
 pub mod faults;
+pub mod frontier;
 pub mod knobs;
 pub mod plots;
 pub mod protocol;

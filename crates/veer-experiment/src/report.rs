@@ -184,6 +184,9 @@ pub struct Results {
     /// The configuration's target, for the main preset (absent without `[target]`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target: Option<crate::target::TargetReport>,
+    /// The frontier of the paper's law over its scales (absent without `[frontier]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub frontier: Option<crate::frontier::Frontier>,
 }
 
 /// Another preset on the same plan (courses, operators, seeds), beside the main one.
@@ -412,6 +415,7 @@ pub fn results(
         suite_checks,
         beside: Vec::new(),
         target: None,
+        frontier: None,
     }
 }
 

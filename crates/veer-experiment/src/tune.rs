@@ -26,6 +26,7 @@
 //! third key can decide between near-equal times), then intervention (the mean over runs
 //! of mean `|steering correction|` in rad plus mean braking force in N).
 
+pub mod scales;
 pub mod units;
 
 pub use units::{Outcome, Ranking, Search, search};

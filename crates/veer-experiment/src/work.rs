@@ -28,6 +28,8 @@ pub struct Work {
     pub comparisons: Vec<(String, f64, f64, Vec<Course>)>,
     /// Per `beside` preset: its name and plan.
     pub beside: Vec<(String, Plan)>,
+    /// Per frontier grid point: the courses with the frontier's preset so scaled.
+    pub frontier: Vec<Vec<Course>>,
     /// The scenario files' text hashed with the configuration: shards of other inputs
     /// refuse to merge.
     pub fingerprint: String,
@@ -40,6 +42,7 @@ enum Unit {
     Main((usize, usize, u32)),
     Compare(usize, usize, usize, u32),
     Beside(usize, (usize, usize, u32)),
+    Frontier(crate::frontier::Job),
 }
 
 /// One unit's result.
@@ -77,6 +80,17 @@ impl Work {
             other.preset = name.clone();
             beside.push((name.clone(), Plan::from_config(&other, scenarios.clone())?));
         }
+        let mut frontier = Vec::new();
+        if let Some(f) = &cfg.frontier {
+            for (steer, brake) in f.points() {
+                frontier.push(protocol::with_preset(
+                    scenarios.clone(),
+                    &f.preset,
+                    steer,
+                    brake,
+                )?);
+            }
+        }
         let cfg_text = toml::to_string(cfg).map_err(|e| e.to_string())?;
         let fingerprint = shard::fingerprint(
             std::iter::once(cfg_text.as_str()).chain(texts.iter().map(String::as_str)),
@@ -86,6 +100,7 @@ impl Work {
             plan,
             comparisons,
             beside,
+            frontier,
             fingerprint,
         })
     }
@@ -104,7 +119,27 @@ impl Work {
         for (b, (_, plan)) in self.beside.iter().enumerate() {
             v.extend(jobs(plan).into_iter().map(|j| Unit::Beside(b, j)));
         }
+        if let Some(f) = &self.cfg.frontier {
+            v.extend(
+                crate::frontier::jobs(
+                    self.frontier.len(),
+                    self.plan.courses.len(),
+                    self.plan.drivers.len(),
+                    f.seeds,
+                )
+                .into_iter()
+                .map(Unit::Frontier),
+            );
+        }
         v
+    }
+
+    /// The course, seed and operator of frontier run `(p, c, d, s, human)`.
+    fn frontier_run(&self, (p, c, d, s, human): crate::frontier::Job) -> (&Course, u64, bool) {
+        let course = &self.frontier[p][c];
+        let driver = &self.plan.drivers[d];
+        let seed = trial_seed(self.cfg.master_seed, &course.name, &driver.name, s, 0);
+        (course, seed, human)
     }
 
     /// How many units the experiment has.
@@ -130,6 +165,14 @@ impl Work {
                 ))
             }
             Unit::Beside(b, j) => Done::Cell(Box::new(protocol::cell(&self.beside[b].1, j))),
+            Unit::Frontier(j) => {
+                let (course, seed, human) = self.frontier_run(j);
+                Done::Drive(if human {
+                    protocol::human_assisted_trial(course, &self.plan.drivers[j.2], seed)
+                } else {
+                    protocol::on_off_trial(course, self.cfg.on_off_force_n, seed)
+                })
+            }
         }
     }
 
@@ -243,6 +286,14 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
                 .collect(),
         });
     }
+    let mut frontier_drives = Vec::new();
+    for d in it.by_ref() {
+        match d {
+            Done::Drive(d) => frontier_drives.push(d),
+            Done::Cell(_) => return Err("a frontier run was expected".into()),
+        }
+    }
+    protocol::first_failure(frontier_drives.iter().map(|d| ("frontier".to_string(), d)))?;
     let mut results = report::results(
         &work.plan,
         &work.cfg.preset,
@@ -264,6 +315,19 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
             .as_ref()
             .map(|t| crate::target::measure(t, name, plan, c, bootstrap));
         results.beside.push(b);
+    }
+    if let Some(f) = &work.cfg.frontier {
+        let mut fr = crate::frontier::measure(
+            f,
+            &work.plan.courses,
+            work.plan.drivers.len(),
+            work.plan.seeds,
+            &cells,
+            &frontier_drives,
+            bootstrap,
+        );
+        fr.marks = crate::frontier::marks(&work.cfg.preset, &cells, &results.beside);
+        results.frontier = Some(fr);
     }
     Ok(Experiment {
         plan: work.plan.clone(),
@@ -374,7 +438,12 @@ impl Work {
                 d.check(&Expect::on(course.setup(true), seed))
                     .map_err(|b| b.under(".Drive"))
             }
-            (Unit::Compare(..), WireDone::Cell(_)) => Err(Bad::at(
+            (Unit::Frontier(j), WireDone::Drive(d)) => {
+                let (course, seed, _) = self.frontier_run(j);
+                d.check(&Expect::on(course.setup(true), seed))
+                    .map_err(|b| b.under(".Drive"))
+            }
+            (Unit::Compare(..) | Unit::Frontier(..), WireDone::Cell(_)) => Err(Bad::at(
                 "",
                 "a cell, where this unit is an on/off trial (`Drive`)",
             )),
@@ -501,8 +570,8 @@ mod tests {
     use crate::config::DEFAULT_COURSES;
     use serde_json::{Value, json};
 
-    /// One course, two operators, one seed, the Table 1 comparison and the human-like
-    /// operators assisted: every kind of unit, in seconds.
+    /// One course, two operators, one seed, the Table 1 comparison, the human-like
+    /// operators assisted and a frontier of two points: every kind of unit, in seconds.
     fn tiny() -> Work {
         let cfg = ExperimentConfig {
             seeds: 1,
@@ -510,6 +579,12 @@ mod tests {
             operators: vec!["operator-1".into(), "operator-6".into()],
             human_assisted: true,
             bootstrap_resamples: 20,
+            frontier: Some(crate::frontier::FrontierConfig {
+                preset: "veer-calibrated".into(),
+                steer_scales: vec![1.0],
+                brake_scales: vec![0.2, 1.0],
+                seeds: 1,
+            }),
             ..ExperimentConfig::default()
         };
         let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
@@ -543,6 +618,33 @@ mod tests {
         let mut out = files.to_vec();
         out[0].1 = text;
         out
+    }
+
+    #[test]
+    fn the_frontier_runs_the_main_plans_seeds_and_its_own_point_matches_it() {
+        let work = tiny();
+        let never = AtomicBool::new(false);
+        let (done, _) = work.run(None, &indicatif::ProgressBar::hidden(), &never);
+        let exp = assemble(&work, done).unwrap();
+        let f = exp.results.frontier.as_ref().unwrap();
+        assert_eq!(f.points.len(), 2);
+        assert!(
+            f.points
+                .iter()
+                .all(|p| p.on_off_runs == 2 && p.human_runs == 2)
+        );
+        // (1, 1) is the main preset itself: the same runs as the main plan's, so the same
+        // collisions, goals and ratio.
+        let same = &f.points[1];
+        assert_eq!((same.steer_scale, same.brake_scale), (1.0, 1.0));
+        let main_collided = exp.cells.iter().filter(|c| c.assisted.collided).count();
+        assert_eq!(same.on_off_collisions, main_collided);
+        let mark = &f.marks[0];
+        assert_eq!(mark.preset, "veer-calibrated");
+        assert_eq!(same.time_ratio, mark.time_ratio);
+        // Less braking is faster.
+        assert!(f.points[0].time_ratio.unwrap() < same.time_ratio.unwrap());
+        assert!(crate::frontier::csv(f).lines().count() == 3);
     }
 
     #[test]

@@ -188,6 +188,42 @@ fn the_calibrated_preset_is_the_committed_tuning_winner() {
     ));
 }
 
+/// The shipped `paper-fig4-tuned` scales are the committed scale search's winner, and that
+/// search ran on the Fig. 4 family's tuning set only: editing one without the other fails
+/// here.
+#[test]
+fn the_fig4_preset_is_the_committed_scale_winner_tuned_off_the_evaluation_set() {
+    let path =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/fig4-tune-result.json");
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let w = &doc["winner"];
+    assert_eq!(
+        w["steer_scale"].as_f64(),
+        Some(veer_presets::FIG4_STEER_SCALE)
+    );
+    assert_eq!(
+        w["brake_scale"].as_f64(),
+        Some(veer_presets::FIG4_BRAKE_SCALE)
+    );
+    assert_eq!(doc["config"]["preset"], "veer-calibrated");
+    let courses: Vec<&str> = doc["config"]["courses"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| c.as_str().unwrap())
+        .collect();
+    assert_eq!(courses, veer_experiment::tune::scales::tuning_courses());
+    let cfg = ExperimentConfig::load(
+        &PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../experiments/paper.toml"),
+    )
+    .unwrap();
+    assert_eq!(cfg.preset, "paper-fig4-tuned");
+    for c in &cfg.courses {
+        assert!(!c.contains("fig4-1-"), "{c} is a tuning course");
+    }
+}
+
 /// The tuner refuses, by course, a course whose robot the paper's law cannot drive (six
 /// sensors), instead of panicking in a worker; and its default tuning set is none of the
 /// experiment's courses.

@@ -4,7 +4,8 @@
 //!
 //! The assist presets veer's tools know by name: the paper's Table 1 (from
 //! [`veer_assist::preset`]), `veer-calibrated` (the paper's law with gains `veer tune` found
-//! in simulation), veer's own `lookahead`, the baselines people use today (`zones`,
+//! in simulation), `paper-fig4-tuned` (the same law with its gains scaled as found on
+//! Fig. 4-like courses), veer's own `lookahead`, the baselines people use today (`zones`,
 //! `ttc-brake`, `barrier`, `window`), and `recommended`, the name that always means the
 //! project's recommended assist. All are `const`s on veer's default robot (four side
 //! sensors, 0.16 m wheelbase; see [`veer_assist::preset`]): on another robot, start from one
@@ -62,6 +63,37 @@ pub const VEER_CALIBRATED: Preset = Preset {
     settings: Settings::DEFAULT,
 };
 
+/// `paper-fig4-tuned`, the steering scale on `veer-calibrated`'s steering gains (from
+/// `experiments/fig4-tune-result.json`, the winner of `veer tune --scales`: tuned on the
+/// Fig. 4 family's tuning set, `scenarios/fig4-family/fig4-1-*.toml`, none of which the
+/// experiment drives; see `docs/experiment.md`).
+pub const FIG4_STEER_SCALE: Real = 2.8;
+/// `paper-fig4-tuned`, the braking scale on `veer-calibrated`'s braking gains (tune
+/// result, as above).
+pub const FIG4_BRAKE_SCALE: Real = 0.15;
+
+/// `paper-fig4-tuned`: the paper's law as `veer-calibrated` has it (eq. 11-12 with the
+/// continuous root shaping of eq. 28-29, n = 5) with every steering gain times
+/// [`FIG4_STEER_SCALE`] and every braking gain times [`FIG4_BRAKE_SCALE`], the scales
+/// `veer tune --scales` found on the Fig. 4 family's tuning set (the way the paper's
+/// authors tuned theirs, on a course like their Fig. 4, rather than on building
+/// geometry). Front steering 5.94 rad m^(1/5), rear 0.50; front braking 0.056 N m^(1/5),
+/// rear 0.011.
+pub const PAPER_FIG4_TUNED: Preset = Preset {
+    name: "paper-fig4-tuned",
+    sensors: default_layout(
+        (
+            calibrated_law(CALIBRATED_ALPHA_1 * FIG4_STEER_SCALE),
+            calibrated_law(CALIBRATED_BETA_1 * FIG4_BRAKE_SCALE),
+        ),
+        (
+            calibrated_law(CALIBRATED_ALPHA_2 * FIG4_STEER_SCALE),
+            calibrated_law(CALIBRATED_BETA_2 * FIG4_BRAKE_SCALE),
+        ),
+    ),
+    settings: Settings::DEFAULT,
+};
+
 /// `lookahead`: veer's own law ([`Lookahead`], default parameters, sized for veer's
 /// default robot) on veer's default layout; the sensors' shaping laws are off. On a robot
 /// of another size, set the body fields of [`Lookahead`] to that robot's.
@@ -86,6 +118,7 @@ pub const RECOMMENDED: &str = "recommended";
 pub const NAMES: &[&str] = &[
     "paper-table1",
     "veer-calibrated",
+    "paper-fig4-tuned",
     "lookahead",
     RECOMMENDED,
     "zones",
@@ -100,6 +133,7 @@ pub const fn by_name(name: &str) -> Option<Preset> {
     Some(match name.as_bytes() {
         b"paper-table1" => PAPER_TABLE1,
         b"veer-calibrated" => VEER_CALIBRATED,
+        b"paper-fig4-tuned" => PAPER_FIG4_TUNED,
         b"lookahead" | b"recommended" => LOOKAHEAD,
         b"zones" => ZONES,
         b"ttc-brake" => TTC_BRAKE,
@@ -134,7 +168,7 @@ mod tests {
                 p.name
             );
         }
-        for p in [PAPER_TABLE1, VEER_CALIBRATED] {
+        for p in [PAPER_TABLE1, VEER_CALIBRATED, PAPER_FIG4_TUNED] {
             assert_eq!(
                 p.settings.range_guard,
                 veer_assist::RangeGuard::DEFAULT,
@@ -163,5 +197,16 @@ mod tests {
                 n: 5
             }
         );
+    }
+
+    #[test]
+    fn fig4_tuned_is_calibrated_with_its_gains_scaled() {
+        let (c, f) = (VEER_CALIBRATED.sensors, PAPER_FIG4_TUNED.sensors);
+        for (c, f) in c.iter().zip(&f) {
+            assert_eq!(f.steer, c.steer.scaled(FIG4_STEER_SCALE));
+            assert_eq!(f.brake, c.brake.scaled(FIG4_BRAKE_SCALE));
+            assert_eq!(f.mount, c.mount);
+        }
+        assert_eq!(PAPER_FIG4_TUNED.settings, VEER_CALIBRATED.settings);
     }
 }

@@ -16,6 +16,7 @@
 //! edges). Row 0 of the image is the map's top (largest `y`); `origin` is the world pose of
 //! the bottom-left corner of the bottom-left pixel, `[x_m, y_m, yaw_rad]`.
 
+pub mod fig4;
 pub mod generate;
 
 use crate::geometry::{Shape, Vec2};

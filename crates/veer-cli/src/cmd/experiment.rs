@@ -367,6 +367,10 @@ fn write(
     if !targets.is_empty() {
         md.push_str(&veer_experiment::target::markdown(&targets));
     }
+    md.push_str(&veer_experiment::frontier::tuned_on_markdown(r));
+    if let Some(f) = &r.frontier {
+        md.push_str(&veer_experiment::frontier::markdown(f));
+    }
     md.push_str("## What differs from the paper, and why\n\n");
     md.push_str(&report::differences(r));
     md.push_str(&format!(
@@ -389,6 +393,16 @@ fn write(
         );
     }
     out.add("report.md", md);
+    if let Some(f) = &r.frontier {
+        out.add("frontier.csv", veer_experiment::frontier::csv(f));
+        add_figure(
+            &mut out,
+            "frontier",
+            &veer_experiment::frontier::figure(f),
+            1000,
+            620,
+        )?;
+    }
     if !targets.is_empty() {
         out.add("target.csv", veer_experiment::target::csv(&targets));
     }

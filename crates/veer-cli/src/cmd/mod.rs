@@ -5,6 +5,7 @@ pub mod benchmark;
 pub mod calibrate;
 pub mod check;
 pub mod common;
+pub mod course;
 pub mod drive;
 pub mod experiment;
 pub mod faults;

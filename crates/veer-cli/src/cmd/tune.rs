@@ -16,7 +16,7 @@ use std::time::Instant;
 use veer_experiment::protocol::Driver;
 use veer_experiment::shard;
 use veer_experiment::tune::units::{self, STAGE1_COMMAND};
-use veer_experiment::tune::{self, Ranking, Search, TuneConfig, TuneResult};
+use veer_experiment::tune::{self, Ranking, Search, TuneConfig, TuneResult, scales};
 use veer_report::output::{Outputs, write_atomic};
 use veer_sim::operator::human;
 use veer_sim::scenario::Scenario;
@@ -69,6 +69,13 @@ pub struct Args {
     /// comes from the file: no tune flags with it.
     #[arg(long, value_name = "FILE")]
     pub stage1: Option<PathBuf>,
+    /// Instead of the search over laws and gains: scale `veer-calibrated`'s steering and
+    /// braking gains on a grid, scored on the Fig. 4 family's tuning set by the same
+    /// objective (`veer_experiment::tune::scales`); writes `out/tune/fig4-tune-result.json`
+    /// (the committed one is `experiments/fig4-tune-result.json`, behind `paper-fig4-tuned`).
+    /// Takes `--out` and `--threads` only.
+    #[arg(long)]
+    pub scales: bool,
 }
 
 /// A configuration with its courses loaded: what each round and merge runs.
@@ -213,6 +220,9 @@ fn tune_flag(args: &Args) -> Option<&'static str> {
 /// Runs `veer tune`.
 pub fn run(args: &Args) -> CliResult {
     let started = Instant::now();
+    if args.scales {
+        return scales(args, started);
+    }
     let shard = parse_shard(args.shard.as_deref())?;
     if let Some(file) = &args.stage1 {
         if let Some(flag) = tune_flag(args) {
@@ -256,6 +266,64 @@ pub fn run(args: &Args) -> CliResult {
     pb.finish_and_clear();
     write_atomic(&out, result_json(&result)?.as_bytes())?;
     report(&result, &out, started);
+    Ok(())
+}
+
+/// `veer tune --scales`: the grid over `veer-calibrated`'s steering and braking scales on
+/// the Fig. 4 family's tuning set.
+fn scales(args: &Args, started: Instant) -> CliResult {
+    if let Some(flag) = tune_flag(args)
+        .or(args.shard.as_ref().map(|_| "--shard"))
+        .or(args.stage1.as_ref().map(|_| "--stage1"))
+    {
+        return Err(CliError::input(format!(
+            "{flag}: `veer tune --scales` takes --out and --threads only"
+        )));
+    }
+    let cfg = scales::ScaleConfig::default();
+    let mut scenarios = Vec::new();
+    for c in &cfg.courses {
+        let path = find_scenario(c)?;
+        scenarios.push(Scenario::load(&path).map_err(|e| CliError::input(e.to_string()))?);
+    }
+    let drivers: Vec<Driver> = human::NAMES
+        .iter()
+        .map(|n| Driver::named(n).expect("built-in operator"))
+        .collect();
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| Path::new("out/tune").join("fig4-tune-result.json"));
+    check_out_file("--out", &out)?;
+    let pool = pool(args.threads)?;
+    let pb = progress("tune --scales");
+    pb.set_length((cfg.steer_scales.len() * cfg.brake_scales.len()) as u64 + u64::from(cfg.top));
+    let result = pool
+        .install(|| scales::search(&cfg, &scenarios, &drivers, &|| pb.inc(1)))
+        .map_err(CliError::run)?;
+    pb.finish_and_clear();
+    let mut text =
+        serde_json::to_string_pretty(&result).map_err(|e| CliError::run(e.to_string()))?;
+    text.push('\n');
+    write_atomic(&out, text.as_bytes())?;
+    let w = result.winner;
+    outln!(
+        "winner: {} x steering, {} x braking of {}: on/off {} failures in {} runs, {:.2} s \
+         lost; human + assist {} failures in {} runs",
+        w.steer_scale,
+        w.brake_scale,
+        cfg.preset,
+        w.on_off.failures,
+        w.on_off.runs,
+        w.on_off.time_lost_s,
+        w.human.failures,
+        w.human.runs,
+    );
+    outln!(
+        "wrote {} ({:.0} s)",
+        out.display(),
+        started.elapsed().as_secs_f64()
+    );
     Ok(())
 }
 
