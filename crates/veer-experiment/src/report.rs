@@ -482,7 +482,10 @@ pub fn results(
         target: None,
         frontier: None,
     };
-    r.verdict = crate::verdict::claims(&r);
+    // The verdict is on the paper's claims, so only for a plan that drives its course.
+    if r.table2_course.is_some() {
+        r.verdict = crate::verdict::claims(&r);
+    }
     r
 }
 
@@ -526,10 +529,25 @@ fn checks(
     let r = ratio.map_or(f64::NAN, |x| x.0);
     let ci = ratio.map(|x| x.1);
     let paper = crate::verdict::paper_time_ratio();
+    // The paper's claims are judged only on a plan that drives the paper's course; a
+    // plan without it (the course suite, the building set) has checks of its own.
+    let claim = |items: usize, name: String, pass: bool, detail: String| {
+        if table2_course.is_some() {
+            Check::over(items, name, pass, detail)
+        } else {
+            Check::not_applicable(
+                name,
+                format!(
+                    "the plan does not drive the paper's course `{}`",
+                    crate::verdict::PAPER_COURSE
+                ),
+            )
+        }
+    };
     let mut v = vec![
-        Check::over(
+        claim(
             runs,
-            "assisted worst case: no collision",
+            "assisted worst case: no collision".into(),
             coll == 0,
             format!(
                 "{} in {runs} on/off runs (distinct seeds; Wilson 95 % interval of the rate {})",
@@ -537,9 +555,9 @@ fn checks(
                 pct(wilson95(coll as usize, runs))
             ),
         ),
-        Check::over(
+        claim(
             runs,
-            "assisted worst case: every run reaches the goal",
+            "assisted worst case: every run reaches the goal".into(),
             all_goal,
             {
                 let at: usize = ops
@@ -552,7 +570,7 @@ fn checks(
                 )
             },
         ),
-        Check::over(
+        claim(
             table2_ops.len(),
             format!(
                 "manual: every operator collides, in at least {:.0} % of its series on {} \
@@ -563,7 +581,8 @@ fn checks(
             all_collide,
             per_op.join(", "),
         ),
-        Check::new(
+        claim(
+            runs,
             format!(
                 "time ratio, on/off worst case over manual last trial (the paper's Fig. 6 \
                  ratio): {paper:.3} inside our 95 % interval"

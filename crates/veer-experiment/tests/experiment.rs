@@ -299,3 +299,37 @@ fn the_tuner_refuses_a_course_it_cannot_drive_and_never_tunes_on_the_experiment(
         assert!(tuning.contains(&c), "{c} is not a benchmark tuning course");
     }
 }
+
+/// A plan that does not drive the paper's course (here the straight corridor alone) makes
+/// no claim of the paper: its four claim checks read "not applicable", so they cannot fail
+/// the command, and it has no verdict.
+#[test]
+fn a_plan_without_the_papers_course_judges_none_of_its_claims() {
+    let cfg = ExperimentConfig {
+        courses: vec!["corridor-straight".into()],
+        ..config(1)
+    };
+    let exp = work::run_experiment(
+        &cfg,
+        scenarios(&["corridor-straight"]),
+        &ProgressBar::hidden(),
+    )
+    .expect("runs");
+    let r = &exp.results;
+    assert_eq!(r.table2_course, None);
+    assert!(r.verdict.is_empty());
+    let claims: Vec<_> = r
+        .checks
+        .iter()
+        .filter(|c| {
+            c.name.starts_with("assisted worst case")
+                || c.name.starts_with("manual:")
+                || c.name.starts_with("time ratio")
+        })
+        .collect();
+    assert_eq!(claims.len(), 4);
+    for c in claims {
+        assert!(!c.applicable && !c.failed(), "{}", c.line());
+        assert!(c.detail.contains("course-fig4"), "{}", c.detail);
+    }
+}
