@@ -68,8 +68,8 @@ fn a_copied_binary_finds_the_shipped_scenarios_and_configurations() {
     );
     assert!(work.join("x/results.json").is_file());
 
-    // Its seeds are paper.toml's 10 (not the 20 of a configuration-less default): a
-    // one-unit shard of the default run counts as many units as one of `--seeds 10`.
+    // Its seeds are paper.toml's 50 (not the 20 of a configuration-less default): a
+    // one-unit shard of the default run counts as many units as one of `--seeds 50`.
     let units = |args: &[&str], dir: &str| {
         let mut a = args.to_vec();
         a.extend(["--shard", "0/10000", "--threads", "1", "--out", dir]);
@@ -80,12 +80,12 @@ fn a_copied_binary_finds_the_shipped_scenarios_and_configurations() {
     };
     let (default, inputs) = units(&["experiment"], "e-default");
     assert_eq!(inputs["config"], "<built-in>/experiments/paper.toml");
-    assert_eq!(default, units(&["experiment", "--seeds", "10"], "e-10").0);
+    assert_eq!(default, units(&["experiment", "--seeds", "50"], "e-50").0);
     assert_ne!(default, units(&["experiment", "--seeds", "20"], "e-20").0);
-    // `veer faults` takes the same 10: one fault on paper.toml's 11 courses, 6 operators
-    // and the on/off one, 10 seeds each.
+    // `veer faults` takes the same 50: one fault on paper.toml's 11 courses, 6 operators
+    // and the on/off one, 50 seeds each.
     let (faults, _) = units(&["faults", "--only", "link-loss"], "f-default");
-    assert_eq!(faults, 11 * 7 * 10);
+    assert_eq!(faults, 11 * 7 * 50);
 
     // A configuration named on the command line that is not there: an error naming it.
     let o = run(
