@@ -51,7 +51,7 @@ pub struct ExperimentConfig {
     /// The paper's law over a grid of steering and braking scales (`[frontier]`,
     /// [`crate::frontier`]): `frontier.csv`, a `frontier` key in `results.json`, a report
     /// section and `frontier.png`. Default: none.
-    pub frontier: Option<crate::frontier::FrontierConfig>,
+    pub frontier: Option<FrontierConfig>,
 }
 
 impl Default for ExperimentConfig {
@@ -244,6 +244,73 @@ impl Target {
             return Err("field `target.time_ratio_max`: must be a finite number > 0".into());
         }
         Ok(())
+    }
+}
+
+/// The grid of a frontier (`[frontier]`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FrontierConfig {
+    /// The preset whose gains are scaled (default `veer-calibrated`).
+    #[serde(default = "default_preset")]
+    pub preset: String,
+    /// Steering scales.
+    pub steer_scales: Vec<f64>,
+    /// Braking scales.
+    pub brake_scales: Vec<f64>,
+    /// Seed indices per course and operator (at most the experiment's `seeds`).
+    pub seeds: u32,
+}
+
+fn default_preset() -> String {
+    "veer-calibrated".into()
+}
+
+/// Most grid points a frontier may have.
+pub const POINTS_MAX: usize = 400;
+
+impl FrontierConfig {
+    /// Checks the values against the experiment's `seeds`.
+    ///
+    /// # Errors
+    /// The first bad field, as text.
+    pub fn validate(&self, seeds: u32) -> Result<(), String> {
+        if veer_presets::by_name(&self.preset).is_none() {
+            return Err(format!(
+                "field `frontier.preset`: unknown preset `{}`; known: {}",
+                veer_input::excerpt(&self.preset),
+                veer_presets::NAMES.join(", ")
+            ));
+        }
+        let n = self.steer_scales.len() * self.brake_scales.len();
+        if n == 0 || n > POINTS_MAX {
+            return Err(format!(
+                "field `frontier`: the grid needs 1 to {POINTS_MAX} points (steer_scales x \
+                 brake_scales)"
+            ));
+        }
+        if self
+            .steer_scales
+            .iter()
+            .chain(&self.brake_scales)
+            .any(|v| !(v.is_finite() && (0.0..=100.0).contains(v)))
+        {
+            return Err("field `frontier`: scales must be finite, 0 to 100".into());
+        }
+        if !(1..=seeds).contains(&self.seeds) {
+            return Err(format!(
+                "field `frontier.seeds`: must be 1 to the experiment's seeds ({seeds})"
+            ));
+        }
+        Ok(())
+    }
+
+    /// The grid points, steering scale outer, braking inner.
+    pub fn points(&self) -> Vec<(f64, f64)> {
+        self.steer_scales
+            .iter()
+            .flat_map(|&s| self.brake_scales.iter().map(move |&b| (s, b)))
+            .collect()
     }
 }
 

@@ -14,78 +14,12 @@
 //! of it (`report.md` marks them with their own measured ratio).
 
 use crate::check::Check;
+pub use crate::config::FrontierConfig;
 use crate::protocol::{Cell, Course, Drive};
 use crate::statistics::{ratio_of_means, wilson95};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::fmt::Write as _;
 use veer_report::plot::{Figure, Series, Style};
-
-/// The grid of a frontier (`[frontier]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct FrontierConfig {
-    /// The preset whose gains are scaled (default `veer-calibrated`).
-    #[serde(default = "default_preset")]
-    pub preset: String,
-    /// Steering scales.
-    pub steer_scales: Vec<f64>,
-    /// Braking scales.
-    pub brake_scales: Vec<f64>,
-    /// Seed indices per course and operator (at most the experiment's `seeds`).
-    pub seeds: u32,
-}
-
-fn default_preset() -> String {
-    "veer-calibrated".into()
-}
-
-/// Most grid points a frontier may have.
-pub const POINTS_MAX: usize = 400;
-
-impl FrontierConfig {
-    /// Checks the values against the experiment's `seeds`.
-    ///
-    /// # Errors
-    /// The first bad field, as text.
-    pub fn validate(&self, seeds: u32) -> Result<(), String> {
-        if veer_presets::by_name(&self.preset).is_none() {
-            return Err(format!(
-                "field `frontier.preset`: unknown preset `{}`; known: {}",
-                veer_input::excerpt(&self.preset),
-                veer_presets::NAMES.join(", ")
-            ));
-        }
-        let n = self.steer_scales.len() * self.brake_scales.len();
-        if n == 0 || n > POINTS_MAX {
-            return Err(format!(
-                "field `frontier`: the grid needs 1 to {POINTS_MAX} points (steer_scales x \
-                 brake_scales)"
-            ));
-        }
-        if self
-            .steer_scales
-            .iter()
-            .chain(&self.brake_scales)
-            .any(|v| !(v.is_finite() && (0.0..=100.0).contains(v)))
-        {
-            return Err("field `frontier`: scales must be finite, 0 to 100".into());
-        }
-        if !(1..=seeds).contains(&self.seeds) {
-            return Err(format!(
-                "field `frontier.seeds`: must be 1 to the experiment's seeds ({seeds})"
-            ));
-        }
-        Ok(())
-    }
-
-    /// The grid points, steering scale outer, braking inner.
-    pub fn points(&self) -> Vec<(f64, f64)> {
-        self.steer_scales
-            .iter()
-            .flat_map(|&s| self.brake_scales.iter().map(move |&b| (s, b)))
-            .collect()
-    }
-}
 
 /// One grid point's outcome.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -253,40 +187,7 @@ pub fn tuned_on(name: &str) -> String {
     }
 }
 
-/// The marks of the main preset (on `cells`) and of each `beside` preset whose law is the
-/// paper's (shaped), each on the whole plan.
-pub fn marks(preset: &str, cells: &[Cell], beside: &[crate::report::Beside]) -> Vec<Mark> {
-    let shaped = |n: &str| veer_presets::by_name(n).is_some_and(|p| p.settings.law.is_shaped());
-    let n = cells.len().max(1) as f64;
-    let pairs: Vec<(f64, f64)> = cells
-        .iter()
-        .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
-        .collect();
-    let mut v = vec![Mark {
-        preset: preset.into(),
-        time_ratio: ratio_of_means(&pairs, 0, 0).map(|r| r.0),
-        on_off_collision_share: cells.iter().filter(|c| c.assisted.collided).count() as f64 / n,
-        human_collision_share: cells
-            .iter()
-            .filter(|c| c.human_assisted.as_ref().is_some_and(|d| d.collided))
-            .count() as f64
-            / n,
-        tuned_on: tuned_on(preset),
-    }];
-    for b in beside.iter().filter(|b| shaped(&b.preset)) {
-        let n = b.runs.max(1) as f64;
-        v.push(Mark {
-            preset: b.preset.clone(),
-            time_ratio: b.time_ratio,
-            on_off_collision_share: b.on_off_collisions as f64 / n,
-            human_collision_share: b.assisted_collisions as f64 / n,
-            tuned_on: tuned_on(&b.preset),
-        });
-    }
-    v
-}
-
-fn opt(v: Option<f64>, digits: usize) -> String {
+pub(crate) fn opt(v: Option<f64>, digits: usize) -> String {
     v.map_or(String::new(), |x| format!("{x:.digits$}"))
 }
 
@@ -362,59 +263,6 @@ pub fn check(f: &Frontier) -> Check {
             None => format!("{} of {} points", safe.len(), f.points.len()),
         },
     )
-}
-
-/// The report's section on which courses each preset of the paper's law was tuned on, with
-/// its on/off time ratio on this experiment's courses.
-pub fn tuned_on_markdown(r: &crate::report::Results) -> String {
-    let mut s = String::from(
-        "## Presets and the courses they were tuned on\n\n\
-         | preset | tuned on | on/off collisions | on/off time ratio (95 % CI) |\n\
-         |---|---|---|---|\n",
-    );
-    let on_off: u32 = r.per_course.iter().map(|c| c.on_off.collisions_total).sum();
-    let runs: usize = r.per_course.iter().map(|c| c.on_off.runs).sum();
-    let _ = writeln!(
-        s,
-        "| `{}` (main) | {} | {on_off} / {runs} | {} |",
-        r.preset,
-        tuned_on(&r.preset),
-        match (r.time_ratio, r.time_ratio_ci95) {
-            (Some(x), Some(c)) => format!("{x:.3} ({:.3}-{:.3})", c[0], c[1]),
-            (Some(x), None) => format!("{x:.3}"),
-            _ => "-".into(),
-        }
-    );
-    for b in &r.beside {
-        let _ = writeln!(
-            s,
-            "| `{}` (beside) | {} | {} / {} | {} |",
-            b.preset,
-            tuned_on(&b.preset),
-            b.on_off_collisions,
-            b.runs,
-            opt(b.time_ratio, 3)
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\nThe courses here ({}) are in neither tuning set.",
-        r.courses.join(", ")
-    );
-    if let Some(b) = r.beside.iter().find(|b| b.resolves_to == "veer-calibrated") {
-        let _ = writeln!(
-            s,
-            "`veer-calibrated` brakes more (its braking gains are {:.1} times \
-             `paper-fig4-tuned`'s) because it was tuned on building geometry: a 0.50 m \
-             corridor, a 90 degree corner, pillars, an opening and a T-junction, where braking \
-             is what keeps the robot off the walls; on these courses that costs it time (on/off \
-             ratio {}).",
-            1.0 / veer_presets::FIG4_BRAKE_SCALE,
-            opt(b.time_ratio, 3)
-        );
-    }
-    s.push('\n');
-    s
 }
 
 /// The report's section on the frontier.

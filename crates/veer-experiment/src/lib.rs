@@ -34,6 +34,7 @@
 
 pub mod benchmark;
 pub mod check;
+pub mod claim;
 pub mod config;
 pub mod faults;
 pub mod frontier;

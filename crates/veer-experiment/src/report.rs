@@ -162,7 +162,7 @@ pub struct Results {
     /// Mean over operators of their mean assisted (on/off) time, s.
     pub mean_time_assisted_s: f64,
     /// The course Table 2's claim is judged on: the paper's (`course-fig4`,
-    /// [`crate::verdict::PAPER_COURSE`]) if the plan has it; `None`: over every course.
+    /// [`crate::claim::PAPER_COURSE`]) if the plan has it; `None`: over every course.
     pub table2_course: Option<String>,
     /// Mean collisions per manual series over every operator and seed of that course (of
     /// every course without it).
@@ -194,8 +194,11 @@ pub struct Results {
     pub comparisons: Vec<Comparison>,
     /// Checks of the paper's claim.
     pub checks: Vec<Check>,
-    /// One line per claim of the paper, reproduced or not ([`crate::verdict`]).
-    pub verdict: Vec<crate::verdict::Claim>,
+    /// One line per claim of the paper, reproduced or not (`verdict`, set by the run).
+    pub verdict: Vec<crate::claim::Claim>,
+    /// The line after the verdict: the human + assist time ratio, which is not in the
+    /// paper (`None` without such runs or without a verdict).
+    pub beyond_the_paper: Option<String>,
     /// The course suite's measures for the main preset, per course and per course and
     /// operator (`docs/suite.md`); empty without the human-like operators assisted.
     pub suite: Vec<SuiteRow>,
@@ -414,7 +417,7 @@ pub fn results(
     let paper_course = plan
         .courses
         .iter()
-        .position(|c| c.name == crate::verdict::PAPER_COURSE);
+        .position(|c| c.name == crate::claim::PAPER_COURSE);
     let table2_ops = paper_course.map_or(&operators, |k| &per_course[k].operators);
     let checks = checks(
         &operators,
@@ -447,7 +450,7 @@ pub fn results(
     } else {
         (Vec::new(), Vec::new())
     };
-    let mut r = Results {
+    Results {
         schema: "veer-experiment/1".into(),
         preset: preset.into(),
         seeds: plan.seeds,
@@ -476,17 +479,13 @@ pub fn results(
         comparisons,
         checks,
         verdict: Vec::new(),
+        beyond_the_paper: None,
         suite,
         suite_checks,
         beside: Vec::new(),
         target: None,
         frontier: None,
-    };
-    // The verdict is on the paper's claims, so only for a plan that drives its course.
-    if r.table2_course.is_some() {
-        r.verdict = crate::verdict::claims(&r);
     }
-    r
 }
 
 /// A Wilson interval as percentages.
@@ -494,6 +493,64 @@ fn pct(ci: Option<[f64; 2]>) -> String {
     ci.map_or("-".into(), |c| {
         format!("{:.1}-{:.1} %", 100.0 * c[0], 100.0 * c[1])
     })
+}
+
+/// The report's section on which courses each preset of the paper's law was tuned on, with
+/// its on/off time ratio on this experiment's courses.
+pub fn tuned_on_markdown(r: &Results) -> String {
+    let mut s = String::from(
+        "## Presets and the courses they were tuned on\n\n\
+         | preset | tuned on | on/off collisions | on/off time ratio (95 % CI) |\n\
+         |---|---|---|---|\n",
+    );
+    let on_off: u32 = r.per_course.iter().map(|c| c.on_off.collisions_total).sum();
+    let runs: usize = r.per_course.iter().map(|c| c.on_off.runs).sum();
+    let _ = writeln!(
+        s,
+        "| `{}` (main) | {} | {on_off} / {runs} | {} |",
+        r.preset,
+        crate::frontier::tuned_on(&r.preset),
+        match (r.time_ratio, r.time_ratio_ci95) {
+            (Some(x), Some(c)) => format!("{x:.3} ({:.3}-{:.3})", c[0], c[1]),
+            (Some(x), None) => format!("{x:.3}"),
+            _ => "-".into(),
+        }
+    );
+    for b in &r.beside {
+        let _ = writeln!(
+            s,
+            "| `{}` (beside) | {} | {} / {} | {} |",
+            b.preset,
+            crate::frontier::tuned_on(&b.preset),
+            b.on_off_collisions,
+            b.runs,
+            crate::frontier::opt(b.time_ratio, 3)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "\nThe courses here ({}) are in neither tuning set.",
+        r.courses.join(", ")
+    );
+    if let Some(b) = r.beside.iter().find(|b| b.resolves_to == "veer-calibrated") {
+        let _ = writeln!(
+            s,
+            "`veer-calibrated` brakes more (its braking gains are {:.1} times \
+             `paper-fig4-tuned`'s) because it was tuned on building geometry: a 0.50 m \
+             corridor, a 90 degree corner, pillars, an opening and a T-junction, where braking \
+             is what keeps the robot off the walls; on these courses that costs it time (on/off \
+             ratio {}).",
+            1.0 / veer_presets::FIG4_BRAKE_SCALE,
+            crate::frontier::opt(b.time_ratio, 3)
+        );
+    }
+    s.push('\n');
+    s
+}
+
+/// The paper's time ratio (Fig. 6): assisted over manual.
+pub fn paper_time_ratio() -> f64 {
+    PAPER.mean_time_assisted_s / PAPER.mean_time_manual_s
 }
 
 /// The experiment's checks. `table2_ops` are the operators on the course Table 2's claim
@@ -511,7 +568,7 @@ fn checks(
     let coll: u32 = ops.iter().map(|o| o.assisted.collisions_total).sum();
     let runs: usize = ops.iter().map(|o| o.assisted.runs).sum();
     let all_goal = ops.iter().all(|o| o.assisted.all_reached_goal);
-    let min_share = crate::verdict::SERIES_WITH_COLLISION_MIN;
+    let min_share = crate::claim::SERIES_WITH_COLLISION_MIN;
     let per_op: Vec<String> = table2_ops
         .iter()
         .map(|o| {
@@ -528,7 +585,7 @@ fn checks(
         .all(|o| o.manual.series_with_collision >= min_share);
     let r = ratio.map_or(f64::NAN, |x| x.0);
     let ci = ratio.map(|x| x.1);
-    let paper = crate::verdict::paper_time_ratio();
+    let paper = paper_time_ratio();
     // The paper's claims are judged only on a plan that drives the paper's course; a
     // plan without it (the course suite, the building set) has checks of its own.
     let claim = |items: usize, name: String, pass: bool, detail: String| {
@@ -539,7 +596,7 @@ fn checks(
                 name,
                 format!(
                     "the plan does not drive the paper's course `{}`",
-                    crate::verdict::PAPER_COURSE
+                    crate::claim::PAPER_COURSE
                 ),
             )
         }
@@ -724,7 +781,7 @@ pub fn markdown(r: &Results, notes: &Notes) -> String {
     for c in &r.verdict {
         let _ = writeln!(w, "- {}", c.line());
     }
-    if let Some(l) = crate::verdict::beyond_the_paper(r) {
+    if let Some(l) = &r.beyond_the_paper {
         let _ = writeln!(w, "\n{l}");
     }
     let _ = writeln!(w);

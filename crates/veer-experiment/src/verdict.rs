@@ -8,50 +8,10 @@
 //! the paper and is given after them, labelled so, never set against 1.074.
 
 use crate::check::count;
-use crate::report::{PAPER, Results};
+use crate::report::{PAPER, Results, paper_time_ratio};
 use crate::statistics::wilson95;
-use serde::Serialize;
 
-/// The paper's course (Fig. 4), on which Table 2 was counted: claim (a) is judged on it
-/// when the plan has it, on every course otherwise.
-pub const PAPER_COURSE: &str = "course-fig4";
-
-/// A manual operator counts as colliding as the paper's people did if it collides in at
-/// least this share of its series (every one of the six did in their one series).
-pub const SERIES_WITH_COLLISION_MIN: f64 = 0.5;
-
-/// One claim of the paper and what the reproduction found.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct Claim {
-    /// Its letter, `a` ...
-    pub id: char,
-    /// The claim, as the paper makes it (paraphrased, with its table or figure).
-    pub claim: String,
-    /// Whether the reproduction finds it.
-    pub reproduced: bool,
-    /// Our figure with its interval, beside the paper's.
-    pub figure: String,
-    /// Where the reproduction differs in method.
-    pub method: String,
-}
-
-impl Claim {
-    /// `(a) CLAIM: reproduced. FIGURE. Differs in method: METHOD.`, one line.
-    pub fn line(&self) -> String {
-        format!(
-            "({}) {}: {}. {}. Differs in method: {}.",
-            self.id,
-            self.claim,
-            if self.reproduced {
-                "reproduced"
-            } else {
-                "not reproduced"
-            },
-            self.figure,
-            self.method
-        )
-    }
-}
+pub use crate::claim::{Claim, PAPER_COURSE, SERIES_WITH_COLLISION_MIN};
 
 fn ci2(c: Option<[f64; 2]>) -> String {
     c.map_or("-".into(), |c| format!("{:.2}-{:.2}", c[0], c[1]))
@@ -65,11 +25,6 @@ fn pct(c: Option<[f64; 2]>) -> String {
     c.map_or("-".into(), |c| {
         format!("{:.1}-{:.1} %", 100.0 * c[0], 100.0 * c[1])
     })
-}
-
-/// The paper's time ratio (Fig. 6): assisted over manual.
-pub fn paper_time_ratio() -> f64 {
-    PAPER.mean_time_assisted_s / PAPER.mean_time_manual_s
 }
 
 /// The claims (a), (b), (c) from the results.

@@ -301,6 +301,11 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
         comparisons,
         (work.cfg.bootstrap_resamples, work.cfg.bootstrap_seed),
     );
+    // The verdict is on the paper's claims, so only for a plan that drives its course.
+    if results.table2_course.is_some() {
+        results.verdict = crate::verdict::claims(&results);
+        results.beyond_the_paper = crate::verdict::beyond_the_paper(&results);
+    }
     let bootstrap = (work.cfg.bootstrap_resamples, work.cfg.bootstrap_seed);
     if let Some(t) = &work.cfg.target {
         let main = crate::target::measure(t, &work.cfg.preset, &work.plan, &cells, bootstrap);
@@ -326,7 +331,7 @@ pub fn assemble(work: &Work, done: Vec<(usize, Done)>) -> Result<Experiment, Str
             &frontier_drives,
             bootstrap,
         );
-        fr.marks = crate::frontier::marks(&work.cfg.preset, &cells, &results.beside);
+        fr.marks = frontier_marks(&work.cfg.preset, &cells, &results.beside);
         results.frontier = Some(fr);
     }
     Ok(Experiment {
@@ -571,6 +576,43 @@ pub fn run_experiment_until(
         });
     }
     Ok(Outcome::Done(Box::new(assemble(&work, done)?)))
+}
+
+/// The marks of the main preset (on `cells`) and of each `beside` preset whose law is the
+/// paper's (shaped), each on the whole plan.
+fn frontier_marks(
+    preset: &str,
+    cells: &[Cell],
+    beside: &[report::Beside],
+) -> Vec<crate::frontier::Mark> {
+    let shaped = |n: &str| veer_presets::by_name(n).is_some_and(|p| p.settings.law.is_shaped());
+    let n = cells.len().max(1) as f64;
+    let pairs: Vec<(f64, f64)> = cells
+        .iter()
+        .filter_map(|c| Some((c.assisted.time_to_goal_s?, c.manual.time_to_goal_s()?)))
+        .collect();
+    let mut v = vec![crate::frontier::Mark {
+        preset: preset.into(),
+        time_ratio: crate::statistics::ratio_of_means(&pairs, 0, 0).map(|r| r.0),
+        on_off_collision_share: cells.iter().filter(|c| c.assisted.collided).count() as f64 / n,
+        human_collision_share: cells
+            .iter()
+            .filter(|c| c.human_assisted.as_ref().is_some_and(|d| d.collided))
+            .count() as f64
+            / n,
+        tuned_on: crate::frontier::tuned_on(preset),
+    }];
+    for b in beside.iter().filter(|b| shaped(&b.preset)) {
+        let n = b.runs.max(1) as f64;
+        v.push(crate::frontier::Mark {
+            preset: b.preset.clone(),
+            time_ratio: b.time_ratio,
+            on_off_collision_share: b.on_off_collisions as f64 / n,
+            human_collision_share: b.assisted_collisions as f64 / n,
+            tuned_on: crate::frontier::tuned_on(&b.preset),
+        });
+    }
+    v
 }
 
 #[cfg(test)]

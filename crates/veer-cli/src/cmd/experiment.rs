@@ -415,7 +415,7 @@ fn write(
     if !targets.is_empty() {
         md.push_str(&veer_experiment::target::markdown(&targets));
     }
-    md.push_str(&veer_experiment::frontier::tuned_on_markdown(r));
+    md.push_str(&veer_experiment::report::tuned_on_markdown(r));
     if let Some(f) = &r.frontier {
         md.push_str(&veer_experiment::frontier::markdown(f));
     }
@@ -586,7 +586,7 @@ fn write(
 /// assist ratio (not in the paper), as `report.md` opens.
 pub fn summary_verdict(r: &report::Results) -> Vec<String> {
     let mut v: Vec<String> = r.verdict.iter().map(|c| c.line()).collect();
-    v.extend(veer_experiment::verdict::beyond_the_paper(r));
+    v.extend(r.beyond_the_paper.clone());
     v
 }
 
