@@ -195,8 +195,10 @@ pub struct Settings in "" {
     /// standstill they fade out linearly (default 0.05). Why: with the side sensors ahead of
     /// the centre of gravity and front steering, the linearised loop of eq. 20-26 grows in
     /// reverse whether the corrections keep their sign or are mirrored (`veer stability
-    /// --speed-mps -0.3`); braking still acts against the motion.
-    pub reverse_gate_mps: Real = 0.05 => [above 0.0, 2.0],
+    /// --speed-mps -0.3`); braking still acts against the motion. Any positive value is
+    /// accepted up to 1e6 m/s, which keeps the corrections at full strength in reverse (as
+    /// the stability analysis does to show why the gate is there).
+    pub reverse_gate_mps: Real = 0.05 => [above 0.0, 1.0e6],
 }
 and {
     /// Output bounds.

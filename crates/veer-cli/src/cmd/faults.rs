@@ -197,9 +197,11 @@ pub fn run(args: &Args) -> CliResult {
                 .collect()
         });
         let count = done.len();
-        // What `veer merge` needs to build the same campaign: the flags this shard ran.
+        // What `veer merge` needs to build the same campaign: the flags this shard ran. The
+        // configuration as given (none: the default, whose operators the campaign replaces
+        // with the skilled-to-unskilled set, as it does only when none is named).
         let inputs = serde_json::json!({
-            "config": st.source, "seeds": args.seeds,
+            "config": args.config, "seeds": args.seeds,
             "assist_preset": args.assist_preset, "only": args.only,
         });
         let text = veer_experiment::shard::write_with_inputs(
