@@ -201,7 +201,7 @@ pub fn run(args: &Args) -> CliResult {
         // configuration as given (none: the default, whose operators the campaign replaces
         // with the skilled-to-unskilled set, as it does only when none is named).
         let inputs = serde_json::json!({
-            "config": args.config, "seeds": args.seeds,
+            "config": args.config.as_ref().map(|_| &st.source), "seeds": args.seeds,
             "assist_preset": args.assist_preset, "only": args.only,
         });
         let text = veer_experiment::shard::write_with_inputs(
