@@ -210,6 +210,10 @@ impl IrModel {
     }
 }
 
+/// How far beyond its maximum range a sensor casts its rays, as a multiple of that range:
+/// noise can still bring a wall a little beyond the window into range.
+pub const CAST_REACH_PER_RANGE: f64 = 1.25;
+
 /// A sensor placed on the robot: body-frame pose, window, and behaviour.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SensorSpec {
@@ -424,7 +428,7 @@ impl SensorState {
         let origin = Vec2::new(ox, oy);
         let mut nearest = f64::INFINITY;
         // Cast a little beyond the window so noise can still bring a far wall into range.
-        let reach = mount.range_max_m * 1.25;
+        let reach = mount.range_max_m * CAST_REACH_PER_RANGE;
         for &(c, s) in rays_body {
             let dir = Vec2::new(cos_h * c - sin_h * s, sin_h * c + cos_h * s);
             if let Some(d) = world.cast_ray(origin, dir, reach.min(nearest)) {

@@ -3,7 +3,8 @@
 //! (1 ms), and every sensor's mean period is that step, so each step is one RK4 step, one
 //! assist step and one footprint collision test. The sensors keep their datasheet jitter
 //! (+-9.6 ms, beyond the period), so a sensor samples (casts its rays) about one step in
-//! three.
+//! three. `--bare` turns the jitter and the latency off instead ([`like_for_like`]): every
+//! sensor casts every step, in the closed loop as in the bare loop.
 
 use super::common::load_scenario;
 use crate::error::{CliError, CliResult};
@@ -12,6 +13,7 @@ use std::time::Instant;
 use veer_sim::episode;
 use veer_sim::operator::OnOff;
 use veer_sim::scenario::Scenario;
+use veer_sim::sensor::CAST_REACH_PER_RANGE;
 use veer_sim::sim::Simulator;
 
 /// Arguments of `veer bench`.
@@ -38,7 +40,9 @@ pub struct Args {
     /// ray casts, contact test and the paper's law (eq. 11-12 summed directly, no fail-safe
     /// layer, no sensor noise, timing or odometry model): three rounds, in each the two
     /// loops taking turns for `--seconds` each, one core, and the ratio of steps per second
-    /// (shaped laws only).
+    /// (shaped laws only). Like for like: every sensor casts its rays every step in both
+    /// loops, and each reading is used in the step it is cast (the closed loop's sensors
+    /// without update jitter or latency, their noise kept).
     #[arg(long)]
     pub bare: bool,
 }
@@ -46,11 +50,28 @@ pub struct Args {
 /// Rounds of `--bare`.
 const BARE_ROUNDS: usize = 3;
 
+/// `sc` with the sensors sampling on the bare loop's schedule: no update jitter and no
+/// latency, so with `prepare`'s period of one step every sensor casts its rays every step
+/// and the assist reads the result in that step, as the bare loop does. (With the datasheet's
+/// 5 ms latency over 1 ms periods a sample would wait behind more samples than the sensor
+/// model keeps in flight, and none would ever be read.) The noise, the fold-back and the
+/// fault checks stay.
+pub fn like_for_like(sc: &Scenario) -> Scenario {
+    let mut sc = sc.clone();
+    for s in &mut sc.setup.robot.sensors {
+        s.model.update_jitter_s = 0.0;
+        s.model.latency_s = 0.0;
+    }
+    sc
+}
+
 /// Steps per second of the bare loop on `sc` over at least `seconds`: from the start pose,
-/// the on/off operator's push, each 1 ms step four ray casts (each sensor's rays), the shaped
-/// laws summed, the servo, RK4 and the footprint's contact test, an episode ending at the
-/// goal, a contact or the duration.
-fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, f64)> {
+/// the on/off operator's push, each 1 ms step every sensor's rays cast as far as the sensor
+/// model casts them ([`CAST_REACH_PER_RANGE`] times the maximum range; a hit beyond the
+/// maximum range reads as no return), the shaped laws summed, the servo, RK4 and the
+/// footprint's contact test, an episode ending at the goal, a contact or the duration.
+/// Returns (steps, episodes, elapsed s).
+fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, u64, f64)> {
     use veer_sim::geometry::{PreparedRect, Vec2};
     use veer_sim::vehicle::{VehicleInput, VehicleModel, VehicleState};
     let setup = &sc.setup;
@@ -114,7 +135,7 @@ fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, f64)> {
     let limits = assist.settings().limits;
     let op = OnOff::default();
     let start = Instant::now();
-    let mut steps = 0u64;
+    let (mut steps, mut episodes) = (0u64, 0u64);
     while start.elapsed().as_secs_f64() < seconds {
         let mut state = VehicleState {
             x_m: setup.start.x_m,
@@ -138,18 +159,19 @@ fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, f64)> {
                 let m = &b.config.mount;
                 let ox = state.x_m + cos * m.offset_m - sin * m.lateral_m;
                 let oy = state.y_m + sin * m.offset_m + cos * m.lateral_m;
+                let reach = m.range_max_m * CAST_REACH_PER_RANGE;
                 let mut nearest = f64::INFINITY;
                 for &(c, s) in &b.rays {
                     let dir = Vec2::new(cos * c - sin * s, sin * c + cos * s);
                     if let Some(d) =
                         setup
                             .world
-                            .cast_ray(Vec2::new(ox, oy), dir, m.range_max_m.min(nearest))
+                            .cast_ray(Vec2::new(ox, oy), dir, reach.min(nearest))
                     {
                         nearest = nearest.min(d);
                     }
                 }
-                if nearest.is_finite() {
+                if nearest <= m.range_max_m {
                     let d = nearest.max(m.range_min_m);
                     let g = b.config.steer.value(d, m.range_max_m);
                     steer += m.side.steer_sign() * g;
@@ -198,43 +220,60 @@ fn bare_rate(sc: &Scenario, seconds: f64) -> CliResult<(u64, f64)> {
             }
         }
         steps += n;
+        episodes += 1;
     }
-    Ok((steps, start.elapsed().as_secs_f64()))
+    Ok((steps, episodes, start.elapsed().as_secs_f64()))
 }
 
 /// Slices of a `--bare` round: the two loops take turns this often, so a machine whose load
 /// changes slows both alike.
 const BARE_SLICES: usize = 10;
 
-/// `--bare`: rounds of the closed loop and the bare loop, taking turns, and their ratios.
+/// `--bare`: rounds of the closed loop and the bare loop, taking turns, and their ratios,
+/// both on the [`like_for_like`] schedule.
 fn bare(args: &Args, sc: &Scenario) -> CliResult {
+    let sc = &like_for_like(sc);
     let mut sim = Simulator::new(sc.setup.clone());
     measure(&mut sim, 0.2, 0);
     bare_rate(sc, 0.2)?;
     let slice = args.seconds / BARE_SLICES as f64;
     let mut rows = Vec::new();
     for round in 0..BARE_ROUNDS {
-        let (mut closed_steps, mut closed_s, mut bare_steps, mut bare_s) = (0, 0.0, 0, 0.0);
+        let (mut closed_steps, mut closed_episodes, mut closed_s) = (0, 0, 0.0);
+        let (mut bare_steps, mut bare_episodes, mut bare_s) = (0, 0, 0.0);
         for k in 0..BARE_SLICES {
-            let (steps, elapsed, _) = measure(&mut sim, slice, 1 + k as u64);
+            let (steps, elapsed, episodes) = measure(&mut sim, slice, 1 + k as u64);
             closed_steps += steps;
+            closed_episodes += episodes;
             closed_s += elapsed;
-            let (steps, elapsed) = bare_rate(sc, slice)?;
+            let (steps, episodes, elapsed) = bare_rate(sc, slice)?;
             bare_steps += steps;
+            bare_episodes += episodes;
             bare_s += elapsed;
         }
         let closed = closed_steps as f64 / closed_s;
         let bare = bare_steps as f64 / bare_s;
-        rows.push((closed, bare, closed / bare));
+        let row = BareRound {
+            closed_steps,
+            closed_episodes,
+            closed_steps_per_s: closed,
+            bare_steps,
+            bare_episodes,
+            bare_steps_per_s: bare,
+            ratio: closed / bare,
+        };
         if !args.json {
             outln!(
-                "round {}: closed loop {closed:>10.0} steps/s, bare loop {bare:>10.0} steps/s: {:.2} of the bare loop",
+                "round {}: closed loop {closed:>10.0} steps/s ({:.0} steps an episode), bare loop {bare:>10.0} steps/s ({:.0} steps an episode): {:.2} of the bare loop",
                 round + 1,
-                closed / bare
+                closed_steps as f64 / closed_episodes.max(1) as f64,
+                bare_steps as f64 / bare_episodes.max(1) as f64,
+                row.ratio
             );
         }
+        rows.push(row);
     }
-    let mut ratios: Vec<f64> = rows.iter().map(|r| r.2).collect();
+    let mut ratios: Vec<f64> = rows.iter().map(|r| r.ratio).collect();
     ratios.sort_by(f64::total_cmp);
     let median = ratios[ratios.len() / 2];
     if args.json {
@@ -242,8 +281,15 @@ fn bare(args: &Args, sc: &Scenario) -> CliResult {
             "{}",
             serde_json::json!({
                 "scenario": sc.name,
+                "schedule": BARE_SCHEDULE,
                 "rounds": rows.iter().map(|r| serde_json::json!({
-                    "steps_per_s": r.0, "bare_steps_per_s": r.1, "ratio": r.2,
+                    "steps_per_s": r.closed_steps_per_s,
+                    "steps": r.closed_steps,
+                    "episodes": r.closed_episodes,
+                    "bare_steps_per_s": r.bare_steps_per_s,
+                    "bare_steps": r.bare_steps,
+                    "bare_episodes": r.bare_episodes,
+                    "ratio": r.ratio,
                 })).collect::<Vec<_>>(),
                 "median_ratio": median,
             })
@@ -252,6 +298,20 @@ fn bare(args: &Args, sc: &Scenario) -> CliResult {
         outln!("median: {median:.2} of the bare loop");
     }
     Ok(())
+}
+
+/// How `--bare` makes its two loops cast alike, as its output says.
+const BARE_SCHEDULE: &str = "every sensor casts its rays every step in both loops, each reading used in the step it is cast (the closed loop's sensors without update jitter or latency, noise kept)";
+
+/// One round of `--bare`.
+struct BareRound {
+    closed_steps: u64,
+    closed_episodes: u64,
+    closed_steps_per_s: f64,
+    bare_steps: u64,
+    bare_episodes: u64,
+    bare_steps_per_s: f64,
+    ratio: f64,
 }
 
 /// The world sizes of `--sweep`, segments (the first is the scenario as it is).
@@ -377,6 +437,7 @@ pub fn run(args: &Args) -> CliResult {
                 "{}: the closed loop against a bare loop of the same model, casts and law, one core",
                 sc.name
             );
+            outln!("like for like: {BARE_SCHEDULE}");
         }
         return bare(args, &sc);
     }
@@ -438,4 +499,59 @@ pub fn run(args: &Args) -> CliResult {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use veer_assist::Reading;
+    use veer_sim::operator::Operator;
+
+    fn args() -> Args {
+        Args {
+            scenario: "course-fig4".into(),
+            preset: None,
+            seconds: 1.0,
+            json: false,
+            sweep: false,
+            bare: true,
+        }
+    }
+
+    #[test]
+    fn like_for_like_every_sensor_is_read_every_step_as_the_bare_loop_casts() {
+        let sc = like_for_like(&prepare(&args()).unwrap());
+        let mut sim = Simulator::new(sc.setup.clone());
+        let mut op = OnOff::default();
+        sim.reset(1);
+        let mut last: Vec<Reading> = sim.observation().readings().to_vec();
+        let n = last.len();
+        assert_eq!(n, 4);
+        for step in 0..200 {
+            let cmd = Operator::command(&mut op, sim.observation());
+            let obs = sim.step(cmd);
+            assert!(!obs.done, "step {step}");
+            // In the corridor every sensor sees a wall; its noise makes each new sample
+            // differ, so a reading that changes every step was cast that step and read at once.
+            for (i, (r, was)) in obs.readings().iter().zip(&last).enumerate() {
+                assert!(r.distance_m().is_some(), "step {step}, sensor {i}: {r:?}");
+                assert_ne!(r, was, "step {step}, sensor {i}: not sampled");
+            }
+            last = obs.readings().to_vec();
+        }
+        // Without the jitter but with the datasheet's latency (5 ms over 1 ms periods),
+        // every sample waits behind more than the sensor model keeps in flight: the assist
+        // would never read one, and its law and guard would idle.
+        let mut sc = prepare(&args()).unwrap();
+        for s in &mut sc.setup.robot.sensors {
+            s.model.update_jitter_s = 0.0;
+        }
+        let mut sim = Simulator::new(sc.setup);
+        sim.reset(1);
+        for _ in 0..200 {
+            let cmd = Operator::command(&mut op, sim.observation());
+            let obs = sim.step(cmd);
+            assert!(obs.readings().iter().all(|r| *r == Reading::NoReturn));
+        }
+    }
 }
