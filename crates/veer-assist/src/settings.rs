@@ -217,6 +217,7 @@ and {
 impl Settings {
     /// The share of the steering corrections that applies at forward speed `speed_mps`:
     /// 1 at or above standstill, fading to 0 at `-reverse_gate_mps` and beyond.
+    #[inline]
     pub fn correction_share(&self, speed_mps: Real) -> Real {
         (1.0 + speed_mps / self.reverse_gate_mps).clamp(0.0, 1.0)
     }

@@ -567,6 +567,11 @@ fn a_dropout_next_to_a_wall_keeps_the_correction() {
     assert_eq!(during.contributions[RF].status, SensorStatus::Held);
     assert!(close(during.steer_rad, before.steer_rad));
     assert!(during.active.contains(Active::RANGE_HELD));
+    // Each flag says what some sensor's reading was this cycle, and only that.
+    let quiet = [Active::RANGE_HELD, Active::FOLD_BACK, Active::SENSOR_SILENT];
+    assert!(quiet.iter().all(|f| !before.active.contains(*f)));
+    assert!(!during.active.contains(Active::FOLD_BACK));
+    assert!(!during.active.contains(Active::SENSOR_SILENT));
     // Fold-back: from 0.11 m the reading jumps to 0.4 m; it is read as 0.10 m, near.
     let mut assist = veer_presets::VEER_CALIBRATED.build::<4>().unwrap();
     r[RF] = Reading::Distance(0.11);
@@ -576,6 +581,7 @@ fn a_dropout_next_to_a_wall_keeps_the_correction() {
     assert_eq!(out.contributions[RF].status, SensorStatus::FoldBack);
     assert_eq!(out.contributions[RF].distance_m, Some(0.10));
     assert!(out.active.contains(Active::FOLD_BACK));
+    assert!(!out.active.contains(Active::RANGE_HELD));
 }
 
 #[test]

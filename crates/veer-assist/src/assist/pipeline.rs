@@ -281,6 +281,7 @@ fn guard<const N: usize>(
     // Sensors whose reading is frozen (stuck): the lookahead law leaves their hits out.
     let mut frozen = [false; N];
     let mut degraded_signal = speed_fault;
+    let (mut held, mut silent, mut folded) = (false, false, false);
     for (i, (((slot, c), guard), health)) in sensors
         .iter()
         .zip(contributions.iter_mut())
@@ -305,21 +306,22 @@ fn guard<const N: usize>(
             speed,
             &mut fault_stop,
         );
-        active.set(Active::RANGE_HELD, matches!(status, SensorStatus::Held));
-        active.set(
-            Active::SENSOR_SILENT,
-            matches!(status, SensorStatus::Substituted),
-        );
+        held |= matches!(status, SensorStatus::Held);
+        silent |= matches!(status, SensorStatus::Substituted);
+        folded |= matches!(status, SensorStatus::FoldBack);
         let raw_m = match reading {
             Reading::Distance(d) => d,
             _ => Real::NAN,
         };
         degraded_signal |= health.degraded(&settings.degraded, now_s, raw_m, status, moving);
         frozen[i] = health.frozen(&settings.degraded, now_s);
-        active.set(Active::FOLD_BACK, matches!(status, SensorStatus::FoldBack));
         c.distance_m = distance_m;
         c.status = status;
     }
+    // The flags once for all sensors, as set per sensor.
+    active.set(Active::RANGE_HELD, held);
+    active.set(Active::SENSOR_SILENT, silent);
+    active.set(Active::FOLD_BACK, folded);
     let latched = state
         .latch
         .update(settings, now_s, fault_stop || speed_fault);

@@ -39,6 +39,7 @@ impl SensorHealth {
     /// One cycle at `now_s` for a reading of raw distance `raw_m` (finite for a distance)
     /// that the assist used as `status`; `moving` says whether the robot moves. Returns
     /// whether this sensor signals degraded sensing.
+    #[inline]
     pub(crate) fn degraded(
         &mut self,
         cfg: &DegradedMode,

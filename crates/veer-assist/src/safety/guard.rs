@@ -61,6 +61,7 @@ impl Guard {
     /// minimum range is `range_min_m`; `partner_m` is the nearest distance another sensor
     /// on the same side reads now (`+inf` if none); `speed_mps` is the robot's speed (its
     /// magnitude counts the distance a fold-back is held over).
+    #[inline]
     pub(crate) fn apply(
         &mut self,
         cfg: &RangeGuard,
