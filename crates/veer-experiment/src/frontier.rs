@@ -425,12 +425,48 @@ pub fn figure(f: &Frontier) -> Vec<Figure> {
         }
     }
     fig.y_range = Some((-0.05 * top, 1.1 * top));
+    fig.share_y = true;
     vec![fig]
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_frontier_share_axis_passes_no_one_however_many_collide() {
+        let point = |steer_scale, collisions| FrontierPoint {
+            steer_scale,
+            brake_scale: 1.0,
+            on_off_runs: 10,
+            on_off_collisions: collisions,
+            on_off_collisions_ci95: None,
+            on_off_reached_goal: 0.1,
+            human_runs: 10,
+            human_collisions: 9,
+            human_reached_goal: 0.1,
+            manual_collisions: 0,
+            time_ratio: Some(1.0 + steer_scale / 10.0),
+            time_ratio_ci95: None,
+            pairs: 10,
+        };
+        let f = Frontier {
+            preset: "veer-calibrated".into(),
+            seeds: 1,
+            courses: vec!["course-fig4".into()],
+            points: vec![point(0.5, 10), point(1.0, 2), point(2.0, 0)],
+            marks: vec![Mark {
+                preset: "recommended".into(),
+                time_ratio: Some(1.05),
+                on_off_collision_share: 0.0,
+                human_collision_share: 0.1,
+                tuned_on: "course-fig4".into(),
+            }],
+        };
+        let fig = figure(&f);
+        let ((_, hi), beside) = veer_report::plot::drawn_y_range(&fig[0], (1000, 620));
+        assert!(hi <= veer_report::plot::SHARE_TOP && beside, "{hi}");
+    }
 
     #[test]
     fn a_grid_is_checked_against_the_experiments_seeds() {

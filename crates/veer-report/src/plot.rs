@@ -98,7 +98,15 @@ pub struct Figure {
     pub equal_aspect: bool,
     /// Names for the x values 1, 2, .. (a categorical axis); empty for numbers.
     pub x_names: Vec<String>,
+    /// The y axis is a share (a fraction): it ends at most [`SHARE_TOP`], so no tick lies
+    /// beyond 1, and a legend that would need room above the data goes to the right of
+    /// the plot instead.
+    pub share_y: bool,
 }
+
+/// The highest value a share axis ([`Figure::share_y`]) is drawn to: 1 and a little head
+/// room so that a bar or line at 1 is not drawn on the frame.
+pub const SHARE_TOP: f64 = 1.02;
 
 impl Figure {
     /// An empty panel with a title and axis labels.
@@ -113,6 +121,14 @@ impl Figure {
             y_label: y_label.into(),
             ..Figure::default()
         }
+    }
+
+    /// Marks the y axis as a share from 0 to 1 ([`Figure::share_y`]) and draws it over
+    /// that whole range.
+    pub fn share_axis(mut self) -> Figure {
+        self.share_y = true;
+        self.y_range = Some((0.0, SHARE_TOP));
+        self
     }
 
     /// Adds a series.
@@ -190,18 +206,119 @@ fn tick(v: f64, span: f64) -> String {
     }
 }
 
-fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<()> {
-    let ((mut x0, mut x1), (mut y0, mut y1)) = fig.data_range();
-    let (w, h) = area.dim_in_pixel();
+/// Width of a legend drawn beside the plot for these labels, px: the longest label at
+/// about 7.5 px a character (13 px text) and the swatch, at most 45 % of the panel.
+fn side_legend_px(labels: &[&str], panel_w: u32) -> u32 {
+    let chars = labels.iter().map(|l| l.chars().count()).max().unwrap_or(0);
+    let want = 7.5 * chars as f64 + 48.0;
+    want.min(0.45 * panel_w as f64) as u32
+}
+
+/// The y range a panel of `size` pixels is drawn over and whether its legend goes beside
+/// the plot: the data's range ([`Figure::data_range`]) with room above the data for the
+/// legend, except on a share axis whose room would pass [`SHARE_TOP`].
+pub fn drawn_y_range(fig: &Figure, size: (u32, u32)) -> ((f64, f64), bool) {
+    let (_, (y0, mut y1)) = fig.data_range();
     // Room for the legend above all the data, so that it covers none: the top `legend`
-    // pixels of the plot area hold no data (with equal scales the centring below only adds
-    // room, as long as the legend is under half the plot's height).
+    // pixels of the plot area hold no data (with equal scales the centring in the panel
+    // only adds room, as long as the legend is under half the plot's height).
     let labels = fig.series.iter().filter(|s| !s.label.is_empty()).count();
-    let plot_h = (h as f64 - 90.0).max(20.0);
+    let plot_h = (size.1 as f64 - 90.0).max(20.0);
     let legend = legend_px(labels).min(0.45 * plot_h);
+    let mut beside = false;
     if labels > 0 && y1 > y0 {
-        y1 += (y1 - y0) * legend / (plot_h - legend);
+        let room = (y1 - y0) * legend / (plot_h - legend);
+        if fig.share_y && y1 + room > SHARE_TOP {
+            beside = true;
+        } else {
+            y1 += room;
+        }
     }
+    if fig.share_y {
+        y1 = y1.min(SHARE_TOP);
+    }
+    ((y0, y1.max(y0 + 1e-9)), beside)
+}
+
+/// Draws the legend of `fig` in `strip` (beside the plot), from the top down.
+fn draw_side_legend<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> DrawResult<()> {
+    let font = ("sans-serif", 13).into_font().color(&BLACK);
+    let mut y = 50;
+    for s in fig.series.iter().filter(|s| !s.label.is_empty()) {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| e.to_string();
+        match s.style {
+            Style::Line(c) => strip
+                .draw(&PathElement::new(
+                    vec![(6, y), (24, y)],
+                    palette(c).stroke_width(2),
+                ))
+                .map_err(e)?,
+            Style::Faint(c) => strip
+                .draw(&PathElement::new(
+                    vec![(6, y), (24, y)],
+                    palette(c).mix(0.35).stroke_width(1),
+                ))
+                .map_err(e)?,
+            Style::Wall => strip
+                .draw(&PathElement::new(
+                    vec![(6, y), (24, y)],
+                    BLACK.stroke_width(3),
+                ))
+                .map_err(e)?,
+            Style::Points(c) => strip
+                .draw(&Circle::new((15, y), 4, palette(c).filled()))
+                .map_err(e)?,
+            Style::Bar { colour, .. } => strip
+                .draw(&Rectangle::new(
+                    [(6, y - 5), (24, y + 5)],
+                    palette(colour).filled(),
+                ))
+                .map_err(e)?,
+        }
+        strip
+            .draw(&Text::new(s.label.clone(), (30, y - 7), font.clone()))
+            .map_err(e)?;
+        y += 20;
+    }
+    Ok(())
+}
+
+type Chart<'a, DB> = ChartContext<
+    'a,
+    DB,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A panel's layout in `area`: the part the chart is drawn in, the strip beside it for
+/// the legend (if the legend goes there) and the x and y ranges.
+#[allow(clippy::type_complexity)]
+fn layout<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    fig: &Figure,
+) -> (
+    DrawingArea<DB, Shift>,
+    Option<DrawingArea<DB, Shift>>,
+    ((f64, f64), (f64, f64)),
+) {
+    let ((mut x0, mut x1), _) = fig.data_range();
+    let ((mut y0, mut y1), beside) = drawn_y_range(fig, area.dim_in_pixel());
+    let (chart_area, strip) = if beside {
+        let labels: Vec<&str> = fig
+            .series
+            .iter()
+            .filter(|s| !s.label.is_empty())
+            .map(|s| s.label.as_str())
+            .collect();
+        let (w, _) = area.dim_in_pixel();
+        let (a, b) = area.split_horizontally(w - side_legend_px(&labels, w));
+        (a, Some(b))
+    } else {
+        (area.clone(), None)
+    };
+    let (w, h) = chart_area.dim_in_pixel();
     if fig.equal_aspect {
         // plot area is roughly the panel less the label margins
         let (pw, ph) = ((w as f64 - 90.0).max(10.0), (h as f64 - 80.0).max(10.0));
@@ -212,13 +329,31 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -
         y0 = cy - scale * ph / 2.0;
         y1 = cy + scale * ph / 2.0;
     }
-    let mut chart = ChartBuilder::on(area)
+    (chart_area, strip, ((x0, x1), (y0, y1)))
+}
+
+fn build_chart<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    fig: &Figure,
+    ((x0, x1), (y0, y1)): ((f64, f64), (f64, f64)),
+) -> DrawResult<Chart<'a, DB>> {
+    ChartBuilder::on(area)
         .caption(&fig.title, ("sans-serif", 18))
         .margin(8)
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+        .map_err(|e| e.to_string())
+}
+
+fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<()> {
+    let (area, strip, ranges) = layout(area, fig);
+    let beside = strip.is_some();
+    if let Some(strip) = &strip {
+        draw_side_legend(strip, fig)?;
+    }
+    let ((x0, x1), (y0, y1)) = ranges;
+    let mut chart = build_chart(&area, fig, ranges)?;
     let (x_span, y_span) = (x1 - x0, y1 - y0);
     let x_tick = |v: &f64| {
         if fig.x_names.is_empty() {
@@ -230,7 +365,14 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -
             _ => String::new(),
         }
     };
-    let y_tick = |v: &f64| tick(*v, y_span);
+    // On a share axis no tick beyond 1 is named (the head room carries none).
+    let y_tick = |v: &f64| {
+        if fig.share_y && *v > 1.0 + 1e-9 {
+            String::new()
+        } else {
+            tick(*v, y_span)
+        }
+    };
     let mut mesh = chart.configure_mesh();
     mesh.x_desc(&fig.x_label)
         .y_desc(&fig.y_label)
@@ -313,7 +455,7 @@ fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -
             }
         }
     }
-    if any_label {
+    if any_label && !beside {
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.85))
@@ -586,6 +728,66 @@ mod tests {
             .filter(|&(x, y)| img.get_pixel(x, y).0[0] < 100)
             .count();
         assert!(dark > 20, "no text drawn: {dark}");
+    }
+
+    /// The numbers among the SVG's text elements.
+    fn numbers_in(svg: &str) -> Vec<f64> {
+        svg.split("<text")
+            .skip(1)
+            .filter_map(|t| {
+                let body = t.split_once('>')?.1.split_once("</text>")?.0;
+                body.trim().parse::<f64>().ok()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn a_share_axis_ends_at_one_and_its_legend_goes_beside_the_data() {
+        let bars = |label: &str, colour, offset| {
+            Series::new(
+                label,
+                vec![(1.0, 1.0), (2.0, 0.5), (3.0, 1.0)],
+                Style::Bar {
+                    colour,
+                    offset,
+                    width: 0.35,
+                },
+            )
+        };
+        let mut f = Figure::new("shares", "fault", "share of runs")
+            .share_axis()
+            .with(bars("at the goal", 0, -0.2))
+            .with(bars("stopped", 1, 0.2));
+        f.x_names = vec!["one".into(), "two".into(), "three".into()];
+        let ((lo, hi), beside) = drawn_y_range(&f, (900, 380));
+        assert_eq!(lo, 0.0);
+        assert!((1.0..=SHARE_TOP).contains(&hi), "{hi}");
+        assert!(beside, "bars at 1 leave no room above them for the legend");
+        let svg = svg(&[f.clone()], (900, 380)).unwrap();
+        let ticks = numbers_in(&svg);
+        assert!(ticks.contains(&1.0), "{ticks:?}");
+        assert!(
+            ticks.iter().all(|&v| v <= 1.0),
+            "a tick beyond 1: {ticks:?}"
+        );
+        assert!(svg.contains("at the goal") && svg.contains("stopped"));
+        assert!(png(&[f.clone()], (900, 380)).is_ok());
+        // The same panel as a plain axis takes the legend's room above the data.
+        f.share_y = false;
+        let ((_, hi), beside) = drawn_y_range(&f, (900, 380));
+        assert!(hi > 1.2 && !beside, "{hi}");
+        // A share axis whose data leave room under 1 keeps the legend above them.
+        let low = Figure {
+            share_y: true,
+            ..Figure::new("low", "x", "share")
+        }
+        .with(Series::new(
+            "a",
+            vec![(0.0, 0.0), (1.0, 0.1)],
+            Style::Line(0),
+        ));
+        let ((_, hi), beside) = drawn_y_range(&low, (900, 380));
+        assert!(!beside && hi < 1.0, "{hi}");
     }
 
     #[test]

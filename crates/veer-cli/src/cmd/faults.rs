@@ -525,6 +525,5 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
     });
     stops.x_range = collisions.x_range;
     stops.x_names = names;
-    stops.y_range = Some((0.0, 1.45));
-    vec![collisions, stops]
+    vec![collisions, stops.share_axis()]
 }

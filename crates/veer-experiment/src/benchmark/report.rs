@@ -264,6 +264,7 @@ pub fn pareto(summaries: &[AssistSummary]) -> Vec<Figure> {
     // Room to the right for the legend.
     f.x_range = Some((min_x.min(0.9) - 0.05, max_x + 0.45 * (max_x - min_x + 0.1)));
     f.y_range = Some((-0.01, (max_y * 1.15).max(0.05)));
+    f.share_y = true;
     vec![f]
 }
 
@@ -292,7 +293,107 @@ pub fn clearance(contenders: &[Contender], runs: &Runs) -> Vec<Figure> {
         f.series
             .push(Series::new(c.name.clone(), pts, Style::Line(k)));
     }
-    f.x_range = Some((0.0, (top * 1.6).max(0.05)));
-    f.y_range = Some((0.0, 1.02));
-    vec![f]
+    // A share axis: the legend goes beside the plot, so the x axis ends just past the
+    // largest clearance.
+    f.x_range = Some((0.0, (top * 1.05).max(0.05)));
+    vec![f.share_axis()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::Run;
+    use super::*;
+    use crate::knobs::Params;
+    use crate::protocol::Drive;
+    use veer_report::plot::{SHARE_TOP, drawn_y_range};
+
+    fn drive(min_clearance_m: f64) -> Drive {
+        Drive {
+            seed: 0,
+            reached_goal: true,
+            time_to_goal_s: Some(9.0),
+            collided: false,
+            collision_time_s: None,
+            collision_point_m: None,
+            distance_m: 5.0,
+            sim_time_s: 9.0,
+            mean_abs_correction_rad: 0.0,
+            mean_brake_n: 0.0,
+            min_clearance_m: Some(min_clearance_m),
+            active_share: 0.0,
+            stopped_short: false,
+            brake_to_rest_s: None,
+            agreement: 1.0,
+            track_m: Vec::new(),
+            failure: None,
+        }
+    }
+
+    #[test]
+    fn the_clearance_plot_is_drawn_on_a_share_axis_ending_at_one() {
+        let contenders: Vec<Contender> = ["zones", "barrier"]
+            .iter()
+            .map(|n| Contender {
+                name: n.to_string(),
+                params: Params::new(),
+                courses: Vec::new(),
+            })
+            .collect();
+        let runs = Runs {
+            assisted: (0..2)
+                .map(|k| {
+                    (0..20)
+                        .map(|i| Run {
+                            course: 0,
+                            operator: 0,
+                            seed_index: i,
+                            drive: drive(0.01 * (i + k) as f64),
+                        })
+                        .collect()
+                })
+                .collect(),
+            manual: Vec::new(),
+            limits_s: Vec::new(),
+        };
+        let f = clearance(&contenders, &runs);
+        let top = f[0]
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().map(|p| p.1))
+            .fold(0.0, f64::max);
+        assert_eq!(top, 1.0);
+        let ((lo, hi), _) = drawn_y_range(&f[0], (900, 560));
+        assert!(lo == 0.0 && (1.0..=SHARE_TOP).contains(&hi), "{lo} {hi}");
+    }
+
+    #[test]
+    fn the_pareto_share_axis_passes_no_one_however_many_collide() {
+        let s = |name: &str, collisions| {
+            let m = Measures {
+                runs: 100,
+                collisions,
+                goal_rate: 0.0,
+                time_ratio: Some(1.2),
+                false_stops: 0,
+                min_clearance_m: None,
+                clearance_p10_m: None,
+                mean_abs_correction_rad: 0.0,
+                mean_brake_n: 0.0,
+                active_share: 0.0,
+                agreement: 1.0,
+                brake_to_rest_s: None,
+            };
+            AssistSummary {
+                name: name.into(),
+                params: Params::new(),
+                all: m.clone(),
+                on_off: m.clone(),
+                human: m,
+                unseen: None,
+            }
+        };
+        let f = pareto(&[s("a", 95), s("b", 10)]);
+        let ((_, hi), beside) = drawn_y_range(&f[0], (900, 560));
+        assert!(hi <= SHARE_TOP && beside, "{hi}");
+    }
 }
