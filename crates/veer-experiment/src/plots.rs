@@ -290,9 +290,55 @@ fn goal_and_start(scenario: &veer_sim::scenario::Scenario) -> Vec<Series> {
     out
 }
 
+/// The footprint's outline (closed, five points) with the centre of gravity at `(x, y)`
+/// and heading `heading_rad`, world frame, m.
+pub fn footprint_outline(
+    footprint: &veer_sim::robot::Footprint,
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+) -> Vec<(f64, f64)> {
+    let r = veer_sim::geometry::OrientedRect::from_pose(
+        x_m,
+        y_m,
+        heading_rad,
+        footprint.centre_offset_m,
+        footprint.length_m / 2.0,
+        footprint.width_m / 2.0,
+    );
+    let c = r.corners();
+    c.iter().chain(&c[..1]).map(|p| (p.x, p.y)).collect()
+}
+
+/// The pose `(x, y, heading)` of the recorded run at time `t_s`, between the two rows
+/// around it (the heading the short way round); `None` outside the rows.
+fn pose_at(t: &[f64], x: &[f64], y: &[f64], h: &[f64], t_s: f64) -> Option<(f64, f64, f64)> {
+    let i = t.iter().position(|&ti| ti >= t_s)?;
+    if i == 0 || t[i] == t_s {
+        return Some((x[i], y[i], h[i]));
+    }
+    let s = (t_s - t[i - 1]) / (t[i] - t[i - 1]);
+    let dh = (h[i] - h[i - 1] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+        - std::f64::consts::PI;
+    Some((
+        x[i - 1] + s * (x[i] - x[i - 1]),
+        y[i - 1] + s * (y[i] - y[i - 1]),
+        h[i - 1] + s * dh,
+    ))
+}
+
+/// Seconds between the pale footprints on a run's map.
+pub const FOOTPRINT_EVERY_S: f64 = 1.0;
+
 /// The map of one run (`veer run`): walls, the goal box, the centre of gravity's track,
-/// the start, and the first contact if there was one.
-pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Vec<Figure> {
+/// the start, the footprint's outline at the start and every [`FOOTPRINT_EVERY_S`]
+/// (pale), and if the robot touched the world, the footprint at the first contact and
+/// the contact point (`summary.collision_point_m`, on the footprint's edge).
+pub fn run_map(
+    scenario: &veer_sim::scenario::Scenario,
+    traj: &Trajectory,
+    summary: &veer_sim::episode::Summary,
+) -> Vec<Figure> {
     let mut f = Figure::new(
         format!("{}: the run", scenario.name),
         "world x (m)",
@@ -301,17 +347,42 @@ pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Ve
     f.equal_aspect = true;
     f.series = walls(&scenario.shapes);
     let col = |n: &str| traj.column(n).unwrap_or_default();
-    let (x, y, contact) = (col("x_m"), col("y_m"), col("contact"));
+    let (t, x, y, h) = (col("t_s"), col("x_m"), col("y_m"), col("heading_rad"));
+    let footprint = &scenario.setup.robot.footprint;
+    // Pale outlines first, so that the track and the contact are drawn over them.
+    let mut next_s = f64::NEG_INFINITY;
+    let mut pale = Vec::new();
+    for i in 0..t.len() {
+        if t[i] >= next_s && x[i].is_finite() && y[i].is_finite() && h[i].is_finite() {
+            if !pale.is_empty() {
+                pale.push((f64::NAN, f64::NAN));
+            }
+            pale.extend(footprint_outline(footprint, x[i], y[i], h[i]));
+            next_s = t[i] + FOOTPRINT_EVERY_S;
+        }
+    }
+    f.series.push(Series::new(
+        format!("footprint at the start and every {FOOTPRINT_EVERY_S} s"),
+        pale,
+        Style::Faint(0),
+    ));
     f.series.push(Series::new(
         "centre of gravity",
         x.iter().zip(&y).map(|(&a, &b)| (a, b)).collect(),
         Style::Line(0),
     ));
     f.series.extend(goal_and_start(scenario));
-    if let Some(i) = contact.iter().position(|&c| c > 0.0) {
+    if let (Some(tc), Some(p)) = (summary.collision_time_s, summary.collision_point_m) {
+        if let Some((xc, yc, hc)) = pose_at(&t, &x, &y, &h, tc) {
+            f.series.push(Series::new(
+                format!("footprint at the first contact ({tc:.2} s)"),
+                footprint_outline(footprint, xc, yc, hc),
+                Style::Line(1),
+            ));
+        }
         f.series.push(Series::new(
             "first contact",
-            vec![(x[i], y[i])],
+            vec![(p[0], p[1])],
             Style::Points(1),
         ));
     }
@@ -380,4 +451,96 @@ pub fn map(plan: &Plan, cells: &[Cell], k: usize) -> Vec<Figure> {
         assisted.series.push(key("human-like operator", 3));
     }
     vec![manual, assisted]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use veer_report::plot::{pixel_of, svg};
+    use veer_sim::episode::Summary;
+    use veer_sim::scenario::Scenario;
+    use veer_sim::sim::Simulator;
+
+    /// A run straight into a wall at an angle, the assist off: it ends at the first
+    /// contact, at a corner of the footprint well ahead of the centre of gravity.
+    fn into_the_wall() -> (Scenario, Summary, Trajectory) {
+        let text = "name = \"t\"\n[assist]\nenabled = false\n[timing]\nduration_s = 10.0\n\
+                    [world]\n[[world.walls]]\npoints = [[1.0, -2.0], [1.0, 2.0]]\n\
+                    [start]\nx_m = 0.0\ny_m = 0.0\nheading_rad = 0.4\n\
+                    [operator]\nkind = \"constant\"\nforce_n = 0.3\n";
+        let s = Scenario::parse(text, "t.toml", "t").unwrap();
+        let mut sim = Simulator::new(s.setup.clone());
+        let mut op = s.operator.build(&s.path_m).unwrap();
+        let (summary, traj) = veer_sim::episode::run(&mut sim, op.as_mut(), 1, true).unwrap();
+        assert!(summary.collided, "{summary:?}");
+        (s, summary, traj.unwrap())
+    }
+
+    /// The centres of the SVG's filled circles of colour `hex`.
+    fn circles(svg: &str, hex: &str) -> Vec<(f64, f64)> {
+        let attr = |c: &str, name: &str| -> Option<f64> {
+            let v = c.split(&format!(" {name}=\"")).nth(1)?;
+            v.split('"').next()?.parse().ok()
+        };
+        svg.split("<circle")
+            .skip(1)
+            .map(|c| c.split('>').next().unwrap_or(""))
+            .filter(|c| c.contains(&format!("fill=\"{hex}\"")))
+            .filter_map(|c| Some((attr(c, "cx")?, attr(c, "cy")?)))
+            .collect()
+    }
+
+    #[test]
+    fn the_first_contact_is_drawn_where_the_footprint_touched() {
+        let (s, summary, traj) = into_the_wall();
+        let p = summary.collision_point_m.unwrap();
+        let map = run_map(&s, &traj, &summary);
+        let size = (900, 420);
+        let drawn = svg(&map, size).unwrap();
+        let want = pixel_of(&map[0], size, (p[0], p[1])).unwrap();
+        // Vermillion circles: the contact and its legend entry.
+        let dots = circles(&drawn, "#D55E00");
+        let at = |q: (i32, i32)| {
+            dots.iter()
+                .any(|d| (d.0 - q.0 as f64).abs() <= 1.0 && (d.1 - q.1 as f64).abs() <= 1.0)
+        };
+        assert!(at(want), "no dot at {want:?}: {dots:?}");
+        // Not at the centre of gravity at the contact, which is well away from the wall.
+        let last = traj.row(traj.len() - 1);
+        let cog = pixel_of(&map[0], size, (last[1], last[2])).unwrap();
+        assert!(
+            (cog.0 - want.0).abs() + (cog.1 - want.1).abs() > 5,
+            "{cog:?} {want:?}"
+        );
+        assert!(!at(cog));
+        // The footprint at the contact is drawn, and the contact point is on its edge.
+        let outline = &map[0]
+            .series
+            .iter()
+            .find(|x| x.label.starts_with("footprint at the first contact"))
+            .expect("the footprint at the contact")
+            .points;
+        let to_edge = outline
+            .windows(2)
+            .map(|e| {
+                let (a, b) = (e[0], e[1]);
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let u =
+                    (((p[0] - a.0) * dx + (p[1] - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (p[0] - a.0 - u * dx).hypot(p[1] - a.1 - u * dy)
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(to_edge < 0.005, "{to_edge} m from the footprint's edge");
+        assert!(drawn.contains("footprint at the start"));
+    }
+
+    #[test]
+    fn a_run_without_contact_has_no_contact_on_its_map() {
+        let (s, mut summary, traj) = into_the_wall();
+        summary.collided = false;
+        summary.collision_point_m = None;
+        summary.collision_time_s = None;
+        let map = run_map(&s, &traj, &summary);
+        assert!(map[0].series.iter().all(|x| !x.label.contains("contact")));
+    }
 }

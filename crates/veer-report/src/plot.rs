@@ -346,6 +346,20 @@ fn build_chart<'a, DB: DrawingBackend>(
         .map_err(|e| e.to_string())
 }
 
+/// Where the point `p` (in the panel's units) is drawn in the image of `fig` alone at
+/// `size` pixels ([`svg`] or [`png`] of `&[fig]`): pixels from the top left corner.
+///
+/// # Errors
+/// A drawing error from plotters, as text.
+pub fn pixel_of(fig: &Figure, size: (u32, u32), p: (f64, f64)) -> DrawResult<(i32, i32)> {
+    register_font();
+    let mut sink = String::new();
+    let root = SVGBackend::with_string(&mut sink, size).into_drawing_area();
+    let (area, _, ranges) = layout(&root, fig);
+    let chart = build_chart(&area, fig, ranges)?;
+    Ok(chart.backend_coord(&p))
+}
+
 fn draw_panel<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, fig: &Figure) -> DrawResult<()> {
     let (area, strip, ranges) = layout(area, fig);
     let beside = strip.is_some();

@@ -233,7 +233,7 @@ pub fn run(args: &Args) -> CliResult {
         scenario.name,
         preset.map_or("assist off".to_string(), |p| format!("assist {p}"))
     );
-    let mut map = veer_experiment::plots::run_map(&scenario, &traj);
+    let mut map = veer_experiment::plots::run_map(&scenario, &traj, &summary);
     if let Some(f) = map.first_mut() {
         f.title = format!("{what}: the run");
     }
