@@ -298,14 +298,9 @@ fn finish(
     out.add("faults.json", format!("{json}\n"));
     out.add("faults.md", md);
     let fig = figure(summaries);
-    out.add(
-        "faults.svg",
-        plot::svg(&fig, (900, 760)).map_err(CliError::run)?,
-    );
-    out.add(
-        "faults.png",
-        plot::png(&fig, (900, 760)).map_err(CliError::run)?,
-    );
+    let size = (900, FAULTS_PANEL_PX * fig.len() as u32);
+    out.add("faults.svg", plot::svg(&fig, size).map_err(CliError::run)?);
+    out.add("faults.png", plot::png(&fig, size).map_err(CliError::run)?);
     let written = out.commit()?;
 
     if json_out {
@@ -453,16 +448,18 @@ fn markdown(
     md
 }
 
+/// Height of one panel of `faults.png`, px.
+const FAULTS_PANEL_PX: u32 = 380;
+
+/// `faults.png`: every fault of the campaign. (a) The collisions with and without each
+/// fault on the campaign's robot; (b) link loss's, which runs on a frictionless robot whose
+/// baseline collides often, on a scale of its own (on the first, its bars would flatten
+/// the others); (c) the share of faulted runs at the goal and stopped short of it, every
+/// fault. A panel with no fault to show is left out.
 fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
-    // Link loss runs on a frictionless robot whose baseline collides often: it gets its
-    // figures in the title rather than a bar that would flatten the others.
     let link = faults::Fault::LinkLoss.name();
-    let shown: Vec<&FaultSummary> = summaries.iter().filter(|s| s.name != link).collect();
-    let names: Vec<String> = shown
-        .iter()
-        .map(|f| f.name.trim_start_matches("sensor-").to_string())
-        .collect();
-    let bars = |f: &dyn Fn(&FaultSummary) -> f64, colour, offset| {
+    let short = |f: &FaultSummary| f.name.trim_start_matches("sensor-").to_string();
+    let bars = |shown: &[&FaultSummary], f: &dyn Fn(&FaultSummary) -> f64, colour, offset| {
         Series::new(
             "",
             shown
@@ -477,53 +474,143 @@ fn figure(summaries: &[FaultSummary]) -> Vec<Figure> {
             },
         )
     };
-    let max_c = shown
-        .iter()
-        .map(|s| s.collisions.max(s.baseline_collisions))
-        .max()
-        .unwrap_or(0);
-    // With no bar to draw, the title says so, lest an empty panel look like a lost plot.
-    let what = if max_c == 0 {
-        "Collisions with and without each fault: none"
-    } else {
-        "Collisions with and without each fault"
-    };
-    let title = match summaries.iter().find(|s| s.name == link) {
-        Some(l) => format!(
-            "{what} (link-loss, frictionless robot: {} with, {} without)",
-            l.collisions, l.baseline_collisions
-        ),
-        None => what.into(),
-    };
     let x_label = "fault (sensor faults without the `sensor-` prefix)".to_string();
-    let mut collisions = Figure::new(title, x_label.clone(), "collisions (same seeds)");
-    collisions.x_names = names.clone();
-    collisions.series.push(Series {
-        label: "with the fault".into(),
-        ..bars(&|s| s.collisions as f64, 0, -0.2)
-    });
-    collisions.series.push(Series {
-        label: "without".into(),
-        ..bars(&|s| s.baseline_collisions as f64, 1, 0.2)
-    });
-    collisions.x_range = Some((0.4, shown.len() as f64 + 0.6));
-    // Head room above the tallest bar for the legend.
-    collisions.y_range = Some((0.0, (max_c as f64 * 1.6).max(4.0)));
+    let collisions = |shown: &[&FaultSummary], title: &str| {
+        let max_c = shown
+            .iter()
+            .map(|s| s.collisions.max(s.baseline_collisions))
+            .max()
+            .unwrap_or(0);
+        // With no bar to draw, the title says so, lest an empty panel look like a lost plot.
+        let title = if max_c == 0 {
+            format!("{title}: none")
+        } else {
+            title.to_string()
+        };
+        let mut f = Figure::new(title, x_label.clone(), "collisions (same seeds)");
+        f.x_names = shown.iter().map(|s| short(s)).collect();
+        f.series.push(Series {
+            label: "with the fault".into(),
+            ..bars(shown, &|s| s.collisions as f64, 0, -0.2)
+        });
+        f.series.push(Series {
+            label: "without".into(),
+            ..bars(shown, &|s| s.baseline_collisions as f64, 1, 0.2)
+        });
+        f.x_range = Some((0.4, shown.len() as f64 + 0.6));
+        // Head room above the tallest bar for the legend.
+        f.y_range = Some((0.0, (max_c as f64 * 1.6).max(4.0)));
+        f
+    };
+    let mut panels = Vec::new();
+    let robot: Vec<&FaultSummary> = summaries.iter().filter(|s| s.name != link).collect();
+    if !robot.is_empty() {
+        panels.push(collisions(
+            &robot,
+            "Collisions with and without each fault (the campaign's robot)",
+        ));
+    }
+    let frictionless: Vec<&FaultSummary> = summaries.iter().filter(|s| s.name == link).collect();
+    if let Some(l) = frictionless.first() {
+        let mut f = collisions(
+            &frictionless,
+            &format!(
+                "Link loss, on a frictionless robot: {} collisions with, {} without",
+                l.collisions, l.baseline_collisions
+            ),
+        );
+        // Its bars as wide as the first panel's, in the middle.
+        let half = (robot.len().max(1) as f64 + 0.2) / 2.0;
+        f.x_range = Some((1.0 - half, 1.0 + half));
+        panels.push(f);
+    }
+    let all: Vec<&FaultSummary> = summaries.iter().collect();
     let mut stops = Figure::new(
         "Share of runs with the fault at the goal and stopped short of it",
         x_label,
         "share of runs",
-    );
+    )
+    .share_axis();
     let share = |n: usize, s: &FaultSummary| n as f64 / s.runs.max(1) as f64;
     stops.series.push(Series {
         label: "at the goal".into(),
-        ..bars(&|s| share(s.reached_goal, s), 3, -0.2)
+        ..bars(&all, &|s| share(s.reached_goal, s), 3, -0.2)
     });
     stops.series.push(Series {
         label: "stopped".into(),
-        ..bars(&|s| share(s.stopped, s), 2, 0.2)
+        ..bars(&all, &|s| share(s.stopped, s), 2, 0.2)
     });
-    stops.x_range = collisions.x_range;
-    stops.x_names = names;
-    vec![collisions, stops.share_axis()]
+    stops.x_range = Some((0.4, all.len() as f64 + 0.6));
+    stops.x_names = all.iter().map(|s| short(s)).collect();
+    panels.push(stops);
+    panels
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(name: &str, collisions: usize, baseline: usize, stopped: usize) -> FaultSummary {
+        FaultSummary {
+            name: name.into(),
+            runs: 100,
+            collisions,
+            baseline_collisions: baseline,
+            collisions_before_onset: 0,
+            caused_collisions: 0,
+            prevented_collisions: 0,
+            sign_test_p: 1.0,
+            reached_goal: 100 - stopped - collisions,
+            stopped,
+            max_stop_time_s: None,
+            cells: Vec::new(),
+            caused_runs: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_faults_plot_names_every_fault_and_its_shares_end_at_one() {
+        let summaries: Vec<FaultSummary> = faults::ALL
+            .iter()
+            .map(|f| match f {
+                faults::Fault::LinkLoss => summary(f.name(), 0, 46, 100),
+                _ => summary(f.name(), 2, 1, 0),
+            })
+            .collect();
+        let fig = figure(&summaries);
+        assert_eq!(fig.len(), 3);
+        let size = (900, FAULTS_PANEL_PX * fig.len() as u32);
+        let svg = plot::svg(&fig, size).unwrap();
+        let named = |f: &Figure, name: &str| f.x_names.iter().any(|n| n == name);
+        // The texts of the SVG (plotters writes each on a line of its own).
+        let texts: Vec<&str> = svg
+            .split("<text")
+            .skip(1)
+            .filter_map(|t| Some(t.split_once('>')?.1.split_once("</text>")?.0.trim()))
+            .collect();
+        for f in faults::ALL {
+            let short = f.name().trim_start_matches("sensor-");
+            assert!(texts.contains(&short), "{short} not drawn: {texts:?}");
+            // In a collisions panel, and in the shares.
+            assert!(named(&fig[0], short) || named(&fig[1], short), "{short}");
+            assert!(named(&fig[2], short), "{short}");
+        }
+        // Link loss on its own scale: its 46 do not set the others' axis.
+        assert!(named(&fig[1], "link-loss") && !named(&fig[0], "link-loss"));
+        assert!(fig[0].y_range.unwrap().1 < 10.0);
+        // The shares' axis ends at 1, and link loss's stopped share is drawn at 1.
+        let (_, (_, top)) = fig[2].data_range();
+        assert!((1.0..=plot::SHARE_TOP).contains(&top), "{top}");
+        let ((_, drawn), _) = plot::drawn_y_range(&fig[2], (900, FAULTS_PANEL_PX));
+        assert!(drawn <= plot::SHARE_TOP, "{drawn}");
+        let stopped = &fig[2].series.iter().find(|s| s.label == "stopped").unwrap();
+        assert!(stopped.points.contains(&(7.0, 1.0)), "{:?}", stopped.points);
+    }
+
+    #[test]
+    fn a_campaign_without_link_loss_has_two_panels() {
+        let fig = figure(&[summary("sensor-dead", 1, 1, 0)]);
+        assert_eq!(fig.len(), 2);
+        assert_eq!(fig[1].x_names, vec!["dead".to_string()]);
+    }
 }
