@@ -201,11 +201,19 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
         zip(&col("steer_rad"), 180.0 / std::f64::consts::PI),
         Style::Line(3),
     ));
-    // The first contact, if any, as a vertical line across each panel.
-    let contact = col("contact");
+    mark_contact(traj, &mut [&mut a, &mut b, &mut c]);
+    vec![a, b, c]
+}
+
+/// The first contact of a recorded run, if any, as a vertical line across each panel.
+fn mark_contact(traj: &Trajectory, panels: &mut [&mut Figure]) {
+    let (t, contact) = (
+        traj.column("t_s").unwrap_or_default(),
+        traj.column("contact").unwrap_or_default(),
+    );
     if let Some(i) = contact.iter().position(|&c| c > 0.0) {
         let tc = t[i];
-        for f in [&mut a, &mut b, &mut c] {
+        for f in panels.iter_mut() {
             let (_, (lo, hi)) = f.data_range();
             f.series.push(Series::new(
                 format!("collision at {tc:.2} s"),
@@ -214,7 +222,96 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
             ));
         }
     }
-    vec![a, b, c]
+}
+
+/// What the assist did in a recorded run, on the time axis of [`time_panels`]: (d) the
+/// speed, (e) the forces (the operator's, the one sent and the assist's braking, the sum
+/// of the sensors' contributions), (f) the steering correction sent (the steering sent
+/// less the operator's) and (g) each sensor's reading (gaps: no return). Four panels, from
+/// the trajectory's columns alone.
+pub fn assist_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
+    let col = |n: &str| traj.column(n).unwrap_or_default();
+    let t = col("t_s");
+    let zip = |v: &[f64]| -> Vec<(f64, f64)> { t.iter().zip(v).map(|(&a, &b)| (a, b)).collect() };
+    // The sensors, in column order, by their range columns.
+    let sensors: Vec<&str> = traj
+        .columns
+        .iter()
+        .filter_map(|c| c.strip_prefix("range_")?.strip_suffix("_m"))
+        .collect();
+    let sum = |what: &str| -> Vec<f64> {
+        let cols: Vec<Vec<f64>> = sensors
+            .iter()
+            .filter_map(|n| {
+                traj.column(&format!(
+                    "{what}_{n}_{}",
+                    if what == "brake" { "n" } else { "rad" }
+                ))
+            })
+            .collect();
+        (0..t.len())
+            .map(|i| cols.iter().map(|c| c[i]).sum())
+            .collect()
+    };
+    let d = Figure::new(format!("{title} (d) speed"), "time (s)", "speed (m/s)")
+        .with(Series::new(
+            "forward u_x",
+            zip(&col("ux_mps")),
+            Style::Line(0),
+        ))
+        .with(Series::new(
+            "lateral u_y",
+            zip(&col("uy_mps")),
+            Style::Line(1),
+        ));
+    let e = Figure::new(format!("{title} (e) forces"), "time (s)", "force (N)")
+        .with(Series::new(
+            "operator's force",
+            zip(&col("force_operator_n")),
+            Style::Line(0),
+        ))
+        .with(Series::new(
+            "force sent",
+            zip(&col("force_n")),
+            Style::Line(1),
+        ))
+        .with(Series::new(
+            "assist's braking (sum over the sensors)",
+            zip(&sum("brake")),
+            Style::Line(2),
+        ));
+    let (sent, op) = (col("steer_rad"), col("steer_operator_rad"));
+    let correction: Vec<f64> = sent.iter().zip(&op).map(|(s, o)| s - o).collect();
+    let f = Figure::new(
+        format!("{title} (f) steering correction (+ left)"),
+        "time (s)",
+        "steering (rad)",
+    )
+    .with(Series::new(
+        "correction sent (sent - operator's)",
+        zip(&correction),
+        Style::Line(3),
+    ))
+    .with(Series::new(
+        "sum of the sensors' contributions",
+        zip(&sum("steer")),
+        Style::Line(5),
+    ));
+    let mut g = Figure::new(
+        format!("{title} (g) sensor readings (gaps: no return)"),
+        "time (s)",
+        "range (m)",
+    );
+    for (k, n) in sensors.iter().enumerate() {
+        g.series.push(Series::new(
+            *n,
+            zip(&col(&format!("range_{n}_m"))),
+            Style::Line(k),
+        ));
+    }
+    let (mut d, mut e, mut f) = (d, e, f);
+    mark_contact(traj, &mut [&mut d, &mut e, &mut f, &mut g]);
+    vec![d, e, f, g]
 }
 
 /// The shapes of a world as wall polylines.
@@ -542,5 +639,57 @@ mod tests {
         summary.collision_time_s = None;
         let map = run_map(&s, &traj, &summary);
         assert!(map[0].series.iter().all(|x| !x.label.contains("contact")));
+    }
+
+    #[test]
+    fn the_assist_panels_draw_the_rows_speed_forces_correction_and_ranges() {
+        let names = ["front_left".to_string(), "side_right".to_string()];
+        let columns = veer_sim::episode::columns(&names);
+        let mut values = Vec::new();
+        for i in 0..3 {
+            let k = i as f64;
+            let row: Vec<(&str, f64)> = vec![
+                ("t_s", 0.01 * k),
+                ("ux_mps", 0.3 + k),
+                ("uy_mps", -0.01),
+                ("steer_operator_rad", 0.1),
+                ("force_operator_n", 0.3),
+                ("steer_rad", 0.1 + 0.02 * k),
+                ("force_n", 0.5 - 0.25 * k),
+                ("range_front_left_m", if i == 1 { f64::NAN } else { 0.5 }),
+                ("steer_front_left_rad", 0.01 * k),
+                ("brake_front_left_n", 0.05 * k),
+                ("range_side_right_m", 0.7),
+                ("steer_side_right_rad", 0.01 * k),
+                ("brake_side_right_n", 0.05 * k),
+            ];
+            for c in &columns {
+                values.push(row.iter().find(|r| r.0 == c).map_or(0.0, |r| r.1));
+            }
+        }
+        let traj = Trajectory { columns, values };
+        let p = assist_panels("t:", &traj);
+        assert_eq!(p.len(), 4);
+        let series = |f: &Figure, label: &str| {
+            f.series
+                .iter()
+                .find(|s| s.label.starts_with(label))
+                .unwrap_or_else(|| panic!("no `{label}` in {}", f.title))
+                .points
+                .clone()
+        };
+        assert!(p[0].y_label.contains("m/s") && p[1].y_label.contains("(N)"));
+        assert!(p[2].y_label.contains("rad") && p[3].y_label.contains("(m)"));
+        assert_eq!(series(&p[0], "forward")[2], (0.02, 2.3));
+        assert_eq!(series(&p[1], "assist's braking")[2].1, 0.2);
+        assert_eq!(series(&p[1], "force sent")[1], (0.01, 0.25));
+        let c = series(&p[2], "correction sent")[2].1;
+        assert!((c - 0.04).abs() < 1e-12, "{c}");
+        let c = series(&p[2], "sum of the sensors")[2].1;
+        assert!((c - 0.04).abs() < 1e-12, "{c}");
+        let r = series(&p[3], "front_left");
+        assert!(r[1].1.is_nan() && r[2].1 == 0.5);
+        assert_eq!(series(&p[3], "side_right").len(), 3);
+        assert_eq!(p[3].series.len(), 2);
     }
 }

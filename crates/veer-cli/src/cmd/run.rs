@@ -241,7 +241,12 @@ pub fn run(args: &Args) -> CliResult {
         ("map", map, 420),
         (
             "timeseries",
-            veer_experiment::plots::time_panels(&format!("{what}:"), &traj),
+            {
+                let title = format!("{what}:");
+                let mut panels = veer_experiment::plots::time_panels(&title, &traj);
+                panels.extend(veer_experiment::plots::assist_panels(&title, &traj));
+                panels
+            },
             300,
         ),
     ];
