@@ -201,11 +201,19 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
         zip(&col("steer_rad"), 180.0 / std::f64::consts::PI),
         Style::Line(3),
     ));
-    // The first contact, if any, as a vertical line across each panel.
-    let contact = col("contact");
+    mark_contact(traj, &mut [&mut a, &mut b, &mut c]);
+    vec![a, b, c]
+}
+
+/// The first contact of a recorded run, if any, as a vertical line across each panel.
+fn mark_contact(traj: &Trajectory, panels: &mut [&mut Figure]) {
+    let (t, contact) = (
+        traj.column("t_s").unwrap_or_default(),
+        traj.column("contact").unwrap_or_default(),
+    );
     if let Some(i) = contact.iter().position(|&c| c > 0.0) {
         let tc = t[i];
-        for f in [&mut a, &mut b, &mut c] {
+        for f in panels.iter_mut() {
             let (_, (lo, hi)) = f.data_range();
             f.series.push(Series::new(
                 format!("collision at {tc:.2} s"),
@@ -214,7 +222,96 @@ pub fn time_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
             ));
         }
     }
-    vec![a, b, c]
+}
+
+/// What the assist did in a recorded run, on the time axis of [`time_panels`]: (d) the
+/// speed, (e) the forces (the operator's, the one sent and the assist's braking, the sum
+/// of the sensors' contributions), (f) the steering correction sent (the steering sent
+/// less the operator's) and (g) each sensor's reading (gaps: no return). Four panels, from
+/// the trajectory's columns alone.
+pub fn assist_panels(title: &str, traj: &Trajectory) -> Vec<Figure> {
+    let col = |n: &str| traj.column(n).unwrap_or_default();
+    let t = col("t_s");
+    let zip = |v: &[f64]| -> Vec<(f64, f64)> { t.iter().zip(v).map(|(&a, &b)| (a, b)).collect() };
+    // The sensors, in column order, by their range columns.
+    let sensors: Vec<&str> = traj
+        .columns
+        .iter()
+        .filter_map(|c| c.strip_prefix("range_")?.strip_suffix("_m"))
+        .collect();
+    let sum = |what: &str| -> Vec<f64> {
+        let cols: Vec<Vec<f64>> = sensors
+            .iter()
+            .filter_map(|n| {
+                traj.column(&format!(
+                    "{what}_{n}_{}",
+                    if what == "brake" { "n" } else { "rad" }
+                ))
+            })
+            .collect();
+        (0..t.len())
+            .map(|i| cols.iter().map(|c| c[i]).sum())
+            .collect()
+    };
+    let d = Figure::new(format!("{title} (d) speed"), "time (s)", "speed (m/s)")
+        .with(Series::new(
+            "forward u_x",
+            zip(&col("ux_mps")),
+            Style::Line(0),
+        ))
+        .with(Series::new(
+            "lateral u_y",
+            zip(&col("uy_mps")),
+            Style::Line(1),
+        ));
+    let e = Figure::new(format!("{title} (e) forces"), "time (s)", "force (N)")
+        .with(Series::new(
+            "operator's force",
+            zip(&col("force_operator_n")),
+            Style::Line(0),
+        ))
+        .with(Series::new(
+            "force sent",
+            zip(&col("force_n")),
+            Style::Line(1),
+        ))
+        .with(Series::new(
+            "assist's braking (sum over the sensors)",
+            zip(&sum("brake")),
+            Style::Line(2),
+        ));
+    let (sent, op) = (col("steer_rad"), col("steer_operator_rad"));
+    let correction: Vec<f64> = sent.iter().zip(&op).map(|(s, o)| s - o).collect();
+    let f = Figure::new(
+        format!("{title} (f) steering correction (+ left)"),
+        "time (s)",
+        "steering (rad)",
+    )
+    .with(Series::new(
+        "correction sent (sent - operator's)",
+        zip(&correction),
+        Style::Line(3),
+    ))
+    .with(Series::new(
+        "sum of the sensors' contributions",
+        zip(&sum("steer")),
+        Style::Line(5),
+    ));
+    let mut g = Figure::new(
+        format!("{title} (g) sensor readings (gaps: no return)"),
+        "time (s)",
+        "range (m)",
+    );
+    for (k, n) in sensors.iter().enumerate() {
+        g.series.push(Series::new(
+            *n,
+            zip(&col(&format!("range_{n}_m"))),
+            Style::Line(k),
+        ));
+    }
+    let (mut d, mut e, mut f) = (d, e, f);
+    mark_contact(traj, &mut [&mut d, &mut e, &mut f, &mut g]);
+    vec![d, e, f, g]
 }
 
 /// The shapes of a world as wall polylines.
@@ -290,9 +387,55 @@ fn goal_and_start(scenario: &veer_sim::scenario::Scenario) -> Vec<Series> {
     out
 }
 
+/// The footprint's outline (closed, five points) with the centre of gravity at `(x, y)`
+/// and heading `heading_rad`, world frame, m.
+pub fn footprint_outline(
+    footprint: &veer_sim::robot::Footprint,
+    x_m: f64,
+    y_m: f64,
+    heading_rad: f64,
+) -> Vec<(f64, f64)> {
+    let r = veer_sim::geometry::OrientedRect::from_pose(
+        x_m,
+        y_m,
+        heading_rad,
+        footprint.centre_offset_m,
+        footprint.length_m / 2.0,
+        footprint.width_m / 2.0,
+    );
+    let c = r.corners();
+    c.iter().chain(&c[..1]).map(|p| (p.x, p.y)).collect()
+}
+
+/// The pose `(x, y, heading)` of the recorded run at time `t_s`, between the two rows
+/// around it (the heading the short way round); `None` outside the rows.
+fn pose_at(t: &[f64], x: &[f64], y: &[f64], h: &[f64], t_s: f64) -> Option<(f64, f64, f64)> {
+    let i = t.iter().position(|&ti| ti >= t_s)?;
+    if i == 0 || t[i] == t_s {
+        return Some((x[i], y[i], h[i]));
+    }
+    let s = (t_s - t[i - 1]) / (t[i] - t[i - 1]);
+    let dh = (h[i] - h[i - 1] + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU)
+        - std::f64::consts::PI;
+    Some((
+        x[i - 1] + s * (x[i] - x[i - 1]),
+        y[i - 1] + s * (y[i] - y[i - 1]),
+        h[i - 1] + s * dh,
+    ))
+}
+
+/// Seconds between the pale footprints on a run's map.
+pub const FOOTPRINT_EVERY_S: f64 = 1.0;
+
 /// The map of one run (`veer run`): walls, the goal box, the centre of gravity's track,
-/// the start, and the first contact if there was one.
-pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Vec<Figure> {
+/// the start, the footprint's outline at the start and every [`FOOTPRINT_EVERY_S`]
+/// (pale), and if the robot touched the world, the footprint at the first contact and
+/// the contact point (`summary.collision_point_m`, on the footprint's edge).
+pub fn run_map(
+    scenario: &veer_sim::scenario::Scenario,
+    traj: &Trajectory,
+    summary: &veer_sim::episode::Summary,
+) -> Vec<Figure> {
     let mut f = Figure::new(
         format!("{}: the run", scenario.name),
         "world x (m)",
@@ -301,17 +444,42 @@ pub fn run_map(scenario: &veer_sim::scenario::Scenario, traj: &Trajectory) -> Ve
     f.equal_aspect = true;
     f.series = walls(&scenario.shapes);
     let col = |n: &str| traj.column(n).unwrap_or_default();
-    let (x, y, contact) = (col("x_m"), col("y_m"), col("contact"));
+    let (t, x, y, h) = (col("t_s"), col("x_m"), col("y_m"), col("heading_rad"));
+    let footprint = &scenario.setup.robot.footprint;
+    // Pale outlines first, so that the track and the contact are drawn over them.
+    let mut next_s = f64::NEG_INFINITY;
+    let mut pale = Vec::new();
+    for i in 0..t.len() {
+        if t[i] >= next_s && x[i].is_finite() && y[i].is_finite() && h[i].is_finite() {
+            if !pale.is_empty() {
+                pale.push((f64::NAN, f64::NAN));
+            }
+            pale.extend(footprint_outline(footprint, x[i], y[i], h[i]));
+            next_s = t[i] + FOOTPRINT_EVERY_S;
+        }
+    }
+    f.series.push(Series::new(
+        format!("footprint at the start and every {FOOTPRINT_EVERY_S} s"),
+        pale,
+        Style::Faint(0),
+    ));
     f.series.push(Series::new(
         "centre of gravity",
         x.iter().zip(&y).map(|(&a, &b)| (a, b)).collect(),
         Style::Line(0),
     ));
     f.series.extend(goal_and_start(scenario));
-    if let Some(i) = contact.iter().position(|&c| c > 0.0) {
+    if let (Some(tc), Some(p)) = (summary.collision_time_s, summary.collision_point_m) {
+        if let Some((xc, yc, hc)) = pose_at(&t, &x, &y, &h, tc) {
+            f.series.push(Series::new(
+                format!("footprint at the first contact ({tc:.2} s)"),
+                footprint_outline(footprint, xc, yc, hc),
+                Style::Line(1),
+            ));
+        }
         f.series.push(Series::new(
             "first contact",
-            vec![(x[i], y[i])],
+            vec![(p[0], p[1])],
             Style::Points(1),
         ));
     }
@@ -380,4 +548,148 @@ pub fn map(plan: &Plan, cells: &[Cell], k: usize) -> Vec<Figure> {
         assisted.series.push(key("human-like operator", 3));
     }
     vec![manual, assisted]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use veer_report::plot::{pixel_of, svg};
+    use veer_sim::episode::Summary;
+    use veer_sim::scenario::Scenario;
+    use veer_sim::sim::Simulator;
+
+    /// A run straight into a wall at an angle, the assist off: it ends at the first
+    /// contact, at a corner of the footprint well ahead of the centre of gravity.
+    fn into_the_wall() -> (Scenario, Summary, Trajectory) {
+        let text = "name = \"t\"\n[assist]\nenabled = false\n[timing]\nduration_s = 10.0\n\
+                    [world]\n[[world.walls]]\npoints = [[1.0, -2.0], [1.0, 2.0]]\n\
+                    [start]\nx_m = 0.0\ny_m = 0.0\nheading_rad = 0.4\n\
+                    [operator]\nkind = \"constant\"\nforce_n = 0.3\n";
+        let s = Scenario::parse(text, "t.toml", "t").unwrap();
+        let mut sim = Simulator::new(s.setup.clone());
+        let mut op = s.operator.build(&s.path_m).unwrap();
+        let (summary, traj) = veer_sim::episode::run(&mut sim, op.as_mut(), 1, true).unwrap();
+        assert!(summary.collided, "{summary:?}");
+        (s, summary, traj.unwrap())
+    }
+
+    /// The centres of the SVG's filled circles of colour `hex`.
+    fn circles(svg: &str, hex: &str) -> Vec<(f64, f64)> {
+        let attr = |c: &str, name: &str| -> Option<f64> {
+            let v = c.split(&format!(" {name}=\"")).nth(1)?;
+            v.split('"').next()?.parse().ok()
+        };
+        svg.split("<circle")
+            .skip(1)
+            .map(|c| c.split('>').next().unwrap_or(""))
+            .filter(|c| c.contains(&format!("fill=\"{hex}\"")))
+            .filter_map(|c| Some((attr(c, "cx")?, attr(c, "cy")?)))
+            .collect()
+    }
+
+    #[test]
+    fn the_first_contact_is_drawn_where_the_footprint_touched() {
+        let (s, summary, traj) = into_the_wall();
+        let p = summary.collision_point_m.unwrap();
+        let map = run_map(&s, &traj, &summary);
+        let size = (900, 420);
+        let drawn = svg(&map, size).unwrap();
+        let want = pixel_of(&map[0], size, (p[0], p[1])).unwrap();
+        // Vermillion circles: the contact and its legend entry.
+        let dots = circles(&drawn, "#D55E00");
+        let at = |q: (i32, i32)| {
+            dots.iter()
+                .any(|d| (d.0 - q.0 as f64).abs() <= 1.0 && (d.1 - q.1 as f64).abs() <= 1.0)
+        };
+        assert!(at(want), "no dot at {want:?}: {dots:?}");
+        // Not at the centre of gravity at the contact, which is well away from the wall.
+        let last = traj.row(traj.len() - 1);
+        let cog = pixel_of(&map[0], size, (last[1], last[2])).unwrap();
+        assert!(
+            (cog.0 - want.0).abs() + (cog.1 - want.1).abs() > 5,
+            "{cog:?} {want:?}"
+        );
+        assert!(!at(cog));
+        // The footprint at the contact is drawn, and the contact point is on its edge.
+        let outline = &map[0]
+            .series
+            .iter()
+            .find(|x| x.label.starts_with("footprint at the first contact"))
+            .expect("the footprint at the contact")
+            .points;
+        let to_edge = outline
+            .windows(2)
+            .map(|e| {
+                let (a, b) = (e[0], e[1]);
+                let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+                let u =
+                    (((p[0] - a.0) * dx + (p[1] - a.1) * dy) / (dx * dx + dy * dy)).clamp(0.0, 1.0);
+                (p[0] - a.0 - u * dx).hypot(p[1] - a.1 - u * dy)
+            })
+            .fold(f64::INFINITY, f64::min);
+        assert!(to_edge < 0.005, "{to_edge} m from the footprint's edge");
+        assert!(drawn.contains("footprint at the start"));
+    }
+
+    #[test]
+    fn a_run_without_contact_has_no_contact_on_its_map() {
+        let (s, mut summary, traj) = into_the_wall();
+        summary.collided = false;
+        summary.collision_point_m = None;
+        summary.collision_time_s = None;
+        let map = run_map(&s, &traj, &summary);
+        assert!(map[0].series.iter().all(|x| !x.label.contains("contact")));
+    }
+
+    #[test]
+    fn the_assist_panels_draw_the_rows_speed_forces_correction_and_ranges() {
+        let names = ["front_left".to_string(), "side_right".to_string()];
+        let columns = veer_sim::episode::columns(&names);
+        let mut values = Vec::new();
+        for i in 0..3 {
+            let k = i as f64;
+            let row: Vec<(&str, f64)> = vec![
+                ("t_s", 0.01 * k),
+                ("ux_mps", 0.3 + k),
+                ("uy_mps", -0.01),
+                ("steer_operator_rad", 0.1),
+                ("force_operator_n", 0.3),
+                ("steer_rad", 0.1 + 0.02 * k),
+                ("force_n", 0.5 - 0.25 * k),
+                ("range_front_left_m", if i == 1 { f64::NAN } else { 0.5 }),
+                ("steer_front_left_rad", 0.01 * k),
+                ("brake_front_left_n", 0.05 * k),
+                ("range_side_right_m", 0.7),
+                ("steer_side_right_rad", 0.01 * k),
+                ("brake_side_right_n", 0.05 * k),
+            ];
+            for c in &columns {
+                values.push(row.iter().find(|r| r.0 == c).map_or(0.0, |r| r.1));
+            }
+        }
+        let traj = Trajectory { columns, values };
+        let p = assist_panels("t:", &traj);
+        assert_eq!(p.len(), 4);
+        let series = |f: &Figure, label: &str| {
+            f.series
+                .iter()
+                .find(|s| s.label.starts_with(label))
+                .unwrap_or_else(|| panic!("no `{label}` in {}", f.title))
+                .points
+                .clone()
+        };
+        assert!(p[0].y_label.contains("m/s") && p[1].y_label.contains("(N)"));
+        assert!(p[2].y_label.contains("rad") && p[3].y_label.contains("(m)"));
+        assert_eq!(series(&p[0], "forward")[2], (0.02, 2.3));
+        assert_eq!(series(&p[1], "assist's braking")[2].1, 0.2);
+        assert_eq!(series(&p[1], "force sent")[1], (0.01, 0.25));
+        let c = series(&p[2], "correction sent")[2].1;
+        assert!((c - 0.04).abs() < 1e-12, "{c}");
+        let c = series(&p[2], "sum of the sensors")[2].1;
+        assert!((c - 0.04).abs() < 1e-12, "{c}");
+        let r = series(&p[3], "front_left");
+        assert!(r[1].1.is_nan() && r[2].1 == 0.5);
+        assert_eq!(series(&p[3], "side_right").len(), 3);
+        assert_eq!(p[3].series.len(), 2);
+    }
 }

@@ -233,7 +233,7 @@ pub fn run(args: &Args) -> CliResult {
         scenario.name,
         preset.map_or("assist off".to_string(), |p| format!("assist {p}"))
     );
-    let mut map = veer_experiment::plots::run_map(&scenario, &traj);
+    let mut map = veer_experiment::plots::run_map(&scenario, &traj, &summary);
     if let Some(f) = map.first_mut() {
         f.title = format!("{what}: the run");
     }
@@ -241,7 +241,12 @@ pub fn run(args: &Args) -> CliResult {
         ("map", map, 420),
         (
             "timeseries",
-            veer_experiment::plots::time_panels(&format!("{what}:"), &traj),
+            {
+                let title = format!("{what}:");
+                let mut panels = veer_experiment::plots::time_panels(&title, &traj);
+                panels.extend(veer_experiment::plots::assist_panels(&title, &traj));
+                panels
+            },
             300,
         ),
     ];
