@@ -11,7 +11,8 @@
 //!   angles of eq. 6-7 (which divide by `u_x`) are undefined;
 //! - slip angles that stay correct when reversing;
 //! - classic fixed-step RK4 over the full state, inputs held over a step ([`rk4_step`]);
-//! - the steering servo ([`SteeringActuator`], in `vehicle/actuator.rs`).
+//! - the steering servo ([`SteeringActuator`], in `vehicle/actuator.rs`);
+//! - beside the car, a differential-drive robot ([`differential`], [`RobotKind`]).
 //!
 //! What it does not do: tyre saturation (forces stay linear in slip, as in eq. 6-7, but slip
 //! angles are bounded by `atan`), load transfer, wheel spin or lock, drive motor dynamics,
@@ -56,6 +57,8 @@ use serde::{Deserialize, Serialize};
 
 mod actuator;
 pub use actuator::SteeringActuator;
+pub mod differential;
+pub use differential::{DiffDriveParams, RobotKind};
 
 /// Default integration step, s (1 ms).
 pub const DEFAULT_DT_S: f64 = 0.001;
