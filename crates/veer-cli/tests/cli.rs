@@ -1406,3 +1406,37 @@ fn sim_ros_refuses_a_command_timeout_that_is_not_positive() {
         assert!(stderr(&o).contains("--cmd-timeout-s"), "{}", stderr(&o));
     }
 }
+
+/// A differential robot runs with the assist off, reaching its goal or stopping at its
+/// footprint's contact; the assist put on it is refused with the reason, nothing written.
+#[test]
+fn a_differential_robot_runs_with_the_assist_off_and_refuses_it_on() {
+    let dir = tmp("diff");
+    let out = dir.join("o");
+    let o = veer(&[
+        "run",
+        "diff-power-chair-corridor",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let summary = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    assert!(summary.contains("\"reached_goal\": true"), "{summary}");
+    let o = veer(&["run", "diff-turtlebot3-wall", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("\"collided\": true"), "{text}");
+    for bad in [
+        &["--assist", "on"][..],
+        &["--assist-preset", "lookahead"][..],
+    ] {
+        let refused = dir.join("refused");
+        let mut args = vec!["run", "diff-power-chair-corridor"];
+        args.extend_from_slice(bad);
+        args.extend_from_slice(&["--out", refused.to_str().unwrap()]);
+        let o = veer(&args);
+        assert_ne!(o.status.code(), Some(0), "{bad:?}");
+        assert!(stderr(&o).contains("differential robot"), "{}", stderr(&o));
+        assert!(!refused.exists(), "{bad:?}");
+    }
+}

@@ -27,7 +27,8 @@ pub struct SensorInfo {
     pub range_max_m: f64,
 }
 
-/// The robot as the summary lists it.
+/// The robot as the summary lists it. For a differential robot the car's fields are 0
+/// but the mass and the footprint, and `differential` holds its drive.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 #[allow(non_snake_case)]
 pub struct RobotInfo {
@@ -47,6 +48,9 @@ pub struct RobotInfo {
     pub length_m: f64,
     /// Footprint width, m.
     pub width_m: f64,
+    /// A differential robot's drive (absent for a car).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub differential: Option<crate::vehicle::DiffDriveParams>,
 }
 
 /// What happened in a run. Field names are stable: scripts read them.
@@ -184,15 +188,29 @@ pub fn describe(sim: &Simulator) -> (Vec<SensorInfo>, RobotInfo) {
         })
         .collect();
     let v = &robot.vehicle;
-    let info = RobotInfo {
-        m_kg: v.mass_kg,
-        I_kgm2: v.yaw_inertia_kgm2,
-        a_m: v.a_m,
-        b_m: v.b_m,
-        cf_n_per_rad: v.cf_n_per_rad,
-        cr_n_per_rad: v.cr_n_per_rad,
-        length_m: robot.footprint.length_m,
-        width_m: robot.footprint.width_m,
+    let info = match robot.kind {
+        crate::vehicle::RobotKind::Car => RobotInfo {
+            m_kg: v.mass_kg,
+            I_kgm2: v.yaw_inertia_kgm2,
+            a_m: v.a_m,
+            b_m: v.b_m,
+            cf_n_per_rad: v.cf_n_per_rad,
+            cr_n_per_rad: v.cr_n_per_rad,
+            length_m: robot.footprint.length_m,
+            width_m: robot.footprint.width_m,
+            differential: None,
+        },
+        crate::vehicle::RobotKind::Differential(p) => RobotInfo {
+            m_kg: p.mass_kg,
+            I_kgm2: 0.0,
+            a_m: 0.0,
+            b_m: 0.0,
+            cf_n_per_rad: 0.0,
+            cr_n_per_rad: 0.0,
+            length_m: robot.footprint.length_m,
+            width_m: robot.footprint.width_m,
+            differential: Some(p),
+        },
     };
     (sensors, info)
 }

@@ -6,9 +6,11 @@
 
 use crate::odometry::Encoder;
 use crate::sensor::{IrModel, SensorSpec};
-use crate::vehicle::{SteeringActuator, VehicleParams};
+use crate::vehicle::{RobotKind, SteeringActuator, VehicleParams};
 use serde::{Deserialize, Serialize};
 use veer_assist::{Lookahead, SensorMount, preset};
+
+pub mod differential;
 
 /// The robot's rectangular outline, used for collisions.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -38,6 +40,8 @@ impl Default for Footprint {
 /// Everything about the robot the simulator needs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Robot {
+    /// How it drives: the car of `vehicle` and `steering`, or a differential robot.
+    pub kind: RobotKind,
     /// Dynamics (eq. 3-10) and drive resistance.
     pub vehicle: VehicleParams,
     /// Steering servo limits and lag.
@@ -165,6 +169,7 @@ impl Robot {
 impl Default for Robot {
     fn default() -> Self {
         Robot {
+            kind: RobotKind::Car,
             vehicle: VehicleParams::default(),
             steering: SteeringActuator::default(),
             footprint: Footprint::default(),

@@ -10,10 +10,11 @@ use crate::geometry::{Shape, Vec2, World};
 use crate::odometry::Encoder;
 use crate::operator::human::{self, Human, HumanParams};
 use crate::operator::{Constant, OnOff, Operator, Replay};
+use crate::robot::differential::DiffBase;
 use crate::robot::{Footprint, Layout, Robot};
 use crate::sensor::{Faults, IrModel, NearBehaviour, SensorSpec};
 use crate::sim::{ContactMode, Goal, MAX_SENSORS, Pose, Setup, SimAssist, Timing};
-use crate::vehicle::{SteeringActuator, VehicleParams};
+use crate::vehicle::{DiffDriveParams, RobotKind, SteeringActuator, VehicleParams};
 use serde::Deserialize;
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -90,17 +91,85 @@ struct File {
 #[serde(deny_unknown_fields)]
 struct RobotFile {
     #[serde(default)]
-    vehicle: VehicleParams,
+    kind: KindFile,
+    vehicle: Option<VehicleParams>,
+    steering: Option<SteeringFile>,
+    differential: Option<DiffFile>,
     #[serde(default)]
-    steering: SteeringFile,
-    #[serde(default)]
-    footprint: Footprint,
+    footprint: FootprintFile,
     #[serde(default)]
     sensor_model: IrModelFile,
     sensors: Option<Vec<SensorFile>>,
     layout: Option<Layout>,
     #[serde(default)]
     odometry: Encoder,
+}
+
+/// `robot.kind`.
+#[derive(Debug, Deserialize, Clone, Copy, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+enum KindFile {
+    /// The front-steered car of eq. 3-10.
+    #[default]
+    Car,
+    /// Two driven wheels and casters.
+    Differential,
+}
+
+/// `[robot.differential]`: every key optional, laid over `base`'s.
+#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct DiffFile {
+    base: Option<DiffBase>,
+    track_width_m: Option<f64>,
+    mass_kg: Option<f64>,
+    time_constant_s: Option<f64>,
+    linear_accel_max_mps2: Option<f64>,
+    angular_accel_max_radps2: Option<f64>,
+    linear_speed_max_mps: Option<f64>,
+    angular_speed_max_radps: Option<f64>,
+    wheel_speed_max_mps: Option<f64>,
+}
+
+impl DiffFile {
+    fn over(&self, b: DiffDriveParams) -> DiffDriveParams {
+        DiffDriveParams {
+            track_width_m: self.track_width_m.unwrap_or(b.track_width_m),
+            mass_kg: self.mass_kg.unwrap_or(b.mass_kg),
+            time_constant_s: self.time_constant_s.unwrap_or(b.time_constant_s),
+            linear_accel_max_mps2: self
+                .linear_accel_max_mps2
+                .unwrap_or(b.linear_accel_max_mps2),
+            angular_accel_max_radps2: self
+                .angular_accel_max_radps2
+                .unwrap_or(b.angular_accel_max_radps2),
+            linear_speed_max_mps: self.linear_speed_max_mps.unwrap_or(b.linear_speed_max_mps),
+            angular_speed_max_radps: self
+                .angular_speed_max_radps
+                .unwrap_or(b.angular_speed_max_radps),
+            wheel_speed_max_mps: self.wheel_speed_max_mps.unwrap_or(b.wheel_speed_max_mps),
+        }
+    }
+}
+
+/// `[robot.footprint]`: every key optional, laid over the robot's own outline (the car's,
+/// or the named differential robot's).
+#[derive(Debug, Deserialize, Default, Clone, Copy)]
+#[serde(deny_unknown_fields)]
+struct FootprintFile {
+    length_m: Option<f64>,
+    width_m: Option<f64>,
+    centre_offset_m: Option<f64>,
+}
+
+impl FootprintFile {
+    fn over(&self, b: Footprint) -> Footprint {
+        Footprint {
+            length_m: self.length_m.unwrap_or(b.length_m),
+            width_m: self.width_m.unwrap_or(b.width_m),
+            centre_offset_m: self.centre_offset_m.unwrap_or(b.centre_offset_m),
+        }
+    }
 }
 
 /// Which sensor model the keys of a `sensor_model` table start from.
@@ -152,7 +221,7 @@ impl IrModelFile {
     }
 }
 
-#[derive(Debug, Deserialize)]
+#[derive(Debug, Deserialize, Clone, Copy)]
 #[serde(default, deny_unknown_fields)]
 struct SteeringFile {
     max_angle_rad: f64,
@@ -684,6 +753,13 @@ impl Scenario {
         steer_scale: f64,
         brake_scale: f64,
     ) -> Result<(), String> {
+        if matches!(self.setup.robot.kind, RobotKind::Differential(_)) {
+            return Err(format!(
+                "preset `{}`: {}",
+                veer_input::excerpt(name),
+                crate::sim::DIFFERENTIAL_ASSIST_REFUSED
+            ));
+        }
         let p = veer_presets::by_name(name)
             .ok_or_else(|| {
                 format!(
@@ -1013,15 +1089,42 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
 
     // Robot
     let r = &f.robot;
-    r.vehicle.validate().map_err(|e| {
+    let kind = match r.kind {
+        KindFile::Car => {
+            check(
+                r.differential.is_none(),
+                "robot.differential",
+                "applies only to robot.kind = \"differential\" (the robot is a car)",
+            )?;
+            RobotKind::Car
+        }
+        KindFile::Differential => {
+            let only_car = "applies only to robot.kind = \"car\"; a differential robot's \
+                            drive is set in [robot.differential]";
+            check(r.vehicle.is_none(), "robot.vehicle", only_car)?;
+            check(r.steering.is_none(), "robot.steering", only_car)?;
+            let d = r.differential.unwrap_or_default();
+            let p = d.over(d.base.unwrap_or_default().params());
+            p.validate().map_err(|e| {
+                (
+                    format!("robot.differential.{}", e.field),
+                    format!("must be {} (got {})", e.requirement, e.value),
+                )
+            })?;
+            RobotKind::Differential(p)
+        }
+    };
+    let vehicle = r.vehicle.unwrap_or_default();
+    vehicle.validate().map_err(|e| {
         (
             format!("robot.vehicle.{}", e.field),
             format!("must be {} (got {})", e.requirement, e.value),
         )
     })?;
     // The simulator sub-steps the integration to the vehicle's stable step; refuse a
-    // vehicle whose stable step is too short to be simulated at all.
-    let stable_s = r.vehicle.stable_step_s();
+    // vehicle whose stable step is too short to be simulated at all. (A differential
+    // robot's stable step, twice its time constant, is within its bounds' reach.)
+    let stable_s = vehicle.stable_step_s();
     check(
         t.physics_dt_s / stable_s <= crate::sim::MAX_INTEGRATION_STEPS as f64,
         "timing.physics_dt_s",
@@ -1030,7 +1133,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
              inertia and kinematic_below_mps of robot.vehicle) needs integration steps of at \
              most {stable_s:.3e} s, more than {} per physics step of {} s; make \
              timing.physics_dt_s at most {:.3e} s, or the vehicle less stiff",
-            r.vehicle.fastest_rate_per_s(),
+            vehicle.fastest_rate_per_s(),
             crate::sim::MAX_INTEGRATION_STEPS,
             t.physics_dt_s,
             stable_s * crate::sim::MAX_INTEGRATION_STEPS as f64,
@@ -1046,8 +1149,11 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
              timing.control_dt_s"
         ),
     )?;
-    let rk4 = t.duration_s / t.physics_dt_s
-        * crate::sim::integration_steps(&r.vehicle, t.physics_dt_s) as f64;
+    let steps = match kind {
+        RobotKind::Car => crate::sim::integration_steps(&vehicle, t.physics_dt_s),
+        RobotKind::Differential(_) => 1,
+    };
+    let rk4 = t.duration_s / t.physics_dt_s * steps as f64;
     check(
         rk4 <= MAX_INTEGRATION_STEPS_PER_RUN,
         "timing.duration_s",
@@ -1057,18 +1163,18 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
              timing.duration_s or lengthen timing.physics_dt_s"
         ),
     )?;
-    let steering = SteeringActuator::new(
-        r.steering.max_angle_rad,
-        r.steering.max_rate_radps,
-        r.steering.time_constant_s,
-    );
+    let sf = r.steering.unwrap_or_default();
+    let steering = SteeringActuator::new(sf.max_angle_rad, sf.max_rate_radps, sf.time_constant_s);
     steering.validate().map_err(|e| {
         (
             format!("robot.steering.{}", e.field),
             format!("must be {} (got {})", e.requirement, e.value),
         )
     })?;
-    let fp = r.footprint;
+    let fp = r.footprint.over(match (r.kind, r.differential) {
+        (KindFile::Differential, d) => d.and_then(|d| d.base).unwrap_or_default().footprint(),
+        (KindFile::Car, _) => Footprint::default(),
+    });
     finite_pos(fp.length_m, "robot.footprint.length_m")?;
     finite_pos(fp.width_m, "robot.footprint.width_m")?;
     check(
@@ -1216,7 +1322,8 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
     )?;
     let law_setting = {
         let body = Robot {
-            vehicle: r.vehicle,
+            kind,
+            vehicle,
             steering,
             footprint: fp,
             sensors: Vec::new(),
@@ -1452,8 +1559,17 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
             ),
         ));
     }
+    check(
+        !(a.enabled && matches!(kind, RobotKind::Differential(_))),
+        "assist.enabled",
+        format!(
+            "must be false on a differential robot: {}",
+            crate::sim::DIFFERENTIAL_ASSIST_REFUSED
+        ),
+    )?;
     let robot = Robot {
-        vehicle: r.vehicle,
+        kind,
+        vehicle,
         steering,
         footprint: fp,
         sensors,
@@ -1514,6 +1630,94 @@ mod tests {
         assert_eq!(e.line, Some(line), "{text:?}: {e}");
         assert!(e.to_string().starts_with(&format!("t.toml:{line}:")), "{e}");
         e
+    }
+
+    const DIFF: &str = "[robot]\nkind = \"differential\"\n[assist]\nenabled = false\n";
+
+    #[test]
+    fn a_differential_robot_is_named_by_its_base_and_keys_lie_over_it() {
+        let s = Scenario::parse(DIFF, "t.toml", "t").unwrap();
+        let chair = crate::robot::differential::DiffBase::PowerChair;
+        assert_eq!(s.setup.robot.kind, RobotKind::Differential(chair.params()));
+        assert_eq!(s.setup.robot.footprint, chair.footprint());
+        let text = format!(
+            "{DIFF}[robot.differential]\nbase = \"turtlebot3-burger\"\ntime_constant_s = 0.1\n\
+             [robot.footprint]\nwidth_m = 0.2\n"
+        );
+        let s = Scenario::parse(&text, "t.toml", "t").unwrap();
+        let burger = crate::robot::differential::DiffBase::Turtlebot3Burger;
+        let want = DiffDriveParams {
+            time_constant_s: 0.1,
+            ..burger.params()
+        };
+        assert_eq!(s.setup.robot.kind, RobotKind::Differential(want));
+        let fp = s.setup.robot.footprint;
+        assert_eq!((fp.length_m, fp.width_m), (0.138, 0.2));
+        // The car is the default, and its footprint keys lie over the car's.
+        let s = Scenario::parse("[robot.footprint]\nwidth_m = 0.2\n", "t.toml", "t").unwrap();
+        assert_eq!(s.setup.robot.kind, RobotKind::Car);
+        assert_eq!(s.setup.robot.footprint.length_m, 0.26);
+    }
+
+    #[test]
+    fn a_bad_differential_key_names_itself_and_its_line() {
+        let d = format!("{DIFF}[robot.differential]\n");
+        let e = refused(
+            &format!("{d}track_widht_m = 0.5\n"),
+            "robot.differential.track_widht_m",
+            6,
+        );
+        assert!(e.message.contains("unknown field `track_widht_m`"), "{e}");
+        let e = refused(
+            &format!("{d}time_constant_s = 0.001\n"),
+            "robot.differential.time_constant_s",
+            6,
+        );
+        assert!(e.message.contains("must be in [0.005, 2]"), "{e}");
+        let e = refused(
+            &format!("{d}base = \"segway\"\n"),
+            "robot.differential.base",
+            6,
+        );
+        assert!(e.message.contains("power-chair"), "{e}");
+        let e = refused("[robot]\nkind = \"tank\"\n", "robot.kind", 2);
+        assert!(e.message.contains("differential"), "{e}");
+        // Tables of the other kind.
+        let e = refused(
+            &format!("{DIFF}[robot.vehicle]\nmass_kg = 2.0\n"),
+            "robot.vehicle",
+            5,
+        );
+        assert!(e.message.contains("robot.kind = \"car\""), "{e}");
+        let e = refused(
+            &format!("{DIFF}[robot.steering]\nmax_angle_rad = 0.5\n"),
+            "robot.steering",
+            5,
+        );
+        assert!(e.message.contains("[robot.differential]"), "{e}");
+        let e = refused(
+            "[robot.differential]\nmass_kg = 2.0\n",
+            "robot.differential",
+            1,
+        );
+        assert!(e.message.contains("\"differential\""), "{e}");
+        // The assist, on by default, is refused with the reason.
+        let e = err("[robot]\nkind = \"differential\"\n");
+        assert_eq!(e.field.as_deref(), Some("assist.enabled"), "{e}");
+        assert!(e.message.contains("eq. 11-14"), "{e}");
+        let e = refused(
+            "[robot]\nkind = \"differential\"\n[assist]\nenabled = true\n",
+            "assist.enabled",
+            4,
+        );
+        assert!(e.message.contains("--assist off"), "{e}");
+        // So is a preset put in later.
+        let mut s = Scenario::parse(DIFF, "t.toml", "t").unwrap();
+        let e = s.use_preset("lookahead", 1.0, 1.0).unwrap_err();
+        assert!(
+            e.contains("preset `lookahead`") && e.contains("front-steered"),
+            "{e}"
+        );
     }
 
     /// `[assist.lookahead]` and `[assist.range_guard]` are read through the assist's

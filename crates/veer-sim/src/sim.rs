@@ -12,7 +12,9 @@ use crate::geometry::{OrientedRect, PreparedRect, Vec2, World};
 use crate::odometry::OdometryState;
 use crate::robot::Robot;
 use crate::sensor::SensorState;
-use crate::vehicle::{SteeringActuator, VehicleInput, VehicleModel, VehicleState};
+use crate::vehicle::{
+    RobotKind, SteeringActuator, VehicleInput, VehicleModel, VehicleState, differential,
+};
 use core::convert::Infallible;
 use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -367,12 +369,46 @@ pub fn integration_steps(vehicle: &crate::vehicle::VehicleParams, dt_s: f64) -> 
     }
 }
 
+/// RK4 steps per physics step of `dt_s` for `robot`: [`integration_steps`] for a car, and
+/// for a differential robot `ceil(dt_s / stable_step_s)` of its model, at least 1, at most
+/// [`MAX_INTEGRATION_STEPS`].
+pub fn robot_integration_steps(robot: &Robot, dt_s: f64) -> usize {
+    match robot.kind {
+        RobotKind::Car => integration_steps(&robot.vehicle, dt_s),
+        RobotKind::Differential(p) => {
+            let k = (dt_s / p.stable_step_s()).ceil();
+            if k.is_finite() && k >= 1.0 {
+                (k as usize).min(MAX_INTEGRATION_STEPS)
+            } else {
+                1
+            }
+        }
+    }
+}
+
+/// Why a differential robot runs without the assist, as a run's failure says it.
+pub const DIFFERENTIAL_ASSIST_REFUSED: &str = "the assist cannot drive a differential robot \
+    (robot.kind = \"differential\"): its outputs are a front wheel angle and a drive force \
+    for a front-steered car, and the paper's law (eq. 11-14) is written for front-wheel \
+    steering; run it with the assist off (`[assist] enabled = false`, or `--assist off`)";
+
 impl Simulator {
     /// Why the state at time `t_s` is not a result, if it is not: a non-finite field, or a
     /// speed beyond what the motor can give (1.5 times the top speed at the motor's largest
-    /// force plus 1 m/s; without drag, that force's acceleration over the time so far).
+    /// force plus 1 m/s; without drag, that force's acceleration over the time so far; for
+    /// a differential robot, 1.5 times its top speed plus 1 m/s).
     fn diverged(&self, t_s: f64) -> Option<SimFailure> {
         let s = &self.state;
+        if let RobotKind::Differential(p) = self.setup.robot.kind {
+            let reach = 1.5 * p.top_speed_mps() + 1.0;
+            let speed = s.speed_mps();
+            return (!s.is_finite() || speed > reach).then(|| SimFailure {
+                t_s,
+                message: format!(
+                    "the robot moves at {speed:.3} m/s, beyond the {reach:.3} m/s it can                      reach; the integration is unstable or robot.differential is not physical"
+                ),
+            });
+        }
         let v = &self.setup.robot.vehicle;
         let likely = "the integration is unstable or the parameters are not physical \
                       (robot.vehicle.cf_n_per_rad, cr_n_per_rad, mass_kg, yaw_inertia_kgm2, \
@@ -415,7 +451,7 @@ impl Simulator {
     /// A simulator for `setup`, reset with seed 0.
     pub fn new(setup: Setup) -> Simulator {
         let model = VehicleModel::new(setup.robot.vehicle);
-        let integration_steps = integration_steps(&setup.robot.vehicle, setup.timing.physics_dt_s);
+        let integration_steps = robot_integration_steps(&setup.robot, setup.timing.physics_dt_s);
         let actuator = setup.robot.steering;
         let n = setup.robot.sensors.len().min(MAX_SENSORS);
         let mut sim = Simulator {
@@ -524,6 +560,14 @@ impl Simulator {
         self.step_count = 0;
         self.physics_steps = 0;
         self.failure = None;
+        let refused = matches!(self.setup.robot.kind, RobotKind::Differential(_))
+            && self.setup.assist.is_some();
+        if refused {
+            self.failure = Some(SimFailure {
+                t_s: 0.0,
+                message: DIFFERENTIAL_ASSIST_REFUSED.to_string(),
+            });
+        }
         let o = &mut self.obs;
         o.t_s = 0.0;
         o.operator = OperatorCommand::idle(0.0);
@@ -564,6 +608,9 @@ impl Simulator {
                 point_m: [st.x_m, st.y_m],
             });
             self.obs.done = self.setup.contact == ContactMode::End;
+        }
+        if refused {
+            self.obs.done = true;
         }
         &self.obs
     }
@@ -680,16 +727,32 @@ impl Simulator {
         let mut touching = false;
         let mut t = t0;
         let (k, h) = (self.integration_steps, dt / self.integration_steps as f64);
-        for _ in 0..substeps {
-            let wheel = self.actuator.step(drive.steer_rad, dt);
-            let input = VehicleInput {
-                wheel_angle_rad: wheel,
-                drive_force_n: drive.force_n,
-            };
-            let mut next = self.model.rk4_step(&self.state, &input, h);
-            for _ in 1..k {
-                next = self.model.rk4_step(&next, &input, h);
+        // A differential robot follows the stick's (v, w) set-point; no servo, no force.
+        let differential = match self.setup.robot.kind {
+            RobotKind::Car => None,
+            RobotKind::Differential(p) => {
+                Some((p, p.stick_set_point(drive.steer_rad, drive.force_n)))
             }
+        };
+        for _ in 0..substeps {
+            let next = if let Some((p, (v_set, w_set))) = differential {
+                let mut next = differential::rk4_step(&p, &self.state, v_set, w_set, h);
+                for _ in 1..k {
+                    next = differential::rk4_step(&p, &next, v_set, w_set, h);
+                }
+                next
+            } else {
+                let wheel = self.actuator.step(drive.steer_rad, dt);
+                let input = VehicleInput {
+                    wheel_angle_rad: wheel,
+                    drive_force_n: drive.force_n,
+                };
+                let mut next = self.model.rk4_step(&self.state, &input, h);
+                for _ in 1..k {
+                    next = self.model.rk4_step(&next, &input, h);
+                }
+                next
+            };
             self.odometry
                 .advance(0.5 * (self.state.ux_mps + next.ux_mps) * dt);
             self.physics_steps += 1;
@@ -755,5 +818,110 @@ impl Simulator {
         }
         self.refresh_observation(touching);
         &self.obs
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::Shape;
+    use crate::operator::Constant;
+    use crate::robot::differential::DiffBase;
+    use crate::scenario::Scenario;
+    use crate::vehicle::DiffDriveParams;
+    use crate::vehicle::differential::{full_stick_force_n, full_stick_steer_rad};
+
+    /// The power chair on open ground with a wall across its path at `x = 3 m`.
+    fn chair_before_a_wall() -> Setup {
+        let base = DiffBase::PowerChair;
+        Setup {
+            robot: Robot {
+                kind: RobotKind::Differential(base.params()),
+                footprint: base.footprint(),
+                ..Robot::default()
+            },
+            world: World::new(&[Shape::Segment {
+                a: Vec2::new(3.0, -2.0),
+                b: Vec2::new(3.0, 2.0),
+            }]),
+            assist: None,
+            start: Pose::default(),
+            goal: None,
+            timing: Timing {
+                duration_s: 10.0,
+                ..Timing::default()
+            },
+            contact: ContactMode::End,
+            track_clearance: true,
+        }
+    }
+
+    #[test]
+    fn a_differential_robot_follows_the_stick_and_stops_at_its_footprints_contact() {
+        let setup = chair_before_a_wall();
+        let p = DiffDriveParams::POWER_CHAIR;
+        let mut sim = Simulator::new(setup);
+        let full = OperatorCommand {
+            steer_rad: 0.0,
+            force_n: full_stick_force_n(),
+            stamp_s: 0.0,
+        };
+        // At the acceleration limit from rest: v = a t until the lag takes over.
+        let o = sim.step(full);
+        assert!((o.state.ux_mps - p.linear_accel_max_mps2 * 0.01).abs() < 1e-9);
+        let mut top = 0.0f64;
+        while !sim.step(full).done {
+            top = top.max(sim.observation().state.ux_mps);
+        }
+        let o = sim.observation();
+        assert!(sim.failure().is_none());
+        assert!(top > 0.99 * p.linear_speed_max_mps && top <= p.linear_speed_max_mps);
+        // The front edge is 0.10 + 0.55 m ahead of the axle: contact at x = 2.35 m, within a
+        // physics step's travel.
+        let c = o.contact.expect("the wall is hit");
+        assert!((c.point_m[0] - 3.0).abs() < 1e-9);
+        assert!(
+            (2.35..2.35 + 0.002).contains(&o.state.x_m),
+            "{}",
+            o.state.x_m
+        );
+        assert!(o.state.uy_mps == 0.0 && o.wheel_angle_rad == 0.0);
+    }
+
+    #[test]
+    fn a_held_stick_turns_a_differential_robot_at_its_proportional_rate() {
+        let mut setup = chair_before_a_wall();
+        setup.world = World::new(&[]);
+        let p = DiffDriveParams::POWER_CHAIR;
+        let mut sim = Simulator::new(setup);
+        // A quarter of full left stick, no push: turning in place at a quarter of the rate.
+        let mut op = Constant {
+            steer_rad: 0.25 * full_stick_steer_rad(),
+            force_n: 0.0,
+        };
+        let (s, _) = crate::episode::run(&mut sim, &mut op, 1, false).unwrap();
+        assert!(!s.collided);
+        let o = sim.observation();
+        assert!((o.state.yaw_rate_radps - 0.25 * p.angular_speed_max_radps).abs() < 1e-9);
+        assert!(
+            o.state.x_m.abs() < 1e-12 && o.state.y_m.abs() < 1e-12,
+            "in place"
+        );
+    }
+
+    #[test]
+    fn the_assist_on_a_differential_robot_is_a_failure_naming_why() {
+        let mut setup = chair_before_a_wall();
+        let assisted = Scenario::parse("", "t.toml", "t").unwrap().setup;
+        setup.assist = assisted.assist;
+        let mut sim = Simulator::new(setup);
+        let mut op = Constant {
+            steer_rad: 0.0,
+            force_n: 0.5,
+        };
+        let e = crate::episode::run(&mut sim, &mut op, 1, false).unwrap_err();
+        assert_eq!(e.t_s, 0.0);
+        assert!(e.message.contains("eq. 11-14"), "{e}");
+        assert_eq!(sim.observation().state.x_m, 0.0, "nothing moved");
     }
 }

@@ -65,6 +65,16 @@ const BEFORE: &[Row] = &[
     b("robot.steering.max_angle_rad", 0.01, 1.2),
     b("robot.steering.max_rate_radps", 0.01, 50.0),
     b("robot.steering.time_constant_s", 0.0, 2.0),
+    // A time constant of at least 5 ms keeps RK4's stable step (twice it) at or above the
+    // longest physics step.
+    b("robot.differential.track_width_m", 0.05, 3.0),
+    b("robot.differential.mass_kg", 0.05, 500.0),
+    b("robot.differential.time_constant_s", 0.005, 2.0),
+    b("robot.differential.linear_accel_max_mps2", 0.01, 20.0),
+    b("robot.differential.angular_accel_max_radps2", 0.01, 50.0),
+    b("robot.differential.linear_speed_max_mps", 0.01, 10.0),
+    b("robot.differential.angular_speed_max_radps", 0.01, 20.0),
+    b("robot.differential.wheel_speed_max_mps", 0.01, 10.0),
     b("robot.footprint.length_m", 0.02, 4.0),
     b("robot.footprint.width_m", 0.02, 3.0),
     b("robot.footprint.centre_offset_m", -2.0, 2.0),
