@@ -405,7 +405,8 @@ impl Simulator {
             return (!s.is_finite() || speed > reach).then(|| SimFailure {
                 t_s,
                 message: format!(
-                    "the robot moves at {speed:.3} m/s, beyond the {reach:.3} m/s it can                      reach; the integration is unstable or robot.differential is not physical"
+                    "the robot moves at {speed:.3} m/s, beyond the {reach:.3} m/s it can \
+                     reach; the integration is unstable or robot.differential is not physical"
                 ),
             });
         }
@@ -728,14 +729,14 @@ impl Simulator {
         let mut t = t0;
         let (k, h) = (self.integration_steps, dt / self.integration_steps as f64);
         // A differential robot follows the stick's (v, w) set-point; no servo, no force.
-        let differential = match self.setup.robot.kind {
+        let set_point = match self.setup.robot.kind {
             RobotKind::Car => None,
             RobotKind::Differential(p) => {
                 Some((p, p.stick_set_point(drive.steer_rad, drive.force_n)))
             }
         };
         for _ in 0..substeps {
-            let next = if let Some((p, (v_set, w_set))) = differential {
+            let next = if let Some((p, (v_set, w_set))) = set_point {
                 let mut next = differential::rk4_step(&p, &self.state, v_set, w_set, h);
                 for _ in 1..k {
                     next = differential::rk4_step(&p, &next, v_set, w_set, h);
