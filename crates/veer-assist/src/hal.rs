@@ -100,6 +100,9 @@ impl<const N: usize> Assist<N> {
     ///
     /// # Errors
     /// The actuators' error: the command was computed (it is in `out`) but not applied.
+    // Out of line, so that instruction counts per cycle (scripts/cycle-instructions.sh)
+    // find it whatever its caller.
+    #[inline(never)]
     pub fn run_cycle<A: Actuators>(
         &mut self,
         now_s: Real,

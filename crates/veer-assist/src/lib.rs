@@ -53,7 +53,7 @@
 //   `Decide`; `Law` says which;
 // - `settings`, then `safety`: watchdog, latch, range guard, degraded mode;
 // - `assist`: the pipeline gate, guard, perceive, decide, limit, brake;
-// - `hal`, `preset`.
+// - `hal`, `preset`, then `scan` (a laser scan read as sensors through `hal`).
 mod assist;
 mod body;
 mod error;
@@ -69,6 +69,7 @@ pub mod preset;
 mod reading;
 mod real;
 mod safety;
+pub mod scan;
 mod settings;
 mod status;
 

@@ -57,6 +57,7 @@ unary!(
     atan => atan / atanf,
     fabs => fabs / fabsf,
     cbrt => cbrt / cbrtf,
+    floor => floor / floorf,
 );
 
 /// `atan2(y, x)`.
