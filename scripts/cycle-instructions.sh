@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Instructions per closed-loop control cycle of each assist law on `veer run course-fig4`,
+# Instructions per closed-loop control cycle of each assist law on `veer run course-fig4`
+# (or the scenario `VEER_SCENARIO` names, e.g. `VEER_SCENARIO=lidar-corridor-straight`),
 # counted by valgrind's callgrind: the inclusive instruction count of
 # `veer_assist::Assist::run_cycle` (the assist's control cycle through the `hal` traits:
 # read the inputs, the fail-safe layer and the law, drive the actuators), as the simulator
@@ -17,7 +18,10 @@
 #   episode/cycle  the whole closed loop as `veer run` drives it (`episode::run_explained`
 #                  over the cycles: the step, the operator, the trajectory row and the
 #                  clearance track);
-#   /first         episode/cycle over the first preset's (paper-table1 by default).
+#   /first         episode/cycle over the first preset's (paper-table1 by default);
+#   scan           with a laser scanner, the instructions of one scan (`LidarState::scan`,
+#                  the beams cast through the world), 0 without one; a cycle with a scan
+#                  costs about this much more than the average.
 set -euo pipefail
 here=$(cd "$(dirname "$0")/.." && pwd)
 bin=${1:-"${CARGO_TARGET_DIR:-$here/target}/release/veer"}
@@ -26,14 +30,15 @@ presets=("$@")
 if [ ${#presets[@]} -eq 0 ]; then
     presets=(paper-table1 veer-calibrated recommended zones ttc-brake barrier window)
 fi
+scenario=${VEER_SCENARIO:-course-fig4}
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-printf '%-16s %7s %13s %11s %14s %9s\n' \
-    preset cycles assist/cycle loop/cycle episode/cycle /first
+printf '%-16s %7s %13s %11s %14s %9s %10s\n' \
+    preset cycles assist/cycle loop/cycle episode/cycle /first scan
 first=""
 for p in "${presets[@]}"; do
     valgrind --tool=callgrind --callgrind-out-file="$work/$p.cg" \
-        "$bin" run course-fig4 --assist-preset "$p" --out "$work/$p" \
+        "$bin" run "$scenario" --assist-preset "$p" --out "$work/$p" \
         >"$work/$p.log" 2>&1 || { cat "$work/$p.log" >&2; exit 1; }
     row=$(python3 - "$work/$p.cg" <<'PY'
 import re, sys
@@ -43,6 +48,7 @@ targets = {
     "assist": re.compile(r"veer_assist::hal::<impl veer_assist::assist::Assist<_>>::run_cycle$"),
     "loop": re.compile(r"^veer_sim::sim::Simulator::step$"),
     "episode": re.compile(r"^veer_sim::episode::run_explained$"),
+    "scan": re.compile(r"^veer_sim::lidar::LidarState::scan$"),
 }
 totals = {k: [0, 0] for k in targets}
 names, pending = {}, None
@@ -67,11 +73,12 @@ with open(sys.argv[1]) as f:
 if ac == 0 or lc == 0 or ec == 0:
     sys.exit("no call of Assist::run_cycle, Simulator::step or run_explained found (symbols?)")
 # The episode's instructions per control cycle (one assist cycle per control cycle).
-print(ac, round(ai / ac), round(li / lc), round(ei / ac))
+sc, si = totals["scan"]
+print(ac, round(ai / ac), round(li / lc), round(ei / ac), round(si / sc) if sc else 0)
 PY
 )
-    read -r cycles assist loop episode <<<"$row"
+    read -r cycles assist loop episode scan <<<"$row"
     [ -z "$first" ] && first=$episode
-    printf '%-16s %7d %13d %11d %14d %9.2f\n' "$p" "$cycles" "$assist" "$loop" "$episode" \
-        "$(python3 -c "print($episode / $first)")"
+    printf '%-16s %7d %13d %11d %14d %9.2f %10d\n' "$p" "$cycles" "$assist" "$loop" "$episode" \
+        "$(python3 -c "print($episode / $first)")" "$scan"
 done

@@ -6,6 +6,7 @@
 
 pub mod episode;
 pub mod geometry;
+pub mod lidar;
 pub mod map;
 pub mod odometry;
 pub mod operator;

@@ -4,6 +4,7 @@
 //! the paper does not give: a 0.26 m by 0.16 m body and the assist crate's default sensor
 //! layout (two IR sensors per side).
 
+use crate::lidar::Lidar;
 use crate::odometry::Encoder;
 use crate::sensor::{IrModel, SensorSpec};
 use crate::vehicle::{SteeringActuator, VehicleParams};
@@ -48,6 +49,9 @@ pub struct Robot {
     pub sensors: Vec<SensorSpec>,
     /// Wheel encoders, the assist's speed.
     pub odometry: Encoder,
+    /// A planar laser scanner, if the robot has one: its sectors
+    /// ([`Lidar::sector_sensors`]) are the last sensors of `sensors`.
+    pub lidar: Option<Lidar>,
 }
 
 /// Names of the default sensors: left front, left rear, right front, right rear.
@@ -104,11 +108,17 @@ pub enum Layout {
     /// The paper's four and eleven across the front ([`fan_mounts`]): what the side
     /// sensors cannot see, a fan of the same sensors does (docs/suite.md).
     PaperFan,
+    /// No IR sensor: a planar laser scanner ([`Lidar`], `[robot.lidar]`, its defaults
+    /// without the table) whose sectors are the sensors.
+    Lidar,
 }
 
 impl Layout {
     /// The layout's sensors, named, with the sensor model `model`.
     pub fn sensors(self, model: IrModel) -> Vec<SensorSpec> {
+        if self == Layout::Lidar {
+            return Vec::new();
+        }
         let side = preset::PAPER_TABLE1.sensors.map(|s| s.mount);
         let mut out: Vec<SensorSpec> = side
             .iter()
@@ -170,6 +180,7 @@ impl Default for Robot {
             footprint: Footprint::default(),
             sensors: Layout::Paper.sensors(IrModel::default()),
             odometry: Encoder::default(),
+            lidar: None,
         }
     }
 }

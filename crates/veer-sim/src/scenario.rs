@@ -7,6 +7,7 @@
 //! after parsing and located in the document by their path.
 
 use crate::geometry::{Shape, Vec2, World};
+use crate::lidar::Lidar;
 use crate::odometry::Encoder;
 use crate::operator::human::{self, Human, HumanParams};
 use crate::operator::{Constant, OnOff, Operator, Replay};
@@ -101,6 +102,7 @@ struct RobotFile {
     layout: Option<Layout>,
     #[serde(default)]
     odometry: Encoder,
+    lidar: Option<Lidar>,
 }
 
 /// Which sensor model the keys of a `sensor_model` table start from.
@@ -1166,6 +1168,33 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         }
     };
 
+    // A laser scanner: the `lidar` layout's (its defaults without a table), or one added
+    // to any layout or sensor list by a `[robot.lidar]` table; its sectors follow the IR
+    // sensors.
+    let lidar = match r.layout {
+        Some(Layout::Lidar) => Some(r.lidar.unwrap_or_default()),
+        _ => r.lidar,
+    };
+    let mut sensors = sensors;
+    if let Some(l) = &lidar {
+        l.validate()
+            .map_err(|(k, why)| (format!("robot.lidar.{k}"), why.to_string()))?;
+        let (_, specs) = l
+            .sector_sensors()
+            .map_err(|(k, why)| (format!("robot.lidar.{k}"), why))?;
+        check(
+            sensors.len() + specs.len() <= MAX_SENSORS,
+            "robot.lidar.sectors",
+            format!(
+                "{} IR sensors and {} sectors are more than the {MAX_SENSORS} sensors the \
+                 assist holds",
+                sensors.len(),
+                specs.len()
+            ),
+        )?;
+        sensors.extend(specs);
+    }
+
     // Assist
     let a = &f.assist;
     let range_guard_keys = Overlay::<RangeGuard>::read(&a.range_guard, "assist.range_guard")?;
@@ -1221,6 +1250,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
             footprint: fp,
             sensors: Vec::new(),
             odometry: r.odometry,
+            lidar: None,
         }
         .body();
         match base.settings.law.with_footprint(body) {
@@ -1458,6 +1488,7 @@ fn build(f: File, default_name: &str, base_dir: Option<&Path>) -> Result<Scenari
         footprint: fp,
         sensors,
         odometry: r.odometry,
+        lidar,
     };
     let setup = Setup {
         robot,
@@ -1961,6 +1992,91 @@ mod tests {
         assert_eq!(s.setup.robot.sensors.len(), 4);
         assert!(s.setup.assist.is_some());
         assert_eq!(s.name, "t");
+    }
+
+    #[test]
+    fn a_lidar_layout_and_a_lidar_table_give_sector_sensors_after_the_ir_ones() {
+        let only = Scenario::parse("[robot]\nlayout = \"lidar\"\n", "t.toml", "t").unwrap();
+        let r = &only.setup.robot;
+        assert_eq!(r.lidar, Some(Lidar::default()));
+        let names: Vec<&str> = r.sensors.iter().map(|s| s.name.as_str()).collect();
+        assert_eq!(names.len(), 12);
+        assert_eq!((names[0], names[11]), ("lidar0", "lidar11"));
+        assert_eq!(only.assist.len(), 12);
+        // IR and a scanner together: the layout's IR sensors first.
+        let both = Scenario::parse(
+            "[robot]\nlayout = \"paper\"\n[robot.lidar]\nsectors = 8\nscan_rate_hz = 10\n",
+            "t.toml",
+            "t",
+        )
+        .unwrap();
+        let r = &both.setup.robot;
+        assert_eq!(r.sensors.len(), 12);
+        assert_eq!(
+            (r.sensors[3].name.as_str(), r.sensors[4].name.as_str()),
+            ("rr", "lidar0")
+        );
+        assert_eq!(r.lidar.map(|l| l.scan_rate_hz), Some(10.0));
+        // Without a scanner, no sector.
+        let none = Scenario::parse("", "t.toml", "t").unwrap();
+        assert_eq!(none.setup.robot.lidar, None);
+    }
+
+    #[test]
+    fn a_bad_lidar_key_is_refused_by_name_and_line() {
+        for (text, field, line, says) in [
+            (
+                "[robot.lidar]\nbeams = 5000\n",
+                "robot.lidar.beams",
+                2,
+                "must be in [",
+            ),
+            (
+                "[robot.lidar]\nbeams = 0\n",
+                "robot.lidar.beams",
+                2,
+                "must be in [",
+            ),
+            (
+                "[robot.lidar]\nscan_rate_hz = 1e9\n",
+                "robot.lidar.scan_rate_hz",
+                2,
+                "must be in [",
+            ),
+            (
+                "[robot]\nlayout = \"lidar\"\n[robot.lidar]\nrange_min_m = 4\nrange_max_m = 3\n",
+                "robot.lidar.range_min_m",
+                4,
+                "below range_max_m",
+            ),
+            (
+                "[robot]\nlayout = \"lidar\"\n[robot.lidar]\ny_m = 0.05\n",
+                "robot.lidar.y_m",
+                4,
+                "other side",
+            ),
+            (
+                "[robot]\nlayout = \"lidar\"\n[robot.lidar]\nbeams = 10\n",
+                "robot.lidar.sectors",
+                2,
+                "without a beam",
+            ),
+            (
+                "[robot]\nlayout = \"paper-fan\"\n[robot.lidar]\nsectors = 4\n",
+                "robot.lidar.sectors",
+                4,
+                "more than the 16",
+            ),
+        ] {
+            let e = err(text);
+            assert_eq!(e.field.as_deref(), Some(field), "{text}: {e}");
+            assert!(e.message.contains(says), "{text}: {e}");
+            if field != "robot.lidar.sectors" || line != 2 {
+                assert_eq!(e.line, Some(line), "{text}: {e}");
+            }
+        }
+        let e = err("[robot.lidar]\nbeems = 360\n");
+        assert!(e.message.contains("beems"), "{e}");
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! controller code and its calling sequence are the ones a robot would run.
 
 use crate::geometry::{OrientedRect, PreparedRect, Vec2, World};
+use crate::lidar::LidarState;
 use crate::odometry::OdometryState;
 use crate::robot::Robot;
 use crate::sensor::SensorState;
@@ -18,6 +19,7 @@ use rand::{RngExt, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 use serde::{Deserialize, Serialize};
 use veer_assist::hal::{Actuators, ErrorType, Odometry, OperatorInput, RangeSensors};
+use veer_assist::scan::{LaserScanner, Sectors, WithScan};
 use veer_assist::{Assist, AssistOutput, OperatorCommand, Reading};
 
 /// Most sensors a simulated robot may carry (the assist's fixed capacity).
@@ -259,6 +261,10 @@ pub struct Simulator {
     model: VehicleModel,
     actuator: SteeringActuator,
     sensors: Vec<SensorState>,
+    /// The robot's laser scanner, if it has one whose sectors the assist accepts: the
+    /// sectors and the scanner's state. Its sectors are the last sensors; the IR sensors
+    /// come first ([`Simulator::ir_sensors`]).
+    lidar: Option<(Sectors, LidarState)>,
     odometry: OdometryState,
     /// Sensor noise, update jitter and odometry noise.
     rng: Pcg64Mcg,
@@ -295,6 +301,47 @@ impl RangeSensors for SensorBus<'_> {
         Ok(())
     }
 }
+struct ScanBus<'a>(&'a LidarState);
+impl ErrorType for ScanBus<'_> {
+    type Error = Infallible;
+}
+impl LaserScanner for ScanBus<'_> {
+    fn read_scan(&mut self, ranges: &mut [f64]) -> Result<(), Infallible> {
+        for (r, &s) in ranges.iter_mut().zip(self.0.ranges()) {
+            *r = s;
+        }
+        Ok(())
+    }
+}
+
+/// One control cycle of `assist` on the simulated hardware: the IR sensors `sensors`, and
+/// the scanner's sectors after them if there is a scanner.
+#[allow(clippy::too_many_arguments)]
+fn run_assist(
+    assist: &mut SimAssist,
+    now_s: f64,
+    sensors: &[SensorState],
+    lidar: Option<&(Sectors, LidarState)>,
+    command: OperatorCommand,
+    odometry_mps: f64,
+    drive: &mut Drive,
+    out: &mut AssistOutput<MAX_SENSORS>,
+) {
+    let (stick, encoders) = (&mut Stick(command), &mut Encoders(odometry_mps));
+    let Ok(_) = match lidar {
+        None => assist.run_cycle(now_s, &mut SensorBus(sensors), stick, encoders, drive, out),
+        Some((sectors, state)) => {
+            let ir = sensors.len().saturating_sub(sectors.len());
+            let mut bus = WithScan {
+                ranges: SensorBus(&sensors[..ir]),
+                scanner: ScanBus(state),
+                sectors,
+            };
+            assist.run_cycle(now_s, &mut bus, stick, encoders, drive, out)
+        }
+    };
+}
+
 struct Stick(OperatorCommand);
 impl ErrorType for Stick {
     type Error = Infallible;
@@ -420,6 +467,7 @@ impl Simulator {
         let n = setup.robot.sensors.len().min(MAX_SENSORS);
         let mut sim = Simulator {
             sensors: setup.robot.sensors.iter().map(SensorState::new).collect(),
+            lidar: None,
             odometry: OdometryState::default(),
             model,
             actuator,
@@ -517,6 +565,11 @@ impl Simulator {
             .iter()
             .map(SensorState::new)
             .collect();
+        // A scanner whose sectors the assist refuses is left off (a scenario reports it).
+        self.lidar = self.setup.robot.lidar.and_then(|spec| {
+            let (sectors, _) = spec.sector_sensors().ok()?;
+            Some((sectors, LidarState::new(&spec, seed)))
+        });
         self.odometry = OdometryState::default();
         if let Some(a) = &mut self.setup.assist {
             a.reset();
@@ -542,11 +595,13 @@ impl Simulator {
         if armed && let Some(a) = &mut self.setup.assist {
             // The encoder of a robot at rest reads zero; the command is not applied.
             let mut discarded = AssistOutput::empty();
-            let Ok(_) = a.run_cycle(
+            run_assist(
+                a,
                 0.0,
-                &mut SensorBus(&self.sensors),
-                &mut Stick(OperatorCommand::idle(0.0)),
-                &mut Encoders(0.0),
+                &self.sensors,
+                self.lidar.as_ref(),
+                OperatorCommand::idle(0.0),
+                0.0,
                 &mut Drive::default(),
                 &mut discarded,
             );
@@ -596,7 +651,14 @@ impl Simulator {
     /// and cosine `cos`.
     fn sample_sensors(&mut self, t_s: f64, sin: f64, cos: f64) {
         let s = &self.state;
-        for (spec, st) in self.setup.robot.sensors.iter().zip(self.sensors.iter_mut()) {
+        let ir = self.ir_sensors();
+        if let (Some(spec), Some((_, lidar))) = (&self.setup.robot.lidar, &mut self.lidar) {
+            lidar.advance(spec, &self.setup.world, t_s, s.x_m, s.y_m, cos, sin);
+        }
+        for (spec, st) in self.setup.robot.sensors[..ir]
+            .iter()
+            .zip(self.sensors.iter_mut())
+        {
             st.advance(
                 spec,
                 &self.setup.world,
@@ -611,12 +673,28 @@ impl Simulator {
         }
     }
 
+    /// Number of IR sensors: the robot's sensors before its scanner's sectors.
+    pub fn ir_sensors(&self) -> usize {
+        let sectors = self.lidar.as_ref().map_or(0, |(s, _)| s.len());
+        self.sensors.len().saturating_sub(sectors)
+    }
+
+    /// The robot's scanner's state, if it has a scanner.
+    pub fn lidar(&self) -> Option<&LidarState> {
+        self.lidar.as_ref().map(|(_, s)| s)
+    }
+
     fn refresh_observation(&mut self, touching: bool) {
+        let ir = self.ir_sensors();
         let o = &mut self.obs;
         o.state = self.state;
         o.wheel_angle_rad = self.actuator.angle_rad();
-        for (r, s) in o.readings.iter_mut().zip(&self.sensors) {
+        for (r, s) in o.readings.iter_mut().zip(&self.sensors[..ir]) {
             *r = s.reading();
+        }
+        if let Some((sectors, lidar)) = &self.lidar {
+            let end = (ir + sectors.len()).min(MAX_SENSORS);
+            sectors.bin(lidar.ranges(), &mut o.readings[ir.min(end)..end]);
         }
         o.touching = touching;
         o.in_goal = self
@@ -645,11 +723,13 @@ impl Simulator {
             Some(assist) => {
                 // The observation's buffer is reused from step to step.
                 let out = self.obs.assist.get_or_insert_with(AssistOutput::empty);
-                let Ok(_) = assist.run_cycle(
+                run_assist(
+                    assist,
                     t0,
-                    &mut SensorBus(&self.sensors),
-                    &mut Stick(command),
-                    &mut Encoders(odometry_mps),
+                    &self.sensors,
+                    self.lidar.as_ref(),
+                    command,
+                    odometry_mps,
                     &mut drive,
                     out,
                 );
