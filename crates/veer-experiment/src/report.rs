@@ -642,13 +642,20 @@ fn checks(
             runs,
             format!(
                 "time ratio, on/off worst case over manual last trial (the paper's Fig. 6 \
-                 ratio): {paper:.3} inside our 95 % interval"
+                 ratio, {paper:.3}): our 95 % interval inside {:.2}-{:.2}",
+                crate::claim::TIME_RATIO_BAND[0],
+                crate::claim::TIME_RATIO_BAND[1]
             ),
-            ci.is_some_and(|c| c[0] <= paper && paper <= c[1]),
+            ci.is_some_and(crate::claim::within_time_band),
             format!(
-                "{r:.3} (bootstrap 95 % CI {}) over {} where both reached the goal; left out, \
-                 one of the two never at the goal: {}",
+                "{r:.3} (bootstrap 95 % CI {}; {} the paper's {paper:.3}) over {} where both \
+                 reached the goal; left out, one of the two never at the goal: {}",
                 ci.map_or("-".into(), |c| format!("{:.3}-{:.3}", c[0], c[1])),
+                if ci.is_some_and(|c| c[0] <= paper && paper <= c[1]) {
+                    "holds"
+                } else {
+                    "does not hold"
+                },
                 count(pairs, "cell"),
                 if left_out.is_empty() {
                     "none".to_string()

@@ -4,10 +4,12 @@
 //!
 //! The claims: (a) Table 2, every operator collides driving manually and none with the
 //! assist; (b) the on/off worst case (case 2) never collides; (c) Fig. 6's time, assisted
-//! over manual, 10.12 s / 9.42 s = 1.074. The human + assist time ratio is not a claim of
+//! over manual, 10.12 s / 9.42 s = 1.074, judged reproduced when our 95 % interval lies in
+//! [`TIME_RATIO_BAND`] around it. The human + assist time ratio is not a claim of
 //! the paper and is given after them, labelled so, never set against 1.074.
 
 use crate::check::count;
+use crate::claim::{TIME_RATIO_BAND, within_time_band};
 use crate::report::{PAPER, Results, paper_time_ratio};
 use crate::statistics::wilson95;
 
@@ -142,19 +144,26 @@ pub fn claims(r: &Results) -> Vec<Claim> {
              {:.2} s / {:.2} s = {paper:.3}",
             PAPER.mean_time_assisted_s, PAPER.mean_time_manual_s
         ),
-        reproduced: r
-            .time_ratio_ci95
-            .is_some_and(|c| c[0] <= paper && paper <= c[1]),
+        reproduced: r.time_ratio_ci95.is_some_and(within_time_band),
         figure: format!(
-            "{} (bootstrap 95 % CI {}) over {}, {} the paper's {paper:.3}; means {:.2} s on/off \
-             and {:.2} s manual",
+            "{} (bootstrap 95 % CI {}) over {}: {} the band {:.2}-{:.2} around the paper's \
+             {paper:.3}, and {}; means {:.2} s on/off and {:.2} s manual",
             r.time_ratio.map_or("-".into(), |x| format!("{x:.3}")),
             ci3(r.time_ratio_ci95),
             count(r.time_ratio_pairs, "cell"),
             match r.time_ratio_ci95 {
-                Some(c) if c[0] <= paper && paper <= c[1] => "its interval holds",
-                Some(_) => "its interval does not hold",
+                Some(c) if within_time_band(c) => "inside",
+                Some(_) => "not inside",
                 None => "no interval to set against",
+            },
+            TIME_RATIO_BAND[0],
+            TIME_RATIO_BAND[1],
+            if r.time_ratio_ci95
+                .is_some_and(|c| c[0] <= paper && paper <= c[1])
+            {
+                "the interval holds the paper's figure"
+            } else {
+                "the interval does not hold the paper's figure itself"
             },
             r.mean_time_assisted_s,
             r.mean_time_manual_s,

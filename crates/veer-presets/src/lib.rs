@@ -70,15 +70,14 @@ pub const VEER_CALIBRATED: Preset = Preset {
 pub const FIG4_STEER_SCALE: Real = 2.8;
 /// `paper-fig4-tuned`, the braking scale on `veer-calibrated`'s braking gains (tune
 /// result, as above).
-pub const FIG4_BRAKE_SCALE: Real = 0.15;
+pub const FIG4_BRAKE_SCALE: Real = 1.0;
 
 /// `paper-fig4-tuned`: the paper's law as `veer-calibrated` has it (eq. 11-12 with the
 /// continuous root shaping of eq. 28-29, n = 5) with every steering gain times
 /// [`FIG4_STEER_SCALE`] and every braking gain times [`FIG4_BRAKE_SCALE`], the scales
 /// `veer tune --scales` found on the Fig. 4 family's tuning set (the way the paper's
 /// authors tuned theirs, on a course like their Fig. 4, rather than on building
-/// geometry). Front steering 5.94 rad m^(1/5), rear 0.50; front braking 0.056 N m^(1/5),
-/// rear 0.011.
+/// geometry). Front steering 5.94 rad m^(1/5), rear 0.50; braking as `veer-calibrated`'s.
 pub const PAPER_FIG4_TUNED: Preset = Preset {
     name: "paper-fig4-tuned",
     sensors: default_layout(

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 use veer_sim::geometry::OrientedRect;
-use veer_sim::map::fig4::{self, EVALUATION_SEED, MEMBERS, TUNING_SEED};
+use veer_sim::map::fig4::{self, EVALUATION_SEED, TUNING_SEED};
 use veer_sim::map::generate;
 use veer_sim::robot::Robot;
 use veer_sim::scenario::Scenario;
@@ -72,7 +72,7 @@ fn swept_clearance_m(s: &Scenario, path: &[[f64; 2]]) -> (f64, [f64; 2]) {
 fn the_shipped_members_are_the_generators_and_load() {
     let regenerate = std::env::var_os("VEER_REGENERATE").is_some();
     for seed in [TUNING_SEED, EVALUATION_SEED] {
-        for (name, text) in fig4::files(seed, MEMBERS) {
+        for (name, text) in fig4::files(seed, fig4::members_of(seed)) {
             let path = dir().join(&name);
             if regenerate {
                 std::fs::create_dir_all(dir()).unwrap();
@@ -97,7 +97,7 @@ fn the_shipped_members_are_the_generators_and_load() {
     shipped.sort();
     let mut want: Vec<String> = [TUNING_SEED, EVALUATION_SEED]
         .iter()
-        .flat_map(|&s| fig4::files(s, MEMBERS).into_iter().map(|f| f.0))
+        .flat_map(|&s| fig4::files(s, fig4::members_of(s)).into_iter().map(|f| f.0))
         .collect();
     want.sort();
     assert_eq!(shipped, want);
@@ -106,7 +106,7 @@ fn the_shipped_members_are_the_generators_and_load() {
 #[test]
 fn the_body_swept_along_every_members_centre_line_keeps_clear() {
     let min_radius = generate::min_turn_radius_m(&Robot::default());
-    for seed in [TUNING_SEED, EVALUATION_SEED, 3, 4] {
+    for seed in [TUNING_SEED, 2, 3, EVALUATION_SEED] {
         for (m, (name, text)) in fig4::members(seed, 16).iter().zip(fig4::files(seed, 16)) {
             let s = Scenario::parse(&text, &name, &m.name()).unwrap();
             let path = &s.path_m;

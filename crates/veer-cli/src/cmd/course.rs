@@ -27,11 +27,11 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub family: String,
     /// The family seed: the same seed gives the same files on every machine (the shipped
-    /// tuning set is seed 1, the evaluation set seed 2).
+    /// tuning set is seed 1, the evaluation set seed 4).
     #[arg(long)]
     pub seed: u64,
     /// How many members (1 to 1000); member `k` does not depend on the count.
-    #[arg(long, default_value_t = fig4::MEMBERS)]
+    #[arg(long, default_value_t = fig4::EVALUATION_MEMBERS)]
     pub count: u32,
     /// Folder to write into (made if missing); files of the same names are replaced,
     /// others left alone.

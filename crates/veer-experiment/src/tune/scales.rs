@@ -1,13 +1,12 @@
 //! The search behind `paper-fig4-tuned` (`veer tune --scales`): a named preset's steering
 //! and braking gains scaled by `steer_scale` and `brake_scale` (every sensor's steering law
 //! times the one, braking law times the other), on a grid, scored on a set of courses by
-//! an objective that is the same for every preset and follows the paper's experiment, whose
-//! only assisted case is the on/off worst case ([`cmp_worst_case_first`]): the on/off
-//! operator's failures (collisions plus runs short of the goal), then its time lost against
-//! the manual reference (the mean of `max(0, t - t_manual)`, in 0.1 s steps, as `veer tune`
-//! counts it), then the human-like operators' failures with the assist, then intervention
-//! (mean |correction| in rad plus mean braking in N, over every run).
-//!
+//! the objective `veer tune` calibrates every other preset with ([`Score::cmp_key`]), over
+//! every assisted run, the on/off worst case's and the human-like operators' together:
+//! failures (collisions plus runs short of the goal), then time lost against the manual
+//! reference (the mean of `max(0, t - t_manual)`, in 0.1 s steps), then intervention (mean
+//! |correction| in rad plus mean braking in N).
+
 //! Procedure, all seeded: the manual reference per course (as [`super::manual_reference`]);
 //! stage 1: every grid point with `seeds` on/off runs per course and `human_seeds` runs per
 //! course and human-like operator with the assist on; stage 2: the best `top` again with
@@ -17,7 +16,7 @@
 //!
 //! The default courses are the Fig. 4 family's tuning set
 //! (`scenarios/fig4-family/fig4-1-*.toml`, family seed [`veer_sim::map::fig4::TUNING_SEED`]):
-//! the experiment's evaluation set (seed 2, `course-fig4` and its mirror) stays unseen.
+//! the experiment's evaluation set (seed 4, `course-fig4` and its mirror) stays unseen.
 
 use super::{Job, RunSummary, Score, jobs, manual_reference, run_job, score};
 use crate::protocol::Driver;
@@ -46,7 +45,9 @@ pub struct ScaleConfig {
     /// On/off runs per course in stage 2. Default 40: the experiment runs hundreds per
     /// course, and an on/off collision rate of a few in a thousand shows only there.
     pub final_seeds: u32,
-    /// Runs per course and human-like operator in stage 2. Default 4.
+    /// Runs per course and human-like operator in stage 2. Default 12, as `veer tune`'s
+    /// stage 2: with 4, the human-like operators' collisions (a few in 192 runs at most
+    /// points) are noise.
     pub final_human_seeds: u32,
     /// Seeds per course and operator of the manual reference. Default 3.
     pub reference_seeds: u32,
@@ -57,15 +58,15 @@ pub struct ScaleConfig {
     pub courses: Vec<String>,
 }
 
-/// The default grid's steering scales (up to 4: with 2.0 at the top the winner sat on the
-/// edge).
-pub const STEER_SCALES: [f64; 7] = [0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0];
+/// The default grid's steering scales, in steps of about 1.4 (up to 5.6: with 2.0, then 4.0
+/// at the top the winner sat on the edge).
+pub const STEER_SCALES: [f64; 9] = [0.5, 0.7, 1.0, 1.4, 2.0, 2.8, 4.0, 5.6, 8.0];
 /// The default grid's braking scales: from `veer-calibrated`'s braking down to a tenth.
 pub const BRAKE_SCALES: [f64; 7] = [0.1, 0.15, 0.2, 0.3, 0.45, 0.7, 1.0];
 
 /// The Fig. 4 family's tuning set, as paths from the repository's root.
 pub fn tuning_courses() -> Vec<String> {
-    (1..=veer_sim::map::fig4::MEMBERS)
+    (1..=veer_sim::map::fig4::TUNING_MEMBERS)
         .map(|k| {
             format!(
                 "scenarios/fig4-family/fig4-{}-{k:02}.toml",
@@ -85,7 +86,7 @@ impl Default for ScaleConfig {
             human_seeds: 1,
             top: 8,
             final_seeds: 40,
-            final_human_seeds: 4,
+            final_human_seeds: 12,
             reference_seeds: 3,
             master_seed: 4343,
             courses: tuning_courses(),
@@ -133,35 +134,14 @@ pub struct ScaledScore {
     pub on_off: Score,
     /// The human-like operators' runs with the assist on.
     pub human: Score,
+    /// Every run of the point, both kinds together: what the objective compares.
+    pub all: Score,
 }
 
-/// The objective's order, lower first: on/off failures, on/off time lost in 0.1 s steps,
-/// human-like failures, then intervention over all runs (module docs).
-pub fn cmp_worst_case_first(a: &ScaledScore, b: &ScaledScore) -> Ordering {
-    let q = |t: f64| {
-        if t.is_finite() {
-            (t / 0.1).round() as i64
-        } else {
-            i64::MAX
-        }
-    };
-    let effort = |s: &ScaledScore| {
-        let n = f64::from(s.on_off.runs + s.human.runs).max(1.0);
-        let w = |x: &Score| {
-            if x.runs == 0 {
-                0.0
-            } else {
-                x.intervention * f64::from(x.runs)
-            }
-        };
-        (w(&s.on_off) + w(&s.human)) / n
-    };
-    a.on_off
-        .failures
-        .cmp(&b.on_off.failures)
-        .then(q(a.on_off.time_lost_s).cmp(&q(b.on_off.time_lost_s)))
-        .then(a.human.failures.cmp(&b.human.failures))
-        .then(effort(a).total_cmp(&effort(b)))
+/// The objective's order, lower first: `veer tune`'s ([`Score::cmp_key`]) over every
+/// run of the point (module docs).
+pub fn cmp_objective(a: &ScaledScore, b: &ScaledScore) -> Ordering {
+    a.all.cmp_key(&b.all)
 }
 
 /// The outcome of a scale search (`experiments/fig4-tune-result.json`).
@@ -184,10 +164,10 @@ pub struct ScaleResult {
 }
 
 /// The objective, as the result file states it.
-pub const OBJECTIVE: &str = "worst case first: on/off failures (collisions plus runs short of \
-     the goal), then on/off time lost against the manual reference (mean of max(0, t - \
-     t_manual), 0.1 s steps), then the human-like operators' failures with the assist, then \
-     intervention (mean |correction| rad + mean brake N over all runs)";
+pub const OBJECTIVE: &str = "veer tune's, over every assisted run (on/off worst case and \
+     human-like operators together): failures (collisions plus runs short of the goal), then \
+     time lost against the manual reference (mean of max(0, t - t_manual), 0.1 s steps), then \
+     intervention (mean |correction| rad + mean brake N)";
 
 /// Scores `preset` scaled by `(steer, brake)` on `scenarios`.
 ///
@@ -203,7 +183,7 @@ fn evaluate(
     human_seeds: u32,
     master_seed: u64,
     manual_ref: &[f64],
-) -> Result<(Score, Score), String> {
+) -> Result<(Score, Score, Score), String> {
     let courses = crate::protocol::with_preset(scenarios.to_vec(), preset, steer, brake)?;
     let all: Vec<Job> = jobs(courses.len(), drivers.len(), seeds, human_seeds);
     let runs: Vec<Result<(usize, bool, RunSummary), String>> = all
@@ -214,8 +194,9 @@ fn evaluate(
         })
         .collect();
     let runs = runs.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let all = score(&runs, manual_ref);
     let (human, on_off): (Vec<_>, Vec<_>) = runs.into_iter().partition(|r| r.1);
-    Ok((score(&on_off, manual_ref), score(&human, manual_ref)))
+    Ok((score(&on_off, manual_ref), score(&human, manual_ref), all))
 }
 
 /// Runs the search of `cfg` on `scenarios` (its courses, loaded) with `drivers`.
@@ -243,7 +224,7 @@ pub fn search(
         .collect();
     let mut stage1 = Vec::new();
     for &(s, b) in &grid {
-        let (on_off, human) = evaluate(
+        let (on_off, human, all) = evaluate(
             &cfg.preset,
             (s, b),
             scenarios,
@@ -259,12 +240,13 @@ pub fn search(
             brake_scale: b,
             on_off,
             human,
+            all,
         });
     }
     sort(&mut stage1);
     let mut stage2 = Vec::new();
     for p in stage1.iter().take(cfg.top as usize) {
-        let (on_off, human) = evaluate(
+        let (on_off, human, all) = evaluate(
             &cfg.preset,
             (p.steer_scale, p.brake_scale),
             scenarios,
@@ -279,6 +261,7 @@ pub fn search(
         stage2.push(ScaledScore {
             on_off,
             human,
+            all,
             ..*p
         });
     }
@@ -296,7 +279,7 @@ pub fn search(
 
 /// Best first by the objective; a tie keeps grid order (a stable sort).
 fn sort(v: &mut [ScaledScore]) {
-    v.sort_by(cmp_worst_case_first);
+    v.sort_by(cmp_objective);
 }
 
 #[cfg(test)]
@@ -308,7 +291,10 @@ mod tests {
         let c = ScaleConfig::default();
         c.validate().unwrap();
         assert!(c.steer_scales.contains(&1.0) && c.brake_scales.contains(&1.0));
-        assert_eq!(c.courses.len(), veer_sim::map::fig4::MEMBERS as usize);
+        assert_eq!(
+            c.courses.len(),
+            veer_sim::map::fig4::TUNING_MEMBERS as usize
+        );
         assert!(c.courses.iter().all(|p| p.contains("fig4-1-")));
         let bad = ScaleConfig {
             brake_scales: vec![f64::NAN],
@@ -318,33 +304,37 @@ mod tests {
     }
 
     #[test]
-    fn the_worst_case_decides_before_the_human_like_operators() {
-        let sc = |failures, time_lost_s, runs| Score {
+    fn failures_of_either_kind_decide_before_time_as_in_veer_tune() {
+        let sc = |failures, time_lost_s| Score {
             failures,
             collisions: failures,
             timeouts: 0,
             on_off_failures: 0,
             human_failures: 0,
-            runs,
+            runs: 10,
             time_lost_s,
             mean_time_s: 10.0,
             intervention: 0.1,
         };
-        let p = |on_off, human| ScaledScore {
+        let p = |all| ScaledScore {
             steer_scale: 1.0,
             brake_scale: 1.0,
-            on_off,
-            human,
+            on_off: sc(0, 0.0),
+            human: sc(0, 0.0),
+            all,
         };
-        // One on/off failure outweighs any number of human-like ones.
-        let a = p(sc(0, 0.0, 10), sc(9, 0.0, 10));
-        let b = p(sc(1, 0.0, 10), sc(0, 0.0, 10));
-        assert_eq!(cmp_worst_case_first(&a, &b), Ordering::Less);
-        // Then on/off time lost, before human-like failures.
-        let c = p(sc(0, 0.5, 10), sc(0, 0.0, 10));
-        assert_eq!(cmp_worst_case_first(&a, &c), Ordering::Less);
-        // Within the same 0.1 s step, the human-like failures decide.
-        let d = p(sc(0, 0.04, 10), sc(1, 0.0, 10));
-        assert_eq!(cmp_worst_case_first(&d, &a), Ordering::Less);
+        // One failure outweighs any time lost.
+        assert_eq!(
+            cmp_objective(&p(sc(0, 5.0)), &p(sc(1, 0.0))),
+            Ordering::Less
+        );
+        // Within the same 0.1 s step of time lost, intervention decides.
+        let mut less = sc(0, 0.04);
+        less.intervention = 0.05;
+        assert_eq!(cmp_objective(&p(less), &p(sc(0, 0.0))), Ordering::Less);
+        assert_eq!(
+            cmp_objective(&p(sc(0, 0.3)), &p(sc(0, 0.0))),
+            Ordering::Greater
+        );
     }
 }

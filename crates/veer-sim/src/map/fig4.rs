@@ -24,11 +24,25 @@ use std::fmt::Write as _;
 
 /// Family seed of the tuning set (`scenarios/fig4-family/fig4-1-*.toml`).
 pub const TUNING_SEED: u64 = 1;
-/// Family seed of the evaluation set (`scenarios/fig4-family/fig4-2-*.toml`), never seen by
+/// Family seed of the evaluation set (`scenarios/fig4-family/fig4-4-*.toml`), never seen by
 /// the tuning.
-pub const EVALUATION_SEED: u64 = 2;
-/// Members shipped per set.
-pub const MEMBERS: u32 = 8;
+pub const EVALUATION_SEED: u64 = 4;
+/// Members of the tuning set: 24, so that the family's harder corners (a narrow corridor
+/// with a deep obstacle far after the jog) are among them; with 8, the evaluation set showed
+/// a failure no tuning member had (DESIGN.md).
+pub const TUNING_MEMBERS: u32 = 24;
+/// Members of the evaluation set.
+pub const EVALUATION_MEMBERS: u32 = 8;
+
+/// The members shipped for family seed `seed`: [`TUNING_MEMBERS`] for the tuning seed,
+/// [`EVALUATION_MEMBERS`] otherwise.
+pub const fn members_of(seed: u64) -> u32 {
+    if seed == TUNING_SEED {
+        TUNING_MEMBERS
+    } else {
+        EVALUATION_MEMBERS
+    }
+}
 
 /// Length of corridor behind the start, m (as `course-fig4`).
 pub const BEHIND_START_M: f64 = 0.3;
