@@ -403,6 +403,11 @@ fn check_accepts_the_shipped_scenarios() {
         String::from_utf8_lossy(&o.stdout).matches(": ok").count(),
         3
     );
+    // The paper's side sensors cannot see ahead, and the check says so for each file.
+    assert_eq!(stderr(&o).matches("no sensor sees ahead").count(), 3);
+    let o = veer(&["check", "lidar-corner-90-left"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("sees ahead"), "{}", stderr(&o));
 }
 
 #[test]

@@ -163,6 +163,17 @@ impl Robot {
         Lookahead::default().with_footprint(self.body())
     }
 
+    /// The sensors whose beam, within its range, enters the strip ahead of the body's front
+    /// edge that the body would sweep driving straight on (as wide as the body): the ones
+    /// that can see a wall across the path before the body meets it. The paper's side
+    /// sensors (`layout = "paper"`) have none.
+    pub fn sensors_seeing_ahead(&self) -> impl Iterator<Item = &SensorSpec> {
+        let body = self.body();
+        self.sensors
+            .iter()
+            .filter(move |s| beam_enters_strip_ahead(&s.mount, body.front_m, body.half_width_m))
+    }
+
     /// This robot's body as the assist's point-based laws describe it.
     pub fn body(&self) -> veer_assist::Footprint {
         let fp = &self.footprint;
@@ -174,6 +185,29 @@ impl Robot {
             rear_axle_m: self.vehicle.b_m,
         }
     }
+}
+
+/// Whether the beam of `m`, from its mount out to its range, passes through the half-strip
+/// `x > front_m`, `|y| < half_width_m` of the body frame (m; `x` forward, `y` left).
+fn beam_enters_strip_ahead(m: &veer_assist::SensorMount, front_m: f64, half_width_m: f64) -> bool {
+    let (dx, dy) = (m.beam_angle_rad.cos(), m.beam_angle_rad.sin());
+    // The beam's points are mount + t (dx, dy), 0 <= t <= range_max_m; narrow that interval
+    // to where each of the strip's three bounds holds.
+    let (mut lo, mut hi) = (0.0_f64, m.range_max_m);
+    let mut within = |p0: f64, d: f64, min: f64, max: f64| {
+        if d.abs() < 1e-12 {
+            if p0 <= min || p0 >= max {
+                hi = -1.0;
+            }
+        } else {
+            let (a, b) = ((min - p0) / d, (max - p0) / d);
+            lo = lo.max(a.min(b));
+            hi = hi.min(a.max(b));
+        }
+    };
+    within(m.offset_m, dx, front_m, f64::INFINITY);
+    within(m.lateral_m, dy, -half_width_m, half_width_m);
+    lo < hi
 }
 
 impl Default for Robot {
@@ -203,6 +237,31 @@ mod tests {
         wide.footprint.centre_offset_m = 0.0;
         let l = wide.lookahead();
         assert_eq!((l.half_width_m, l.front_m, l.rear_m), (0.25, 0.13, 0.13));
+    }
+
+    #[test]
+    fn side_sensors_see_nothing_ahead_and_forward_or_fan_sensors_do() {
+        let mut r = Robot::default();
+        assert_eq!(r.sensors_seeing_ahead().count(), 0);
+        r.sensors = Layout::PaperForward.sensors(IrModel::default());
+        let names: Vec<&str> = r.sensors_seeing_ahead().map(|s| s.name.as_str()).collect();
+        assert_eq!(names, FORWARD_SENSOR_NAMES);
+        r.sensors = Layout::PaperFan.sensors(IrModel::default());
+        // The fan's 15 degree beams cross the strip; its outermost (75 degrees) from the
+        // front corners leave it at once, and the side sensors never enter it.
+        let n = r.sensors_seeing_ahead().count();
+        assert!((7..=11).contains(&n), "{n}");
+        // A side beam turned 30 degrees forward from the body's edge still never enters the
+        // strip in front: it starts outside it and points away.
+        let mut m = veer_assist::SensorMount::left(0.1, 0.08);
+        m.beam_angle_rad = 60_f64.to_radians();
+        assert!(!beam_enters_strip_ahead(&m, 0.15, 0.08));
+        // Turned to point across the front, from just behind the front edge, it does.
+        m.beam_angle_rad = -60_f64.to_radians();
+        assert!(beam_enters_strip_ahead(&m, 0.15, 0.08));
+        // The same beam too short to get past the front edge does not.
+        m.range_max_m = 0.05;
+        assert!(!beam_enters_strip_ahead(&m, 0.15, 0.08));
     }
 
     #[test]

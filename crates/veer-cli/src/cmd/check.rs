@@ -38,6 +38,15 @@ pub fn run(args: &Args) -> CliResult {
                 if let Some(d) = s.assist.deadlock() {
                     eprintln!("warning: {f}: assist: {d}");
                 }
+                // Accepted, but worth a warning: side sensors cannot see a wall across the
+                // path (the end of a corridor, a closed door) before the body meets it.
+                if s.setup.robot.sensors_seeing_ahead().next().is_none() {
+                    eprintln!(
+                        "warning: {f}: no sensor sees ahead of the body: a wall across the \
+                         path is unseen until the robot meets it (robot.layout \
+                         \"paper-forward\", \"paper-fan\" or \"lidar\" see ahead)"
+                    );
+                }
             }
             Err(e) => {
                 eprintln!("error: {e}");
